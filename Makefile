@@ -1,0 +1,37 @@
+# Two commands for a new user: `make book` and `make test` (see README.md).
+# Every target is .PHONY: `book/` is a folder, and without .PHONY `make book` would do nothing.
+.PHONY: all venv book book-html lab test test-fast check-book data clean
+
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+
+all: book
+
+# The project environment: created once, reinstalled when pyproject.toml changes.
+venv: $(STAMP)
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[book,test]'
+	touch $(STAMP)
+
+# Build the HTML from clean, executing every notebook once; any warning fails the build.
+book: $(STAMP)
+	rm -rf _build
+	$(VENV)/bin/jupyter-book build . --builder html -n -W --keep-going
+
+# JupyterLab in the project environment, for students who edit the notebooks.
+lab: $(STAMP)
+	$(VENV)/bin/jupyter lab book/
+
+# The whole suite: unit, property, real-data and nbmake tests, then the built-book check.
+test: $(STAMP)
+	$(PY) -m pytest -n 2 tests
+	$(PY) -m pytest -n 2 --nbmake book
+	test -f _build/html/index.html || $(MAKE) book
+	$(PY) -m pytest tests_book
+
+clean:
+	rm -rf _build

@@ -1,0 +1,207 @@
+"""A student's lab in one file: ``data/lab.toml``.
+
+The file names the step test the design is fitted to, the assigned sample time,
+time constant and gear ratio, and the runs of Part A and Part B::
+
+    [design]
+    step_file = "ROT445.M"
+    sample_time = 0.008   # s
+    tau = 0.041           # s
+    gear_ratio = 38.4
+    fit = "graphical"     # or "lsq"
+    [part_a]
+    run_file = "A_VIRTUAL.M"
+    arm_mm = 445
+    [part_b]
+    run_file = "B_VIRTUAL.M"
+    step_file = "ROT335.M"
+    arm_mm = 335
+
+Paths are relative to the folder of the file, or absolute. The environment
+variable ``LABKIT_CONFIG`` points to another file.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from labkit.errors import LabkitError
+
+#: The project's own lab file (virtual-rig data), used when nothing else is named.
+DEFAULT_LAB = Path(__file__).resolve().parents[1] / "data" / "lab.toml"
+FIT_METHODS = ("graphical", "lsq")
+
+_DESIGN_KEYS = {"step_file": str, "sample_time": float, "tau": float, "gear_ratio": float, "fit": str}
+_PART_KEYS = {"run_file": str, "step_file": str, "arm_mm": float}
+_REQUIRED = {
+    "design": {"step_file", "sample_time", "tau", "gear_ratio"},
+    "part_a": {"run_file", "arm_mm"},
+    "part_b": {"run_file", "step_file", "arm_mm"},
+}
+
+
+@dataclass(frozen=True)
+class DesignConfig:
+    """The design section.
+
+    Attributes
+    ----------
+    step_file : Path
+        Step test the plant is fitted to (absolute).
+    sample_time_s : float
+        Control period T, s.
+    tau_s : float
+        Desired inner-loop time constant, s.
+    gear_ratio : float
+        Motor turns per output turn.
+    fit : str
+        ``"graphical"`` or ``"lsq"``.
+    """
+
+    step_file: Path
+    sample_time_s: float
+    tau_s: float
+    gear_ratio: float
+    fit: str = "graphical"
+
+
+@dataclass(frozen=True)
+class PartConfig:
+    """A Part A or Part B section.
+
+    Attributes
+    ----------
+    run_file : Path
+        Logged closed-loop run (absolute).
+    step_file : Path or None
+        Step test of this part's arm (None: the design's step test).
+    arm_mm : float
+        Arm length, mm.
+    """
+
+    run_file: Path
+    step_file: Path | None
+    arm_mm: float
+
+
+@dataclass(frozen=True)
+class LabConfig:
+    """A whole lab file: where it is, the design and the two parts."""
+
+    path: Path
+    design: DesignConfig
+    part_a: PartConfig
+    part_b: PartConfig
+
+
+def config_path(path: str | os.PathLike | None = None) -> Path:
+    """The lab file to use: ``path``, else ``$LABKIT_CONFIG``, else ``data/lab.toml``.
+
+    Parameters
+    ----------
+    path : path-like, optional
+        An explicit lab file.
+
+    Returns
+    -------
+    Path
+    """
+    if path is not None:
+        return Path(path)
+    env = os.environ.get("LABKIT_CONFIG")
+    return Path(env) if env else DEFAULT_LAB
+
+
+def _value(file: Path, section: str, key: str, raw: object, kind: type) -> object:
+    where = f"{file}: [{section}] {key}"
+    if kind is str:
+        if not isinstance(raw, str) or not raw.strip():
+            raise LabkitError(f"{where}: expected a non-empty string, got {raw!r}")
+        return raw
+    if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+        raise LabkitError(f"{where}: expected a number, got {raw!r}")
+    value = float(raw)
+    if not math.isfinite(value) or value <= 0:
+        raise LabkitError(f"{where}: expected a positive number, got {raw!r}")
+    return value
+
+
+def _file(file: Path, section: str, key: str, name: str) -> Path:
+    path = Path(name)
+    if not path.is_absolute():
+        path = file.parent / path
+    if not path.is_file():
+        raise LabkitError(f"{file}: [{section}] {key} = {name!r}: no such file ({path})")
+    return path.resolve()
+
+
+def _section(file: Path, doc: dict, section: str) -> dict[str, object]:
+    table = doc.get(section)
+    if not isinstance(table, dict):
+        raise LabkitError(f"{file}: missing section [{section}]")
+    allowed = _DESIGN_KEYS if section == "design" else _PART_KEYS
+    unknown = sorted(set(table) - set(allowed))
+    if unknown:
+        raise LabkitError(
+            f"{file}: [{section}] unknown key {unknown[0]!r}; expected one of {', '.join(sorted(allowed))}"
+        )
+    missing = sorted(_REQUIRED[section] - set(table))
+    if missing:
+        raise LabkitError(f"{file}: [{section}] missing key {missing[0]!r}")
+    return {key: _value(file, section, key, raw, allowed[key]) for key, raw in table.items()}
+
+
+def load_lab(path: str | os.PathLike | None = None) -> LabConfig:
+    """Read a lab file (see the module docstring for its keys).
+
+    Parameters
+    ----------
+    path : path-like, optional
+        The lab file; default ``$LABKIT_CONFIG`` or the project's ``data/lab.toml``.
+
+    Returns
+    -------
+    LabConfig
+
+    Raises
+    ------
+    LabkitError
+        For a missing or malformed file, unknown or missing keys, bad values or
+        files that do not exist.
+    """
+    file = config_path(path).resolve()
+    if not file.is_file():
+        raise LabkitError(f"{file}: no such lab file")
+    try:
+        doc = tomllib.loads(file.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise LabkitError(f"{file}: not a valid TOML file ({exc})") from None
+    unknown = sorted(set(doc) - set(_REQUIRED))
+    if unknown:
+        raise LabkitError(f"{file}: unknown section [{unknown[0]}]; expected [design], [part_a], [part_b]")
+    d = _section(file, doc, "design")
+    fit = d.get("fit", "graphical")
+    if fit not in FIT_METHODS:
+        raise LabkitError(f"{file}: [design] fit = {fit!r}; expected one of {', '.join(FIT_METHODS)}")
+    design = DesignConfig(
+        step_file=_file(file, "design", "step_file", d["step_file"]),
+        sample_time_s=d["sample_time"],
+        tau_s=d["tau"],
+        gear_ratio=d["gear_ratio"],
+        fit=fit,
+    )
+    parts = []
+    for section in ("part_a", "part_b"):
+        p = _section(file, doc, section)
+        parts.append(
+            PartConfig(
+                run_file=_file(file, section, "run_file", p["run_file"]),
+                step_file=_file(file, section, "step_file", p["step_file"]) if "step_file" in p else None,
+                arm_mm=p["arm_mm"],
+            )
+        )
+    return LabConfig(path=file, design=design, part_a=parts[0], part_b=parts[1])

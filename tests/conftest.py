@@ -1,0 +1,62 @@
+"""Shared fixtures: where the course's measured files are, and the report's numbers."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_REAL_DATA = ROOT.parent / "shared" / "rig-data"
+
+# The report's published numbers (figures only), used as independent test references.
+REPORT = {
+    "A": 11667.0,  # counts/s/V, eq. 3 (eq. 2 rounds it to 11670)
+    "A_plot": 11670.0,
+    "B": 0.143,  # s
+    "Kv": 8.9482,  # rad/s/V, eq. 4
+    "T": 0.008,
+    "tau": 0.041,
+    "gear_ratio": 38.4,
+    "Gp_z_gain": 0.0019655702,
+    "z1": 0.98153,
+    "a": 0.94559,
+    "gv": 0.24570,
+    "zp": 0.82273,
+    "b0": 0.08946,
+    "c0": 0.36410,
+    "c1": -0.34429,
+    "a1": 0.91219,
+    "a2": 0.08781,
+    "k_outer": 0.00003728,
+    "K_rlocfind": 111.39,
+    "K_break": 111.40,
+    "z_break": 0.90929,
+    "open_loop_gain_K": 0.00415262,  # eq. 20: k_outer * K
+    "partB_gv": 0.3375,
+    "partB_z1": 0.9630,
+    "partB_a": 0.9253,
+}
+
+
+@pytest.fixture(scope="session")
+def report() -> dict[str, float]:
+    """The report's numbers (a copy, so a test cannot change them for another)."""
+    return dict(REPORT)
+
+
+@pytest.fixture(scope="session")
+def real_data_dir() -> Path:
+    """Folder of the course's measured files.
+
+    Skips with a reason when it is absent, unless ``LABKIT_REAL_DATA`` is set
+    (as CI does): then a missing folder is a failure.
+    """
+    env = os.environ.get("LABKIT_REAL_DATA")
+    path = Path(env) if env else DEFAULT_REAL_DATA
+    if not (path / "ROT445.M").is_file():
+        if env:
+            pytest.fail(f"LABKIT_REAL_DATA={env} but the course's files (ROT445.M, ...) are not there")
+        pytest.skip(f"the course's measured files are not at {path}; set LABKIT_REAL_DATA to run these tests")
+    return path
