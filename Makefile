@@ -27,11 +27,9 @@ lab: $(STAMP)
 	$(VENV)/bin/jupyter lab book/
 
 # The whole suite: unit, property, real-data and nbmake tests, then the built-book check.
-test: $(STAMP)
-	$(PY) -m pytest -n 2 tests
-	$(PY) -m pytest -n 2 --nbmake book
-	test -f _build/html/index.html || $(MAKE) book
-	$(PY) -m pytest tests_book
+# The book is built first (from clean) so that tests/test_book_built.py checks this very tree.
+test: book
+	$(PY) -m pytest -n 2 --nbmake tests book
 
 clean:
 	rm -rf _build

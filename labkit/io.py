@@ -1,0 +1,563 @@
+"""Reading and writing the course's lab files.
+
+The rig software saves MATLAB scripts that hold one matrix, ``NAME = [ rows ];``:
+step tests (``ROT445.M``, matrix ``TEST``, 5 columns, time in ms) and closed-loop
+runs (``A_*.M`` / ``B_*.M``, matrix ``RUN``, 7 columns, time in ms). Set-point
+profiles (``INPUT.TXT``) hold one value per line. The same tables may also come as
+CSV with a header row of the column names below (time already in seconds).
+
+Files are parsed as text; nothing is ever evaluated. Every problem with a file
+raises :class:`labkit.errors.LabkitError` naming the file, the line and what was
+expected.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import re
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from labkit.errors import LabkitError
+
+__all__ = [
+    "STEP_COLUMNS",
+    "RUN_COLUMNS",
+    "PROFILE_COLUMNS",
+    "LabFile",
+    "read_matrix_text",
+    "read_step_test",
+    "read_run",
+    "read_profile",
+    "read_lab_file",
+    "write_step_test",
+    "write_run",
+    "write_profile",
+]
+
+STEP_COLUMNS = ("time_s", "motor_counts", "motor_speed_counts_per_s", "drive_pwm", "flag")
+RUN_COLUMNS = (
+    "time_s",
+    "setpoint_counts",
+    "motor_counts",
+    "output_counts",
+    "error_counts",
+    "motor_speed_counts_per_s",
+    "pwm",
+)
+PROFILE_COLUMNS = ("setpoint_counts",)
+
+_COLUMNS = {"step": STEP_COLUMNS, "run": RUN_COLUMNS, "profile": PROFILE_COLUMNS}
+_KIND_WORDS = {"step": "step test", "run": "closed-loop run", "profile": "set-point profile"}
+_MATRIX_NAMES = {"step": "TEST", "run": "RUN"}
+# The course files' fixed-width layout: (printf format, field width) per column.
+_STEP_FORMAT = (("%7d", 7), ("%9d", 9), ("%16.3f", 16), ("%5d", 5), ("%6d", 6))
+_RUN_FORMAT = (("%7d", 7), ("%7d", 7), ("%9d", 9), ("%7d", 7), ("%9d", 9), ("%14.1f", 14), ("%5d", 5))
+_PROFILE_FORMAT = (("%6d", 6),)
+
+_START = re.compile(r"^\s*([A-Za-z]\w*)\s*=\s*\[")
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z")
+_NANINF = re.compile(r"[+-]?(?:nan|inf|infinity)\Z", re.IGNORECASE)
+_SPLIT = re.compile(r"[\s,]+")
+_SUFFIXES = (".m", ".txt", ".csv")
+
+
+@dataclass(frozen=True, eq=False)
+class LabFile:
+    """One lab file, parsed.
+
+    Attributes
+    ----------
+    path : Path
+        The file it came from.
+    kind : str
+        ``"step"``, ``"run"`` or ``"profile"``.
+    data : pandas.DataFrame
+        Columns :data:`STEP_COLUMNS`, :data:`RUN_COLUMNS` or :data:`PROFILE_COLUMNS`
+        (float64): time in s, positions in counts, speed in counts/s, drive in PWM units.
+    sample_time_s : float or None
+        Sample time in s (None for a profile).
+    matrix_name : str or None
+        Name of the MATLAB matrix (``TEST``, ``RUN``), None for plain .TXT/.CSV files.
+    """
+
+    path: Path
+    kind: str
+    data: pd.DataFrame
+    sample_time_s: float | None
+    matrix_name: str | None
+
+
+# ----------------------------------------------------------------------------- reading
+
+
+def _read_text(path: Path) -> str:
+    if not path.exists():
+        raise LabkitError(f"{path}: file not found")
+    if not path.is_file():
+        raise LabkitError(f"{path}: not a file (expected a lab data file)")
+    raw = path.read_bytes()
+    if b"\x00" in raw:
+        raise LabkitError(f"{path}: binary file (expected a text file of numbers)")
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise LabkitError(
+            f"{path}: binary file or unknown encoding at byte {exc.start} (expected ASCII text)"
+        ) from None
+    if not text.strip():
+        raise LabkitError(f"{path}: empty file (expected a table of numbers)")
+    return text
+
+
+def _lines(text: str) -> list[str]:
+    return text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
+
+
+def _cells(path: Path, lineno: int, tokens: list[str]) -> list[float]:
+    values = []
+    for tok in tokens:
+        if _NANINF.match(tok):
+            raise LabkitError(f"{path}: line {lineno}: {tok!r} is NaN/Inf (expected a finite number)")
+        if not _NUMBER.match(tok):
+            raise LabkitError(f"{path}: line {lineno}: {tok!r} is not a number (expected a numeric cell)")
+        value = float(tok)
+        if not math.isfinite(value):
+            raise LabkitError(f"{path}: line {lineno}: {tok!r} overflows to Inf (expected a finite number)")
+        values.append(value)
+    return values
+
+
+def _table(path: Path, rows: list[tuple[int, list[float]]]) -> tuple[np.ndarray, list[int]]:
+    if not rows:
+        raise LabkitError(f"{path}: no data rows (expected at least one row of numbers)")
+    first_line, first = rows[0]
+    for lineno, row in rows:
+        if len(row) != len(first):
+            raise LabkitError(
+                f"{path}: line {lineno}: ragged rows: {len(row)} values, expected {len(first)} as on line {first_line}"
+            )
+    return np.array([r for _, r in rows], dtype=float), [n for n, _ in rows]
+
+
+def _strip_comment(line: str) -> str:
+    return line.split("%", 1)[0]
+
+
+def _parse_matrix(path: Path, text: str) -> tuple[str, np.ndarray, list[int]]:
+    lines = _lines(text)
+    start = None
+    for i, line in enumerate(lines):
+        m = _START.match(_strip_comment(line))
+        if m:
+            start = i
+            break
+    if start is None:
+        raise LabkitError(f"{path}: no matrix found (expected a MATLAB assignment 'NAME = [ rows ];')")
+    name = m.group(1)
+    rows: list[tuple[int, list[float]]] = []
+    closed = None
+    for i in range(start, len(lines)):
+        code = _strip_comment(lines[i])
+        if i == start:
+            code = code[m.end():]
+        end = code.find("]")
+        body = code if end < 0 else code[:end]
+        for segment in body.split(";"):
+            tokens = [t for t in _SPLIT.split(segment.strip()) if t]
+            if tokens:
+                rows.append((i + 1, _cells(path, i + 1, tokens)))
+        if end >= 0:
+            if not re.fullmatch(r"\s*;?\s*", code[end + 1:]):
+                raise LabkitError(f"{path}: line {i + 1}: unexpected text after ']' (expected '];')")
+            closed = i
+            break
+    if closed is None:
+        raise LabkitError(
+            f"{path}: line {start + 1}: unclosed matrix: '{name} = [' is never closed (expected '];')"
+        )
+    for j in range(closed + 1, len(lines)):
+        if _strip_comment(lines[j]).strip():
+            raise LabkitError(f"{path}: line {j + 1}: unexpected text after the matrix (expected one matrix per file)")
+    if not rows:
+        raise LabkitError(f"{path}: line {start + 1}: the matrix {name} is empty (expected rows of numbers)")
+    data, linenos = _table(path, rows)
+    return name, data, linenos
+
+
+def _parse_plain(path: Path, text: str) -> tuple[np.ndarray, list[int]]:
+    rows = []
+    for i, line in enumerate(_lines(text)):
+        tokens = [t for t in _SPLIT.split(line.strip()) if t]
+        if tokens:
+            rows.append((i + 1, _cells(path, i + 1, tokens)))
+    return _table(path, rows)
+
+
+def _parse_csv(path: Path, text: str) -> tuple[tuple[str, ...], np.ndarray, list[int]]:
+    header = None
+    rows = []
+    for i, line in enumerate(_lines(text)):
+        if not line.strip():
+            continue
+        cells = [c.strip() for c in next(csv.reader([line]))]
+        if header is None:
+            header = tuple(cells)
+            if header not in _COLUMNS.values():
+                known = "; ".join(f"{_KIND_WORDS[k]}: {','.join(c)}" for k, c in _COLUMNS.items())
+                raise LabkitError(f"{path}: line {i + 1}: unknown header {','.join(header)!r} (expected {known})")
+            continue
+        if len(cells) != len(header):
+            raise LabkitError(
+                f"{path}: line {i + 1}: ragged rows: {len(cells)} values, expected {len(header)} as in the header"
+            )
+        rows.append((i + 1, _cells(path, i + 1, [c if c else "<empty>" for c in cells])))
+    data, linenos = _table(path, rows)
+    return header, data, linenos
+
+
+def read_matrix_text(path: str | os.PathLike) -> tuple[str, np.ndarray]:
+    """Parse a MATLAB script holding one matrix, ``NAME = [ rows ];``, as text.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The .M file.
+
+    Returns
+    -------
+    name : str
+        The matrix name (``TEST``, ``RUN``, ...).
+    values : numpy.ndarray
+        2-D float array, one row per matrix row, in the file's own units.
+
+    Raises
+    ------
+    LabkitError
+        Missing, binary or empty file, no matrix, unclosed matrix, ragged rows,
+        a non-numeric cell or NaN/Inf; the message names the file and line.
+    """
+    path = Path(path)
+    name, data, _ = _parse_matrix(path, _read_text(path))
+    return name, data
+
+
+def _check_time(path: Path, t: np.ndarray, where: list[str], unit: str) -> float:
+    """Return the sample time (in the unit of ``t``) after checking the time column."""
+    if len(t) < 2:
+        raise LabkitError(f"{path}: {where[0]}: only one sample (expected at least two to know the sample time)")
+    d = np.diff(t)
+    bad = np.flatnonzero(d <= 0)
+    if bad.size:
+        k = bad[0] + 1
+        raise LabkitError(
+            f"{path}: {where[k]}: time not strictly increasing ({t[k]:g} {unit} after {t[k - 1]:g} {unit})"
+        )
+    # float round-off (CSV times in s) is tolerated; a real change of step is not
+    bad = np.flatnonzero(np.abs(d - d[0]) > 1e-6 * d[0])
+    if bad.size:
+        k = bad[0] + 1
+        raise LabkitError(
+            f"{path}: {where[k]}: not uniformly sampled (time step {d[k - 1]:g} {unit}, "
+            f"expected {d[0]:g} {unit} as between the first two samples)"
+        )
+    return (t[-1] - t[0]) / (len(t) - 1)
+
+
+def read_lab_file(path: str | os.PathLike, kind: str | None = None) -> LabFile:
+    """Read a step test, closed-loop run or set-point profile.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A .M (MATLAB matrix, time in ms), .TXT (one row per line or a matrix, time in ms) or
+        .CSV file (header row of column names, time in s); extension in either case.
+    kind : {"step", "run", "profile"} or None
+        What the file must be. None guesses it from the column count (5, 7, 1) or
+        from the CSV header.
+
+    Returns
+    -------
+    LabFile
+        The named-column DataFrame (time in s) and the sample time in s.
+
+    Raises
+    ------
+    LabkitError
+        Any problem with the file; the message names the file, the line and what
+        was expected.
+    """
+    path = Path(path)
+    if kind is not None and kind not in _COLUMNS:
+        raise LabkitError(f"{path}: unknown kind {kind!r} (expected 'step', 'run' or 'profile')")
+    suffix = path.suffix.lower()
+    if suffix not in _SUFFIXES:
+        raise LabkitError(f"{path}: unsupported extension {path.suffix!r} (expected .M, .TXT or .CSV)")
+    text = _read_text(path)
+    name = header = None
+    if suffix == ".m":
+        name, data, linenos = _parse_matrix(path, text)
+    elif suffix == ".txt":
+        if any(_START.match(_strip_comment(line)) for line in _lines(text)):
+            name, data, linenos = _parse_matrix(path, text)
+        else:
+            data, linenos = _parse_plain(path, text)
+    else:
+        header, data, linenos = _parse_csv(path, text)
+    ncol = data.shape[1]
+    if kind is None:
+        by_count = {len(c): k for k, c in _COLUMNS.items()}
+        if header is not None:
+            kind = next(k for k, c in _COLUMNS.items() if c == header)
+        elif ncol in by_count:
+            kind = by_count[ncol]
+        else:
+            raise LabkitError(
+                f"{path}: line {linenos[0]}: wrong column count {ncol} "
+                "(expected 5 for a step test, 7 for a run or 1 for a profile)"
+            )
+    columns = _COLUMNS[kind]
+    if header is not None and header != columns:
+        raise LabkitError(
+            f"{path}: line 1: header {','.join(header)!r} "
+            f"(expected {','.join(columns)!r} for a {_KIND_WORDS[kind]})"
+        )
+    if ncol != len(columns):
+        raise LabkitError(
+            f"{path}: line {linenos[0]}: wrong column count {ncol} (expected {len(columns)} for a {_KIND_WORDS[kind]})"
+        )
+    sample_time = None
+    where = [f"line {n}" for n in linenos]
+    if kind != "profile":
+        if header is None:  # rig files: time in ms
+            step_ms = _check_time(path, data[:, 0], where, "ms")
+            data[:, 0] = data[:, 0] / 1000.0
+            sample_time = round(step_ms / 1000.0, 12)
+        else:
+            sample_time = round(_check_time(path, data[:, 0], where, "s"), 12)
+    frame = pd.DataFrame(data, columns=list(columns))
+    return LabFile(path=path, kind=kind, data=frame, sample_time_s=sample_time, matrix_name=name)
+
+
+def read_step_test(path: str | os.PathLike) -> LabFile:
+    """Read an open-loop step test (``ROT445.M``: 5 columns, ``TEST`` matrix).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file (.M, .TXT or .CSV).
+
+    Returns
+    -------
+    LabFile
+        ``kind == "step"``, columns :data:`STEP_COLUMNS`.
+    """
+    return read_lab_file(path, "step")
+
+
+def read_run(path: str | os.PathLike) -> LabFile:
+    """Read a closed-loop run (``A_MORRIS.M``: 7 columns, ``RUN`` matrix).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file (.M, .TXT or .CSV).
+
+    Returns
+    -------
+    LabFile
+        ``kind == "run"``, columns :data:`RUN_COLUMNS`.
+    """
+    return read_lab_file(path, "run")
+
+
+def read_profile(path: str | os.PathLike) -> LabFile:
+    """Read a set-point profile (``INPUT.TXT``: one value in counts per line).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file (.TXT, .M or .CSV).
+
+    Returns
+    -------
+    LabFile
+        ``kind == "profile"``, column ``setpoint_counts``, ``sample_time_s`` None.
+    """
+    return read_lab_file(path, "profile")
+
+
+# ----------------------------------------------------------------------------- writing
+
+
+def _frame(path: Path, df: pd.DataFrame | LabFile, columns: tuple[str, ...]) -> np.ndarray:
+    if isinstance(df, LabFile):
+        df = df.data
+    missing = [c for c in columns if c not in df.columns]
+    extra = [c for c in df.columns if c not in columns]
+    if missing or extra:
+        raise LabkitError(f"{path}: cannot write: columns {list(df.columns)} (expected {list(columns)})")
+    try:
+        values = df.loc[:, list(columns)].to_numpy(dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise LabkitError(f"{path}: cannot write non-numeric values ({exc})") from None
+    if values.shape[0] == 0:
+        raise LabkitError(f"{path}: cannot write an empty table")
+    if not np.isfinite(values).all():
+        row, col = np.argwhere(~np.isfinite(values))[0]
+        raise LabkitError(f"{path}: cannot write NaN/Inf (row {row}, column {columns[col]})")
+    return values
+
+
+def _fixed_width(path: Path, values: np.ndarray, formats, columns) -> list[str]:
+    for col, (fmt, _) in enumerate(formats):
+        if fmt.endswith("d"):
+            whole = np.round(values[:, col])
+            bad = np.flatnonzero(np.abs(values[:, col] - whole) > 1e-6)
+            if bad.size:
+                r = bad[0]
+                raise LabkitError(
+                    f"{path}: cannot write row {r}, column {columns[col]}: {float(values[r, col])!r} "
+                    "is not a whole number (the course's format stores whole units)"
+                )
+    lines = []
+    for r, row in enumerate(values):
+        fields = []
+        for col, ((fmt, width), v) in enumerate(zip(formats, row)):
+            field = fmt % (int(round(v)) if fmt.endswith("d") else float(v) + 0.0)
+            if fmt.endswith("f") and field.lstrip().startswith("-") and float(field) == 0.0:
+                field = fmt % 0.0  # no "-0.0" in the file
+            if len(field) > width or (col > 0 and len(field) == width and not field.startswith(" ")):
+                raise LabkitError(
+                    f"{path}: cannot write row {r}, column {columns[col]}: {float(v)!r} does not fit the course's "
+                    f"{width}-character field"
+                )
+            fields.append(field)
+        lines.append("".join(fields))
+    return lines
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    folder = path.parent
+    if not folder.is_dir():
+        raise LabkitError(f"{path}: cannot write: folder {folder} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _csv_text(values: np.ndarray, columns: tuple[str, ...]) -> str:
+    rows = [",".join(columns)]
+    rows += [",".join(repr(float(v) + 0.0) for v in row) for row in values]
+    return "\n".join(rows) + "\n"
+
+
+def _write_table(path, df, kind: str, formats) -> None:
+    path = Path(path)
+    columns = _COLUMNS[kind]
+    values = _frame(path, df, columns)
+    if kind != "profile":
+        _check_time(path, values[:, 0], [f"cannot write row {r}" for r in range(len(values))], "s")
+    if path.suffix.lower() == ".csv":
+        text = _csv_text(values, columns)
+    else:
+        if kind != "profile":
+            values = values.copy()
+            values[:, 0] = values[:, 0] * 1000.0  # the rig's files hold time in ms
+        lines = _fixed_width(path, values, formats, columns)
+        if path.suffix.lower() == ".txt":
+            text = "".join(line + "\r\n" for line in lines)
+        else:
+            name = _MATRIX_NAMES.get(kind, "PROFILE")
+            text = f"{name} = [\n" + "".join(line + "\n" for line in lines) + "];\n"
+    _atomic_write(path, text.encode("ascii"))
+
+
+def write_step_test(path: str | os.PathLike, df: pd.DataFrame | LabFile) -> None:
+    """Write a step test in the course's format (matrix ``TEST``, time in ms).
+
+    Parameters
+    ----------
+    path : str or path-like
+        Target file. ``.M``: the course's fixed-width layout (columns 7, 9, 16.3f,
+        5, 6 characters, LF endings); ``.TXT``: the same rows without the matrix
+        wrapper, CRLF endings; ``.CSV``: header row, time in s.
+    df : pandas.DataFrame or LabFile
+        Columns :data:`STEP_COLUMNS`. Time must be whole ms; counts, PWM and flag
+        whole numbers; the speed is written with 3 decimals.
+
+    Raises
+    ------
+    LabkitError
+        Wrong columns, NaN/Inf, values that are not whole or do not fit, a bad time
+        column or a missing folder.
+
+    Notes
+    -----
+    The file is written to a temporary file in the same folder and renamed over the
+    target, so a reader never sees half a file. Same input, same bytes.
+    """
+    _write_table(path, df, "step", _STEP_FORMAT)
+
+
+def write_run(path: str | os.PathLike, df: pd.DataFrame | LabFile) -> None:
+    """Write a closed-loop run in the course's format (matrix ``RUN``, time in ms).
+
+    Parameters
+    ----------
+    path : str or path-like
+        Target file. ``.M``: the course's fixed-width layout (columns 7, 7, 9, 7,
+        9, 14.1f, 5 characters, LF endings); ``.TXT``: the same rows without the
+        matrix wrapper, CRLF endings; ``.CSV``: header row, time in s.
+    df : pandas.DataFrame or LabFile
+        Columns :data:`RUN_COLUMNS`. Time must be whole ms; counts and PWM whole
+        numbers; the speed is written with 1 decimal.
+
+    Raises
+    ------
+    LabkitError
+        As :func:`write_step_test`.
+    """
+    _write_table(path, df, "run", _RUN_FORMAT)
+
+
+def write_profile(path: str | os.PathLike, values) -> None:
+    """Write a set-point profile like ``INPUT.TXT``: one whole count per line.
+
+    Parameters
+    ----------
+    path : str or path-like
+        Target file. ``.TXT``: right-aligned in 6 characters, CRLF endings;
+        ``.M``: matrix ``PROFILE``; ``.CSV``: header ``setpoint_counts``.
+    values : array-like, pandas.Series, pandas.DataFrame or LabFile
+        The set points in counts (whole numbers).
+
+    Raises
+    ------
+    LabkitError
+        Empty, non-finite, not whole, or not one-dimensional values.
+    """
+    path = Path(path)
+    if isinstance(values, (pd.DataFrame, LabFile)):
+        df = values
+    else:
+        arr = np.asarray(values, dtype=float)
+        if arr.ndim != 1:
+            raise LabkitError(f"{path}: cannot write a profile of shape {arr.shape} (expected one value per sample)")
+        df = pd.DataFrame({PROFILE_COLUMNS[0]: arr})
+    _write_table(path, df, "profile", _PROFILE_FORMAT)
