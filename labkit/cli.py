@@ -301,6 +301,7 @@ def _parse_controller(text: str):
 
 
 def _cmd_rig(args: argparse.Namespace) -> None:
+    controller = _parse_controller(args.controller) if args.controller else None
     from labkit import rig
 
     if args.rig_command == "make-data":
@@ -310,7 +311,6 @@ def _cmd_rig(args: argparse.Namespace) -> None:
         return
     from labkit.io import read_run
 
-    controller = _parse_controller(args.controller) if args.controller else None
     result = rig.replay(read_run(args.run_file), args.arm, controller=controller)
     summary = {"rms_counts": float(result.rms_counts), "pwm_match_within_2": float(result.pwm_match_within_2)}
 

@@ -1,0 +1,376 @@
+"""Controller design: Ragazzini's direct method for the inner velocity loop and
+the root locus of the outer position loop.
+
+Inner loop
+    For a desired time constant τ the closed velocity loop should be
+    F(z) = b0 (z + z1) / (z (z − zp)) with zp = e^(−T/τ): it keeps the plant's
+    zero −z1 (which must not be cancelled), has one sample of delay (the
+    plant's own) and F(1) = 1, so b0 = (1 − zp)/(1 + z1). The controller
+    Gc = F / (Gv (1 − F)) then simplifies exactly to
+
+        Gc(z) = c0 z (z − a) / ((z − 1)(z + a2)) = (c0 z² + c1 z) / (z² − a1 z − a2)
+
+    with c0 = b0/g, c1 = −c0·a, a2 = b0·z1, a1 = 1 − a2, i.e. the rig's
+    difference equation m(k) = a1 m(k−1) + a2 m(k−2) + c0 e(k) + c1 e(k−1).
+
+Outer loop
+    With the inner loop closed, the speed reference comes from the position
+    error through the rig software's gain 2K, the motor angle is the sum of the
+    speeds times T (Tz/(z − 1), whose z cancels F's 1/z) and the output angle is
+    the motor angle over the gear ratio. Per unit K the forward path is
+
+        G(z) = k (z + z1) / ((z − 1)(z − zp)),   k = 2·b0·T/gear.
+
+    The closed-loop poles solve (z − 1)(z − zp) + K k (z + z1) = 0. The
+    breakaway point, where two real poles meet, is the root between zp and 1 of
+    dK/dz = 0, i.e. z² + 2 z1 z − (zp + z1(1 + zp)) = 0, so
+    z = −z1 + sqrt((1 + z1)(zp + z1)).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import control
+import numpy as np
+
+from labkit.errors import LabkitError
+from labkit.fit import StepFit
+from labkit.plant import VelocityPlant, velocity_plant
+
+if TYPE_CHECKING:  # pragma: no cover
+    from labkit.controllaw import RigController
+
+__all__ = [
+    "Design",
+    "InnerDesign",
+    "OuterLoop",
+    "closed_loop_poles",
+    "design_chain",
+    "gain_at",
+    "outer_loop",
+    "ragazzini",
+]
+
+#: The rig software multiplies the position error by 2K (see the notes).
+RIG_GAIN_FACTOR = 2.0
+
+
+@dataclass(frozen=True)
+class InnerDesign:
+    """Ragazzini design of the inner velocity loop.
+
+    Attributes
+    ----------
+    plant : VelocityPlant
+        The plant designed for.
+    tau_s : float
+        Desired closed-loop time constant, s.
+    zp : float
+        Desired closed-loop pole e^(−T/τ) (dimensionless).
+    b0 : float
+        Gain of F(z) that makes F(1) = 1 (dimensionless).
+    F : control.TransferFunction
+        Desired closed velocity loop b0 (z + z1)/(z (z − zp)), (rad/s)/(rad/s).
+    Gc : control.TransferFunction
+        Controller (c0 z² + c1 z)/(z² − a1 z − a2), volts per rad/s of speed error.
+    a1, a2 : float
+        Coefficients of m(k−1) and m(k−2) in the difference equation (a1 + a2 = 1).
+    c0, c1 : float
+        Coefficients of e(k) and e(k−1), volts per rad/s.
+    """
+
+    plant: VelocityPlant
+    tau_s: float
+    zp: float
+    b0: float
+    F: control.TransferFunction
+    Gc: control.TransferFunction
+    a1: float
+    a2: float
+    c0: float
+    c1: float
+
+
+@dataclass(frozen=True)
+class OuterLoop:
+    """Root-locus design of the outer position loop.
+
+    Attributes
+    ----------
+    inner : InnerDesign
+        The inner-loop design it closes around.
+    gear_ratio : float
+        Motor turns per output turn.
+    k_outer : float
+        k = 2·b0·T/gear, the forward-path gain per unit K (rad/rad per unit K).
+    G : control.TransferFunction
+        Forward path per unit K, k (z + z1)/((z − 1)(z − zp)).
+    z_break : float
+        Breakaway point of the real-axis locus between zp and 1.
+    K_break : float
+        Gain K at the breakaway point (the rig is given 2K).
+    closed_loop_poles : tuple of complex
+        Closed-loop poles at ``K_break``.
+    closed_loop_tau_s : float
+        Equivalent time constant of the dominant closed-loop pole, −T/ln|p|, s.
+    """
+
+    inner: InnerDesign
+    gear_ratio: float
+    k_outer: float
+    G: control.TransferFunction
+    z_break: float
+    K_break: float
+    closed_loop_poles: tuple[complex, ...]
+    closed_loop_tau_s: float
+
+
+@dataclass(frozen=True)
+class Design:
+    """The whole design chain: fit (optional), plant, inner and outer loop.
+
+    Attributes
+    ----------
+    fit : StepFit or None
+        The step fit the plant came from, or ``None`` when A and B were given.
+    plant : VelocityPlant
+        Gp(s), Gp(z), Gv(z).
+    inner : InnerDesign
+        Ragazzini velocity-loop design.
+    outer : OuterLoop
+        Position loop and its breakaway gain.
+    """
+
+    fit: StepFit | None
+    plant: VelocityPlant
+    inner: InnerDesign
+    outer: OuterLoop
+
+    def controller(self) -> RigController:
+        """The rig software's controller for this design (2K = 2·K_break).
+
+        Returns
+        -------
+        labkit.controllaw.RigController
+            a1, a2, c0, c1 and two_K.
+        """
+        from labkit.controllaw import RigController
+
+        i = self.inner
+        return RigController(a1=i.a1, a2=i.a2, c0=i.c0, c1=i.c1, two_K=RIG_GAIN_FACTOR * self.outer.K_break)
+
+
+def _finite(name: str, value: Any) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError) as exc:
+        raise LabkitError(f"{name}={value!r}: expected a number") from exc
+    if not math.isfinite(x):
+        raise LabkitError(f"{name}={value!r}: expected a finite number")
+    return x
+
+
+def ragazzini(plant: VelocityPlant, tau_s: float) -> InnerDesign:
+    """Design the inner velocity loop by Ragazzini's direct method.
+
+    Parameters
+    ----------
+    plant : VelocityPlant
+        Velocity plant g (z + z1)/(z (z − a)).
+    tau_s : float
+        Desired closed-loop time constant, s.
+
+    Returns
+    -------
+    InnerDesign
+        F(z), Gc(z) and the difference-equation coefficients.
+
+    Raises
+    ------
+    LabkitError
+        τ ≤ 0 or T ≤ 0; a plant zero on or outside the unit circle (the
+        controller would cancel it); a plant pole that the controller would
+        cancel on or outside the unit circle; a desired pole e^(−T/τ) that is not
+        strictly inside (0, 1) in floating point.
+    """
+    tau = _finite("tau", tau_s)
+    T = _finite("sample time T", plant.T_s)
+    if tau <= 0.0:
+        raise LabkitError(f"tau={tau_s!r}: the desired time constant must be positive (s)")
+    if T <= 0.0:
+        raise LabkitError(f"sample time T={plant.T_s!r}: must be positive (s)")
+    z1, a, g = float(plant.z1), float(plant.a), float(plant.gv)
+    if not (math.isfinite(z1) and math.isfinite(a) and math.isfinite(g)) or g == 0.0:
+        raise LabkitError(f"plant g={g!r}, z1={z1!r}, a={a!r}: expected finite numbers and g != 0")
+    if abs(z1) >= 1.0:
+        raise LabkitError(
+            f"plant zero at z = {-z1:g} is on or outside the unit circle; Ragazzini's method "
+            "would cancel it and leave an unstable (or undamped) hidden mode"
+        )
+    if abs(a) >= 1.0:
+        raise LabkitError(
+            f"plant pole at z = {a:g} is on or outside the unit circle; the controller would "
+            "cancel it with a zero and leave an unstable hidden mode"
+        )
+    zp = math.exp(-T / tau)
+    if not (0.0 < zp < 1.0):
+        raise LabkitError(
+            f"desired pole zp = exp(-T/tau) = {zp!r} for T={T:g} s, tau={tau:g} s is not inside (0, 1); "
+            "choose tau comparable to the sample time"
+        )
+    b0 = (1.0 - zp) / (1.0 + z1)
+    a2 = b0 * z1
+    a1 = 1.0 - a2
+    c0 = b0 / g
+    c1 = -c0 * a
+    F = control.tf([b0, b0 * z1], [1.0, -zp, 0.0], T)
+    Gc = control.tf([c0, c1, 0.0], [1.0, -a1, -a2], T)
+    return InnerDesign(plant=plant, tau_s=tau, zp=zp, b0=b0, F=F, Gc=Gc, a1=a1, a2=a2, c0=c0, c1=c1)
+
+
+def _char_poly(outer_k: float, zp: float, z1: float, K: float) -> np.ndarray:
+    """(z − 1)(z − zp) + K k (z + z1) as coefficients, highest power first."""
+    return np.array([1.0, -(1.0 + zp) + K * outer_k, zp + K * outer_k * z1])
+
+
+def _sorted_poles(roots: np.ndarray) -> tuple[complex, ...]:
+    return tuple(complex(r) for r in sorted(roots, key=lambda r: (-abs(r), -r.real, -r.imag)))
+
+
+def closed_loop_poles(outer: OuterLoop, K: float) -> tuple[complex, ...]:
+    """Closed-loop poles of the position loop for gain K.
+
+    Parameters
+    ----------
+    outer : OuterLoop
+        The outer loop (its k, zp, z1).
+    K : float
+        Gain (the rig is given 2K).
+
+    Returns
+    -------
+    tuple of complex
+        Roots of (z − 1)(z − zp) + K k (z + z1), largest magnitude first.
+    """
+    K = _finite("K", K)
+    inner = outer.inner
+    return _sorted_poles(np.roots(_char_poly(outer.k_outer, inner.zp, inner.plant.z1, K)))
+
+
+def gain_at(outer: OuterLoop, z: complex) -> float:
+    """Gain K that places a closed-loop pole at (or, off the locus, nearest to) z, like rlocfind.
+
+    Parameters
+    ----------
+    outer : OuterLoop
+        The outer loop.
+    z : complex
+        Chosen point in the z-plane.
+
+    Returns
+    -------
+    float
+        |1/G(z)| with G the forward path per unit K; on the locus this is the
+        gain whose closed loop has a pole at z.
+
+    Raises
+    ------
+    LabkitError
+        z at the forward path's zero (no finite gain puts a pole there).
+    """
+    zc = complex(z)
+    if not (math.isfinite(zc.real) and math.isfinite(zc.imag)):
+        raise LabkitError(f"z={z!r}: expected a finite point of the z-plane")
+    inner = outer.inner
+    num = outer.k_outer * (zc + inner.plant.z1)
+    den = (zc - 1.0) * (zc - inner.zp)
+    if num == 0:
+        raise LabkitError(f"z={z!r} is the open-loop zero; no finite gain K places a pole there")
+    return float(abs(den / num))
+
+
+def _tau_from_poles(poles: tuple[complex, ...], T: float) -> float:
+    r = max(abs(p) for p in poles)
+    if r >= 1.0:
+        return math.inf
+    if r == 0.0:
+        return 0.0
+    return -T / math.log(r)
+
+
+def outer_loop(inner: InnerDesign, gear_ratio: float) -> OuterLoop:
+    """Close the position loop and find the breakaway gain in closed form.
+
+    Parameters
+    ----------
+    inner : InnerDesign
+        Ragazzini inner-loop design.
+    gear_ratio : float
+        Motor turns per output turn (> 0).
+
+    Returns
+    -------
+    OuterLoop
+        Forward path, breakaway point and gain, closed-loop poles and time constant.
+    """
+    gear = _finite("gear_ratio", gear_ratio)
+    if gear <= 0.0:
+        raise LabkitError(f"gear_ratio={gear_ratio!r}: must be positive")
+    T, zp, z1, b0 = inner.plant.T_s, inner.zp, inner.plant.z1, inner.b0
+    k = RIG_GAIN_FACTOR * b0 * T / gear
+    G = control.tf([k, k * z1], [1.0, -(1.0 + zp), zp], T)
+    # dK/dz = 0  <=>  z^2 + 2 z1 z - (zp + z1 (1 + zp)) = 0; the root between zp and 1.
+    z_break = -z1 + math.sqrt((1.0 + z1) * (zp + z1))
+    if not (zp < z_break < 1.0):
+        raise LabkitError(f"no breakaway point between zp={zp:g} and 1 (got {z_break:g}) for zero at {-z1:g}")
+    K_break = (1.0 - z_break) * (z_break - zp) / (k * (z_break + z1))
+    poles = _sorted_poles(np.roots(_char_poly(k, zp, z1, K_break)))
+    return OuterLoop(
+        inner=inner,
+        gear_ratio=gear,
+        k_outer=k,
+        G=G,
+        z_break=z_break,
+        K_break=K_break,
+        closed_loop_poles=poles,
+        closed_loop_tau_s=_tau_from_poles(poles, T),
+    )
+
+
+def design_chain(
+    A: float,
+    B: float,
+    T: float,
+    tau: float,
+    gear_ratio: float,
+    fit: StepFit | None = None,
+) -> Design:
+    """Run the whole chain: plant, Ragazzini inner loop, outer loop at the breakaway gain.
+
+    Parameters
+    ----------
+    A : float
+        Speed gain, counts/s per volt.
+    B : float
+        Time constant, s.
+    T : float
+        Sample time, s.
+    tau : float
+        Desired inner-loop time constant, s.
+    gear_ratio : float
+        Motor turns per output turn.
+    fit : StepFit, optional
+        The fit A and B came from, kept for reporting.
+
+    Returns
+    -------
+    Design
+        Plant, inner and outer designs.
+    """
+    plant = velocity_plant(A, B, T)
+    inner = ragazzini(plant, tau)
+    outer = outer_loop(inner, gear_ratio)
+    return Design(fit=fit, plant=plant, inner=inner, outer=outer)
