@@ -1,0 +1,196 @@
+"""Step-response measures: rise time, settling time, overshoot, steady-state error.
+
+For a set-point step from ``s0`` to ``s1`` at ``t_step`` the response is
+normalised, x(t) = (y(t) − s0)/(s1 − s0), over the window [t_step, t_end):
+
+* rise time: from the first time x reaches 0.1 to the first time it reaches
+  0.9 (10–90 %), each crossing interpolated linearly between samples;
+* settling time: from t_step until the response enters the ±2 % band about s1
+  for the last time (interpolated), i.e. it stays within 0.02·|s1 − s0| of s1
+  up to the end of the window;
+* overshoot: the largest excursion beyond s1 in percent of the step, 0 if none;
+* steady-state error: s1 minus the last output of the window, in the output's units.
+
+Measures that the window does not reach (the response never gets to 90 %, or is
+outside the band at the last sample) are ``None``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from labkit.errors import LabkitError
+
+__all__ = ["StepMetrics", "segment_metrics", "step_metrics"]
+
+#: Settling band, fraction of the step.
+SETTLING_BAND = 0.02
+
+
+@dataclass(frozen=True)
+class StepMetrics:
+    """Measures of one set-point step.
+
+    Attributes
+    ----------
+    rise_time_s : float or None
+        10–90 % rise time, s.
+    settling_time_s : float or None
+        Time from the step to the last entry into the ±2 % band, s.
+    overshoot_pct : float
+        Peak excursion beyond the new set point, % of the step (≥ 0).
+    steady_state_error_counts : float
+        New set point minus the last output of the window, counts (the output's units).
+    t_step_s : float
+        Time of the step, s.
+    setpoint_from_counts, setpoint_to_counts : float
+        Set point before and after the step, counts.
+    """
+
+    rise_time_s: float | None
+    settling_time_s: float | None
+    overshoot_pct: float
+    steady_state_error_counts: float
+    t_step_s: float
+    setpoint_from_counts: float
+    setpoint_to_counts: float
+
+
+def _as_1d(name: str, x: Any) -> np.ndarray:
+    try:
+        a = np.asarray(x, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise LabkitError(f"{name}: expected numbers") from exc
+    if a.ndim != 1:
+        raise LabkitError(f"{name}: expected a 1-D sequence, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise LabkitError(f"{name}: holds NaN or Inf")
+    return a
+
+
+def _first_crossing(t: np.ndarray, x: np.ndarray, level: float) -> float | None:
+    """First time x reaches ``level`` (x rising through it), linearly interpolated."""
+    idx = np.flatnonzero(x >= level)
+    if idx.size == 0:
+        return None
+    i = int(idx[0])
+    if i == 0:
+        return float(t[0])
+    x0, x1 = x[i - 1], x[i]
+    return float(t[i - 1] + (level - x0) / (x1 - x0) * (t[i] - t[i - 1]))
+
+
+def step_metrics(
+    time_s: Any,
+    output: Any,
+    setpoint_from: float,
+    setpoint_to: float,
+    t_step_s: float,
+    t_end_s: float | None = None,
+) -> StepMetrics:
+    """Measures of the response to one set-point step.
+
+    Parameters
+    ----------
+    time_s : array-like
+        Sample times, s, increasing.
+    output : array-like
+        Response, counts (or any unit: the error is in the same unit).
+    setpoint_from, setpoint_to : float
+        Set point before and after the step (must differ).
+    t_step_s : float
+        Time of the step, s.
+    t_end_s : float, optional
+        End of the window (exclusive), s; default: the last sample is included.
+
+    Returns
+    -------
+    StepMetrics
+        Rise time, settling time, overshoot and steady-state error.
+    """
+    t = _as_1d("time_s", time_s)
+    y = _as_1d("output", output)
+    if t.size != y.size:
+        raise LabkitError(f"time_s and output differ in length ({t.size} and {y.size})")
+    if t.size > 1 and not np.all(np.diff(t) > 0):
+        raise LabkitError("time_s: must be strictly increasing")
+    s0, s1 = float(setpoint_from), float(setpoint_to)
+    if not (math.isfinite(s0) and math.isfinite(s1)) or s0 == s1:
+        raise LabkitError(f"setpoint_from={setpoint_from!r}, setpoint_to={setpoint_to!r}: expected two different numbers")
+    end = math.inf if t_end_s is None else float(t_end_s)
+    sel = (t >= float(t_step_s)) & (t < end)
+    if np.count_nonzero(sel) < 2:
+        raise LabkitError(f"window [{t_step_s!r}, {t_end_s!r}) s holds fewer than 2 samples")
+    tw, yw = t[sel], y[sel]
+    x = (yw - s0) / (s1 - s0)
+    t10 = _first_crossing(tw, x, 0.1)
+    t90 = _first_crossing(tw, x, 0.9)
+    rise = None if (t10 is None or t90 is None) else t90 - t10
+    outside = np.flatnonzero(np.abs(x - 1.0) > SETTLING_BAND)
+    if outside.size == 0:
+        settle: float | None = 0.0
+    elif outside[-1] == x.size - 1:
+        settle = None
+    else:
+        i = int(outside[-1])
+        # x enters the band on the edge nearest x[i], between samples i and i+1
+        edge = 1.0 + SETTLING_BAND if x[i] > 1.0 else 1.0 - SETTLING_BAND
+        frac = (edge - x[i]) / (x[i + 1] - x[i])
+        settle = float(tw[i] + frac * (tw[i + 1] - tw[i]) - float(t_step_s))
+    overshoot = max(0.0, float(np.max(x)) - 1.0) * 100.0
+    return StepMetrics(
+        rise_time_s=rise,
+        settling_time_s=settle,
+        overshoot_pct=overshoot,
+        steady_state_error_counts=float(s1 - yw[-1]),
+        t_step_s=float(t_step_s),
+        setpoint_from_counts=s0,
+        setpoint_to_counts=s1,
+    )
+
+
+def segment_metrics(time_s: Any, setpoint: Any, output: Any, initial: float | None = None) -> tuple[StepMetrics, ...]:
+    """Measures of every set-point step of a run-like signal.
+
+    Each change of the set point starts a window that ends at the next change
+    (or at the end). A set point already non-zero in the first sample counts as a
+    step from ``initial`` (default: the first output value) at the first sample.
+
+    Parameters
+    ----------
+    time_s : array-like
+        Sample times, s.
+    setpoint : array-like
+        Set point per sample, counts.
+    output : array-like
+        Response per sample, counts.
+    initial : float, optional
+        Set point before the first sample; default the first output sample.
+
+    Returns
+    -------
+    tuple of StepMetrics
+        One per step, in time order.
+    """
+    t = _as_1d("time_s", time_s)
+    r = _as_1d("setpoint", setpoint)
+    y = _as_1d("output", output)
+    if not (t.size == r.size == y.size):
+        raise LabkitError(f"time_s, setpoint and output differ in length ({t.size}, {r.size}, {y.size})")
+    if t.size < 2:
+        raise LabkitError("need at least 2 samples")
+    before = float(y[0]) if initial is None else float(initial)
+    starts: list[tuple[int, float]] = []
+    if r[0] != before:
+        starts.append((0, before))
+    for i in np.flatnonzero(np.diff(r) != 0) + 1:
+        starts.append((int(i), float(r[i - 1])))
+    result = []
+    for j, (i, s0) in enumerate(starts):
+        t_end = float(t[starts[j + 1][0]]) if j + 1 < len(starts) else None
+        result.append(step_metrics(t, y, s0, float(r[i]), float(t[i]), t_end))
+    return tuple(result)

@@ -1,0 +1,230 @@
+"""Linear simulation of the report's block diagram of the position loop (python-control).
+
+The diagram, signal by signal (all discrete, sample time T)::
+
+    set point (output counts) ──×2π/8192──► r (rad) ──(+)──► ×2K ──► ω_ref (rad/s)
+                                                    ▲ −                   │
+                                                    │            (+)◄─────┘
+                                                    │             │ − ω
+                                                    │             ▼
+                                                    │    Gc(z) ──► m (V) ──► Gv(z) ──► ω (rad/s, motor)
+                                                    │                                   │
+                                                    │    y (rad) ◄── 1/gear ◄── Tz/(z−1) ◄┘  (motor angle, rad)
+                                                    └─────────────┘
+    output (counts) = y·8192/2π
+
+The gain block is the rig software's 2K (K the root-locus gain of the report,
+111.39): per unit K the forward path is then 2·b0·T/gear·(z + z1)/((z − 1)(z − zp))
+when Gv is the design's own plant, which is :func:`labkit.design.outer_loop`'s
+``G``, so the simulated loop has exactly the poles of ``closed_loop_poles(outer, K)``.
+There is no rounding, clipping, backlash or friction here: that is the virtual
+rig's business (:mod:`labkit.rig`). Part B keeps Gc and 2K and swaps Gv for
+another arm's plant.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import control
+import numpy as np
+import pandas as pd
+
+from labkit.errors import LabkitError
+
+__all__ = ["LinearSim", "loop_transfer_functions", "simulate_linear"]
+
+_RAD_PER_COUNT = 2.0 * math.pi / 8192.0
+
+
+@dataclass(frozen=True)
+class LinearSim:
+    """Response of the linear block diagram to a set-point sequence.
+
+    Attributes
+    ----------
+    time_s : numpy.ndarray
+        k·T, s.
+    setpoint_counts : numpy.ndarray
+        Set point, output-shaft counts.
+    output_counts : numpy.ndarray
+        Simulated output-shaft position, counts (not rounded).
+    motor_speed_rad_s : numpy.ndarray
+        Motor speed ω, rad/s.
+    m_volts : numpy.ndarray
+        Controller output, volts (no saturation).
+    T_s : float
+        Sample time, s.
+    two_K : float
+        Position gain as the rig applies it, (rad/s)/rad.
+    gear_ratio : float
+        Motor turns per output turn.
+    closed_loop : control.TransferFunction
+        Set point counts → output counts (not reduced: it keeps the inner
+        loop's cancelled pole/zero pairs).
+    """
+
+    time_s: np.ndarray
+    setpoint_counts: np.ndarray
+    output_counts: np.ndarray
+    motor_speed_rad_s: np.ndarray
+    m_volts: np.ndarray
+    T_s: float
+    two_K: float
+    gear_ratio: float
+    closed_loop: control.TransferFunction
+
+    @property
+    def motor_speed_counts_per_s(self) -> np.ndarray:
+        """Motor speed in counts/s (ω·8192/2π)."""
+        return self.motor_speed_rad_s / _RAD_PER_COUNT
+
+
+def _positive(name: str, value: Any) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError) as exc:
+        raise LabkitError(f"{name}={value!r}: expected a positive number") from exc
+    if not (math.isfinite(x) and x > 0.0):
+        raise LabkitError(f"{name}={value!r}: expected a positive, finite number")
+    return x
+
+
+def _plant_tf(plant: Any, T: float) -> control.TransferFunction:
+    gv = getattr(plant, "Gv_z", plant)
+    if not isinstance(gv, control.TransferFunction):
+        raise LabkitError(f"plant: expected a VelocityPlant or a discrete control.TransferFunction, got {type(plant).__name__}")
+    if not gv.isdtime(strict=True) or not math.isclose(float(gv.dt), T, rel_tol=1e-9):
+        raise LabkitError(f"plant: its sample time {gv.dt!r} differs from the controller's T = {T:g} s")
+    return gv
+
+
+def loop_transfer_functions(
+    inner: Any, two_K: float, gear_ratio: float, plant: Any = None
+) -> dict[str, control.TransferFunction]:
+    """Transfer functions of the diagram, built with control.series/feedback.
+
+    Parameters
+    ----------
+    inner : InnerDesign
+        Supplies Gc (``inner.Gc``), the sample time and, when ``plant`` is None, Gv.
+    two_K : float
+        The rig's position gain 2K, (rad/s)/rad.
+    gear_ratio : float
+        Motor turns per output turn.
+    plant : VelocityPlant or control.TransferFunction, optional
+        Gv(z) to use instead of the design's (Part B).
+
+    Returns
+    -------
+    dict of control.TransferFunction
+        ``"inner"`` ω/ω_ref; ``"forward"`` y/e_pos (rad/rad); ``"output"``
+        set point counts → output counts; ``"speed"`` set point counts → ω (rad/s);
+        ``"m"`` set point counts → m (V).
+    """
+    two_K = _positive("two_K", two_K)
+    gear = _positive("gear_ratio", gear_ratio)
+    Gc = getattr(inner, "Gc", None)
+    if not isinstance(Gc, control.TransferFunction):
+        raise LabkitError("inner: expected an InnerDesign with a Gc transfer function")
+    T = float(Gc.dt)
+    Gv = _plant_tf(inner.plant if plant is None else plant, T)
+    to_rad = control.tf([_RAD_PER_COUNT], [1.0], T)
+    to_counts = control.tf([1.0 / _RAD_PER_COUNT], [1.0], T)
+    gain = control.tf([two_K], [1.0], T)
+    integ = control.tf([T, 0.0], [1.0, -1.0], T)
+    gear_tf = control.tf([1.0 / gear], [1.0], T)
+
+    inner_cl = control.feedback(control.series(Gc, Gv), 1)
+    motor_to_out = control.series(integ, gear_tf)  # ω → y (rad)
+    forward = control.series(gain, inner_cl, motor_to_out)
+    out = control.series(to_rad, control.feedback(forward, 1), to_counts)
+    speed = control.series(to_rad, control.feedback(control.series(gain, inner_cl), motor_to_out))
+    vref = control.feedback(gain, control.series(inner_cl, motor_to_out))  # ω_ref / r
+    m = control.series(to_rad, vref, control.feedback(Gc, Gv))
+    return {"inner": inner_cl, "forward": forward, "output": out, "speed": speed, "m": m}
+
+
+def _setpoint(setpoint_counts: Any, T_s: float | None) -> tuple[np.ndarray, float | None]:
+    if hasattr(setpoint_counts, "data") and isinstance(getattr(setpoint_counts, "data"), pd.DataFrame):
+        f = setpoint_counts
+        if "setpoint_counts" not in f.data.columns:
+            raise LabkitError(f"{getattr(f, 'path', 'file')}: no setpoint_counts column (a run or profile is needed)")
+        r = f.data["setpoint_counts"].to_numpy(dtype=float)
+        T = T_s if T_s is not None else getattr(f, "sample_time_s", None)
+        return r, T
+    if isinstance(setpoint_counts, pd.DataFrame):
+        if "setpoint_counts" not in setpoint_counts.columns:
+            raise LabkitError("set point DataFrame: no setpoint_counts column")
+        return setpoint_counts["setpoint_counts"].to_numpy(dtype=float), T_s
+    try:
+        r = np.asarray(setpoint_counts, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise LabkitError("setpoint_counts: expected numbers (output-shaft counts)") from exc
+    return r, T_s
+
+
+def simulate_linear(
+    inner: Any,
+    two_K: float,
+    gear_ratio: float,
+    setpoint_counts: Any,
+    T_s: float | None = None,
+    plant: Any = None,
+) -> LinearSim:
+    """Simulate the report's linear diagram driven by a set-point sequence.
+
+    Parameters
+    ----------
+    inner : InnerDesign
+        The controller Gc (and, by default, the plant Gv it was designed for).
+    two_K : float
+        The rig's position gain 2K, e.g. ``2 * design.outer.K_break``.
+    gear_ratio : float
+        Motor turns per output turn (38.4 on the course's rig).
+    setpoint_counts : array-like, LabFile or DataFrame
+        Set point per sample, output-shaft counts; a run or profile file gives
+        its ``setpoint_counts`` column.
+    T_s : float, optional
+        Sample time, s. Defaults to the controller's; if given (or taken from a
+        run) it must agree with it.
+    plant : VelocityPlant or control.TransferFunction, optional
+        Another arm's velocity plant Gv(z) (Part B); the controller is unchanged.
+
+    Returns
+    -------
+    LinearSim
+        Output position, motor speed and controller output per sample.
+    """
+    r, T_given = _setpoint(setpoint_counts, T_s)
+    if r.ndim != 1 or r.size < 2:
+        raise LabkitError(f"setpoint_counts: expected a 1-D sequence of at least 2 samples, got shape {r.shape}")
+    if not np.all(np.isfinite(r)):
+        raise LabkitError("setpoint_counts: holds NaN or Inf")
+    tfs = loop_transfer_functions(inner, two_K, gear_ratio, plant)
+    T = float(tfs["output"].dt)
+    if T_given is not None and not math.isclose(float(T_given), T, rel_tol=1e-9):
+        raise LabkitError(f"sample time T_s={T_given!r} s differs from the controller's T = {T:g} s")
+    t = np.arange(r.size) * T
+
+    def run(sys: control.TransferFunction) -> np.ndarray:
+        y = np.asarray(control.forced_response(sys, T=t, U=r).outputs, dtype=float).reshape(-1)
+        y.setflags(write=False)
+        return y
+
+    r_ro = r.copy()
+    r_ro.setflags(write=False)
+    t.setflags(write=False)
+    return LinearSim(
+        time_s=t,
+        setpoint_counts=r_ro,
+        output_counts=run(tfs["output"]),
+        motor_speed_rad_s=run(tfs["speed"]),
+        m_volts=run(tfs["m"]),
+        T_s=T,
+        two_K=float(two_K),
+        gear_ratio=float(gear_ratio),
+        closed_loop=tfs["output"],
+    )

@@ -1,0 +1,114 @@
+"""The rig software's law against the course's logged runs (A_MORRIS.M, B_MORRIS.M)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import labkit.controllaw as law
+from labkit.controllaw import RigController, identify_run, replay_law, verify_run
+from labkit.design import design_chain
+from labkit.io import read_run
+from labkit.metrics import segment_metrics
+from labkit.plant import velocity_plant
+from labkit.sim import simulate_linear
+
+pytestmark = pytest.mark.realdata
+
+RIG_TWO_K = 2 * 111.39
+
+
+@pytest.fixture(scope="module")
+def runs(real_data_dir):
+    return {name: read_run(real_data_dir / f"{name}_MORRIS.M") for name in ("A", "B")}
+
+
+@pytest.fixture(scope="module")
+def report_law(report):
+    return RigController(report["a1"], report["a2"], report["c0"], report["c1"], 2 * report["K_rlocfind"])
+
+
+def test_report_design_reproduces_logged_pwm(runs, report_law):
+    a = verify_run(runs["A"], report_law)
+    b = verify_run(runs["B"], report_law)
+    assert a.n_samples == b.n_samples == 2000
+    assert a.T_s == pytest.approx(0.008) and b.T_s == pytest.approx(0.008)
+    assert a.match_within_1_pwm >= 0.98
+    assert b.match_within_1_pwm >= 0.995
+    assert a.max_abs_pwm_error <= 3 and b.max_abs_pwm_error <= 3
+    # the simpler check of the notes (logged PWM fed back) gives the notes' figures
+    assert verify_run(runs["A"], report_law, feedback="logged").match_within_1_pwm == pytest.approx(0.98, abs=0.005)
+    assert verify_run(runs["B"], report_law, feedback="logged").match_within_1_pwm == pytest.approx(0.998, abs=0.002)
+
+
+def test_chain_design_reproduces_logged_pwm(runs, report):
+    ctrl = design_chain(report["A"], report["B"], report["T"], report["tau"], report["gear_ratio"]).controller()
+    for run in runs.values():
+        assert verify_run(run, ctrl).match_within_1_pwm >= 0.98
+
+
+def test_K_instead_of_2K_misses(runs, report_law):
+    wrong = RigController(report_law.a1, report_law.a2, report_law.c0, report_law.c1, report_law.K)
+    for run in runs.values():
+        v = verify_run(run, wrong)
+        assert v.max_abs_pwm_error >= 30
+        assert v.match_within_1_pwm < 0.92
+
+
+def test_first_rows_by_hand(runs, report_law):
+    # row 0: error 3072, speed 0 -> m = c0 e far beyond 24 V -> +126;
+    # row 1: 0.91219*23.625 + c0 e(1) + c1 e(0) -> 117 (logged 117)
+    got = replay_law(runs["A"], report_law)[:2]
+    np.testing.assert_array_equal(got, [126.0, 117.0])
+    np.testing.assert_array_equal(runs["A"].data["pwm"].to_numpy()[:2], [126.0, 117.0])
+
+
+def test_rig_feeds_back_unrounded_clipped_volts(runs, report_law):
+    """Keeping the law's own unrounded volts as its memory reproduces the log more often
+    than feeding back the rounded PWM; without the log's anchor the integrator drifts."""
+    for run in runs.values():
+        recon = verify_run(run, report_law, feedback="reconstructed")
+        rounded = verify_run(run, report_law, feedback="logged")
+        free = verify_run(run, report_law, feedback="free")
+        assert recon.match_exact > rounded.match_exact + 0.05
+        assert recon.match_exact > 0.88
+        assert free.match_exact < 0.2
+
+
+def test_rounding_ties_do_not_occur(runs, report_law, monkeypatch):
+    half_away = {k: replay_law(r, report_law) for k, r in runs.items()}
+    monkeypatch.setattr(law, "round_half_away", np.round)  # numpy: halves to even
+    for k, r in runs.items():
+        np.testing.assert_array_equal(replay_law(r, report_law), half_away[k])
+
+
+@pytest.mark.parametrize("name", ["A", "B"])
+def test_identify_recovers_the_rig_law(runs, report, name):
+    ident = identify_run(runs[name])
+    assert ident.T_s == pytest.approx(0.008)
+    assert ident.a1 + ident.a2 == pytest.approx(1.0, abs=1e-12)
+    assert ident.two_K == pytest.approx(RIG_TWO_K, rel=0.02)
+    assert abs(ident.two_K - RIG_TWO_K) < 3 * ident.stderr["two_K"]
+    assert 0 < ident.stderr["two_K"] < 0.03 * RIG_TWO_K
+    assert ident.c0 == pytest.approx(report["c0"], rel=0.02)
+    assert ident.c1 == pytest.approx(report["c1"], rel=0.02)
+    assert ident.a2 == pytest.approx(report["a2"], abs=0.006)
+    assert ident.match_within_1_pwm >= 0.98
+    assert ident.n_used > 1500
+
+
+def test_measured_response_slower_than_linear_simulation(runs, report):
+    """The report's Part A finding: the rig is slower than the linear model, and both settle."""
+    d = design_chain(report["A"], report["B"], report["T"], report["tau"], report["gear_ratio"])
+    plants = {"A": None, "B": velocity_plant(11686.0, 0.1039, report["T"])}
+    for name, run in runs.items():
+        df = run.data
+        sim = simulate_linear(d.inner, 2 * d.outer.K_break, report["gear_ratio"], run, plant=plants[name])
+        simulated = segment_metrics(sim.time_s, sim.setpoint_counts, sim.output_counts, initial=0.0)
+        measured = segment_metrics(df["time_s"], df["setpoint_counts"], df["output_counts"], initial=0.0)
+        assert len(simulated) == len(measured) == 5
+        assert measured[0].rise_time_s > 1.5 * simulated[0].rise_time_s  # the 3072-count step saturates
+        for s, m in zip(simulated, measured):
+            assert m.rise_time_s > 1.1 * s.rise_time_s
+            assert abs(m.steady_state_error_counts) <= 2
+            assert abs(s.steady_state_error_counts) < 1e-3

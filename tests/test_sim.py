@@ -1,0 +1,152 @@
+"""Linear simulation of the report's block diagram (labkit.sim)."""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+import pytest
+
+from labkit.design import closed_loop_poles, design_chain
+from labkit.errors import LabkitError
+from labkit.metrics import step_metrics
+from labkit.plant import velocity_plant
+from labkit.sim import loop_transfer_functions, simulate_linear
+
+PROFILE = np.repeat([3072.0, 1024.0, 2048.0, 2560.0, 0.0], 400)  # the shape of INPUT.TXT
+
+
+@pytest.fixture(scope="module")
+def design(report):
+    return design_chain(report["A"], report["B"], report["T"], report["tau"], report["gear_ratio"])
+
+
+def _by_hand(inner, Gv_num, Gv_den, two_K, gear, r_counts):
+    """The diagram as difference equations, sample by sample (independent of python-control)."""
+    T = inner.plant.T_s
+    c = 2 * math.pi / 8192
+    # Gv = (n0 z + n1)/(z^2 + d1 z + d2): w(k) = -d1 w(k-1) - d2 w(k-2) + n0 m(k-1) + n1 m(k-2)
+    n0, n1 = Gv_num
+    _, d1, d2 = Gv_den
+    w = np.zeros(r_counts.size)
+    m = np.zeros(r_counts.size)
+    y = np.zeros(r_counts.size)
+    theta = 0.0
+    e1 = 0.0
+    for k in range(r_counts.size):
+        wk = 0.0
+        if k >= 1:
+            wk += -d1 * w[k - 1] + n0 * m[k - 1]
+        if k >= 2:
+            wk += -d2 * w[k - 2] + n1 * m[k - 2]
+        w[k] = wk
+        theta += T * wk
+        y[k] = theta / gear
+        e = two_K * (c * r_counts[k] - y[k]) - wk
+        mk = inner.c0 * e + inner.c1 * e1
+        if k >= 1:
+            mk += inner.a1 * m[k - 1]
+        if k >= 2:
+            mk += inner.a2 * m[k - 2]
+        m[k] = mk
+        e1 = e
+    return y / c, w, m
+
+
+def _num_den(gv):
+    num = np.trim_zeros(np.asarray(gv.num[0][0], dtype=float), "f")
+    den = np.asarray(gv.den[0][0], dtype=float)
+    num, den = num / den[0], den / den[0]
+    return num, den
+
+
+@pytest.mark.parametrize("K", [None, 40.0, 250.0])
+def test_outer_closed_loop_has_the_design_poles(design, K):
+    K = design.outer.K_break if K is None else K
+    sim = simulate_linear(design.inner, 2 * K, design.outer.gear_ratio, PROFILE[:50])
+    reduced = control.minreal(sim.closed_loop, tol=1e-7, verbose=False)
+    want = np.poly(closed_loop_poles(design.outer, K))
+    got = np.poly(reduced.poles())
+    np.testing.assert_allclose(got.real, want.real, atol=1e-9)
+    assert np.allclose(got.imag, 0.0, atol=1e-9)
+
+
+def test_forward_path_is_the_outer_loop_G_times_K(design):
+    K = design.outer.K_break
+    tfs = loop_transfer_functions(design.inner, 2 * K, design.outer.gear_ratio)
+    for z in (0.5 + 0.3j, -0.2 + 0.7j, 1.7):
+        assert complex(tfs["forward"](z)) == pytest.approx(K * complex(design.outer.G(z)), rel=1e-9)
+
+
+def test_simulation_matches_difference_equations(design):
+    two_K = 2 * design.outer.K_break
+    sim = simulate_linear(design.inner, two_K, 38.4, PROFILE)
+    num, den = _num_den(design.plant.Gv_z)
+    y, w, m = _by_hand(design.inner, num, den, two_K, 38.4, PROFILE)
+    np.testing.assert_allclose(sim.output_counts, y, atol=1e-6 * 3072)
+    np.testing.assert_allclose(sim.motor_speed_rad_s, w, atol=1e-6 * np.abs(w).max())
+    np.testing.assert_allclose(sim.m_volts, m, atol=1e-6 * np.abs(m).max())
+    # the first controller output: c0·2K·(2π/8192)·3072 volts (no saturation in the model)
+    assert sim.m_volts[0] == pytest.approx(design.inner.c0 * two_K * 2 * math.pi / 8192 * 3072)
+
+
+def test_part_b_plant_swap_matches_difference_equations(design, report):
+    two_K = 2 * design.outer.K_break
+    gv_b = control.tf([report["partB_gv"], report["partB_gv"] * report["partB_z1"]], [1, -report["partB_a"], 0], 0.008)
+    sim = simulate_linear(design.inner, two_K, 38.4, PROFILE, plant=gv_b)
+    num, den = _num_den(gv_b)
+    y, _, _ = _by_hand(design.inner, num, den, two_K, 38.4, PROFILE)
+    np.testing.assert_allclose(sim.output_counts, y, atol=1e-6 * 3072)
+
+
+def test_steady_state_equals_set_point_and_dc_gain_one(design):
+    for plant in (None, velocity_plant(11686.0, 0.1039, 0.008)):
+        sim = simulate_linear(design.inner, 2 * design.outer.K_break, 38.4, PROFILE, plant=plant)
+        assert control.dcgain(sim.closed_loop) == pytest.approx(1.0, abs=1e-9)
+        ends = np.arange(399, 2000, 400)
+        np.testing.assert_allclose(sim.output_counts[ends], PROFILE[ends], atol=1e-3)
+        np.testing.assert_allclose(sim.motor_speed_rad_s[ends], 0.0, atol=1e-3)
+
+
+def test_own_plant_is_critically_damped_with_design_time_constant(design):
+    """At the breakaway gain the loop is a double real pole: no overshoot, and a 10–90 %
+    rise of about 3.36 equivalent time constants (critically damped second order)."""
+    sim = simulate_linear(design.inner, 2 * design.outer.K_break, 38.4, PROFILE[:400])
+    sm = step_metrics(sim.time_s, sim.output_counts, 0.0, 3072.0, 0.0)
+    assert sm.overshoot_pct < 1e-6
+    assert sm.rise_time_s == pytest.approx(3.3579 * design.outer.closed_loop_tau_s, rel=0.01)
+
+
+def test_part_b_lighter_arm_overshoots(design):
+    """Report, Part B: the controller designed on ROT445 overshoots a little on the 335 mm plant."""
+    own = simulate_linear(design.inner, 2 * design.outer.K_break, 38.4, PROFILE[:400])
+    b = simulate_linear(design.inner, 2 * design.outer.K_break, 38.4, PROFILE[:400], plant=velocity_plant(11686.0, 0.1039, 0.008))
+    o_own = step_metrics(own.time_s, own.output_counts, 0.0, 3072.0, 0.0).overshoot_pct
+    o_b = step_metrics(b.time_s, b.output_counts, 0.0, 3072.0, 0.0).overshoot_pct
+    assert o_b > o_own + 0.05
+
+
+def test_result_is_frozen_and_read_only(design):
+    sim = simulate_linear(design.inner, 2 * design.outer.K_break, 38.4, PROFILE[:20])
+    with pytest.raises(AttributeError):
+        sim.T_s = 1.0  # type: ignore[misc]
+    with pytest.raises(ValueError):
+        sim.output_counts[0] = 1.0
+    assert sim.time_s[1] == pytest.approx(0.008)
+    np.testing.assert_allclose(sim.motor_speed_counts_per_s, sim.motor_speed_rad_s * 8192 / (2 * math.pi))
+
+
+def test_refuses_bad_inputs(design):
+    with pytest.raises(LabkitError, match="sample time"):
+        simulate_linear(design.inner, 200.0, 38.4, PROFILE[:10], plant=velocity_plant(11686.0, 0.1039, 0.002))
+    with pytest.raises(LabkitError, match="T_s"):
+        simulate_linear(design.inner, 200.0, 38.4, PROFILE[:10], T_s=0.01)
+    with pytest.raises(LabkitError, match="two_K"):
+        simulate_linear(design.inner, -1.0, 38.4, PROFILE[:10])
+    with pytest.raises(LabkitError, match="gear_ratio"):
+        simulate_linear(design.inner, 200.0, 0.0, PROFILE[:10])
+    with pytest.raises(LabkitError, match="NaN"):
+        simulate_linear(design.inner, 200.0, 38.4, [0.0, math.nan, 1.0])
+    with pytest.raises(LabkitError, match="plant"):
+        simulate_linear(design.inner, 200.0, 38.4, PROFILE[:10], plant="ROT335")
