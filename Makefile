@@ -1,6 +1,6 @@
 # Two commands for a new user: `make book` and `make test` (see README.md).
 # Every target is .PHONY: `book/` is a folder, and without .PHONY `make book` would do nothing.
-.PHONY: all venv book book-html lab test test-fast check-book data clean
+.PHONY: all venv book lab test data bench clean
 
 PYTHON ?= python3
 VENV   := .venv
@@ -30,6 +30,14 @@ lab: $(STAMP)
 # The book is built first (from clean) so that tests/test_book_built.py checks this very tree.
 test: book
 	$(PY) -m pytest -n 2 --nbmake tests book
+
+# Regenerate the shipped data files from the virtual rig (byte-identical for the same parameters).
+data: $(STAMP)
+	$(VENV)/bin/labkit rig make-data --out data
+
+# Speed measurements (not timed tests).
+bench: $(STAMP)
+	$(PY) benchmarks/bench_rig.py
 
 clean:
 	rm -rf _build

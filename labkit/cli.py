@@ -301,14 +301,14 @@ def _parse_controller(text: str):
 
 
 def _cmd_rig(args: argparse.Namespace) -> None:
-    controller = _parse_controller(args.controller) if args.controller else None
-    from labkit import rig
-
     if args.rig_command == "make-data":
-        written = rig.make_data(args.out)
-        for path in written:
+        from labkit import rig
+
+        for path in rig.make_data(args.out):
             print(path)
         return
+    controller = _parse_controller(args.controller) if args.controller else None
+    from labkit import rig
     from labkit.io import read_run
 
     result = rig.replay(read_run(args.run_file), args.arm, controller=controller)

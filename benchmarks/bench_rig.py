@@ -1,0 +1,140 @@
+"""Benchmark of the virtual rig's batched simulator (issue 3, item 5).
+
+Times 1,000 closed-loop runs of the course's 16 s profile at a 1 ms physics step
+(one batched call, parameters varied around data/rig_params.toml), and one run of the
+same model as a discrete-time ``control.nlsys`` simulated by python-control's
+``input_output_response``. Prints::
+
+    batch_1000_s=<seconds for the 1,000 runs>
+    ratio_vs_python_control=<python-control one run / one run of the batch>
+    single_run_s=<one run alone through the batched simulator>
+    ratio_single_call=<python-control one run / that single call>
+    max_abs_diff_counts=<python-control's output against ours, same run>
+
+Run: ``.venv/bin/python benchmarks/bench_rig.py [--runs 1000]``. Not a test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from labkit import rig
+
+
+def _sweep(params: rig.RigParams, n: int, seed: int = 0) -> list[rig.RigParams]:
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        f = rng.uniform(0.8, 1.2, 4)
+        out.append(
+            replace(
+                params,
+                backlash_motor_rad=params.backlash_motor_rad * f[0],
+                motor_coulomb_N_m=params.motor_coulomb_N_m * f[1],
+                arm_coulomb_N_m=params.arm_coulomb_N_m * f[2],
+                shaft_stiffness_N_m_per_rad=params.shaft_stiffness_N_m_per_rad * f[3],
+            )
+        )
+    return out
+
+
+def python_control_run(params: rig.RigParams, arm_mm: float, setpoint: np.ndarray, controller, dt: float = 0.001):
+    """The same model as a discrete-time control.nlsys, simulated by input_output_response.
+
+    Same integration step, law, quantisation, saturation and encoder slip as
+    :func:`labkit.rig.simulate_runs_batch` (full switches, zero computation delay).
+    """
+    import control
+
+    T = rig.RUN_T_S
+    nsub = round(T / dt)
+    co = {k: float(v[0]) for k, v in rig._coefficients([params], [arm_mm], [rig.FULL], dt).items()}
+    a1, a2, c0, c1, two_K = rig._rounded(rig._coeffs(controller))
+    slip, phase = params.encoder_slip_counts, params.encoder_slip_phase_counts
+    slip0 = slip * math.floor(-phase / 8192)
+    tha0 = -co["x0"]
+    R2C = rig.RAD_PER_COUNT
+
+    def read(thm, tha):
+        raw = thm * co["s_m"]
+        raw = raw - slip * math.floor((raw - phase) / 8192) + slip0
+        mc = math.floor(raw + 0.5)
+        oc = math.floor((tha - tha0) * co["s_o"] + 0.5)
+        return mc, oc
+
+    # state: thm, wm, tha, wa, m1, m2, e1, mc_prev, V, k, pwm
+    def update(t, x, u, p):
+        thm, wm, tha, wa, m1, m2, e1, mcp, V, k, pwm = x
+        if int(round(k)) % nsub == 0:
+            mc, oc = read(thm, tha)
+            speed = (mc - mcp) / T
+            e = R2C * (two_K * (u[0] - oc) - speed)
+            m = a1 * m1 + a2 * m2 + c0 * e + c1 * e1
+            m = min(max(m, -rig.VOLT_LIMIT), rig.VOLT_LIMIT)
+            raw = m * 128.0 / 24.0
+            pwm = math.copysign(math.floor(abs(raw) + 0.5), raw)
+            m2, m1, e1, mcp, V = m1, m, e, mc, pwm * 24.0 / 128.0
+        h = dt
+        x_ = thm - tha
+        dz = x_ - min(max(x_, -co["beta"]), co["beta"])
+        am = co["pv"] * V - co["dm"] * wm
+        aa = -co["da"] * wa
+        up = (wm - wa + h * (am - aa) - co["hmuk"] * dz) / (co["denc"] if dz != 0.0 else 1.0)
+        ts = co["k"] * (dz + h * up) + co["c"] * up
+        ts = ts if ts * dz > 0.0 else 0.0
+        wm = wm + h * (am - ts * co["im"])
+        wa = wa + h * (aa + ts * co["ia"])
+        wm = math.copysign(max(abs(wm) - co["fm"], 0.0), wm)
+        wa = math.copysign(max(abs(wa) - co["fa"], 0.0), wa)
+        thm, tha = thm + h * wm, tha + h * wa
+        return [thm, wm, tha, wa, m1, m2, e1, mcp, V, k + 1, pwm]
+
+    def output(t, x, u, p):
+        mc, oc = read(x[0], x[2])
+        return [oc, x[10]]
+
+    sys = control.nlsys(update, output, inputs=1, outputs=2, states=11, dt=dt, name="virtual_rig")
+    n = setpoint.size * nsub
+    t = np.arange(n) * dt
+    u = np.repeat(np.asarray(setpoint, float), nsub)
+    x0 = [0.0, 0.0, tha0, 0.0, 0, 0, 0, 0, 0, 0, 0]
+    resp = control.input_output_response(sys, t, u, x0)
+    return resp.outputs[0][::nsub], resp.outputs[1][::nsub]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=1000)
+    args = ap.parse_args()
+    params = rig.load_params()
+    sp = rig.course_profile()
+    ctl = rig.report_controller()
+    members = _sweep(params, args.runs)
+    rig.simulate_runs_batch(members[:8], 445, sp[:50], ctl)  # warm-up
+    t0 = time.perf_counter()
+    b = rig.simulate_runs_batch(members, 445, sp, ctl, dt_s=0.001)
+    batch_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    one = rig.simulate_runs_batch(params, 445, sp, ctl, dt_s=0.001, switches=replace(rig.FULL, delay=False))
+    single_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    out_pc, pwm_pc = python_control_run(params, 445, sp, ctl)
+    pc_s = time.perf_counter() - t0
+    diff = float(np.max(np.abs(out_pc - one.output_counts[:, 0])))
+    assert b.output_counts.shape == (sp.size, args.runs)
+    per_run = batch_s / args.runs
+    print(f"batch_{args.runs}_s={batch_s:.3f}")
+    print(f"ratio_vs_python_control={pc_s / per_run:.0f}")
+    print(f"single_run_s={single_s:.3f}")
+    print(f"python_control_run_s={pc_s:.3f}")
+    print(f"ratio_single_call={pc_s / single_s:.1f}")
+    print(f"max_abs_diff_counts={diff:g}")
+
+
+if __name__ == "__main__":
+    main()

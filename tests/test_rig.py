@@ -1,0 +1,324 @@
+"""The virtual rig (labkit.rig) without the course's files: limits, identities, shipped data."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from labkit import rig
+from labkit.controllaw import LawState, RigController, law_step
+from labkit.design import design_chain
+from labkit.errors import LabkitError
+from labkit.fit import fit_step
+from labkit.io import read_profile, read_run, read_step_test
+from labkit.sim import simulate_linear
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "data"
+SHIPPED = ("ROT225.M", "ROT335.M", "ROT445.M", "A_VIRTUAL.M", "B_VIRTUAL.M", "INPUT.TXT", "lab.toml")
+
+
+@pytest.fixture(scope="module")
+def params() -> rig.RigParams:
+    return rig.load_params()
+
+
+# ----------------------------------------------------------------------------- parameters and errors
+
+
+def test_params_file_round_trips(params, tmp_path):
+    path = tmp_path / "p.toml"
+    rig.save_params(params, path, "a comment\nsecond line")
+    assert rig.load_params(path) == params
+    assert path.read_text().startswith("# a comment\n# second line\n")
+
+
+def test_shipped_params_file_names_the_refit_command():
+    head = (DATA / "rig_params.toml").read_text().splitlines()[:5]
+    assert any("python -m labkit.rig calibrate" in line for line in head)
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [("motor_inertia_kg_m2", -1e-5), ("arm_hub_inertia_kg_m2", -0.01), ("backlash_motor_rad", -0.1),
+     ("armature_resistance_ohm", 0.0), ("gear_ratio", -38.4), ("shaft_stiffness_N_m_per_rad", float("nan")),
+     ("run_initial_play_fraction", 1.5)],
+)
+def test_impossible_parameters_are_refused(params, field, value):
+    with pytest.raises(LabkitError, match=field):
+        replace(params, **{field: value})
+
+
+def test_bad_parameter_files_are_refused(tmp_path, params):
+    with pytest.raises(LabkitError, match="not found"):
+        rig.load_params(tmp_path / "missing.toml")
+    bad = tmp_path / "bad.toml"
+    rig.save_params(params, bad)
+    bad.write_text(bad.read_text() + "colour = 3.0\n")
+    with pytest.raises(LabkitError, match="colour"):
+        rig.load_params(bad)
+    neg = tmp_path / "neg.toml"
+    rig.save_params(params, neg)
+    neg.write_text(neg.read_text().replace("backlash_motor_rad = ", "backlash_motor_rad = -"))
+    with pytest.raises(LabkitError, match="backlash_motor_rad"):
+        rig.load_params(neg)
+
+
+def test_arm_lengths_outside_the_calibration_warn(params):
+    with pytest.warns(rig.RigWarning, match="500 mm"):
+        rig.simulate_step_test(params, 500)
+    with pytest.warns(rig.RigWarning, match="200 mm"):
+        rig.simulate_run(params, 200, np.full(20, 100.0), rig.REPORT_CONTROLLER)
+    with pytest.raises(LabkitError, match="arm length"):
+        rig.simulate_step_test(params, -5)
+
+
+def test_other_user_mistakes_raise_labkit_error(params):
+    with pytest.raises(LabkitError, match="physics step"):
+        rig.simulate_run(params, 445, np.zeros(10), rig.REPORT_CONTROLLER, dt_s=0.003)
+    with pytest.raises(LabkitError, match="controller"):
+        rig.simulate_run(params, 445, np.zeros(10), (1.0, 0.0, 0.3))
+    with pytest.raises(LabkitError, match="set points"):
+        rig.simulate_run(params, 445, [], rig.REPORT_CONTROLLER)
+    with pytest.raises(LabkitError, match="unknown switch"):
+        rig.Switches.only("gravity")
+
+
+def test_arm_inertia_follows_its_law(params):
+    # J(L) = J_hub + m L^2 + rho L^3 / 3, so the third difference over equal steps is constant
+    L = np.array([0.2, 0.3, 0.4, 0.5])
+    J = np.array([rig.arm_inertia_kg_m2(params, 1000 * x) for x in L])
+    expected = params.arm_hub_inertia_kg_m2 + params.arm_tip_mass_kg * L**2 + params.arm_rod_density_kg_per_m * L**3 / 3
+    np.testing.assert_allclose(J, expected, rtol=1e-12)
+    assert np.all(np.diff(J) > 0)
+
+
+# ----------------------------------------------------------------------------- identities
+
+
+def test_without_non_idealities_the_step_test_is_first_order(params):
+    A, B = params.first_order(445, viscous=False)
+    t = np.arange(rig.STEP_ROWS) * rig.STEP_T_S
+    volts = 24.0 * 127 / 128
+    x = A * volts * (t - B * (1.0 - np.exp(-t / B)))
+    exact = np.diff(x, prepend=0.0) / rig.STEP_T_S
+    errs = []
+    for dt in (0.0005, 0.00025):
+        counts = rig.simulate_step_tests_batch(params, 445, switches=rig.IDEAL, dt_s=dt)[:, 0]
+        speed = np.diff(counts, prepend=0.0) / rig.STEP_T_S
+        drive = t < 1.0
+        errs.append(np.max(np.abs(speed - exact)[drive]) / (A * volts))
+    assert errs[0] < 0.01
+    assert errs[1] < 0.6 * errs[0]  # converges with the step
+
+
+def test_the_lsq_fit_of_an_ideal_virtual_step_test_gives_the_models_A_and_B(params):
+    sim = rig.simulate_step_test(params, 335, switches=replace(rig.IDEAL, quantisation=True), dt_s=0.00025)
+    fit = fit_step(sim.frame(), method="lsq")
+    A, B = params.first_order(335, viscous=False)
+    # fit_step normalises by 24 V, the model's armature sees 24·127/128 V
+    assert fit.A_counts_per_s_per_V == pytest.approx(A * 127 / 128, rel=2e-3)
+    assert fit.B_s == pytest.approx(B, rel=1e-2)
+
+
+@pytest.mark.parametrize("arm", [225, 445])
+def test_without_non_idealities_the_rig_is_the_reports_linear_diagram(params, arm):
+    A, B = params.first_order(arm, viscous=False)
+    design = design_chain(A=A, B=B, T=0.008, tau=0.041, gear_ratio=params.gear_ratio)
+    ctl = design.controller()
+    sp = rig.course_profile()
+    lin = simulate_linear(design.inner, ctl.two_K, params.gear_ratio, sp, T_s=0.008)
+    worst = []
+    for dt in (0.0005, 0.00025):
+        b = rig.simulate_runs_batch(params, arm, sp, ctl, switches=rig.IDEAL, dt_s=dt)
+        worst.append(np.max(np.abs(b.output_counts[:, 0] - lin.output_counts)))
+    assert worst[0] < 3.0
+    assert worst[1] < 0.6 * worst[0]
+
+
+def test_inlined_batch_law_equals_controllaw():
+    rng = np.random.default_rng(1)
+    ctl = RigController(0.91219, 0.08781, 0.36410, -0.34429, 222.8)
+    coeffs = tuple(np.full(64, v) for v in (ctl.a1, ctl.a2, ctl.c0, ctl.c1, ctl.two_K))
+    on = np.ones(64, dtype=bool)
+    state = LawState.zeros(64)
+    m1 = np.zeros(64)
+    m2 = np.zeros(64)
+    e1 = np.zeros(64)
+    for _ in range(200):
+        err = rng.integers(-3000, 3000, 64).astype(float)
+        speed = rng.normal(0, 150000, 64).round(-2)
+        ref, state = law_step(state, err, speed, ctl)
+        pwm, m, e = rig.law_step_arrays(err, speed, m1, m2, e1, coeffs, on, on)
+        m2, m1, e1 = m1, m, e
+        np.testing.assert_array_equal(pwm, ref)
+        np.testing.assert_allclose(m, state.m1_volts, rtol=0, atol=1e-12)
+
+
+def test_a_batch_equals_its_members_run_alone(params):
+    sp = rig.course_profile()[::4]
+    other = replace(params, backlash_motor_rad=0.3, arm_coulomb_N_m=0.05)
+    ctl = rig.report_controller()
+    b = rig.simulate_runs_batch([params, other], [445, 300], sp, ctl)
+    one = rig.simulate_runs_batch(other, 300, sp, ctl)
+    np.testing.assert_array_equal(b.output_counts[:, 1], one.output_counts[:, 0])
+    np.testing.assert_array_equal(b.pwm[:, 1], one.pwm[:, 0])
+    assert not np.array_equal(b.output_counts[:, 0], b.output_counts[:, 1])
+
+
+# ----------------------------------------------------------------------------- switches
+
+
+@pytest.fixture(scope="module")
+def profile_runs(params):
+    names = rig.Switches.names()
+    sws = [rig.IDEAL, rig.FULL] + [rig.Switches.only(n) for n in names]
+    b = rig.simulate_runs_batch(params, 445, rig.course_profile(), rig.report_controller(), switches=sws)
+    return {"ideal": 0, "full": 1, **{n: 2 + i for i, n in enumerate(names)}}, b
+
+
+def test_saturation_switch(profile_runs):
+    idx, b = profile_runs
+    assert np.max(np.abs(b.pwm[:, idx["ideal"]])) > 200  # the linear design asks for far more than ±126
+    assert np.max(np.abs(b.pwm[:, idx["saturation"]])) == pytest.approx(126 * 1.0, abs=1e-9)
+    assert np.max(np.abs(b.pwm[:, idx["full"]])) == 126
+
+
+def test_quantisation_switch(profile_runs):
+    idx, b = profile_runs
+    for col in ("quantisation", "full"):
+        for arr in (b.pwm, b.output_counts, b.motor_counts):
+            np.testing.assert_array_equal(arr[:, idx[col]], np.round(arr[:, idx[col]]))
+    assert np.any(b.pwm[:, idx["ideal"]] != np.round(b.pwm[:, idx["ideal"]]))
+
+
+def test_backlash_and_compliance_switches(profile_runs, params):
+    idx, b = profile_runs
+    N = params.gear_ratio
+
+    def lead(col):  # motor ahead of the output, motor counts
+        return b.motor_counts[:, idx[col]] - N * b.output_counts[:, idx[col]]
+
+    half_play = 0.5 * params.backlash_motor_rad * 8192 / (2 * math.pi)
+    assert np.max(np.abs(lead("ideal"))) < 1.0  # rigid, no play
+    assert 0.5 * half_play < np.max(np.abs(lead("backlash"))) <= 2 * half_play + 1.0
+    assert np.max(np.abs(lead("compliance"))) > 50.0
+
+
+def test_encoder_slip_switch_gives_the_logged_count_ratio(profile_runs, params):
+    idx, b = profile_runs
+    k = 399  # end of the first plateau (3072 counts)
+    ratio = b.motor_counts[k, idx["encoder_slip"]] / b.output_counts[k, idx["encoder_slip"]]
+    expected = params.gear_ratio * (8192 - params.encoder_slip_counts) / 8192
+    assert ratio == pytest.approx(expected, rel=2e-3)
+    assert b.motor_counts[k, idx["ideal"]] / b.output_counts[k, idx["ideal"]] == pytest.approx(params.gear_ratio, rel=1e-3)
+
+
+def test_coefficient_rounding():
+    c = rig.round_controller(RigController(0.912193529, 0.087806470, 0.364093610, -0.344284017, 222.80135))
+    assert (c.a1, c.a2, c.c0, c.c1) == (0.91219, 0.08781, 0.36409, -0.34428)
+    assert c.two_K == pytest.approx(2 * 111.40)
+
+
+def test_delay_switch_delays_the_drive(params):
+    slow = replace(params, computation_delay_s=0.002)
+    on = rig.simulate_step_tests_batch(slow, 445, switches=rig.Switches.only("delay"))[:, 0]
+    off = rig.simulate_step_tests_batch(slow, 445, switches=rig.IDEAL)[:, 0]
+    t = np.arange(on.size) * 0.002
+    A, _ = slow.first_order(445, viscous=False)
+    # 2 ms later drive: the position lags by about speed·2 ms once the speed is up
+    lag_counts = (off - on)[(t > 0.6) & (t < 1.0)]
+    assert lag_counts.mean() == pytest.approx(A * 24 * 127 / 128 * 0.002, rel=0.05)
+
+
+# ----------------------------------------------------------------------------- shipped data
+
+
+@pytest.fixture(scope="module")
+def regenerated(tmp_path_factory):
+    out = tmp_path_factory.mktemp("data")
+    written = rig.make_data(out)
+    return out, written
+
+
+def test_make_data_reproduces_the_shipped_files_byte_for_byte(regenerated):
+    out, written = regenerated
+    assert sorted(p.name for p in written) == sorted(SHIPPED)
+    for name in SHIPPED:
+        assert (out / name).read_bytes() == (DATA / name).read_bytes(), name
+
+
+def test_shipped_step_tests_have_the_course_layout():
+    for arm in (225, 335, 445):
+        f = read_step_test(DATA / f"ROT{arm}.M")
+        d = f.data
+        assert f.sample_time_s == pytest.approx(0.002) and len(d) == 720
+        np.testing.assert_array_equal(d["motor_speed_counts_per_s"], np.diff(d["motor_counts"], prepend=0.0) / 0.002)
+        np.testing.assert_array_equal(d["drive_pwm"], np.where(d["time_s"] < 1.0 - 1e-9, 127, -127))
+        assert set(d["flag"]) == {18}
+        # speed rises to about 280 000 counts/s and the motor coasts to rest, never reversing
+        assert 0.97 < d["motor_speed_counts_per_s"][480:500].mean() / 280000 < 1.03
+        assert d["motor_speed_counts_per_s"].min() >= 0 and d["motor_speed_counts_per_s"].iloc[-1] == 0
+
+
+def test_shipped_runs_follow_the_law_and_the_profile():
+    from labkit.controllaw import verify_run
+
+    profile = read_profile(DATA / "INPUT.TXT").data["setpoint_counts"].to_numpy()
+    np.testing.assert_array_equal(profile, np.repeat([3072, 1024, 2048, 2560, 0], 400))
+    ctl = rig.round_controller(rig.report_controller())
+    for name in ("A_VIRTUAL.M", "B_VIRTUAL.M"):
+        f = read_run(DATA / name)
+        d = f.data
+        assert f.sample_time_s == pytest.approx(0.008) and len(d) == 2000
+        np.testing.assert_array_equal(d["setpoint_counts"], profile)
+        np.testing.assert_array_equal(d["error_counts"], d["setpoint_counts"] - d["output_counts"])
+        np.testing.assert_array_equal(d["motor_speed_counts_per_s"], np.diff(d["motor_counts"], prepend=0.0) / 0.008)
+        assert d["pwm"].abs().max() == 126
+        assert verify_run(f, ctl).match_within_1_pwm == 1.0
+        # settles on each plateau
+        assert np.all(np.abs(d["error_counts"].to_numpy().reshape(5, 400)[:, -1]) <= 3)
+
+
+def test_shipped_lab_toml_points_at_the_shipped_files():
+    from labkit.config import load_lab
+
+    lab = load_lab(DATA / "lab.toml")
+    assert lab.design.step_file.name == "ROT445.M" and lab.design.step_file.is_file()
+    assert lab.design.sample_time_s == 0.008 and lab.design.tau_s == 0.041 and lab.design.gear_ratio == 38.4
+    assert lab.part_a.run_file.name == "A_VIRTUAL.M" and lab.part_a.arm_mm == 445
+    assert lab.part_b.run_file.name == "B_VIRTUAL.M" and lab.part_b.step_file.name == "ROT335.M"
+    assert lab.part_b.arm_mm == 335
+
+
+def test_replaying_the_virtual_run_on_the_model_is_close(params):
+    run = read_run(DATA / "A_VIRTUAL.M")
+    r = rig.replay(run, 445, rig.report_controller(), params=params)
+    # only the seeded sub-count encoder phases differ from the run that made the file;
+    # friction and rounding make that alone worth a few counts (the model's noise floor)
+    assert r.rms_counts < 5.0
+    assert r.pwm_match_within_2 > 0.95
+    ident = rig.replay(run, 445, params=params)  # controller identified from the run
+    assert isinstance(ident.controller, RigController)
+    assert ident.rms_counts < 10.0
+
+
+def test_gap_shares_on_the_virtual_run(params):
+    run = read_run(DATA / "A_VIRTUAL.M")
+    g = rig.gap_shares(run, 445, params=params)
+    assert g.names == rig.Switches.names()
+    assert g.full_rms_counts < 5.0 < 20.0 < g.linear_rms_counts
+    assert set(g.share) == set(g.alone_rms_counts) == set(g.names)
+    assert all(math.isfinite(v) for v in g.share.values())
+    # each share is (linear − alone)/(linear − full)
+    s = g.share["saturation"]
+    assert s == pytest.approx((g.linear_rms_counts - g.alone_rms_counts["saturation"]) / (g.linear_rms_counts - g.full_rms_counts))
+
+
+def test_module_command_line_reports_user_errors(tmp_path, capsys):
+    assert rig.main(["replay", str(tmp_path / "nope.M"), "--arm", "445"]) == 2
+    assert "nope.M" in capsys.readouterr().err
