@@ -1,0 +1,71 @@
+# Jupyter Book 1 configuration of the Position Control Workbook.
+# Build from clean with `make book` (jupyter-book build . -n -W --keep-going).
+title: Position Control Workbook
+author: The labkit team
+copyright: "2025"
+logo: ""
+
+# Only the chapters listed in _toc.yml are built; nothing else in the repository is a page.
+only_build_toc_files: true
+exclude_patterns:
+  - .venv
+  - .ci
+  - .git
+  - .pytest_cache
+  - .hypothesis
+  - _build
+  - data
+  - tests
+  - benchmarks
+  - labkit
+  - labkit.egg-info
+  - "*.md"
+  - "book/_ext"
+
+# Every notebook runs once per build, from its own folder (book/), with the data
+# named in data/lab.toml (or $LABKIT_CONFIG). A failing cell fails the build, and a
+# cell writing to stderr (a Python warning, say) is turned into a build warning.
+execute:
+  execute_notebooks: force
+  timeout: 120
+  allow_errors: false
+  stderr_output: warn
+  run_in_temp: false
+
+parse:
+  myst_enable_extensions:
+    - colon_fence
+    - dollarmath
+    - amsmath
+
+html:
+  use_multitoc_numbering: true
+  home_page_in_navbar: true
+  use_repository_button: false
+  use_issues_button: false
+  use_edit_page_button: false
+
+launch_buttons:
+  notebook_interface: jupyterlab
+  binderhub_url: ""
+  jupyterhub_url: ""
+  colab_url: ""
+  thebe: false
+
+sphinx:
+  # MathJax 3 is served from the build itself (no network needed to read the book).
+  extra_extensions:
+    - sphinx-mathjax-offline
+    - sphinx_exercise
+  local_extensions:
+    assets_always: book/_ext
+  recursive_update: true
+  config:
+    html_theme_options:
+      use_download_button: true
+      use_fullscreen_button: false
+    numfig: true
+    numfig_secnum_depth: 1
+    html_show_copyright: false
+    nb_merge_streams: true
+    suppress_warnings: []

@@ -1,0 +1,15 @@
+# The chapters, in reading order. Each one is a notebook in book/ that computes what it shows.
+format: jb-book
+root: book/00_intro
+defaults:
+  numbered: true
+chapters:
+  - file: book/01_curve_fit
+  - file: book/02_discretisation
+  - file: book/03_ragazzini
+  - file: book/04_root_locus
+  - file: book/05_block_diagram
+  - file: book/06_part_a
+  - file: book/07_part_b
+  - file: book/08_audit
+  - file: book/09_your_lab
