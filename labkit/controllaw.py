@@ -71,7 +71,7 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import least_squares
 
-from labkit.errors import LabkitError
+from labkit.errors import LabkitError, finite
 
 __all__ = [
     "COUNTS_PER_REV",
@@ -113,16 +113,6 @@ _FEEDBACKS = ("reconstructed", "logged", "free")
 # ----------------------------------------------------------------------------- the controller
 
 
-def _finite(name: str, value: Any) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError) as exc:
-        raise LabkitError(f"controller {name}={value!r}: expected a number") from exc
-    if not math.isfinite(x):
-        raise LabkitError(f"controller {name}={value!r}: expected a finite number")
-    return x
-
-
 @dataclass(frozen=True)
 class RigController:
     """The five numbers typed into the rig software.
@@ -146,7 +136,7 @@ class RigController:
 
     def __post_init__(self) -> None:
         for name in ("a1", "a2", "c0", "c1", "two_K"):
-            object.__setattr__(self, name, _finite(name, getattr(self, name)))
+            object.__setattr__(self, name, finite(f"controller {name}", getattr(self, name)))
         if self.two_K <= 0.0:
             raise LabkitError(f"controller two_K={self.two_K!r}: the position gain 2K must be positive")
         if self.c0 == 0.0 and self.c1 == 0.0:

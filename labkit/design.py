@@ -31,12 +31,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import control
 import numpy as np
 
-from labkit.errors import LabkitError
+from labkit.errors import LabkitError, finite
 from labkit.fit import StepFit
 from labkit.plant import VelocityPlant, velocity_plant
 
@@ -163,16 +163,6 @@ class Design:
         return RigController(a1=i.a1, a2=i.a2, c0=i.c0, c1=i.c1, two_K=RIG_GAIN_FACTOR * self.outer.K_break)
 
 
-def _finite(name: str, value: Any) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError) as exc:
-        raise LabkitError(f"{name}={value!r}: expected a number") from exc
-    if not math.isfinite(x):
-        raise LabkitError(f"{name}={value!r}: expected a finite number")
-    return x
-
-
 def ragazzini(plant: VelocityPlant, tau_s: float) -> InnerDesign:
     """Design the inner velocity loop by Ragazzini's direct method.
 
@@ -196,8 +186,8 @@ def ragazzini(plant: VelocityPlant, tau_s: float) -> InnerDesign:
         cancel on or outside the unit circle; a desired pole e^(−T/τ) that is not
         strictly inside (0, 1) in floating point.
     """
-    tau = _finite("tau", tau_s)
-    T = _finite("sample time T", plant.T_s)
+    tau = finite("tau", tau_s)
+    T = finite("sample time T", plant.T_s)
     if tau <= 0.0:
         raise LabkitError(f"tau={tau_s!r}: the desired time constant must be positive (s)")
     if T <= 0.0:
@@ -255,7 +245,7 @@ def closed_loop_poles(outer: OuterLoop, K: float) -> tuple[complex, ...]:
     tuple of complex
         Roots of (z − 1)(z − zp) + K k (z + z1), largest magnitude first.
     """
-    K = _finite("K", K)
+    K = finite("K", K)
     inner = outer.inner
     return _sorted_poles(np.roots(_char_poly(outer.k_outer, inner.zp, inner.plant.z1, K)))
 
@@ -316,7 +306,7 @@ def outer_loop(inner: InnerDesign, gear_ratio: float) -> OuterLoop:
     OuterLoop
         Forward path, breakaway point and gain, closed-loop poles and time constant.
     """
-    gear = _finite("gear_ratio", gear_ratio)
+    gear = finite("gear_ratio", gear_ratio)
     if gear <= 0.0:
         raise LabkitError(f"gear_ratio={gear_ratio!r}: must be positive")
     T, zp, z1, b0 = inner.plant.T_s, inner.zp, inner.plant.z1, inner.b0

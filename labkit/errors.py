@@ -1,4 +1,6 @@
-"""The one error class for users' mistakes (bad files, impossible parameters)."""
+"""The one error class for users' mistakes (bad files, impossible parameters), and its checks."""
+
+import math
 
 
 class LabkitError(Exception):
@@ -7,3 +9,49 @@ class LabkitError(Exception):
     The message names the file or option and says what was expected. The command
     line prints it as one line on stderr and exits with status 2.
     """
+
+
+def finite(name: str, value: object) -> float:
+    """``value`` as a float, or a LabkitError naming ``name`` if it is not a finite number.
+
+    Parameters
+    ----------
+    name : str
+        What the value is (an option, a parameter), for the message.
+    value : object
+        The value to check.
+
+    Returns
+    -------
+    float
+    """
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise LabkitError(f"{name}={value!r}: expected a number") from None
+    if not math.isfinite(x):
+        raise LabkitError(f"{name}={value!r}: expected a finite number")
+    return x
+
+
+def positive(name: str, value: object) -> float:
+    """``value`` as a float, or a LabkitError naming ``name`` if it is not a positive finite number.
+
+    Parameters
+    ----------
+    name : str
+        What the value is (an option, a parameter), for the message.
+    value : object
+        The value to check.
+
+    Returns
+    -------
+    float
+    """
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise LabkitError(f"{name}={value!r}: expected a positive number") from None
+    if not (math.isfinite(x) and x > 0.0):
+        raise LabkitError(f"{name}={value!r}: expected a positive, finite number")
+    return x

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from labkit.errors import LabkitError
+from labkit.errors import LabkitError, positive
 
 __all__ = ["COUNTS_PER_REV", "VelocityPlant", "motor_plant", "velocity_plant"]
 
@@ -29,16 +29,6 @@ __all__ = ["COUNTS_PER_REV", "VelocityPlant", "motor_plant", "velocity_plant"]
 COUNTS_PER_REV = 8192
 
 _REL_TOL = 1e-9
-
-
-def _positive(name: str, value: float) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError) as exc:
-        raise LabkitError(f"{name}={value!r}: expected a positive number") from exc
-    if not (math.isfinite(x) and x > 0.0):
-        raise LabkitError(f"{name}={value!r}: expected a positive, finite number")
-    return x
 
 
 def motor_plant(A: float, B: float) -> control.TransferFunction:
@@ -56,8 +46,8 @@ def motor_plant(A: float, B: float) -> control.TransferFunction:
     control.TransferFunction
         Gp(s).
     """
-    A = _positive("A", A)
-    B = _positive("B", B)
+    A = positive("A", A)
+    B = positive("B", B)
     kv = A * 2.0 * math.pi / COUNTS_PER_REV
     return control.tf([kv], [B, 1.0, 0.0])
 
@@ -140,9 +130,9 @@ def velocity_plant(A: float, B: float, T: float) -> VelocityPlant:
         A, B or T not positive and finite, or a discretisation without its
         integrator pole at z = 1.
     """
-    A = _positive("A", A)
-    B = _positive("B", B)
-    T = _positive("sample time T", T)
+    A = positive("A", A)
+    B = positive("B", B)
+    T = positive("sample time T", T)
     gp_s = motor_plant(A, B)
     gp_z = control.c2d(gp_s, T, "zoh")
     num = _coeffs(gp_z.num[0][0])

@@ -32,7 +32,7 @@ import control
 import numpy as np
 import pandas as pd
 
-from labkit.errors import LabkitError
+from labkit.errors import LabkitError, positive
 
 __all__ = ["LinearSim", "loop_transfer_functions", "simulate_linear"]
 
@@ -82,16 +82,6 @@ class LinearSim:
         return self.motor_speed_rad_s / _RAD_PER_COUNT
 
 
-def _positive(name: str, value: Any) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError) as exc:
-        raise LabkitError(f"{name}={value!r}: expected a positive number") from exc
-    if not (math.isfinite(x) and x > 0.0):
-        raise LabkitError(f"{name}={value!r}: expected a positive, finite number")
-    return x
-
-
 def _plant_tf(plant: Any, T: float) -> control.TransferFunction:
     gv = getattr(plant, "Gv_z", plant)
     if not isinstance(gv, control.TransferFunction):
@@ -124,8 +114,8 @@ def loop_transfer_functions(
         set point counts → output counts; ``"speed"`` set point counts → ω (rad/s);
         ``"m"`` set point counts → m (V).
     """
-    two_K = _positive("two_K", two_K)
-    gear = _positive("gear_ratio", gear_ratio)
+    two_K = positive("two_K", two_K)
+    gear = positive("gear_ratio", gear_ratio)
     Gc = getattr(inner, "Gc", None)
     if not isinstance(Gc, control.TransferFunction):
         raise LabkitError("inner: expected an InnerDesign with a Gc transfer function")
