@@ -2,7 +2,7 @@
 # Build from clean with `make book` (jupyter-book build . -n -W --keep-going).
 title: Position Control Workbook
 author: The labkit team
-copyright: "2025"
+copyright: "2026"
 logo: ""
 
 # Only the chapters listed in _toc.yml are built; nothing else in the repository is a page.
