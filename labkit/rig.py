@@ -19,8 +19,10 @@ Public functions (the command line in :mod:`labkit.cli` calls the first two)
 dt_s=0.001, seed=None) -> RunSim``
 ``simulate_runs_batch(params, arm_mm, setpoint_counts, controllers, *, T_s=0.008,
 switches=FULL, dt_s=0.001) -> BatchRuns``
-    The batched (numpy) simulator: every argument but the set points may be a
-    sequence, one entry per member of the batch.
+    The batched simulator: every argument but the set points may be a sequence,
+    one entry per member of the batch. Physics, encoders and law run in one
+    numba-compiled kernel (``cache=True``), one loop over the members, so a single
+    run and a batch go through the same code.
 ``step_fidelity(measured, simulated) -> StepFidelity``
 ``load_params(path=None) -> RigParams``, ``save_params(params, path, comment="")``
 ``python -m labkit.rig calibrate [--data DIR] [--out FILE]`` refits data/rig_params.toml
@@ -80,6 +82,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
+from numba import njit
 
 from labkit.errors import LabkitError
 
@@ -569,49 +572,128 @@ def _substep_weights(delay: np.ndarray, nsub: int, h: float) -> np.ndarray | Non
     return np.clip(((j + 1) * h - delay[None, :]) / h, 0.0, 1.0)
 
 
-class _State:
-    """Mechanical state of a batch (motor/arm angles at the motor shaft, rad, and speeds, rad/s)."""
-
-    __slots__ = ("thm", "wm", "tha", "wa")
-
-    def __init__(self, co: dict) -> None:
-        B = co["pv"].shape[0]
-        self.thm = np.zeros(B)
-        self.wm = np.zeros(B)
-        self.tha = -co["x0"].copy()  # x = thm − tha starts at x0
-        self.wa = np.zeros(B)
+_KERNEL_ROWS = ("pv", "dm", "fm", "im", "ia", "da", "fa", "k", "c", "beta", "hmuk", "denc", "s_m", "s_o")
 
 
-def _advance(st: _State, co: dict, V_old: np.ndarray, V_new: np.ndarray, W: np.ndarray | None, nsub: int, h: float) -> None:
-    """Integrate one control period of ``nsub`` physics steps in place."""
-    pv, dm, fm, im, ia, da, fa = co["pv"], co["dm"], co["fm"], co["im"], co["ia"], co["da"], co["fa"]
-    k, c, beta, hmuk, denc = co["k"], co["c"], co["beta"], co["hmuk"], co["denc"]
-    nbeta = -beta
-    thm, wm, tha, wa = st.thm, st.wm, st.tha, st.wa
-    pvV_new = pv * V_new
-    pvV_old = pv * V_old if W is not None else None
+def _kernel_arrays(co: dict) -> tuple[np.ndarray, np.ndarray]:
+    """(state, coefficients) arrays of a batch for the compiled kernel.
+
+    The state rows are the motor angle, motor speed, arm angle and arm speed, all at
+    the motor shaft (rad, rad/s); the motor starts at rest at ``x0`` in the play.
+    """
+    C = np.ascontiguousarray(np.vstack([co[n] for n in _KERNEL_ROWS]), dtype=float)
+    S = np.zeros((4, C.shape[1]))
+    S[2] = -co["x0"]  # x = thm − tha starts at x0
+    return S, C
+
+
+def _weights_or_empty(W: np.ndarray | None, B: int) -> np.ndarray:
+    return np.zeros((0, B)) if W is None else np.ascontiguousarray(W, dtype=float)
+
+
+# ----------------------------------------------------------------------------- compiled kernel
+#
+# The physics and the law are written once, as scalar code compiled by numba
+# (cache=True: compiled once per machine, then loaded from labkit/__pycache__). The
+# batch is a loop over its members inside the compiled code, so one run and a
+# thousand runs go through the same lines.
+
+
+@njit(cache=True, inline="always")
+def _substep(thm, wm, tha, wa, pvV, dm, fm, im, ia, da, fa, k, c, beta, hmuk, denc, h):
+    """One physics step of one member (angles at the motor shaft, rad; speeds rad/s)."""
+    x = thm - tha
+    dz = x - min(max(x, -beta), beta)  # compression beyond the play (0 inside it)
+    am = pvV - dm * wm
+    aa = -da * wa
+    # implicit relative velocity update with the spring-damper acting if in contact
+    up = (wm - wa + h * (am - aa) - hmuk * dz) / (denc if dz != 0.0 else 1.0)
+    ts = k * (dz + h * up) + c * up
+    if not ts * dz > 0.0:  # the flanks only push
+        ts = 0.0
+    wm = wm + h * (am - ts * im)
+    wa = wa + h * (aa + ts * ia)
+    # Coulomb friction: a speed decrement that cannot reverse the motion
+    wm = math.copysign(max(abs(wm) - fm, 0.0), wm)
+    wa = math.copysign(max(abs(wa) - fa, 0.0), wa)
+    return thm + h * wm, wm, tha + h * wa, wa
+
+
+@njit(cache=True, inline="always")
+def _period(b, S, C, pv_old, pv_new, W, nsub, h):
+    """Integrate member ``b`` over one control period of ``nsub`` steps (S: state rows, C: coefficient rows)."""
+    thm, wm, tha, wa = S[0, b], S[1, b], S[2, b], S[3, b]
     for j in range(nsub):
-        if W is None:
-            pvV = pvV_new
-        else:
-            w = W[j]
-            pvV = pvV_old + (pvV_new - pvV_old) * w
-        x = thm - tha
-        dz = x - np.clip(x, nbeta, beta)  # compression beyond the play (0 inside it)
-        am = pvV - dm * wm
-        aa = -da * wa
-        # implicit relative velocity update with the spring-damper acting if in contact
-        up = (wm - wa + h * (am - aa) - hmuk * dz) / np.where(dz != 0.0, denc, 1.0)
-        ts = k * (dz + h * up) + c * up
-        ts = np.where(ts * dz > 0.0, ts, 0.0)  # the flanks only push
-        wm = wm + h * (am - ts * im)
-        wa = wa + h * (aa + ts * ia)
-        # Coulomb friction: a speed decrement that cannot reverse the motion
-        wm = np.copysign(np.maximum(np.abs(wm) - fm, 0.0), wm)
-        wa = np.copysign(np.maximum(np.abs(wa) - fa, 0.0), wa)
-        thm = thm + h * wm
-        tha = tha + h * wa
-    st.thm, st.wm, st.tha, st.wa = thm, wm, tha, wa
+        pvV = pv_new if W.shape[0] == 0 else pv_old + (pv_new - pv_old) * W[j, b]
+        thm, wm, tha, wa = _substep(
+            thm, wm, tha, wa, pvV, C[1, b], C[2, b], C[3, b], C[4, b], C[5, b], C[6, b], C[7, b], C[8, b],
+            C[9, b], C[10, b], C[11, b], h,
+        )
+    S[0, b], S[1, b], S[2, b], S[3, b] = thm, wm, tha, wa
+
+
+@njit(cache=True)
+def _advance_kernel(S, C, V_old, V_new, W, nsub, h):
+    """One control period for every member of a batch, in place (the step tests' loop)."""
+    for b in range(S.shape[1]):
+        _period(b, S, C, C[0, b] * V_old[b], C[0, b] * V_new[b], W, nsub, h)
+
+
+@njit(cache=True, inline="always")
+def _law(err, speed, m1, m2, e1, a1, a2, c0, c1, two_K, quantise, saturate):
+    """The rig software's law for one sample: (pwm, m_V, e_rad_s)."""
+    e = RAD_PER_COUNT * (two_K * err - speed)
+    m = a1 * m1 + a2 * m2 + c0 * e + c1 * e1
+    if saturate:
+        m = min(max(m, -VOLT_LIMIT), VOLT_LIMIT)
+    raw = m * (PWM_FULL_SCALE / SUPPLY_VOLTS)
+    pwm = math.copysign(math.floor(abs(raw) + 0.5), raw) if quantise else raw
+    return pwm, m, e
+
+
+@njit(cache=True)
+def _law_kernel(err, speed, m1, m2, e1, a1, a2, c0, c1, two_K, quantise, saturate, pwm, m, e):
+    for i in range(err.size):
+        pwm[i], m[i], e[i] = _law(
+            err[i], speed[i], m1[i], m2[i], e1[i], a1[i], a2[i], c0[i], c1[i], two_K[i], quantise[i], saturate[i]
+        )
+
+
+@njit(cache=True)
+def _runs_kernel(S, C, L, quant, sat, enc, sp, W, nsub, h, T_s, any_slip, mc_log, oc_log, pwm_log):
+    """Closed-loop runs of a batch: per member, per sample read the encoders, apply the law, integrate.
+
+    L: (5, B) law coefficients; enc: (7, B) rows off_m, off_o, base_m, base_o, slip,
+    phase, slip0 (the encoder model); the logs are (samples, B).
+    """
+    n = sp.size
+    s_m_row, s_o_row = 12, 13
+    for b in range(S.shape[1]):
+        tha0 = S[2, b]
+        m1 = m2 = e1 = 0.0
+        V_old = 0.0
+        mc_prev = 0.0
+        pv = C[0, b]
+        for kk in range(n):
+            mraw = S[0, b] * C[s_m_row, b]
+            if any_slip:
+                mraw = mraw - enc[4, b] * math.floor((mraw - enc[5, b]) / COUNTS_PER_REV) + enc[6, b]
+            oraw = (S[2, b] - tha0) * C[s_o_row, b]
+            if quant[b]:
+                mc = math.floor(mraw + enc[0, b]) - enc[2, b]
+                oc = math.floor(oraw + enc[1, b]) - enc[3, b]
+            else:
+                mc, oc = mraw, oraw
+            speed = (mc - mc_prev) / T_s
+            mc_prev = mc
+            pwm, m, e = _law(sp[kk] - oc, speed, m1, m2, e1, L[0, b], L[1, b], L[2, b], L[3, b], L[4, b], quant[b], sat[b])
+            m2, m1, e1 = m1, m, e
+            V = pwm * (SUPPLY_VOLTS / PWM_FULL_SCALE)
+            mc_log[kk, b] = mc
+            oc_log[kk, b] = oc
+            pwm_log[kk, b] = pwm
+            _period(b, S, C, pv * V_old, pv * V, W, nsub, h)
+            V_old = V
 
 
 def _rounded(c: tuple[float, ...]) -> tuple[float, ...]:
@@ -622,10 +704,6 @@ def _rounded(c: tuple[float, ...]) -> tuple[float, ...]:
 def _law_arrays(controllers: list[tuple[float, ...]], switches: list[Switches]) -> tuple[np.ndarray, ...]:
     rows = [_rounded(c) if sw.coefficient_rounding else c for c, sw in zip(controllers, switches)]
     return tuple(np.array(rows, dtype=float).T)
-
-
-def _round_half_away(x: np.ndarray) -> np.ndarray:
-    return np.copysign(np.floor(np.abs(x) + 0.5), x)
 
 
 def law_step_arrays(
@@ -659,12 +737,15 @@ def law_step_arrays(
     (pwm, m_V, e_rad_s) : tuple of ndarray
         The drive (PWM units), the clipped output to feed back (V) and e(k).
     """
-    a1, a2, c0, c1, two_K = coeffs
-    e = RAD_PER_COUNT * (two_K * err_counts - speed_counts_per_s)
-    m = a1 * m1 + a2 * m2 + c0 * e + c1 * e1
-    m = np.where(saturate, np.clip(m, -VOLT_LIMIT, VOLT_LIMIT), m)
-    raw = m * (PWM_FULL_SCALE / SUPPLY_VOLTS)
-    pwm = np.where(quantise, _round_half_away(raw), raw)
+    args = np.broadcast_arrays(
+        *(np.asarray(v, dtype=float) for v in (err_counts, speed_counts_per_s, m1, m2, e1, *coeffs)),
+        np.asarray(quantise, dtype=bool), np.asarray(saturate, dtype=bool),
+    )
+    shape = args[0].shape
+    flat = [np.ascontiguousarray(a).ravel() for a in args]
+    out = [np.empty(flat[0].size) for _ in range(3)]
+    _law_kernel(*flat, *out)  # the same compiled law the simulators run
+    pwm, m, e = (o.reshape(shape) for o in out)
     return pwm, m, e
 
 
@@ -755,10 +836,8 @@ def simulate_runs_batch(
         off_m, off_o = np.asarray(encoder_offsets, dtype=float).reshape(2, B)
     # counts read: floor(angle·scale + offset) − floor(offset) (zero at the start); continuous if not quantised
     base_m, base_o = np.floor(off_m), np.floor(off_o)
-    s_m, s_o = co["s_m"], co["s_o"]
     W = _substep_weights(co["delay"], nsub, h)
-    st = _State(co)
-    tha0 = st.tha.copy()
+    S, C = _kernel_arrays(co)
     slip = np.array([p.encoder_slip_counts if sw.encoder_slip else 0.0 for p, sw in zip(p_seq, s_seq)])
     if slip_phase_counts is None:
         phase = np.array([p.encoder_slip_phase_counts for p in p_seq])
@@ -766,39 +845,16 @@ def simulate_runs_batch(
         phase = np.broadcast_to(np.asarray(slip_phase_counts, dtype=float), (B,)).copy()
     any_slip = bool(np.any(slip > 0))
     slip0 = slip * np.floor(-phase / COUNTS_PER_REV)
+    enc = np.ascontiguousarray(np.vstack([off_m, off_o, base_m, base_o, slip, phase, slip0]), dtype=float)
+    L = np.ascontiguousarray(np.vstack(coeffs), dtype=float)
     n = sp.size
     mc_log = np.empty((n, B))
     oc_log = np.empty((n, B))
     pwm_log = np.empty((n, B))
-    m1 = np.zeros(B)
-    m2 = np.zeros(B)
-    e1 = np.zeros(B)
-    V_old = np.zeros(B)
-    mc_prev = np.zeros(B)
-    any_cont = not quant.all()
-    qmask = quant
-    for k in range(n):
-        mraw = st.thm * s_m
-        if any_slip:
-            mraw = mraw - slip * np.floor((mraw - phase) / COUNTS_PER_REV) + slip0
-        oraw = (st.tha - tha0) * s_o
-        mc = np.floor(mraw + off_m) - base_m
-        oc = np.floor(oraw + off_o) - base_o
-        if any_cont:
-            mc = np.where(qmask, mc, mraw)
-            oc = np.where(qmask, oc, oraw)
-        speed = (mc - mc_prev) / T_s
-        mc_prev = mc
-        pwm, m, e = law_step_arrays(sp[k] - oc, speed, m1, m2, e1, coeffs, quant, sat)
-        m2 = m1
-        m1 = m
-        e1 = e
-        V = pwm * (SUPPLY_VOLTS / PWM_FULL_SCALE)
-        mc_log[k] = mc
-        oc_log[k] = oc
-        pwm_log[k] = pwm
-        _advance(st, co, V_old, V, W, nsub, h)
-        V_old = V
+    _runs_kernel(
+        S, C, L, quant, sat, enc, np.ascontiguousarray(sp), _weights_or_empty(W, B), nsub, h, float(T_s), any_slip,
+        mc_log, oc_log, pwm_log,
+    )
     speed_log = np.diff(mc_log, axis=0, prepend=np.zeros((1, B))) / T_s
     t = np.arange(n) * T_s
     return BatchRuns(t, sp, mc_log, oc_log, speed_log, pwm_log)
@@ -933,8 +989,8 @@ def simulate_step_tests_batch(
     quant = np.array([s.quantisation for s in s_seq])
     off = np.full(B, 0.5) if encoder_offsets is None else np.asarray(encoder_offsets, dtype=float).ravel()
     # In the step tests the delay is the onset of the drive after the sample instant.
-    W = _substep_weights(co["delay"], nsub, h)
-    st = _State(co)
+    W = _weights_or_empty(_substep_weights(co["delay"], nsub, h), B)
+    S, C = _kernel_arrays(co)
     V_on = np.full(B, SUPPLY_VOLTS * STEP_PWM / PWM_FULL_SCALE)
     V_rev = np.array([p.reversal_volts for p in p_seq], dtype=float)
     brake = np.array([p.reversal_braking * p.emf_constant_V_s_per_rad for p in p_seq], dtype=float)
@@ -944,14 +1000,14 @@ def simulate_step_tests_batch(
     log = np.empty((n_rows, B))
     V_old = zero
     for k in range(n_rows):
-        log[k] = st.thm * co["s_m"]
+        log[k] = S[0] * co["s_m"]
         if k < n_on:
             V = V_on
         else:
             # after the reversal: reversal_volts until the motor first stops, then cut
-            stopped |= st.wm <= 0.0
-            V = np.where(stopped, 0.0, V_rev - brake * st.wm)
-        _advance(st, co, V_old, V, W, nsub, h)
+            stopped |= S[1] <= 0.0
+            V = np.where(stopped, 0.0, V_rev - brake * S[1])
+        _advance_kernel(S, C, V_old, V, W, nsub, h)
         V_old = V
     q = np.floor(log + off) - np.floor(off)
     return np.where(quant[None, :], q, log)

@@ -14,9 +14,9 @@ B_MORRIS.M (335 mm arm) is **not** used: it is the held-out check of the model.
 Stage 1 is scipy.optimize.least_squares (trust-region reflective, bounds) on scaled
 parameters; its simulations are continuous (no quantisation) so the residuals are
 smooth, and the finite-difference Jacobian is one batched simulation of all perturbed
-parameter sets (about 20 s on one core). An optional stage 2 (``--evolve N``) is a
+parameter sets (a few seconds on one core). An optional stage 2 (``--evolve N``) is a
 seeded scipy.optimize.differential_evolution whose whole population is one batched
-simulation, on the issue's figures themselves (full, quantised model; ~0.7 s per
+simulation, on the issue's figures themselves (full, quantised model; ~0.2 s per
 generation).
 """
 
