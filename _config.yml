@@ -25,8 +25,11 @@ exclude_patterns:
 # Every notebook runs once per build, from its own folder (book/), with the data
 # named in data/lab.toml (or $LABKIT_CONFIG). A failing cell fails the build, and a
 # cell writing to stderr (a Python warning, say) is turned into a build warning.
+# "cache" with book/_ext/parallel_execute.py: the cache is emptied and every chapter
+# executed afresh at the start of each build, two kernels at a time, so numbers
+# always come from the current data.
 execute:
-  execute_notebooks: force
+  execute_notebooks: cache
   timeout: 120
   allow_errors: false
   stderr_output: warn
@@ -59,6 +62,7 @@ sphinx:
     - sphinx_exercise
   local_extensions:
     assets_always: book/_ext
+    parallel_execute: book/_ext
   recursive_update: true
   config:
     html_theme_options:
