@@ -6,8 +6,11 @@ Commands::
                   [--fit graphical|lsq] [--A A --B B] [--config FILE] [--json]
     labkit verify-run RUNFILE [--step-file STEPFILE] [design options] [--json]
     labkit identify RUNFILE [--json]
-    labkit rig make-data [--out DIR]
-    labkit rig replay RUNFILE --arm MM [--controller a1,a2,c0,c1,2K] [--json]
+    labkit rig make-data [--out DIR] [--params FILE]
+    labkit rig replay RUNFILE --arm MM [--controller a1,a2,c0,c1,2K] [--params FILE] [--json]
+    labkit rig calibrate [--data DIR] [--out FILE] [--runs A|A,B] [--evolve N] [--quick]
+
+``python -m labkit.rig ...`` is the same as ``labkit rig ...``.
 
 A user's mistake (a bad file, a missing or impossible option) prints one line on
 stderr and exits with status 2.
@@ -18,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import warnings
 from dataclasses import dataclass
@@ -85,13 +89,23 @@ def build_parser() -> argparse.ArgumentParser:
 
     rig = sub.add_parser("rig", help="the virtual rig")
     rsub = rig.add_subparsers(dest="rig_command", required=True, parser_class=_Parser)
+    params_help = "rig parameters (default data/rig_params.toml)"
     p = rsub.add_parser("make-data", help="write the shipped data files")
     p.add_argument("--out", metavar="DIR", default=None, help="folder to write (default data/)")
+    p.add_argument("--params", metavar="FILE", help=params_help)
     p = rsub.add_parser("replay", help="replay a logged run's set points on the virtual rig")
     p.add_argument("run_file", metavar="RUNFILE")
     p.add_argument("--arm", type=_positive("--arm"), required=True, metavar="MM", help="arm length, mm")
     p.add_argument("--controller", metavar="a1,a2,c0,c1,2K", help="controller to run (default: identified)")
+    p.add_argument("--params", metavar="FILE", help=params_help)
     p.add_argument("--json", action="store_true")
+    p = rsub.add_parser("calibrate", help="refit the rig parameters against the course's measured files")
+    p.add_argument("--data", metavar="DIR", default=None,
+                   help="folder of the course's files (default $LABKIT_REAL_DATA or ../shared/rig-data)")
+    p.add_argument("--out", metavar="FILE", default=None, help="parameter file to write (default data/rig_params.toml)")
+    p.add_argument("--runs", default="A", help="closed-loop runs to fit: A (default; B_MORRIS.M held out) or A,B")
+    p.add_argument("--evolve", type=int, default=None, metavar="N", help="generations of the second stage (0: none)")
+    p.add_argument("--quick", action="store_true", help="fewer iterations (a smoke test)")
     return parser
 
 
@@ -301,17 +315,20 @@ def _parse_controller(text: str):
 
 
 def _cmd_rig(args: argparse.Namespace) -> None:
-    if args.rig_command == "make-data":
-        from labkit import rig
+    if args.rig_command == "calibrate":
+        _cmd_calibrate(args)
+        return
+    controller = _parse_controller(args.controller) if getattr(args, "controller", None) else None
+    from labkit import rig
 
-        for path in rig.make_data(args.out):
+    params = rig.load_params(args.params) if args.params else None
+    if args.rig_command == "make-data":
+        for path in rig.make_data(args.out, params=params):
             print(path)
         return
-    controller = _parse_controller(args.controller) if args.controller else None
-    from labkit import rig
     from labkit.io import read_run
 
-    result = rig.replay(read_run(args.run_file), args.arm, controller=controller)
+    result = rig.replay(read_run(args.run_file), args.arm, controller=controller, params=params)
     summary = {"rms_counts": float(result.rms_counts), "pwm_match_within_2": float(result.pwm_match_within_2)}
 
     def text(s):
@@ -319,6 +336,20 @@ def _cmd_rig(args: argparse.Namespace) -> None:
               f" PWM within ±2 units on {100 * s['pwm_match_within_2']:.1f} % of samples")
 
     _emit(args, summary, text)
+
+
+def _cmd_calibrate(args: argparse.Namespace) -> None:
+    from labkit.rig import DEFAULT_PARAMS_PATH
+    from labkit.rig_calibrate import DE_ITERATIONS, calibrate_and_save
+
+    data = args.data or os.environ.get("LABKIT_REAL_DATA") or DEFAULT_PARAMS_PATH.parents[2] / "shared" / "rig-data"
+    runs = tuple(r.strip().upper() for r in args.runs.split(",") if r.strip())
+    if not runs or not set(runs) <= {"A", "B"}:
+        raise LabkitError(f"--runs expects A or A,B, got {args.runs!r}")
+    evolve = DE_ITERATIONS if args.evolve is None else args.evolve
+    if evolve < 0:
+        raise LabkitError(f"--evolve expects a whole number >= 0, got {evolve}")
+    calibrate_and_save(data, args.out or DEFAULT_PARAMS_PATH, quick=args.quick, runs=runs, de_iterations=evolve)
 
 
 _COMMANDS = {"design": _cmd_design, "verify-run": _cmd_verify, "identify": _cmd_identify, "rig": _cmd_rig}

@@ -71,7 +71,6 @@ and the closed loop to the report's linear diagram (tests check both).
 from __future__ import annotations
 
 import math
-import os
 import sys
 import tomllib
 import warnings
@@ -1527,7 +1526,7 @@ def make_data(out_dir: str | Path | None = None, params: RigParams | None = None
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m labkit.rig calibrate|make-data|replay ...`` (see --help).
+    """``python -m labkit.rig ...``: the same as ``labkit rig ...`` (see :mod:`labkit.cli`).
 
     Parameters
     ----------
@@ -1538,46 +1537,9 @@ def main(argv: list[str] | None = None) -> int:
     int
         Exit status (2 for a user's mistake).
     """
-    import argparse
-    import json
+    from labkit.cli import main as cli_main
 
-    ap = argparse.ArgumentParser(prog="python -m labkit.rig", description="The virtual rig.")
-    sub = ap.add_subparsers(dest="cmd", required=True)
-    c = sub.add_parser("calibrate", help="refit data/rig_params.toml against the course's files")
-    default_data = os.environ.get("LABKIT_REAL_DATA") or str(Path(__file__).resolve().parents[2] / "shared" / "rig-data")
-    c.add_argument("--data", default=default_data, help="folder of the course's files (default $LABKIT_REAL_DATA or ../shared/rig-data)")
-    c.add_argument("--out", default=str(DEFAULT_PARAMS_PATH))
-    c.add_argument("--quick", action="store_true", help="fewer iterations (a smoke test)")
-    c.add_argument(
-        "--runs", default="A", help="closed-loop runs to fit: A (default; B_MORRIS.M held out) or A,B"
-    )
-    c.add_argument("--evolve", type=int, default=60, metavar="N", help="generations of stage 2 (0: least squares only)")
-    m = sub.add_parser("make-data", help="write the shipped data files")
-    m.add_argument("--out", default=str(DEFAULT_PARAMS_PATH.parent))
-    r = sub.add_parser("replay", help="replay a logged run on the model")
-    r.add_argument("run_file")
-    r.add_argument("--arm", type=float, required=True)
-    r.add_argument("--json", action="store_true")
-    args = ap.parse_args(argv)
-    try:
-        if args.cmd == "calibrate":
-            from labkit.rig_calibrate import calibrate_and_save
-
-            runs = tuple(r.strip().upper() for r in args.runs.split(",") if r.strip())
-            calibrate_and_save(args.data, args.out, quick=args.quick, runs=runs, de_iterations=args.evolve)
-        elif args.cmd == "make-data":
-            for path in make_data(args.out):
-                print(path)
-        else:
-            from labkit.io import read_run
-
-            res = replay(read_run(args.run_file), args.arm)
-            s = {"rms_counts": res.rms_counts, "pwm_match_within_2": res.pwm_match_within_2}
-            print(json.dumps(s) if args.json else f"rms {s['rms_counts']:.2f} counts, PWM ±2 on {100 * s['pwm_match_within_2']:.1f} %")
-    except LabkitError as exc:
-        print(f"labkit.rig: error: {exc}", file=sys.stderr)
-        return 2
-    return 0
+    return cli_main(["rig", *(sys.argv[1:] if argv is None else argv)])
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -154,3 +154,27 @@ def test_the_console_script_exits_2_without_a_traceback(tmp_path) -> None:
     assert proc.stdout == ""
     assert len(proc.stderr.strip().splitlines()) == 1 and "EMPTY.M" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_rig_commands_refuse_impossible_parameters(capsys, tmp_path) -> None:
+    params = (ROOT / "data" / "rig_params.toml").read_text()
+    assert "\nbacklash_motor_rad = " in params
+    bad = tmp_path / "bad_params.toml"
+    bad.write_text(re.sub(r"\nbacklash_motor_rad = [^\s#]+", "\nbacklash_motor_rad = -0.5", params))
+    line = run_error(capsys, "rig", "replay", str(ROOT / "data" / "A_VIRTUAL.M"), "--arm", "445",
+                     "--params", str(bad))
+    assert "bad_params.toml" in line and "backlash" in line
+    out = tmp_path / "out"
+    line = run_error(capsys, "rig", "make-data", "--out", str(out), "--params", str(bad))
+    assert "bad_params.toml" in line
+    assert not out.exists() or not any(out.iterdir())  # nothing half-written
+    assert "--runs" in run_error(capsys, "rig", "calibrate", "--runs", "C")
+
+
+def test_rig_replay_warns_in_one_line_outside_the_calibrated_arms(capsys) -> None:
+    status = main(["rig", "replay", str(ROOT / "data" / "A_VIRTUAL.M"), "--arm", "600", "--json"])
+    captured = capsys.readouterr()
+    assert status == 0
+    assert captured.err.strip().startswith("labkit: warning:") and "extrapolates" in captured.err
+    assert len(captured.err.strip().splitlines()) == 1
+    assert json.loads(captured.out)["rms_counts"] > 0
