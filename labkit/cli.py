@@ -27,7 +27,7 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
-from labkit.errors import LabkitError
+from labkit.errors import LabkitError, positive
 
 EXIT_USAGE = 2
 
@@ -40,16 +40,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _positive(name: str):
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} expects a number, got {text!r}") from None
-        if not math.isfinite(value) or value <= 0:
-            raise argparse.ArgumentTypeError(f"{name} expects a positive number, got {text!r}")
-        return value
-
-    return parse
+    """An argparse type: a positive, finite number (else one LabkitError naming the option)."""
+    return lambda text: positive(name, text)
 
 
 def _add_design_options(p: argparse.ArgumentParser) -> None:

@@ -23,17 +23,16 @@ variable ``LABKIT_CONFIG`` points to another file.
 
 from __future__ import annotations
 
-import math
 import os
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from labkit.errors import LabkitError
+from labkit.errors import LabkitError, positive
+from labkit.fit import FIT_METHODS
 
 #: The project's own lab file (virtual-rig data), used when nothing else is named.
 DEFAULT_LAB = Path(__file__).resolve().parents[1] / "data" / "lab.toml"
-FIT_METHODS = ("graphical", "lsq")
 
 _DESIGN_KEYS = {"step_file": str, "sample_time": float, "tau": float, "gear_ratio": float, "fit": str}
 _PART_KEYS = {"run_file": str, "step_file": str, "arm_mm": float}
@@ -124,10 +123,7 @@ def _value(file: Path, section: str, key: str, raw: object, kind: type) -> objec
         return raw
     if isinstance(raw, bool) or not isinstance(raw, (int, float)):
         raise LabkitError(f"{where}: expected a number, got {raw!r}")
-    value = float(raw)
-    if not math.isfinite(value) or value <= 0:
-        raise LabkitError(f"{where}: expected a positive number, got {raw!r}")
-    return value
+    return positive(where, raw)
 
 
 def _file(file: Path, section: str, key: str, name: str) -> Path:

@@ -72,6 +72,7 @@ import pandas as pd
 from scipy.optimize import least_squares
 
 from labkit.errors import LabkitError, finite
+from labkit.units import COUNTS_PER_REV, PWM_LIMIT, PWM_PER_VOLT, RAD_PER_COUNT, VOLT_LIMIT
 
 __all__ = [
     "COUNTS_PER_REV",
@@ -91,16 +92,6 @@ __all__ = [
     "verify_run",
 ]
 
-#: Encoder counts per revolution (motor and output shaft).
-COUNTS_PER_REV = 8192
-#: rad per encoder count.
-RAD_PER_COUNT = 2.0 * math.pi / COUNTS_PER_REV
-#: PWM units per volt (±128 units = ±24 V).
-PWM_PER_VOLT = 128.0 / 24.0
-#: The rig software clips its output at ±126 PWM units.
-PWM_LIMIT = 126
-#: The clip level in volts (126·24/128 = 23.625 V).
-VOLT_LIMIT = PWM_LIMIT / PWM_PER_VOLT
 
 #: Largest one-step residual the rounding alone can cause, in PWM units:
 #: |δ(k)| + a1|δ(k−1)| + a2|δ(k−2)| ≤ 0.5·(1 + a1 + a2) = 1 with |δ| ≤ 0.5.
@@ -580,7 +571,8 @@ def identify_run(run: Any, max_iter: int = 20) -> Identification:
         ])
 
     keep = np.ones(k_all.size, dtype=bool)
-    for _ in range(max(1, int(max_iter))):
+    refits = max(1, int(max_iter))
+    for refit in range(refits):
         if np.count_nonzero(keep) < 20:
             raise LabkitError(f"{name}: fewer than 20 samples agree with the law within rounding; cannot identify it")
         # two-stage least squares: d replaced by its projection on the instruments
@@ -591,8 +583,8 @@ def identify_run(run: Any, max_iter: int = 20) -> Identification:
         sol = least_squares(lambda th: model(th, Xh) - y, theta, jac=lambda th: jac(th, Xh), method="lm", x_scale="jac")
         theta = sol.x
         new_keep = np.abs(y_all - model(theta, X_all)) <= _ROUNDING_BOUND_PWM
-        if np.array_equal(new_keep, keep):
-            break
+        if np.array_equal(new_keep, keep) or refit == refits - 1:
+            break  # the statistics below use the samples of this last fit
         keep = new_keep
     y, k_used = y_all[keep], k_all[keep]
     r = y - model(theta, X_all[keep])

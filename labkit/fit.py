@@ -34,7 +34,9 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import OptimizeWarning, curve_fit
 
-from labkit.errors import LabkitError
+from labkit.errors import LabkitError, positive
+from labkit.metrics import first_crossing
+from labkit.units import VOLTS_PER_PWM
 
 __all__ = [
     "DRIVE_PWM",
@@ -52,7 +54,8 @@ NOMINAL_DRIVE_VOLTS = 24.0
 #: Fraction of the final value reached after one time constant, 1 − e^(−1).
 ONE_TAU_FRACTION = 1.0 - math.exp(-1.0)
 
-_METHODS = ("graphical", "lsq")
+#: The fitting methods: the report's reading of the plot, and least squares.
+FIT_METHODS = ("graphical", "lsq")
 _MIN_SAMPLES = 10
 
 
@@ -106,7 +109,7 @@ def drive_volts(pwm: Any) -> Any:
     float or numpy.ndarray
         Drive in volts.
     """
-    volts = np.asarray(pwm, dtype=float) * (24.0 / 128.0)
+    volts = np.asarray(pwm, dtype=float) * VOLTS_PER_PWM
     return float(volts) if volts.ndim == 0 else volts
 
 
@@ -186,15 +189,13 @@ def _graphical(name: str, t: np.ndarray, v: np.ndarray, volts: float, plateau_s:
             f"+{DRIVE_PWM} drive (final speed {final:g} counts/s); cannot fit a first-order step"
         )
     level = ONE_TAU_FRACTION * final
-    above = np.flatnonzero(v >= level)
-    if above.size == 0 or above[0] == 0:
+    t_cross = first_crossing(tt, v, level)
+    if t_cross is None or t_cross == tt[0]:
         raise LabkitError(
             f"{name}: the speed never crosses 63.2 % of its final value from below; "
             "cannot read the time constant"
         )
-    i = int(above[0])
-    t_cross = tt[i - 1] + (level - v[i - 1]) / (v[i] - v[i - 1]) * (tt[i] - tt[i - 1])
-    return final / volts, float(t_cross)
+    return final / volts, t_cross
 
 
 def fit_step(
@@ -230,12 +231,10 @@ def fit_step(
     LabkitError
         Unknown method, no +127 drive step, or a speed that does not rise.
     """
-    if method not in _METHODS:
-        raise LabkitError(f"fit method {method!r} is unknown; expected one of {', '.join(_METHODS)}")
-    if not (math.isfinite(volts) and volts > 0):
-        raise LabkitError(f"volts={volts!r}: expected a positive number")
-    if not (math.isfinite(plateau_s) and plateau_s > 0):
-        raise LabkitError(f"plateau_s={plateau_s!r}: expected a positive number of seconds")
+    if method not in FIT_METHODS:
+        raise LabkitError(f"fit method {method!r} is unknown; expected one of {', '.join(FIT_METHODS)}")
+    volts = positive("volts", volts)
+    plateau_s = positive("plateau_s", plateau_s)
     name, t, v = _drive_segment(step)
     tt = t - t[0]
     A, B = _graphical(name, t, v, volts, plateau_s)

@@ -39,6 +39,7 @@ __all__ = [
     "write_step_test",
     "write_run",
     "write_profile",
+    "atomic_write",
 ]
 
 STEP_COLUMNS = ("time_s", "motor_counts", "motor_speed_counts_per_s", "drive_pwm", "flag")
@@ -443,7 +444,24 @@ def _fixed_width(path: Path, values: np.ndarray, formats, columns) -> list[str]:
     return lines
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
+def atomic_write(path: str | os.PathLike, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file and a rename.
+
+    A crash or a full disk leaves the old file (or none), never half a file.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file to write; its folder must exist.
+    data : bytes
+        The whole content.
+
+    Raises
+    ------
+    LabkitError
+        When the folder does not exist.
+    """
+    path = Path(path)
     folder = path.parent
     if not folder.is_dir():
         raise LabkitError(f"{path}: cannot write: folder {folder} does not exist")
@@ -485,7 +503,7 @@ def _write_table(path, df, kind: str, formats) -> None:
         else:
             name = _MATRIX_NAMES.get(kind, "PROFILE")
             text = f"{name} = [\n" + "".join(line + "\n" for line in lines) + "];\n"
-    _atomic_write(path, text.encode("ascii"))
+    atomic_write(path, text.encode("ascii"))
 
 
 def write_step_test(path: str | os.PathLike, df: pd.DataFrame | LabFile) -> None:

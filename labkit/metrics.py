@@ -25,7 +25,7 @@ import numpy as np
 
 from labkit.errors import LabkitError
 
-__all__ = ["StepMetrics", "segment_metrics", "step_metrics"]
+__all__ = ["StepMetrics", "first_crossing", "segment_metrics", "step_metrics"]
 
 #: Settling band, fraction of the step.
 SETTLING_BAND = 0.02
@@ -72,8 +72,20 @@ def _as_1d(name: str, x: Any) -> np.ndarray:
     return a
 
 
-def _first_crossing(t: np.ndarray, x: np.ndarray, level: float) -> float | None:
-    """First time x reaches ``level`` (x rising through it), linearly interpolated."""
+def first_crossing(t: np.ndarray, x: np.ndarray, level: float) -> float | None:
+    """First time ``x`` reaches ``level`` from below, interpolated linearly between samples.
+
+    Parameters
+    ----------
+    t, x : numpy.ndarray
+        Sample times and values.
+    level : float
+
+    Returns
+    -------
+    float or None
+        The crossing time; ``t[0]`` if ``x`` starts at or above the level; None if it never gets there.
+    """
     idx = np.flatnonzero(x >= level)
     if idx.size == 0:
         return None
@@ -127,8 +139,8 @@ def step_metrics(
         raise LabkitError(f"window [{t_step_s!r}, {t_end_s!r}) s holds fewer than 2 samples")
     tw, yw = t[sel], y[sel]
     x = (yw - s0) / (s1 - s0)
-    t10 = _first_crossing(tw, x, 0.1)
-    t90 = _first_crossing(tw, x, 0.9)
+    t10 = first_crossing(tw, x, 0.1)
+    t90 = first_crossing(tw, x, 0.9)
     rise = None if (t10 is None or t90 is None) else t90 - t10
     outside = np.flatnonzero(np.abs(x - 1.0) > SETTLING_BAND)
     if outside.size == 0:

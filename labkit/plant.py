@@ -22,11 +22,10 @@ import control
 import numpy as np
 
 from labkit.errors import LabkitError, positive
+from labkit.units import COUNTS_PER_REV
 
 __all__ = ["COUNTS_PER_REV", "VelocityPlant", "motor_plant", "velocity_plant"]
 
-#: Motor-shaft encoder counts per revolution.
-COUNTS_PER_REV = 8192
 
 _REL_TOL = 1e-9
 

@@ -33,10 +33,10 @@ import numpy as np
 import pandas as pd
 
 from labkit.errors import LabkitError, positive
+from labkit.units import RAD_PER_COUNT
 
 __all__ = ["LinearSim", "loop_transfer_functions", "simulate_linear"]
 
-_RAD_PER_COUNT = 2.0 * math.pi / 8192.0
 
 
 @dataclass(frozen=True)
@@ -79,7 +79,7 @@ class LinearSim:
     @property
     def motor_speed_counts_per_s(self) -> np.ndarray:
         """Motor speed in counts/s (ω·8192/2π)."""
-        return self.motor_speed_rad_s / _RAD_PER_COUNT
+        return self.motor_speed_rad_s / RAD_PER_COUNT
 
 
 def _plant_tf(plant: Any, T: float) -> control.TransferFunction:
@@ -121,8 +121,8 @@ def loop_transfer_functions(
         raise LabkitError("inner: expected an InnerDesign with a Gc transfer function")
     T = float(Gc.dt)
     Gv = _plant_tf(inner.plant if plant is None else plant, T)
-    to_rad = control.tf([_RAD_PER_COUNT], [1.0], T)
-    to_counts = control.tf([1.0 / _RAD_PER_COUNT], [1.0], T)
+    to_rad = control.tf([RAD_PER_COUNT], [1.0], T)
+    to_counts = control.tf([1.0 / RAD_PER_COUNT], [1.0], T)
     gain = control.tf([two_K], [1.0], T)
     integ = control.tf([T, 0.0], [1.0, -1.0], T)
     gear_tf = control.tf([1.0 / gear], [1.0], T)

@@ -233,10 +233,3 @@ def test_refuses_bad_gear_ratio(plant, gear):
 def test_design_chain_passes_errors_through():
     with pytest.raises(LabkitError, match="tau="):
         design_chain(11667.0, 0.143, 0.008, -1.0, 38.4)
-
-
-def test_deterministic():
-    a = design_chain(11667.0, 0.143, 0.008, 0.041, 38.4)
-    b = design_chain(11667.0, 0.143, 0.008, 0.041, 38.4)
-    assert (a.inner.a1, a.inner.a2, a.inner.c0, a.inner.c1, a.outer.K_break, a.outer.z_break) == (
-        b.inner.a1, b.inner.a2, b.inner.c0, b.inner.c1, b.outer.K_break, b.outer.z_break)

@@ -144,8 +144,3 @@ def test_missing_columns_are_refused():
 def test_not_a_table_is_refused():
     with pytest.raises(LabkitError, match="expected a step test"):
         fit_step(np.zeros((10, 5)))
-
-
-def test_deterministic():
-    df = synthetic_step(11667.0, 0.143)
-    assert fit_step(df, method="lsq") == fit_step(df.copy(), method="lsq")

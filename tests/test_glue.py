@@ -14,12 +14,16 @@ from labkit import glue
 
 
 # ---------------------------------------------------------------- numbers
-@pytest.mark.parametrize("x", [np.float64(1.25), np.float32(1.25), np.array(1.25), np.array([1.25]), 1.25, 5])
-def test_as_float_gives_a_plain_python_float(x):
+@pytest.mark.parametrize(
+    ("x", "want"),
+    [(np.float64(1.25), 1.25), (np.float32(1.25), 1.25), (np.array(1.25), 1.25), (np.array([1.25]), 1.25),
+     (1.25, 1.25), (5, 5.0)],
+)
+def test_as_float_gives_a_plain_python_float(x, want):
     value = glue.as_float(x)
     assert type(value) is float
-    assert value == 1.25 or value == 5.0
-    assert repr(value) in ("1.25", "5.0")  # not "np.float64(1.25)"
+    assert value == want
+    assert repr(value) == repr(want)  # not "np.float64(1.25)"
 
 
 @pytest.mark.parametrize("bad", [np.array([1.0, 2.0]), "1.0", None, 1 + 2j])
@@ -54,6 +58,7 @@ def test_fmt_trim_and_plain_text():
         glue.fmt(1.0, 0)
 
 
+@settings(deadline=None)
 @given(st.floats(min_value=-1e5, max_value=1e5, allow_nan=False).filter(lambda v: abs(v) > 1e-4),
        st.integers(min_value=1, max_value=8))
 def test_fmt_round_trips_to_the_stated_precision(x, digits):

@@ -14,16 +14,17 @@ from hypothesis import strategies as st
 from labkit import io
 from labkit.errors import LabkitError
 
+# Made-up rows in the course's fixed-width layout (speed = change of counts / T).
 STEP_ROWS = """\
       0        0           0.000  127    18
-      2       15        7500.000  127    18
-      4       71       28000.000  127    18
-      6      164       46500.000  127    18
+      2       12        6000.000  127    18
+      4       60       24000.000  127    18
+      6      150       45000.000  127    18
 """
 RUN_ROWS = """\
-      0   3072        0      0     3072           0.0  126
-      8   3072      286      0     3072       35750.0  117
-     16   3072      870      4     3068       73000.0  114
+      0   2048        0      0     2048           0.0  126
+      8   2048      300      0     2048       37500.0  120
+     16   2048      900      5     2043       75000.0  110
 """
 
 
@@ -79,7 +80,7 @@ def test_step_matrix_parses(tmp_path):
     assert tuple(lab.data.columns) == io.STEP_COLUMNS
     assert lab.sample_time_s == 0.002
     np.testing.assert_array_equal(lab.data["time_s"], [0.0, 0.002, 0.004, 0.006])
-    np.testing.assert_array_equal(lab.data["motor_speed_counts_per_s"], [0, 7500, 28000, 46500])
+    np.testing.assert_array_equal(lab.data["motor_speed_counts_per_s"], [0, 6000, 24000, 45000])
     assert lab.data.shape == (4, 5)
 
 
@@ -88,7 +89,7 @@ def test_run_matrix_parses(tmp_path):
     lab = io.read_lab_file(path)
     assert lab.kind == "run" and lab.matrix_name == "RUN" and lab.sample_time_s == 0.008
     assert tuple(lab.data.columns) == io.RUN_COLUMNS
-    np.testing.assert_array_equal(lab.data["error_counts"], [3072, 3072, 3068])
+    np.testing.assert_array_equal(lab.data["error_counts"], [2048, 2048, 2043])
 
 
 def test_profile_txt_crlf(tmp_path):

@@ -8,6 +8,8 @@ import pytest
 
 from labkit.cli import main
 
+pytestmark = pytest.mark.realdata
+
 REPORT_DESIGN = ["--sample-time", "0.008", "--tau", "0.041", "--gear-ratio", "38.4"]
 REPORT_PLANT = ["--A", "11667", "--B", "0.143"]
 TWO_K_RAN = 2 * 111.39  # what the rig ran in the report's runs

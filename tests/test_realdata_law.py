@@ -97,6 +97,15 @@ def test_identify_recovers_the_rig_law(runs, report, name):
     assert ident.n_used > 1500
 
 
+@pytest.mark.parametrize("refits", [1, 2])
+def test_identify_with_few_refits_still_reports_consistent_statistics(runs, refits):
+    """Stopping the outlier refits early must not mix the samples of two fits (it once crashed)."""
+    ident = identify_run(runs["A"], max_iter=refits)
+    assert ident.n_used > 1500 and ident.n_rejected >= 0
+    assert ident.two_K == pytest.approx(RIG_TWO_K, rel=0.05)
+    assert 0 < ident.stderr["two_K"] < 0.05 * RIG_TWO_K
+
+
 def test_measured_response_slower_than_linear_simulation(runs, report):
     """The report's Part A finding: the rig is slower than the linear model, and both settle."""
     d = design_chain(report["A"], report["B"], report["T"], report["tau"], report["gear_ratio"])
