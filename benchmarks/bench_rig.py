@@ -12,8 +12,10 @@ through the same simulator, and that one run written as a discrete-time
     python_control_run_s=<one run through python-control>
     max_abs_diff_counts=<python-control's output against ours, same run>
 
-Each timing is the best of a few repeats (the machine is shared); the simulator's
-compiled kernel is loaded (or compiled) before timing starts.
+Each timing, python-control's included, is the best of ``--repeat`` calls (the
+machine is shared); the simulator's compiled kernel is loaded (or compiled) before
+timing starts. The two implementations must agree exactly: the script exits with
+status 1 and a message if ``max_abs_diff_counts`` is not 0.
 
 Run: ``.venv/bin/python benchmarks/bench_rig.py [--runs 1000]``. Not a test.
 """
@@ -22,12 +24,14 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 from dataclasses import replace
 
 import numpy as np
 
 from labkit import rig
+from labkit.controllaw import COUNTS_PER_REV, PWM_PER_VOLT, RAD_PER_COUNT, VOLT_LIMIT
 
 
 def _sweep(params: rig.RigParams, n: int, seed: int = 0) -> list[rig.RigParams]:
@@ -52,21 +56,24 @@ def python_control_run(params: rig.RigParams, arm_mm: float, setpoint: np.ndarra
 
     Same integration step, law, quantisation, saturation and encoder slip as
     :func:`labkit.rig.simulate_runs_batch` (full switches, zero computation delay).
+    The law is :func:`labkit.controllaw.law_step`'s arithmetic written out per sample.
     """
     import control
 
     T = rig.RUN_T_S
     nsub = round(T / dt)
+    # The model's per-step integration coefficients: no public function gives them, so
+    # this uses the simulator's own (rig._coefficients); everything else is public.
     co = {k: float(v[0]) for k, v in rig._coefficients([params], [arm_mm], [rig.FULL], dt).items()}
-    a1, a2, c0, c1, two_K = rig._rounded(rig._coeffs(controller))
+    typed = rig.round_controller(controller)  # as typed into the rig (coefficient rounding on)
+    a1, a2, c0, c1, two_K = typed.a1, typed.a2, typed.c0, typed.c1, typed.two_K
     slip, phase = params.encoder_slip_counts, params.encoder_slip_phase_counts
-    slip0 = slip * math.floor(-phase / 8192)
+    slip0 = slip * math.floor(-phase / COUNTS_PER_REV)
     tha0 = -co["x0"]
-    R2C = rig.RAD_PER_COUNT
 
     def read(thm, tha):
         raw = thm * co["s_m"]
-        raw = raw - slip * math.floor((raw - phase) / 8192) + slip0
+        raw = raw - slip * math.floor((raw - phase) / COUNTS_PER_REV) + slip0
         mc = math.floor(raw + 0.5)
         oc = math.floor((tha - tha0) * co["s_o"] + 0.5)
         return mc, oc
@@ -74,15 +81,15 @@ def python_control_run(params: rig.RigParams, arm_mm: float, setpoint: np.ndarra
     # state: thm, wm, tha, wa, m1, m2, e1, mc_prev, V, k, pwm
     def update(t, x, u, p):
         thm, wm, tha, wa, m1, m2, e1, mcp, V, k, pwm = x
-        if int(round(k)) % nsub == 0:
+        if round(k) % nsub == 0:
             mc, oc = read(thm, tha)
             speed = (mc - mcp) / T
-            e = R2C * (two_K * (u[0] - oc) - speed)
+            e = (u[0] - oc) * (two_K * RAD_PER_COUNT) - speed * RAD_PER_COUNT
             m = a1 * m1 + a2 * m2 + c0 * e + c1 * e1
-            m = min(max(m, -rig.VOLT_LIMIT), rig.VOLT_LIMIT)
-            raw = m * 128.0 / 24.0
+            m = min(max(m, -VOLT_LIMIT), VOLT_LIMIT)
+            raw = m * PWM_PER_VOLT
             pwm = math.copysign(math.floor(abs(raw) + 0.5), raw)
-            m2, m1, e1, mcp, V = m1, m, e, mc, pwm * 24.0 / 128.0
+            m2, m1, e1, mcp, V = m1, m, e, mc, pwm / PWM_PER_VOLT
         h = dt
         x_ = thm - tha
         dz = x_ - min(max(x_, -co["beta"]), co["beta"])
@@ -99,7 +106,7 @@ def python_control_run(params: rig.RigParams, arm_mm: float, setpoint: np.ndarra
         return [thm, wm, tha, wa, m1, m2, e1, mcp, V, k + 1, pwm]
 
     def output(t, x, u, p):
-        mc, oc = read(x[0], x[2])
+        _, oc = read(x[0], x[2])
         return [oc, x[10]]
 
     sys = control.nlsys(update, output, inputs=1, outputs=2, states=11, dt=dt, name="virtual_rig")
@@ -126,11 +133,13 @@ def main() -> None:
     b = rig.simulate_runs_batch(members, 445, sp, ctl, dt_s=0.001)
     single_s = _best(lambda: rig.simulate_runs_batch(params, 445, sp, ctl, dt_s=0.001, switches=one_sw), args.repeat)
     one = rig.simulate_runs_batch(params, 445, sp, ctl, dt_s=0.001, switches=one_sw)
-    t0 = time.perf_counter()
+    pc_s = _best(lambda: python_control_run(params, 445, sp, ctl), args.repeat)
     out_pc, pwm_pc = python_control_run(params, 445, sp, ctl)
-    pc_s = time.perf_counter() - t0
     diff = float(np.max(np.abs(out_pc - one.output_counts[:, 0])))
-    assert b.output_counts.shape == (sp.size, args.runs)
+    # the nlsys's PWM output is its state before the sample's update: the previous sample's drive
+    pwm_diff = float(np.max(np.abs(pwm_pc[1:] - one.pwm[:-1, 0])))
+    if b.output_counts.shape != (sp.size, args.runs):
+        sys.exit(f"bench_rig: the batch gave shape {b.output_counts.shape}, expected {(sp.size, args.runs)}")
     per_run = batch_s / args.runs
     print(f"batch_{args.runs}_s={batch_s:.3f}")
     print(f"ratio_vs_python_control={pc_s / single_s:.0f}")
@@ -138,6 +147,11 @@ def main() -> None:
     print(f"single_run_s={single_s:.5f}")
     print(f"python_control_run_s={pc_s:.3f}")
     print(f"max_abs_diff_counts={diff:g}")
+    if diff != 0 or pwm_diff != 0:
+        sys.exit(
+            f"bench_rig: python-control and labkit.rig disagree (output by {diff:g} counts, PWM by"
+            f" {pwm_diff:g} units); the two implementations of the model must agree exactly"
+        )
 
 
 def _best(fn, repeat: int) -> float:
@@ -148,6 +162,7 @@ def _best(fn, repeat: int) -> float:
         fn()
         best = min(best, time.perf_counter() - t0)
     return best
+
 
 if __name__ == "__main__":
     main()

@@ -89,6 +89,7 @@ __all__ = [
     "replay_law",
     "round_half_away",
     "velocity_error_rad_s",
+    "run_arrays",
     "verify_run",
 ]
 
@@ -291,8 +292,27 @@ def law_step(
 # ----------------------------------------------------------------------------- runs
 
 
-def _run_arrays(run: Any, T_s: float | None = None) -> tuple[str, float, np.ndarray, np.ndarray, np.ndarray]:
-    """(name, T, error counts, speed counts/s, logged pwm) from a LabFile or DataFrame."""
+def run_arrays(run: Any, T_s: float | None = None) -> tuple[str, float, np.ndarray, np.ndarray, np.ndarray]:
+    """The signals the law needs from a closed-loop run, checked.
+
+    Parameters
+    ----------
+    run : LabFile or pandas.DataFrame
+        A run read with :func:`labkit.io.read_run`, or a frame with its columns.
+    T_s : float, optional
+        Sample time, s (default: the file's, or from ``time_s``).
+
+    Returns
+    -------
+    tuple
+        (name for messages, T in s, position error in counts, motor speed in counts/s,
+        logged PWM).
+
+    Raises
+    ------
+    LabkitError
+        Not a run, missing columns, too few samples, no sample time.
+    """
     if isinstance(run, pd.DataFrame):
         name, df, T = "run DataFrame", run, T_s
     elif hasattr(run, "data") and isinstance(getattr(run, "data"), pd.DataFrame):
@@ -364,7 +384,7 @@ def replay_law(run: Any, controller: RigController, feedback: str = "reconstruct
     """
     if not isinstance(controller, RigController):
         raise LabkitError(f"controller: expected a RigController, got {type(controller).__name__}")
-    _, _, err, spd, logged = _run_arrays(run)
+    _, _, err, spd, logged = run_arrays(run)
     return _replay(controller, err, spd, logged, feedback)
 
 
@@ -415,7 +435,7 @@ def verify_run(run: Any, controller: RigController, feedback: str = "reconstruct
     """
     if not isinstance(controller, RigController):
         raise LabkitError(f"controller: expected a RigController, got {type(controller).__name__}")
-    _, T, err, spd, logged = _run_arrays(run)
+    _, T, err, spd, logged = run_arrays(run)
     d = np.abs(_replay(controller, err, spd, logged, feedback) - logged)
     return Verification(
         T_s=T,
@@ -530,7 +550,7 @@ def identify_run(run: Any, max_iter: int = 20) -> Identification:
         Too few unsaturated samples, or a run that does not excite the law
         (e.g. the rig at rest throughout).
     """
-    name, T, err, spd, p = _run_arrays(run)
+    name, T, err, spd, p = run_arrays(run)
     n = p.size
     k_all = np.arange(4, n)
     free = (np.abs(p[k_all]) < PWM_LIMIT) & (np.abs(p[k_all - 1]) < PWM_LIMIT) & (np.abs(p[k_all - 2]) < PWM_LIMIT)

@@ -7,7 +7,8 @@ adds to the gap between the report's linear simulation and the experiment.
 Public functions (the command line in :mod:`labkit.cli` calls the first two)
 -----------------------------------------------------------------------------
 ``make_data(out_dir=None, params=None) -> list[Path]``
-    Write ROT225/335/445.M, A_VIRTUAL.M, B_VIRTUAL.M, INPUT.TXT and lab.toml.
+    Write ROT225/335/445.M, A_VIRTUAL.M, B_VIRTUAL.M, INPUT.TXT and, when the folder
+    has none, lab.toml.
 ``replay(run, arm_mm, controller=None, *, params=None, switches=FULL, dt_s=0.001) -> Replay``
     Run a logged run's set points on the model (controller None: identified from
     the run with :func:`labkit.controllaw.identify_run`); ``Replay.rms_counts``,
@@ -83,7 +84,9 @@ import numpy as np
 import pandas as pd
 from numba import njit
 
+from labkit.units import COUNTS_PER_REV, PWM_PER_VOLT, RAD_PER_COUNT, VOLT_LIMIT
 from labkit.errors import LabkitError
+from labkit.io import atomic_write
 
 if TYPE_CHECKING:  # pragma: no cover
     from labkit.controllaw import RigController
@@ -121,13 +124,13 @@ __all__ = [
     "step_fidelity",
 ]
 
-COUNTS_PER_REV = 8192
-SUPPLY_VOLTS = 24.0
-PWM_FULL_SCALE = 128.0
-PWM_LIMIT = 126
+# COUNTS_PER_REV, RAD_PER_COUNT, PWM_PER_VOLT and VOLT_LIMIT (the ±126-unit clip in
+# volts) are the rig software's, imported from labkit.controllaw, not redefined here.
+#: Amplifier supply, V (±128 PWM units = ±24 V).
+SUPPLY_VOLTS = 128.0 / PWM_PER_VOLT
+#: Volts per PWM unit (24/128 = 0.1875, exact in binary).
+VOLTS_PER_PWM = 1.0 / PWM_PER_VOLT
 ARM_RANGE_MM = (225.0, 445.0)
-RAD_PER_COUNT = 2.0 * math.pi / COUNTS_PER_REV
-VOLT_LIMIT = PWM_LIMIT * SUPPLY_VOLTS / PWM_FULL_SCALE
 
 #: Step tests: +127 for 1 s, then −127 logged (a small braking voltage applied), 720 rows at 2 ms.
 STEP_T_S = 0.002
@@ -145,7 +148,6 @@ DEFAULT_PARAMS_PATH = Path(__file__).resolve().parents[1] / "data" / "rig_params
 DATA_SEED = 20240607
 #: The report's design (A = 11667, B = 0.143, T = 8 ms, tau = 41 ms, gear 38.4).
 REPORT_DESIGN = dict(A=11667.0, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4)
-REPORT_CONTROLLER = (0.91219, 0.08781, 0.36410, -0.34429, 2 * 111.40)
 
 #: Stiffness multiplier that stands for a rigid shaft (compliance switched off).
 _RIGID_FACTOR = 1.0e4
@@ -409,12 +411,17 @@ def save_params(params: RigParams, path: str | Path, comment: str = "") -> None:
     path : str or Path
     comment : str
         Lines put at the top of the file as ``#`` comments (e.g. the refit command).
+
+    Notes
+    -----
+    The file is written atomically (:func:`labkit.io.atomic_write`): an interrupted
+    write leaves the old file, never half of the new one.
     """
     lines = [f"# {line}".rstrip() for line in comment.splitlines()]
     lines += ["", "[rig]"]
     for name, value in params.as_dict().items():
         lines.append(f"{name} = {value!r}  # {_PARAM_COMMENTS[name]}")
-    Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
+    atomic_write(path, ("\n".join(lines) + "\n").encode("utf-8"))
 
 
 # ----------------------------------------------------------------------------- switches
@@ -641,11 +648,12 @@ def _advance_kernel(S, C, V_old, V_new, W, nsub, h):
 @njit(cache=True, inline="always")
 def _law(err, speed, m1, m2, e1, a1, a2, c0, c1, two_K, quantise, saturate):
     """The rig software's law for one sample: (pwm, m_V, e_rad_s)."""
-    e = RAD_PER_COUNT * (two_K * err - speed)
+    # labkit.controllaw.law_step's operations in its order, so both give bit-identical results
+    e = err * (two_K * RAD_PER_COUNT) - speed * RAD_PER_COUNT
     m = a1 * m1 + a2 * m2 + c0 * e + c1 * e1
     if saturate:
         m = min(max(m, -VOLT_LIMIT), VOLT_LIMIT)
-    raw = m * (PWM_FULL_SCALE / SUPPLY_VOLTS)
+    raw = m * PWM_PER_VOLT
     pwm = math.copysign(math.floor(abs(raw) + 0.5), raw) if quantise else raw
     return pwm, m, e
 
@@ -687,7 +695,7 @@ def _runs_kernel(S, C, L, quant, sat, enc, sp, W, nsub, h, T_s, any_slip, mc_log
             mc_prev = mc
             pwm, m, e = _law(sp[kk] - oc, speed, m1, m2, e1, L[0, b], L[1, b], L[2, b], L[3, b], L[4, b], quant[b], sat[b])
             m2, m1, e1 = m1, m, e
-            V = pwm * (SUPPLY_VOLTS / PWM_FULL_SCALE)
+            V = pwm * VOLTS_PER_PWM
             mc_log[kk, b] = mc
             oc_log[kk, b] = oc
             pwm_log[kk, b] = pwm
@@ -832,7 +840,7 @@ def simulate_runs_batch(
     if encoder_offsets is None:
         off_m = off_o = np.full(B, 0.5)
     else:
-        off_m, off_o = np.asarray(encoder_offsets, dtype=float).reshape(2, B)
+        off_m, off_o = _offsets(encoder_offsets, (2, B), f"motor and output encoder × {B} member(s)")
     # counts read: floor(angle·scale + offset) − floor(offset) (zero at the start); continuous if not quantised
     base_m, base_o = np.floor(off_m), np.floor(off_o)
     W = _substep_weights(co["delay"], nsub, h)
@@ -857,6 +865,19 @@ def simulate_runs_batch(
     speed_log = np.diff(mc_log, axis=0, prepend=np.zeros((1, B))) / T_s
     t = np.arange(n) * T_s
     return BatchRuns(t, sp, mc_log, oc_log, speed_log, pwm_log)
+
+
+def _offsets(encoder_offsets: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
+    """The encoders' sub-count phases as a float array of ``shape``, or LabkitError."""
+    try:
+        off = np.asarray(encoder_offsets, dtype=float)
+    except (TypeError, ValueError):
+        raise LabkitError(f"encoder_offsets: expected numbers, shape {shape} ({what})") from None
+    if off.shape != shape:
+        raise LabkitError(f"encoder_offsets: expected shape {shape} ({what}), got shape {off.shape}")
+    if not np.all(np.isfinite(off)):
+        raise LabkitError("encoder_offsets: expected finite sub-count phases in [0, 1)")
+    return off
 
 
 def _substeps(T_s: float, dt_s: float) -> int:
@@ -986,11 +1007,14 @@ def simulate_step_tests_batch(
     co = _coefficients(p_seq, arms, s_seq, h, play="step")
     B = len(p_seq)
     quant = np.array([s.quantisation for s in s_seq])
-    off = np.full(B, 0.5) if encoder_offsets is None else np.asarray(encoder_offsets, dtype=float).ravel()
+    if encoder_offsets is None:
+        off = np.full(B, 0.5)
+    else:
+        off = _offsets(encoder_offsets, (B,), f"one per member, {B} member(s)")
     # In the step tests the delay is the onset of the drive after the sample instant.
     W = _weights_or_empty(_substep_weights(co["delay"], nsub, h), B)
     S, C = _kernel_arrays(co)
-    V_on = np.full(B, SUPPLY_VOLTS * STEP_PWM / PWM_FULL_SCALE)
+    V_on = np.full(B, STEP_PWM * VOLTS_PER_PWM)
     V_rev = np.array([p.reversal_volts for p in p_seq], dtype=float)
     brake = np.array([p.reversal_braking * p.emf_constant_V_s_per_rad for p in p_seq], dtype=float)
     zero = np.zeros(B)
@@ -1192,27 +1216,26 @@ class _Logged:
     sp: np.ndarray
     out: np.ndarray
     pwm: np.ndarray
-    speed: np.ndarray | None
+    speed: np.ndarray
 
 
 def _run_arrays(run: Any) -> _Logged:
-    from labkit.io import LabFile
+    """The logged signals of a closed-loop run, validated as labkit.controllaw validates a run.
 
-    df = run.data if isinstance(run, LabFile) else run
-    if not isinstance(df, pd.DataFrame):
-        raise LabkitError(f"run: expected a LabFile or DataFrame of a closed-loop run, got {type(run).__name__}")
-    need = ("time_s", "setpoint_counts", "output_counts", "pwm")
-    missing = [c for c in need if c not in df.columns]
+    Errors name the file (or "run DataFrame"); a step test or profile is refused.
+    """
+    from labkit.controllaw import run_arrays as law_run_arrays
+
+    name, T, _, speed, pwm = law_run_arrays(run)
+    df = run if isinstance(run, pd.DataFrame) else run.data
+    missing = [c for c in ("setpoint_counts", "output_counts") if c not in df.columns]
     if missing:
-        raise LabkitError(f"run: lacks the columns {missing} of a closed-loop run")
-    t = df["time_s"].to_numpy(float)
-    if t.size < 3:
-        raise LabkitError("run: needs at least 3 samples")
-    T = float(np.round(np.median(np.diff(t)), 9))
-    speed = df["motor_speed_counts_per_s"].to_numpy(float) if "motor_speed_counts_per_s" in df.columns else None
-    return _Logged(
-        T, df["setpoint_counts"].to_numpy(float), df["output_counts"].to_numpy(float), df["pwm"].to_numpy(float), speed
-    )
+        raise LabkitError(f"{name}: missing column(s) {', '.join(missing)}; the virtual rig replays a run's set points")
+    sp, out = (df[c].to_numpy(dtype=float) for c in ("setpoint_counts", "output_counts"))
+    for c, v in (("setpoint_counts", sp), ("output_counts", out)):
+        if not np.all(np.isfinite(v)):
+            raise LabkitError(f"{name}: column {c} holds NaN or Inf")
+    return _Logged(float(np.round(T, 9)), sp, out, pwm, speed)
 
 
 def estimate_slip_phase(
@@ -1245,11 +1268,11 @@ def estimate_slip_phase(
     Returns
     -------
     float
-        Slip phase, motor counts in [0, 8192); the parameters' own value when the run
-        has no speed column or the parameters have no slip.
+        Slip phase, motor counts in [0, 8192); the parameters' own value when the
+        parameters have no slip.
     """
     lg = _run_arrays(run)
-    if lg.speed is None or params.encoder_slip_counts <= 0:
+    if params.encoder_slip_counts <= 0:
         return float(params.encoder_slip_phase_counts)
     phases = np.arange(n_phases) * (COUNTS_PER_REV / n_phases)
     b = simulate_runs_batch(
@@ -1421,30 +1444,20 @@ def gap_shares(
     return GapShares(names, lin, full, MappingProxyType(alone), MappingProxyType(share), MappingProxyType(without))
 
 
-def report_controller(exact: bool = True) -> "RigController":
-    """The report's design as a RigController.
+def report_controller() -> "RigController":
+    """The report's design as a RigController, unrounded.
 
-    Parameters
-    ----------
-    exact : bool
-        True: computed by :func:`labkit.design.design_chain` from A = 11667, B = 0.143,
-        T = 8 ms, τ = 41 ms, gear 38.4 (unrounded); falls back to the report's printed
-        numbers when the design chain is not available. False: the printed numbers.
+    Computed by :func:`labkit.design.design_chain` from A = 11667, B = 0.143, T = 8 ms,
+    τ = 41 ms and gear 38.4 (:data:`REPORT_DESIGN`); :func:`round_controller` gives
+    the coefficients as typed into the rig.
 
     Returns
     -------
     RigController
     """
-    from labkit.controllaw import RigController
+    from labkit.design import design_chain
 
-    if exact:
-        try:
-            from labkit.design import design_chain
-
-            return design_chain(**REPORT_DESIGN).controller()
-        except ImportError:  # pragma: no cover - design chain missing
-            pass
-    return RigController(*REPORT_CONTROLLER)
+    return design_chain(**REPORT_DESIGN).controller()
 
 
 # ----------------------------------------------------------------------------- shipped data
@@ -1476,8 +1489,9 @@ def make_data(out_dir: str | Path | None = None, params: RigParams | None = None
 
     ROT225.M, ROT335.M, ROT445.M (step tests), A_VIRTUAL.M (the report's design on the
     445 mm arm), B_VIRTUAL.M (the same controller on the 335 mm arm), INPUT.TXT (the
-    set-point profile) and lab.toml. Seeded encoder phases: the same parameters give
-    byte-identical files.
+    set-point profile) and, only if the folder has none yet, lab.toml (a student's
+    edited lab.toml is kept). Seeded encoder phases: the same parameters give
+    byte-identical files. Every file is written atomically.
 
     Parameters
     ----------
@@ -1489,7 +1503,7 @@ def make_data(out_dir: str | Path | None = None, params: RigParams | None = None
     Returns
     -------
     list of Path
-        The files written.
+        The files written (lab.toml only when it was absent and so written).
     """
     from labkit.io import write_profile, write_run, write_step_test
 
@@ -1501,7 +1515,7 @@ def make_data(out_dir: str | Path | None = None, params: RigParams | None = None
     p = params if params is not None else load_params()
     rng = np.random.default_rng(DATA_SEED)
     written: list[Path] = []
-    for i, arm in enumerate((225, 335, 445)):
+    for arm in (225, 335, 445):
         sim = simulate_step_test(p, arm, seed=int(rng.integers(0, 2**31 - 1)))
         path = out / f"ROT{arm}.M"
         write_step_test(path, sim.frame())
@@ -1517,8 +1531,9 @@ def make_data(out_dir: str | Path | None = None, params: RigParams | None = None
     write_profile(path, sp)
     written.append(path)
     path = out / "lab.toml"
-    path.write_bytes(_LAB_TOML.encode("ascii"))
-    written.append(path)
+    if not path.exists():  # never overwrite a student's edited lab description
+        atomic_write(path, _LAB_TOML.encode("ascii"))
+        written.append(path)
     return written
 
 

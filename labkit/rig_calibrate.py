@@ -133,9 +133,11 @@ class RunData:
             {
                 "time_s": np.arange(self.setpoint.size) * 0.008,
                 "setpoint_counts": self.setpoint,
+                "motor_counts": self.motor,
                 "output_counts": self.output,
-                "pwm": self.pwm,
+                "error_counts": self.setpoint - self.output,
                 "motor_speed_counts_per_s": self.speed,
+                "pwm": self.pwm,
             }
         )
 

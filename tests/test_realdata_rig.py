@@ -6,6 +6,8 @@ was held out, so its figures are a validation, not a fit.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -68,7 +70,7 @@ def test_drive_reversal_coasts_to_rest_without_reversing(steps):
         m = meas["motor_speed_counts_per_s"].to_numpy()
         stop_meas = t[np.argmax((t > 1.0) & (m == 0))]
         # measured: at rest 0.25 (225 mm) to 0.42 s (445 mm) after the reversal; the model
-        # stops 60-80 ms early (its braking is too constant: see data/README.md)
+        # stops 36-42 ms early (its braking misses the slow tail: see data/README.md)
         assert 0.2 < stop_meas - 1.0 < 0.5 and 0.15 < stop_sim - 1.0 < 0.5, arm
         assert -0.1 < stop_sim - stop_meas <= 0.0, arm
 
@@ -77,9 +79,19 @@ def test_replay_of_a_morris_output_position(replays):
     assert replays["A"].rms_counts <= 6.0
 
 
-def test_replay_of_b_morris_held_out_within_the_done_when_figure(replays):
-    # B_MORRIS.M was not used in the calibration: issue 3's "≤ 10 counts" for runs not fitted
-    assert replays["B"].rms_counts <= 10.0
+def _runs_held_out_of_the_calibration() -> list[str]:
+    """The runs ("A", "B") that data/rig_params.toml's header says the calibration did not fit."""
+    head = rig.DEFAULT_PARAMS_PATH.read_text(encoding="utf-8")
+    m = re.search(r"; ([\w., ]+) held out for validation", head)
+    files = m.group(1).split(", ") if m else []
+    return [name for name in ("A", "B") if f"{name}_MORRIS.M" in files]
+
+
+def test_runs_not_used_in_calibration_replay_within_10_counts(replays):
+    # issue 3's done-when figure for runs the calibration did not fit (B_MORRIS.M);
+    # an empty list fails too, since then nothing checks the model out of sample
+    held_out = {name: replays[name].rms_counts for name in _runs_held_out_of_the_calibration()}
+    assert held_out and max(held_out.values()) <= 10.0, held_out
 
 
 def test_replay_of_b_morris_output_position_target(replays):
@@ -90,12 +102,6 @@ def test_replay_of_b_morris_output_position_target(replays):
 @pytest.mark.parametrize("name", ["A", "B"])
 def test_replay_pwm_match_target(replays, name):
     assert replays[name].pwm_match_within_2 >= 0.90
-
-
-@pytest.mark.parametrize("name", ["A", "B"])
-def test_replay_pwm_match_reached(replays, name):
-    # what the model does reach: the logged PWM within ±2 units on most samples
-    assert replays[name].pwm_match_within_2 >= 0.84
 
 
 def test_count_ratio_at_the_plateaus_matches_the_logs(real_data_dir, replays):

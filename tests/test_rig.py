@@ -20,6 +20,8 @@ from labkit.sim import simulate_linear
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data"
 SHIPPED = ("ROT225.M", "ROT335.M", "ROT445.M", "A_VIRTUAL.M", "B_VIRTUAL.M", "INPUT.TXT", "lab.toml")
+#: The report's printed coefficients (a1, a2, c0, c1, 2K), a controller for the error checks.
+PRINTED = (0.91219, 0.08781, 0.36410, -0.34429, 2 * 111.40)
 
 
 @pytest.fixture(scope="module")
@@ -53,6 +55,11 @@ def test_impossible_parameters_are_refused(params, field, value):
         replace(params, **{field: value})
 
 
+def test_saving_parameters_into_a_missing_folder_is_refused(params, tmp_path):
+    with pytest.raises(LabkitError, match="does not exist"):
+        rig.save_params(params, tmp_path / "no" / "p.toml")
+
+
 def test_bad_parameter_files_are_refused(tmp_path, params):
     with pytest.raises(LabkitError, match="not found"):
         rig.load_params(tmp_path / "missing.toml")
@@ -72,20 +79,30 @@ def test_arm_lengths_outside_the_calibration_warn(params):
     with pytest.warns(rig.RigWarning, match="500 mm"):
         rig.simulate_step_test(params, 500)
     with pytest.warns(rig.RigWarning, match="200 mm"):
-        rig.simulate_run(params, 200, np.full(20, 100.0), rig.REPORT_CONTROLLER)
+        rig.simulate_run(params, 200, np.full(20, 100.0), PRINTED)
     with pytest.raises(LabkitError, match="arm length"):
         rig.simulate_step_test(params, -5)
 
 
 def test_other_user_mistakes_raise_labkit_error(params):
     with pytest.raises(LabkitError, match="physics step"):
-        rig.simulate_run(params, 445, np.zeros(10), rig.REPORT_CONTROLLER, dt_s=0.003)
+        rig.simulate_run(params, 445, np.zeros(10), PRINTED, dt_s=0.003)
     with pytest.raises(LabkitError, match="controller"):
         rig.simulate_run(params, 445, np.zeros(10), (1.0, 0.0, 0.3))
     with pytest.raises(LabkitError, match="set points"):
-        rig.simulate_run(params, 445, [], rig.REPORT_CONTROLLER)
+        rig.simulate_run(params, 445, [], PRINTED)
     with pytest.raises(LabkitError, match="unknown switch"):
         rig.Switches.only("gravity")
+
+
+@pytest.mark.parametrize("shape", [(2,), (1, 2), (2, 2), (3,)])
+def test_encoder_offsets_of_the_wrong_shape_are_refused(params, shape):
+    # runs take (2, B) offsets (motor and output encoder), step tests (B,); here B = 1
+    off = np.full(shape, 0.5)
+    with pytest.raises(LabkitError, match=r"encoder_offsets: expected shape \(2, 1\)"):
+        rig.simulate_runs_batch(params, 445, np.zeros(10), PRINTED, encoder_offsets=off)
+    with pytest.raises(LabkitError, match=r"encoder_offsets: expected shape \(1,\)"):
+        rig.simulate_step_tests_batch(params, 445, n_rows=10, encoder_offsets=off)
 
 
 def test_arm_inertia_follows_its_law(params):
@@ -155,8 +172,10 @@ def test_inlined_batch_law_equals_controllaw():
         ref, state = law_step(state, err, speed, ctl)
         pwm, m, e = rig.law_step_arrays(err, speed, m1, m2, e1, coeffs, on, on)
         m2, m1, e1 = m1, m, e
-        np.testing.assert_array_equal(pwm, ref)
-        np.testing.assert_allclose(m, state.m1_volts, rtol=0, atol=1e-12)
+        # the same operations in the same order: bit-identical, not merely close
+        assert np.array_equal(pwm, ref)
+        assert np.array_equal(m, state.m1_volts)
+        assert np.array_equal(e, state.e1_rad_s)
 
 
 def test_a_batch_equals_its_members_run_alone(params):
@@ -252,6 +271,15 @@ def test_make_data_reproduces_the_shipped_files_byte_for_byte(regenerated):
         assert (out / name).read_bytes() == (DATA / name).read_bytes(), name
 
 
+def test_make_data_keeps_an_edited_lab_toml(tmp_path, params):
+    mine = '# my lab\n[design]\nstep_file = "MY_STEP.M"\n'
+    (tmp_path / "lab.toml").write_text(mine)
+    written = rig.make_data(tmp_path, params=params)
+    assert (tmp_path / "lab.toml").read_text() == mine
+    assert sorted(p.name for p in written) == sorted(set(SHIPPED) - {"lab.toml"})
+    assert all(p.is_file() for p in written)
+
+
 def test_shipped_step_tests_have_the_course_layout():
     for arm in (225, 335, 445):
         f = read_step_test(DATA / f"ROT{arm}.M")
@@ -317,6 +345,16 @@ def test_gap_shares_on_the_virtual_run(params):
     # each share is (linear − alone)/(linear − full)
     s = g.share["saturation"]
     assert s == pytest.approx((g.linear_rms_counts - g.alone_rms_counts["saturation"]) / (g.linear_rms_counts - g.full_rms_counts))
+
+
+def test_replay_and_gap_shares_refuse_a_step_test_naming_the_file(params):
+    step = read_step_test(DATA / "ROT445.M")
+    for call in (lambda: rig.replay(step, 445, PRINTED, params=params),
+                 lambda: rig.gap_shares(step, 445, PRINTED, params=params)):
+        with pytest.raises(LabkitError, match=r"ROT445\.M.*run"):
+            call()
+    with pytest.raises(LabkitError, match="run DataFrame.*setpoint_counts"):
+        rig.replay(read_run(DATA / "A_VIRTUAL.M").data.drop(columns="setpoint_counts"), 445, PRINTED, params=params)
 
 
 def test_module_command_line_reports_user_errors(tmp_path, capsys):
