@@ -49,9 +49,9 @@ def positive(name: str, value: object) -> float:
     float
     """
     try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise LabkitError(f"{name}={value!r}: expected a positive number") from None
-    if not (math.isfinite(x) and x > 0.0):
-        raise LabkitError(f"{name}={value!r}: expected a positive, finite number")
+        x = finite(name, value)
+    except LabkitError:
+        x = math.nan
+    if not x > 0.0:
+        raise LabkitError(f"{name}={value!r}: expected a positive number")
     return x

@@ -115,7 +115,7 @@ def test_human_summary_names_the_difference_equation(capsys) -> None:
         (["design", "--A", "11667", "--B", "0.143", "--tau", "0.041", "--gear-ratio", "38.4"], "--sample-time"),
         (["design", "--A", "11667", *REPORT_DESIGN], "--A and --B go together"),
         (["design", *REPORT_DESIGN], "no plant"),
-        (["design", "--A", "-3", "--B", "0.143", *REPORT_DESIGN], "--A='-3': expected a positive, finite number"),
+        (["design", "--A", "-3", "--B", "0.143", *REPORT_DESIGN], "--A='-3': expected a positive number"),
         (["design", "--A", "11667", "--B", "0.143", "--sample-time", "abc", "--tau", "1", "--gear-ratio", "2"],
          "--sample-time='abc': expected a positive number"),
         (["design", "--A", "11667", "--B", "0.143", "--sample-time", "0.008", "--tau", "1e-6",
