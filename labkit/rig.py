@@ -1381,6 +1381,8 @@ class GapShares:
         (the shares need not add up to 1: the effects interact).
     without_rms_counts : Mapping[str, float]
         The full model with only that one off (how much the full model needs it).
+    full_output_counts : numpy.ndarray
+        The full model's output position per sample, output counts (read-only).
     """
 
     names: tuple[str, ...]
@@ -1389,6 +1391,7 @@ class GapShares:
     alone_rms_counts: Mapping[str, float]
     share: Mapping[str, float]
     without_rms_counts: Mapping[str, float]
+    full_output_counts: np.ndarray
 
 
 def gap_shares(
@@ -1399,6 +1402,7 @@ def gap_shares(
     params: RigParams | None = None,
     dt_s: float = 0.001,
     slip_phase_counts: float | None = None,
+    warn: bool = True,
 ) -> GapShares:
     """Measure each non-ideality's share of the gap between linear model and experiment.
 
@@ -1421,6 +1425,8 @@ def gap_shares(
     slip_phase_counts : float, optional
         Encoder-slip phase of the run, counts (default the parameters'; see
         :func:`estimate_slip_phase`, which costs about a second more).
+    warn : bool
+        Warn (:class:`RigWarning`) for an arm outside the calibrated lengths.
 
     Returns
     -------
@@ -1432,7 +1438,7 @@ def gap_shares(
     names = Switches.names()
     sws = [IDEAL, FULL] + [Switches.only(n) for n in names] + [replace(FULL, **{n: False}) for n in names]
     b = simulate_runs_batch(
-        p, arm_mm, lg.sp, ctl, T_s=lg.T, switches=sws, dt_s=dt_s, slip_phase_counts=slip_phase_counts
+        p, arm_mm, lg.sp, ctl, T_s=lg.T, switches=sws, dt_s=dt_s, slip_phase_counts=slip_phase_counts, warn=warn
     )
     rms = np.sqrt(np.mean((b.output_counts - lg.out[:, None]) ** 2, axis=0))
     lin, full = float(rms[0]), float(rms[1])
@@ -1441,7 +1447,10 @@ def gap_shares(
     without = {n: float(r) for n, r in zip(names, rms[2 + k :])}
     gap = lin - full
     share = {n: (lin - alone[n]) / gap if gap != 0 else float("nan") for n in names}
-    return GapShares(names, lin, full, MappingProxyType(alone), MappingProxyType(share), MappingProxyType(without))
+    full_out = np.array(b.output_counts[:, 1], dtype=float)
+    full_out.setflags(write=False)
+    return GapShares(names, lin, full, MappingProxyType(alone), MappingProxyType(share), MappingProxyType(without),
+                     full_out)
 
 
 def report_controller() -> "RigController":

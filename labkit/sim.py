@@ -91,6 +91,21 @@ def _plant_tf(plant: Any, T: float) -> control.TransferFunction:
     return gv
 
 
+def _controller_tf(inner: Any, plant: Any) -> control.TransferFunction:
+    """Gc(z) of an InnerDesign, or of a RigController's coefficients at the plant's sample time."""
+    Gc = getattr(inner, "Gc", None)
+    if isinstance(Gc, control.TransferFunction):
+        return Gc
+    if all(hasattr(inner, k) for k in ("a1", "a2", "c0", "c1")):
+        if plant is None:
+            raise LabkitError("plant: a controller given by its coefficients needs the plant Gv(z) it runs on")
+        gv = getattr(plant, "Gv_z", plant)
+        if not isinstance(gv, control.TransferFunction) or not gv.isdtime(strict=True):
+            raise LabkitError(f"plant: expected a VelocityPlant or a discrete control.TransferFunction, got {type(plant).__name__}")
+        return control.tf([inner.c0, inner.c1, 0.0], [1.0, -inner.a1, -inner.a2], float(gv.dt))
+    raise LabkitError("inner: expected an InnerDesign (with Gc) or a RigController (a1, a2, c0, c1)")
+
+
 def loop_transfer_functions(
     inner: Any, two_K: float, gear_ratio: float, plant: Any = None
 ) -> dict[str, control.TransferFunction]:
@@ -98,14 +113,15 @@ def loop_transfer_functions(
 
     Parameters
     ----------
-    inner : InnerDesign
-        Supplies Gc (``inner.Gc``), the sample time and, when ``plant`` is None, Gv.
+    inner : InnerDesign or RigController
+        Supplies Gc (``inner.Gc``, or built from the difference equation's a1, a2, c0,
+        c1 at the plant's sample time), and, for an InnerDesign with ``plant`` None, Gv.
     two_K : float
         The rig's position gain 2K, (rad/s)/rad.
     gear_ratio : float
         Motor turns per output turn.
     plant : VelocityPlant or control.TransferFunction, optional
-        Gv(z) to use instead of the design's (Part B).
+        Gv(z) to use instead of the design's (Part B); required with a RigController.
 
     Returns
     -------
@@ -116,9 +132,7 @@ def loop_transfer_functions(
     """
     two_K = positive("two_K", two_K)
     gear = positive("gear_ratio", gear_ratio)
-    Gc = getattr(inner, "Gc", None)
-    if not isinstance(Gc, control.TransferFunction):
-        raise LabkitError("inner: expected an InnerDesign with a Gc transfer function")
+    Gc = _controller_tf(inner, plant)
     T = float(Gc.dt)
     Gv = _plant_tf(inner.plant if plant is None else plant, T)
     to_rad = control.tf([RAD_PER_COUNT], [1.0], T)
@@ -168,8 +182,10 @@ def simulate_linear(
 
     Parameters
     ----------
-    inner : InnerDesign
-        The controller Gc (and, by default, the plant Gv it was designed for).
+    inner : InnerDesign or RigController
+        The controller Gc (and, for an InnerDesign, by default the plant Gv it was
+        designed for). A RigController (e.g. one identified from a logged run) runs
+        its difference equation on ``plant``.
     two_K : float
         The rig's position gain 2K, e.g. ``2 * design.outer.K_break``.
     gear_ratio : float
@@ -182,6 +198,7 @@ def simulate_linear(
         run) it must agree with it.
     plant : VelocityPlant or control.TransferFunction, optional
         Another arm's velocity plant Gv(z) (Part B); the controller is unchanged.
+        Required with a RigController.
 
     Returns
     -------

@@ -150,3 +150,18 @@ def test_refuses_bad_inputs(design):
         simulate_linear(design.inner, 200.0, 38.4, [0.0, math.nan, 1.0])
     with pytest.raises(LabkitError, match="plant"):
         simulate_linear(design.inner, 200.0, 38.4, PROFILE[:10], plant="ROT335")
+
+
+def test_a_controller_given_by_its_coefficients_simulates_like_its_design():
+    """The difference equation typed into the rig (a RigController) is the design's Gc(z)."""
+    from labkit.design import design_chain
+
+    d = design_chain(11667.0, 0.143, 0.008, 0.041, 38.4)
+    sp = np.repeat([0.0, 3072.0, 1024.0], 150)
+    ctl = d.controller()
+    by_design = simulate_linear(d.inner, ctl.two_K, 38.4, sp)
+    by_coefficients = simulate_linear(ctl, ctl.two_K, 38.4, sp, plant=d.plant)
+    np.testing.assert_allclose(by_coefficients.output_counts, by_design.output_counts, rtol=1e-9, atol=1e-6)
+    np.testing.assert_allclose(by_coefficients.m_volts, by_design.m_volts, rtol=1e-9, atol=1e-9)
+    with pytest.raises(LabkitError, match="needs the plant"):
+        simulate_linear(ctl, ctl.two_K, 38.4, sp)
