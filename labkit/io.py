@@ -485,7 +485,7 @@ def _csv_text(values: np.ndarray, columns: tuple[str, ...]) -> str:
     return "\n".join(rows) + "\n"
 
 
-def _write_table(path, df, kind: str, formats) -> None:
+def _write_table(path, df, kind: str, formats, txt_newline: str = "\r\n") -> None:
     path = Path(path)
     columns = _COLUMNS[kind]
     values = _frame(path, df, columns)
@@ -499,7 +499,7 @@ def _write_table(path, df, kind: str, formats) -> None:
             values[:, 0] = values[:, 0] * 1000.0  # the rig's files hold time in ms
         lines = _fixed_width(path, values, formats, columns)
         if path.suffix.lower() == ".txt":
-            text = "".join(line + "\r\n" for line in lines)
+            text = "".join(line + txt_newline for line in lines)
         else:
             name = _MATRIX_NAMES.get(kind, "PROFILE")
             text = f"{name} = [\n" + "".join(line + "\n" for line in lines) + "];\n"
@@ -554,7 +554,7 @@ def write_run(path: str | os.PathLike, df: pd.DataFrame | LabFile) -> None:
     _write_table(path, df, "run", _RUN_FORMAT)
 
 
-def write_profile(path: str | os.PathLike, values) -> None:
+def write_profile(path: str | os.PathLike, values, newline: str = "\r\n") -> None:
     """Write a set-point profile like ``INPUT.TXT``: one whole count per line.
 
     Parameters
@@ -564,6 +564,9 @@ def write_profile(path: str | os.PathLike, values) -> None:
         ``.M``: matrix ``PROFILE``; ``.CSV``: header ``setpoint_counts``.
     values : array-like, pandas.Series, pandas.DataFrame or LabFile
         The set points in counts (whole numbers).
+    newline : str
+        Line ending of a ``.TXT`` file: ``"\r\n"`` as the course's files, or ``"\n"``
+        (the reader takes both).
 
     Raises
     ------
@@ -578,4 +581,6 @@ def write_profile(path: str | os.PathLike, values) -> None:
         if arr.ndim != 1:
             raise LabkitError(f"{path}: cannot write a profile of shape {arr.shape} (expected one value per sample)")
         df = pd.DataFrame({PROFILE_COLUMNS[0]: arr})
-    _write_table(path, df, "profile", _PROFILE_FORMAT)
+    if newline not in ("\r\n", "\n"):
+        raise LabkitError(f"{path}: newline must be CRLF or LF, got {newline!r}")
+    _write_table(path, df, "profile", _PROFILE_FORMAT, txt_newline=newline)

@@ -1537,7 +1537,10 @@ def make_data(out_dir: str | Path | None = None, params: RigParams | None = None
         write_run(path, sim.frame())
         written.append(path)
     path = out / "INPUT.TXT"
-    write_profile(path, sp)
+    # LF endings, where the course's profile file has CRLF: the profile is defined by its five
+    # levels, so in the course's own line endings this file would be the course's file byte for
+    # byte, and the repository holds no copies of the course's files. The reader takes both.
+    write_profile(path, sp, newline="\n")
     written.append(path)
     path = out / "lab.toml"
     if not path.exists():  # never overwrite a student's edited lab description

@@ -279,6 +279,11 @@ def test_profile_writer_layout(tmp_path):
     path = tmp_path / "P.TXT"
     io.write_profile(path, [3072, 1024, 0, -5])
     assert path.read_bytes() == b"  3072\r\n  1024\r\n     0\r\n    -5\r\n"
+    io.write_profile(path, [3072, 1024, 0, -5], newline="\n")
+    assert path.read_bytes() == b"  3072\n  1024\n     0\n    -5\n"
+    np.testing.assert_array_equal(io.read_profile(path).data["setpoint_counts"], [3072, 1024, 0, -5])
+    with pytest.raises(LabkitError, match=r"P.TXT: newline must be CRLF or LF"):
+        io.write_profile(path, [1, 2], newline="\r")
 
 
 @pytest.mark.parametrize("suffix", [".M", ".csv", ".TXT"])
