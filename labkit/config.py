@@ -1,21 +1,10 @@
 """A student's lab in one file: ``data/lab.toml``.
 
 The file names the step test the design is fitted to, the assigned sample time,
-time constant and gear ratio, and the runs of Part A and Part B::
-
-    [design]
-    step_file = "ROT445.M"
-    sample_time = 0.008   # s
-    tau = 0.041           # s
-    gear_ratio = 38.4
-    fit = "graphical"     # or "lsq"
-    [part_a]
-    run_file = "A_VIRTUAL.M"
-    arm_mm = 445
-    [part_b]
-    run_file = "B_VIRTUAL.M"
-    step_file = "ROT335.M"
-    arm_mm = 335
+time constant and gear ratio, and the runs of Part A and Part B; the shipped file
+(:data:`SHIPPED_LAB_TOML`, written by :func:`labkit.rig.make_data`) shows every key.
+``fit`` is optional (default ``"graphical"``), and so is ``step_file`` in
+``[part_a]`` (default: the design's).
 
 Paths are relative to the folder of the file, or absolute. The environment
 variable ``LABKIT_CONFIG`` points to another file.
@@ -30,6 +19,27 @@ from pathlib import Path
 
 from labkit.errors import LabkitError, positive
 from labkit.fit import FIT_METHODS
+
+#: The shipped data/lab.toml, pointing at the virtual rig's files.
+SHIPPED_LAB_TOML = """\
+# The student's lab in one file (see labkit.config). These files were made by the
+# virtual rig (labkit.rig.make_data); put your own files here and point the keys at them.
+[design]
+step_file = "ROT445.M"
+sample_time = 0.008   # s
+tau = 0.041           # s
+gear_ratio = 38.4
+fit = "graphical"     # or "lsq"
+
+[part_a]
+run_file = "A_VIRTUAL.M"
+arm_mm = 445
+
+[part_b]
+run_file = "B_VIRTUAL.M"
+step_file = "ROT335.M"
+arm_mm = 335
+"""
 
 #: The project's own lab file (virtual-rig data), used when nothing else is named.
 DEFAULT_LAB = Path(__file__).resolve().parents[1] / "data" / "lab.toml"

@@ -1472,27 +1472,6 @@ def report_controller() -> "RigController":
 # ----------------------------------------------------------------------------- shipped data
 
 
-_LAB_TOML = """\
-# The student's lab in one file (see labkit.config). These files were made by the
-# virtual rig (labkit.rig.make_data); put your own files here and point the keys at them.
-[design]
-step_file = "ROT445.M"
-sample_time = 0.008   # s
-tau = 0.041           # s
-gear_ratio = 38.4
-fit = "graphical"     # or "lsq"
-
-[part_a]
-run_file = "A_VIRTUAL.M"
-arm_mm = 445
-
-[part_b]
-run_file = "B_VIRTUAL.M"
-step_file = "ROT335.M"
-arm_mm = 335
-"""
-
-
 def make_data(out_dir: str | Path | None = None, params: RigParams | None = None) -> list[Path]:
     """Write the workbook's data files, made by the virtual rig.
 
@@ -1514,6 +1493,7 @@ def make_data(out_dir: str | Path | None = None, params: RigParams | None = None
     list of Path
         The files written (lab.toml only when it was absent and so written).
     """
+    from labkit.config import SHIPPED_LAB_TOML
     from labkit.io import write_profile, write_run, write_step_test
 
     out = Path(out_dir) if out_dir is not None else DEFAULT_PARAMS_PATH.parent
@@ -1544,7 +1524,7 @@ def make_data(out_dir: str | Path | None = None, params: RigParams | None = None
     written.append(path)
     path = out / "lab.toml"
     if not path.exists():  # never overwrite a student's edited lab description
-        atomic_write(path, _LAB_TOML.encode("ascii"))
+        atomic_write(path, SHIPPED_LAB_TOML.encode("ascii"))
         written.append(path)
     return written
 
