@@ -19,7 +19,7 @@ are plain Python and can be used outside a notebook.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -32,12 +32,15 @@ __all__ = [
     "tf_coeffs",
     "tf_latex",
     "markdown_table",
+    "STEP_TABLE_HEADER",
+    "step_table_rows",
     "number",
     "text",
     "math_eq",
     "tf_eq",
     "table",
     "markdown",
+    "step_table",
     "figure",
 ]
 
@@ -340,6 +343,47 @@ def markdown_table(header: Sequence[str], rows: Iterable[Sequence[object]], digi
     return "\n".join(lines)
 
 
+#: Header of the step-measures table of :func:`step_table_rows`.
+STEP_TABLE_HEADER = (
+    "step (counts)", "signal", "rise time (ms)", "settling time (ms)", "overshoot (%)", "final error (counts)",
+)
+
+
+def step_table_rows(segments: Mapping[str, Sequence], n_steps: int | None = None) -> list[list[str]]:
+    """Rows of a step-measures table: for each step, one row per signal, in the mapping's order.
+
+    Parameters
+    ----------
+    segments : mapping of str to sequences of labkit.metrics.StepMetrics
+        Signal name → its measures per step (:func:`labkit.metrics.segment_metrics`).
+    n_steps : int, optional
+        Only the first ``n_steps`` steps (default: all the signals have).
+
+    Returns
+    -------
+    list of list of str
+        Cells under :data:`STEP_TABLE_HEADER`: times in ms to 3 significant figures
+        (an en dash where the window does not reach the measure), overshoot to 0.1 %,
+        final error in whole counts.
+    """
+    n = min(len(ms) for ms in segments.values())
+    n = n if n_steps is None else min(n, n_steps)
+
+    def ms(x: float | None) -> str:
+        return "–" if x is None else fmt(1e3 * x, 3, latex=False)
+
+    rows = []
+    for i in range(n):
+        for name, measures in segments.items():
+            m = measures[i]
+            rows.append([
+                f"{m.setpoint_from_counts:.0f} → {m.setpoint_to_counts:.0f}", name, ms(m.rise_time_s),
+                ms(m.settling_time_s), f"{abs(m.overshoot_pct):.1f}",
+                str(int(round(m.steady_state_error_counts))),
+            ])
+    return rows
+
+
 # ---------------------------------------------------------------------------
 # gluing (needs IPython / myst-nb; imported lazily)
 # ---------------------------------------------------------------------------
@@ -405,6 +449,11 @@ def markdown(name: str, md: str) -> None:
     from IPython.display import Markdown
 
     _glue(name, Markdown(md))
+
+
+def step_table(name: str, segments: Mapping[str, Sequence], n_steps: int | None = None) -> None:
+    """Glue the step-measures table of :func:`step_table_rows` (Markdown, for ``{glue:md}``)."""
+    table(name, STEP_TABLE_HEADER, step_table_rows(segments, n_steps))
 
 
 def figure(name: str, fig, dpi: float | None = None) -> None:

@@ -172,6 +172,23 @@ def test_markdown_table_shape_and_cells():
         glue.markdown_table(["a", "b"], [[1.0]])
 
 
+def test_step_table_rows_from_segment_metrics():
+    from labkit.metrics import segment_metrics
+
+    # a first-order response to 0 -> 1000 -> 200 with a time constant of 0.1 s: rise time
+    # 0.1·ln 9 = 219.7 ms and settling 0.1·ln 50 = 391.2 ms, whatever the step's size
+    t = np.arange(0.0, 4.0, 0.001)
+    sp = np.where(t < 2.0, 1000.0, 200.0)
+    y = np.where(t < 2.0, 1000.0 * (1.0 - np.exp(-t / 0.1)), 200.0 + 800.0 * np.exp(-(t - 2.0) / 0.1))
+    segs = {"first order": segment_metrics(t, sp, y), "never moves": segment_metrics(t, sp, np.zeros_like(t))}
+    rows = glue.step_table_rows(segs)
+    assert len(rows) == 4 and all(len(r) == len(glue.STEP_TABLE_HEADER) for r in rows)
+    assert rows[0] == ["0 → 1000", "first order", "220", "391", "0.0", "0"]
+    assert rows[1][:2] == ["0 → 1000", "never moves"] and rows[1][2:4] == ["–", "–"] and rows[1][5] == "1000"
+    assert rows[2][:4] == ["1000 → 200", "first order", "220", "391"]
+    assert [r[1] for r in glue.step_table_rows(segs, n_steps=1)] == ["first order", "never moves"]
+
+
 # ---------------------------------------------------------------- gluing
 @pytest.fixture()
 def glued(monkeypatch):
