@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 import tomllib
+from importlib import resources
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -41,8 +42,8 @@ step_file = "ROT335.M"
 arm_mm = 335
 """
 
-#: The project's own lab file (virtual-rig data), used when nothing else is named.
-DEFAULT_LAB = Path(__file__).resolve().parents[1] / "data" / "lab.toml"
+#: The shipped lab file (virtual-rig data, package data ``labkit.shipped``), used when nothing else is named.
+DEFAULT_LAB = Path(str(resources.files("labkit.shipped") / "lab.toml"))
 
 _DESIGN_KEYS = {"step_file": str, "sample_time": float, "tau": float, "gear_ratio": float, "fit": str}
 _PART_KEYS = {"run_file": str, "step_file": str, "arm_mm": float}

@@ -76,6 +76,7 @@ import sys
 import tomllib
 import warnings
 from dataclasses import dataclass, fields, replace
+from importlib import resources
 from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, Mapping, Sequence
@@ -144,7 +145,8 @@ RUN_ROWS = 2000
 PROFILE_LEVELS = (3072, 1024, 2048, 2560, 0)
 PROFILE_HOLD = 400
 
-DEFAULT_PARAMS_PATH = Path(__file__).resolve().parents[1] / "data" / "rig_params.toml"
+#: The shipped rig parameters (package data ``labkit.shipped``).
+DEFAULT_PARAMS_PATH = Path(str(resources.files("labkit.shipped") / "rig_params.toml"))
 DATA_SEED = 20240607
 #: The report's design (A = 11667, B = 0.143, T = 8 ms, tau = 41 ms, gear 38.4).
 REPORT_DESIGN = dict(A=11667.0, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4)
