@@ -17,12 +17,15 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[book,test]'
 	touch $(STAMP)
 
-# Build the HTML from clean, executing every notebook once; any warning fails the build.
+# Build the HTML from clean, executing every notebook once (JOBS chapters at a time); any
+# warning fails the build.
+JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 book: $(STAMP)
 	rm -rf _build
-	$(VENV)/bin/jupyter-book build . --builder html -n -W --keep-going
+	$(PY) book/_ext/build.py --jobs $(JOBS) . --builder html -n -W --keep-going
 
-# JupyterLab in the project environment, for students who edit the notebooks.
+# JupyterLab in the project environment (with jupyterlab-myst, so the chapters' MyST shows as
+# in the book), for students who edit the notebooks.
 lab: $(STAMP)
 	$(VENV)/bin/jupyter lab book/
 

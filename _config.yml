@@ -22,14 +22,14 @@ exclude_patterns:
   - "*.md"
   - "book/_ext"
 
-# Every notebook runs once per build, from its own folder (book/), with the data
-# named in data/lab.toml (or $LABKIT_CONFIG). A failing cell fails the build, and a
-# cell writing to stderr (a Python warning, say) is turned into a build warning.
-# "cache" with book/_ext/parallel_execute.py: the cache is emptied and every chapter
-# executed afresh at the start of each build, two kernels at a time, so numbers
-# always come from the current data.
+# Every notebook runs once per build, from its own folder (book/), with the data named
+# in data/lab.toml (or $LABKIT_CONFIG). "inline": each chapter runs in its own kernel while
+# Sphinx reads it, so that the {eval} roles of its Markdown show that kernel's values, as
+# jupyterlab-myst shows them in JupyterLab. book/_ext/build.py reads the chapters in
+# parallel, one kernel per core. A failing cell fails the build, and a cell writing to
+# stderr (a Python warning, say) is turned into a build warning.
 execute:
-  execute_notebooks: cache
+  execute_notebooks: inline
   timeout: 120
   allow_errors: false
   stderr_output: warn
@@ -62,7 +62,8 @@ sphinx:
     - sphinx_exercise
   local_extensions:
     assets_always: book/_ext
-    parallel_execute: book/_ext
+    parallel_safe: book/_ext
+    frontmatter: book/_ext
   recursive_update: true
   config:
     html_theme_options:
@@ -72,4 +73,8 @@ sphinx:
     numfig_secnum_depth: 1
     html_show_copyright: false
     nb_merge_streams: true
+    # Markdown that a cell displays (tables, sentences) is MyST, as in JupyterLab with jupyterlab-myst.
+    nb_render_markdown_format: myst
+    # {eval} takes a name or a dotted attribute (v.K), nothing else.
+    nb_eval_name_regex: '^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$'
     suppress_warnings: []

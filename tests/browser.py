@@ -1,0 +1,253 @@
+"""Headless Chromium for the checks of the built pages and of the notebooks in JupyterLab.
+
+Playwright for Python drives the system Chromium (``/usr/bin/chromium``, or
+``$LABKIT_CHROMIUM``) through ``executable_path``: no browser is downloaded. A check that
+needs Chromium, or a built book, skips with a reason when it is missing, unless ``CI`` or
+``LABKIT_BOOK_CHECK`` is set: then the absence is a failure.
+
+:func:`jupyterlab` starts the project's own JupyterLab (the one in this environment, with
+jupyterlab-myst) on a copy of the chapters in a temporary folder, with its settings,
+workspaces and runtime files there too, so that a check never writes into the repository
+or into the user's Jupyter configuration.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import re
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CHROMIUM = os.environ.get("LABKIT_CHROMIUM", "/usr/bin/chromium")
+DEMANDED = bool(os.environ.get("CI") or os.environ.get("LABKIT_BOOK_CHECK"))
+#: Without the background-networking flags Chromium keeps trying to reach the internet.
+CHROMIUM_ARGS = [
+    "--no-sandbox", "--disable-gpu", "--disable-quic", "--disable-background-networking",
+    "--disable-component-update", "--disable-sync", "--no-first-run",
+]
+
+
+def need(ok: bool, why: str) -> None:
+    """Skip (or, when the checks are demanded, fail) with ``why`` unless ``ok``."""
+    if not ok:
+        if DEMANDED:
+            pytest.fail(why)
+        pytest.skip(why)
+
+
+def toc_pages() -> list[str]:
+    """The book's pages in reading order (docnames, e.g. ``book/03_ragazzini``)."""
+    text = (ROOT / "_toc.yml").read_text(encoding="utf-8")
+    return re.findall(r"^\s*(?:-\s*)?(?:root|file):\s*(\S+)\s*$", text, flags=re.M)
+
+
+@contextlib.contextmanager
+def chromium() -> Iterator[object]:
+    """A headless Chromium browser (Playwright ``Browser``)."""
+    need(Path(CHROMIUM).is_file() or bool(shutil.which(CHROMIUM)),
+         f"Chromium not found at {CHROMIUM}; install it with `apt-get install -y chromium`")
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:  # pragma: no cover - playwright is a test dependency
+        need(False, "playwright is not installed (pip install -e '.[test]')")
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=str(shutil.which(CHROMIUM) or CHROMIUM), args=CHROMIUM_ARGS)
+        try:
+            yield browser
+        finally:
+            browser.close()
+
+
+#: What a page looks like once its scripts ran: images, typeset formulas, visible text.
+_REPORT_JS = """
+() => {
+  const root = document.querySelector(%s) || document.body;
+  const imgs = Array.from(root.querySelectorAll('img'));
+  return {
+    images: imgs.length,
+    broken: imgs.filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.getAttribute('src')),
+    mjx: root.querySelectorAll('mjx-container').length,
+    mathjax: !!(window.MathJax && window.MathJax.version),
+    text: root.innerText,
+  };
+}
+"""
+
+
+def page_report(page: object, root: str = "main") -> dict:
+    """Images, broken images, typeset formulas and text under the ``root`` selector of a loaded page."""
+    return page.evaluate(_REPORT_JS % json.dumps(root))
+
+
+def open_page(browser: object, path: Path) -> dict:
+    """Open a built page, wait for MathJax to typeset it, and report on its main content."""
+    page = browser.new_page(viewport={"width": 1200, "height": 1600})
+    try:
+        page.goto(path.as_uri(), wait_until="load")
+        page.evaluate("() => (window.MathJax && MathJax.startup && MathJax.startup.promise) || null")
+        page.wait_for_timeout(200)
+        return page_report(page, "main")
+    finally:
+        page.close()
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+#: JupyterLab settings for the checks: no autosave (nothing is written back), no news popup,
+#: and every cell in the page (no windowing, which leaves cells out of view out of the DOM).
+_SETTINGS = {
+    "@jupyterlab/notebook-extension:tracker": {"windowingMode": "none"},
+    "@jupyterlab/docmanager-extension:plugin": {"autosave": False},
+    "@jupyterlab/apputils-extension:notification": {"fetchNews": "false", "checkForUpdates": False},
+}
+
+
+@contextlib.contextmanager
+def jupyterlab(notebooks: list[Path], workdir: Path, env: dict[str, str] | None = None) -> Iterator[str]:
+    """Serve copies of ``notebooks`` with the project's JupyterLab; yield its base URL.
+
+    Parameters
+    ----------
+    notebooks : list of Path
+        The chapters, copied into ``workdir/book`` (so their folder is called ``book`` as
+        in the repository, and the originals are never touched).
+    workdir : Path
+        A temporary folder for the copies and for every file JupyterLab writes.
+    env : dict, optional
+        Extra environment of the server and so of its kernels (``LABKIT_CONFIG``).
+    """
+    book = workdir / "book"
+    book.mkdir(parents=True, exist_ok=True)
+    for nb in notebooks:
+        shutil.copy2(nb, book / nb.name)
+    settings = workdir / "settings"
+    settings.mkdir(exist_ok=True)
+    (settings / "overrides.json").write_text(json.dumps(_SETTINGS), encoding="utf-8")
+    port = _free_port()
+    environ = dict(os.environ)
+    environ.update({
+        "JUPYTER_CONFIG_DIR": str(workdir / "config"),
+        "JUPYTER_RUNTIME_DIR": str(workdir / "runtime"),
+        "JUPYTERLAB_SETTINGS_DIR": str(workdir / "user-settings"),
+        "JUPYTERLAB_WORKSPACES_DIR": str(workdir / "workspaces"),
+        "IPYTHONDIR": str(workdir / "ipython"),
+        "MPLCONFIGDIR": str(workdir / "mpl"),
+    })
+    environ.update(env or {})
+    cmd = [
+        sys.executable, "-m", "jupyterlab", "--no-browser", f"--port={port}", "--ip=127.0.0.1",
+        "--IdentityProvider.token=", "--ServerApp.password=", "--ServerApp.disable_check_xsrf=True",
+        f"--ServerApp.root_dir={workdir}", f"--LabApp.app_settings_dir={settings}",
+        "--LabServerApp.app_settings_dir=" + str(settings),
+    ]
+    if os.geteuid() == 0:
+        cmd.append("--allow-root")
+    log = (workdir / "jupyterlab.log").open("w")
+    proc = subprocess.Popen(cmd, env=environ, stdout=log, stderr=subprocess.STDOUT, cwd=workdir)
+    url = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                with urllib.request.urlopen(f"{url}/api/status", timeout=2):
+                    break
+            except OSError:
+                if proc.poll() is not None or time.monotonic() > deadline:
+                    log.flush()
+                    raise RuntimeError(f"JupyterLab did not start: {(workdir / 'jupyterlab.log').read_text()[-800:]}")
+                time.sleep(0.2)
+        yield url
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+        log.close()
+
+
+#: The rendered notebook: text, typeset formulas, output images, and what must not be there.
+_NOTEBOOK_JS = """
+() => {
+  const nb = document.querySelector('.jp-NotebookPanel:not(.lm-mod-hidden) .jp-Notebook');
+  const cells = Array.from(nb.querySelectorAll('.jp-CodeCell'));
+  // what the reader sees: rendered Markdown and the outputs (not the code cells' source)
+  const shown = Array.from(nb.querySelectorAll(
+    '.jp-MarkdownCell .jp-InputArea > .myst, .jp-MarkdownCell .jp-RenderedMarkdown, .jp-OutputArea'));
+  return {
+    text: shown.map(e => e.innerText).join('\\n'),
+    mjx: nb.querySelectorAll('mjx-container').length,
+    images: nb.querySelectorAll('.jp-OutputArea-output img').length,
+    errors: Array.from(nb.querySelectorAll(
+      '.jp-OutputArea-output[data-mime-type="application/vnd.jupyter.stderr"], ' +
+      '.jp-OutputArea-output[data-mime-type="application/vnd.jupyter.error"], .myst-RenderedExpressionError'
+    )).map(e => e.innerText.slice(0, 300)),
+    running: cells.filter(c => /\\[\\*\\]/.test((c.querySelector('.jp-InputPrompt') || {}).innerText || '')).length,
+    unrun: cells.filter(c => !/\\[\\d+\\]/.test((c.querySelector('.jp-InputPrompt') || {}).innerText || '')).length,
+  };
+}
+"""
+
+
+def run_all(browser: object, url: str, notebooks: list[str], at_once: int = 3,
+            timeout_s: float = 240.0) -> dict[str, dict]:
+    """Open each ``book/<notebook>`` in JupyterLab, Run All Cells, and report what it then shows.
+
+    ``at_once`` notebooks run side by side, each in its own tab and kernel.
+
+    Returns
+    -------
+    dict
+        Notebook name → ``text`` (rendered Markdown and outputs, as the reader sees them),
+        ``mjx`` (typeset formulas), ``images`` (output images), ``errors`` (error and stderr
+        outputs, failed ``{eval}``) and ``seconds`` (from opening to the last check).
+    """
+    reports: dict[str, dict] = {}
+    queue = list(notebooks)
+    running: dict[str, tuple[object, float, dict | None]] = {}
+    deadline = time.monotonic() + timeout_s
+    while queue or running:
+        while queue and len(running) < at_once:
+            name = queue.pop(0)
+            page = browser.new_page(viewport={"width": 1280, "height": 1600})
+            page.goto(f"{url}/lab/tree/book/{name}?reset", wait_until="domcontentloaded")
+            page.wait_for_selector(".jp-NotebookPanel .jp-Notebook .jp-Cell", timeout=60_000)
+            # the status bar says "Idle" once the notebook's kernel has started
+            page.wait_for_function("() => /\\bIdle\\b/.test((document.querySelector('#jp-main-statusbar') || {}).innerText || '')",
+                                   timeout=60_000)
+            page.click(".lm-MenuBar-itemLabel:text-is('Run')")
+            page.click(".lm-Menu-itemLabel:text-is('Run All Cells')")
+            running[name] = (page, time.monotonic(), None)
+        for name, (page, started, last) in list(running.items()):
+            report = page.evaluate(_NOTEBOOK_JS)
+            # done when nothing runs and every cell ran, or a cell failed (Run All stops there)
+            if report["running"] or (report["unrun"] and not report["errors"]):
+                if time.monotonic() > deadline:
+                    raise AssertionError(f"{name}: Run All did not finish in {timeout_s:.0f} s")
+                continue
+            # Markdown renders (and MathJax typesets) once the cells above it have run: wait
+            # until two looks a second apart agree.
+            if last is None or last["mjx"] != report["mjx"] or last["text"] != report["text"]:
+                running[name] = (page, started, report)
+                continue
+            report["seconds"] = time.monotonic() - started
+            reports[name] = report
+            page.close()
+            del running[name]
+        time.sleep(1.0)
+    return reports
