@@ -6,7 +6,7 @@ Commands::
                   [--fit graphical|lsq] [--A A --B B] [--config FILE] [--json]
     labkit verify-run RUNFILE [--step-file STEPFILE] [design options] [--json]
     labkit identify RUNFILE [--json]
-    labkit rig make-data [--out DIR] [--params FILE]
+    labkit rig make-data --out DIR [--params FILE]
     labkit rig replay RUNFILE --arm MM [--controller a1,a2,c0,c1,2K] [--params FILE] [--json]
     labkit rig calibrate [--data DIR] [--out FILE] [--runs A|A,B] [--evolve N] [--quick]
 
@@ -81,9 +81,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     rig = sub.add_parser("rig", help="the virtual rig")
     rsub = rig.add_subparsers(dest="rig_command", required=True, parser_class=_Parser)
-    params_help = "rig parameters (default data/rig_params.toml)"
-    p = rsub.add_parser("make-data", help="write the shipped data files")
-    p.add_argument("--out", metavar="DIR", default=None, help="folder to write (default data/)")
+    params_help = "rig parameters (default: the shipped data/rig_params.toml)"
+    p = rsub.add_parser("make-data", help="write the shipped data files into a folder")
+    p.add_argument("--out", metavar="DIR", required=True, help="folder to write (created if missing)")
     p.add_argument("--params", metavar="FILE", help=params_help)
     p = rsub.add_parser("replay", help="replay a logged run's set points on the virtual rig")
     p.add_argument("run_file", metavar="RUNFILE")
@@ -93,8 +93,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p = rsub.add_parser("calibrate", help="refit the rig parameters against the course's measured files")
     p.add_argument("--data", metavar="DIR", default=None,
-                   help="folder of the course's files (default $LABKIT_REAL_DATA or ../shared/rig-data)")
-    p.add_argument("--out", metavar="FILE", default=None, help="parameter file to write (default data/rig_params.toml)")
+                   help="folder of the course's files (default $LABKIT_REAL_DATA)")
+    p.add_argument("--out", metavar="FILE", default=None,
+                   help="parameter file to write (default: print it on stdout, write nothing)")
     p.add_argument("--runs", default="A", help="closed-loop runs to fit: A (default; B_MORRIS.M held out) or A,B")
     p.add_argument("--evolve", type=int, default=None, metavar="N", help="generations of the second stage (0: none)")
     p.add_argument("--quick", action="store_true", help="fewer iterations (a smoke test)")
@@ -243,8 +244,8 @@ def _cmd_design(args: argparse.Namespace) -> None:
 
 
 def _cmd_verify(args: argparse.Namespace) -> None:
-    from labkit.controllaw import verify_run
     from labkit.io import read_run
+    from labkit.law import verify_run
 
     run = read_run(args.run_file)
     design = _design(_design_inputs(args, args.step_file))
@@ -265,7 +266,7 @@ def _cmd_verify(args: argparse.Namespace) -> None:
 
 
 def _cmd_identify(args: argparse.Namespace) -> None:
-    from labkit.controllaw import identify_run
+    from labkit.identify import identify_run
     from labkit.io import read_run
 
     ident = identify_run(read_run(args.run_file))
@@ -294,7 +295,7 @@ def _cmd_identify(args: argparse.Namespace) -> None:
 
 
 def _parse_controller(text: str):
-    from labkit.controllaw import RigController
+    from labkit.law import RigController
 
     parts = text.split(",")
     try:
@@ -316,7 +317,7 @@ def _cmd_rig(args: argparse.Namespace) -> None:
     params = rig.load_params(args.params) if args.params else None
     if args.rig_command == "make-data":
         for path in rig.make_data(args.out, params=params):
-            print(path)
+            print(f"wrote {path}")
         return
     from labkit.io import read_run
 
@@ -331,17 +332,27 @@ def _cmd_rig(args: argparse.Namespace) -> None:
 
 
 def _cmd_calibrate(args: argparse.Namespace) -> None:
-    from labkit.rig import DEFAULT_PARAMS_PATH
-    from labkit.rig_calibrate import DE_ITERATIONS, calibrate_and_save
+    from labkit.io import atomic_write
+    from labkit.rig.calibrate import DE_ITERATIONS, calibrate, params_file_text
 
-    data = args.data or os.environ.get("LABKIT_REAL_DATA") or DEFAULT_PARAMS_PATH.parents[2] / "shared" / "rig-data"
     runs = tuple(r.strip().upper() for r in args.runs.split(",") if r.strip())
     if not runs or not set(runs) <= {"A", "B"}:
         raise LabkitError(f"--runs expects A or A,B, got {args.runs!r}")
     evolve = DE_ITERATIONS if args.evolve is None else args.evolve
     if evolve < 0:
         raise LabkitError(f"--evolve expects a whole number >= 0, got {evolve}")
-    calibrate_and_save(data, args.out or DEFAULT_PARAMS_PATH, quick=args.quick, runs=runs, de_iterations=evolve)
+    data = args.data or os.environ.get("LABKIT_REAL_DATA")
+    if not data:
+        raise LabkitError("--data: give the folder of the course's measured files (or set LABKIT_REAL_DATA)")
+    params, summary = calibrate(data, quick=args.quick, runs=runs, de_iterations=evolve, verbose=False)
+    text = params_file_text(params, summary, runs)
+    if args.out is None:
+        sys.stdout.write(text)
+        return
+    atomic_write(args.out, text.encode("utf-8"))
+    for k, v in summary.items():
+        print(f"{k} = {v:.4g}")
+    print(f"wrote {args.out}")
 
 
 _COMMANDS = {"design": _cmd_design, "verify-run": _cmd_verify, "identify": _cmd_identify, "rig": _cmd_rig}

@@ -41,7 +41,7 @@ from labkit.fit import StepFit
 from labkit.plant import VelocityPlant, velocity_plant
 
 if TYPE_CHECKING:  # pragma: no cover
-    from labkit.controllaw import RigController
+    from labkit.law import RigController
 
 __all__ = [
     "Design",
@@ -154,10 +154,10 @@ class Design:
 
         Returns
         -------
-        labkit.controllaw.RigController
+        labkit.law.RigController
             a1, a2, c0, c1 and two_K.
         """
-        from labkit.controllaw import RigController
+        from labkit.law import RigController
 
         i = self.inner
         return RigController(a1=i.a1, a2=i.a2, c0=i.c0, c1=i.c1, two_K=RIG_GAIN_FACTOR * self.outer.K_break)

@@ -179,9 +179,9 @@ def test_dataclasses_frozen(design):
 
 
 def test_controller_uses_twice_K(design):
-    controllaw = pytest.importorskip("labkit.controllaw")
+    law = pytest.importorskip("labkit.law")
     c = design.controller()
-    assert isinstance(c, controllaw.RigController)
+    assert isinstance(c, law.RigController)
     assert (c.a1, c.a2, c.c0, c.c1) == (design.inner.a1, design.inner.a2, design.inner.c0, design.inner.c1)
     assert c.two_K == pytest.approx(2 * design.outer.K_break, rel=1e-15)
 

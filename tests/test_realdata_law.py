@@ -1,14 +1,14 @@
-"""The rig software's law against the course's logged runs (A_MORRIS.M, B_MORRIS.M)."""
+"""The rig software's law and its identification against the course's logged runs (A_MORRIS.M, B_MORRIS.M)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-import labkit.controllaw as law
-from labkit.controllaw import RigController, identify_run, replay_law, verify_run
 from labkit.design import design_chain
+from labkit.identify import identify_run
 from labkit.io import read_run
+from labkit.law import RigController, law_sample, replay_law, round_half_away, verify_run
 from labkit.metrics import segment_metrics
 from labkit.plant import velocity_plant
 from labkit.sim import simulate_linear
@@ -42,7 +42,8 @@ def test_report_design_reproduces_logged_pwm(runs, report_law):
 
 
 def test_chain_design_reproduces_logged_pwm(runs, report):
-    ctrl = design_chain(report["A"], report["B"], report["T"], report["tau"], report["gear_ratio"]).controller()
+    ctrl = design_chain(A=report["A"], B=report["B"], T=report["T"], tau=report["tau"],
+                        gear_ratio=report["gear_ratio"]).controller()
     for run in runs.values():
         assert verify_run(run, ctrl).match_within_1_pwm >= 0.98
 
@@ -75,11 +76,26 @@ def test_rig_feeds_back_unrounded_clipped_volts(runs, report_law):
         assert free.match_exact < 0.2
 
 
-def test_rounding_ties_do_not_occur(runs, report_law, monkeypatch):
-    half_away = {k: replay_law(r, report_law) for k, r in runs.items()}
-    monkeypatch.setattr(law, "round_half_away", np.round)  # numpy: halves to even
-    for k, r in runs.items():
-        np.testing.assert_array_equal(replay_law(r, report_law), half_away[k])
+def test_rounding_ties_do_not_occur(runs, report_law):
+    """The data cannot tell rounding half away from zero from numpy's half to even: no
+    unrounded drive of either replay lies exactly on a half. The law is stepped here in
+    Python, sample by sample, and must give the compiled replay's PWM bit for bit."""
+    c = report_law
+    for run in runs.values():
+        d = run.data
+        err, spd, logged = (d[k].to_numpy(float) for k in ("error_counts", "motor_speed_counts_per_s", "pwm"))
+        m1 = m2 = e1 = 0.0
+        raw, pwm = [], []
+        for k in range(err.size):
+            p, m, e = law_sample(err[k], spd[k], m1, m2, e1, c.a1, c.a2, c.c0, c.c1, c.two_K, True, True)
+            raw.append(m * 128 / 24)
+            pwm.append(p)
+            m = min(max(m, (logged[k] - 0.5) / (128 / 24)), (logged[k] + 0.5) / (128 / 24))
+            m2, m1, e1 = m1, m, e
+        raw = np.array(raw)
+        assert not np.any(np.abs(raw) % 1.0 == 0.5)
+        np.testing.assert_array_equal(np.round(raw), round_half_away(raw))
+        np.testing.assert_array_equal(np.array(pwm), replay_law(run, c))
 
 
 @pytest.mark.parametrize("name", ["A", "B"])
@@ -108,7 +124,7 @@ def test_identify_with_few_refits_still_reports_consistent_statistics(runs, refi
 
 def test_measured_response_slower_than_linear_simulation(runs, report):
     """The report's Part A finding: the rig is slower than the linear model, and both settle."""
-    d = design_chain(report["A"], report["B"], report["T"], report["tau"], report["gear_ratio"])
+    d = design_chain(A=report["A"], B=report["B"], T=report["T"], tau=report["tau"], gear_ratio=report["gear_ratio"])
     plants = {"A": None, "B": velocity_plant(11686.0, 0.1039, report["T"])}
     for name, run in runs.items():
         df = run.data

@@ -7,12 +7,17 @@ was held out, so its figures are a validation, not a fit.
 from __future__ import annotations
 
 import re
+import tomllib
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from labkit import rig
+from labkit.cli import main
+from labkit.errors import LabkitError
 from labkit.io import read_run, read_step_test
+from labkit.rig.calibrate import FIT_NAMES, ROBUST_JITTER, load_measurements
 
 pytestmark = pytest.mark.realdata
 
@@ -75,8 +80,44 @@ def test_drive_reversal_coasts_to_rest_without_reversing(steps):
         assert -0.1 < stop_sim - stop_meas <= 0.0, arm
 
 
-def test_replay_of_a_morris_output_position(replays):
-    assert replays["A"].rms_counts <= 6.0
+#: Copies of the shipped parameters, each fitted parameter moved by a random 0.2 % (the
+#: calibration's robustness jitter), that measure how much the replay figures move by noise.
+JITTER_COPIES = 64
+
+
+@pytest.fixture(scope="module")
+def jitter_spread(real_data_dir, params, replays):
+    """Per run: the output RMS of the replay for each jittered copy of the parameters (counts)."""
+    rng = np.random.default_rng(2024)
+    factors = 1.0 + ROBUST_JITTER * rng.standard_normal((JITTER_COPIES, len(FIT_NAMES)))
+    copies = [replace(params, **{n: getattr(params, n) * f for n, f in zip(FIT_NAMES, row)}) for row in factors]
+    out = {}
+    for name, arm in (("A", 445), ("B", 335)):
+        d = read_run(real_data_dir / f"{name}_MORRIS.M").data
+        r = replays[name]
+        b = rig.simulate_runs_batch(copies, arm, d["setpoint_counts"], r.controller,
+                                    slip_phase_counts=r.slip_phase_counts)
+        out[name] = np.sqrt(np.mean((b.output_counts - d["output_counts"].to_numpy()[:, None]) ** 2, axis=0))
+    return out
+
+
+@pytest.mark.parametrize("name, arm", [("A", 445), ("B", 335)])
+def test_replay_of_the_runs_is_no_worse_than_noise(real_data_dir, params, replays, jitter_spread, name, arm):
+    """A bound that noise does not cross and a regression does.
+
+    Moving the fitted parameters by 0.2 % moves a replay by counts (B_MORRIS.M: about
+    5.8-7.6 counts, 10th-90th percentile; the shipped point is 5.0), so one replay's RMS
+    against a fixed number cannot tell noise from a regression. Instead: the shipped
+    parameters are no worse than 90 % of their jittered neighbours, and the neighbours'
+    median, which 64 copies pin to a few tenths of a count, is within the issue's
+    10 counts for a run not fitted and below 5 % of the linear model's gap (≈ 240-280
+    counts). Breaking the model does cross it: without the encoder slip B_MORRIS.M replays
+    to 12.8 counts, without friction to 17.6.
+    """
+    spread = jitter_spread[name]
+    g = rig.gap_shares(read_run(real_data_dir / f"{name}_MORRIS.M"), arm, replays[name].controller, params=params)
+    assert replays[name].rms_counts <= np.percentile(spread, 90)
+    assert np.median(spread) <= min(10.0, 0.05 * g.linear_rms_counts)
 
 
 def _runs_held_out_of_the_calibration() -> list[str]:
@@ -92,10 +133,6 @@ def test_runs_not_used_in_calibration_replay_within_10_counts(replays):
     # an empty list fails too, since then nothing checks the model out of sample
     held_out = {name: replays[name].rms_counts for name in _runs_held_out_of_the_calibration()}
     assert held_out and max(held_out.values()) <= 10.0, held_out
-
-
-def test_replay_of_b_morris_output_position_target(replays):
-    assert replays["B"].rms_counts <= 6.0
 
 
 @pytest.mark.xfail(strict=True, reason="PWM within ±2 units on about 85-87 % of samples, short of the 90 % target (see data/README.md)")
@@ -115,6 +152,40 @@ def test_count_ratio_at_the_plateaus_matches_the_logs(real_data_dir, replays):
 
 def test_gap_shares_name_saturation_as_the_largest_single_cause(real_data_dir, params):
     run = read_run(real_data_dir / "A_MORRIS.M")
-    g = rig.gap_shares(run, 445, params=params)
+    g = rig.gap_shares(run, 445, rig.report_controller(), params=params)
     assert g.full_rms_counts < 6.0 < 100.0 < g.linear_rms_counts
     assert max(g.share, key=g.share.get) == "saturation"
+
+
+# ----------------------------------------------------------------------------- calibration
+
+
+def test_quick_calibration_writes_nothing_without_out(real_data_dir, capsys, tmp_path, monkeypatch):
+    shipped = rig.DEFAULT_PARAMS_PATH.read_bytes()
+    monkeypatch.chdir(tmp_path)
+    assert main(["rig", "calibrate", "--quick", "--data", str(real_data_dir)]) == 0
+    printed = capsys.readouterr().out
+    assert rig.DEFAULT_PARAMS_PATH.read_bytes() == shipped  # it once overwrote the shipped file
+    assert list(tmp_path.iterdir()) == []
+    # what it printed is a parameter file, and --out writes the same text
+    names = set(rig.RigParams().as_dict())
+    assert set(tomllib.loads(printed)["rig"]) == names
+    out = tmp_path / "p.toml"
+    monkeypatch.setenv("LABKIT_REAL_DATA", str(real_data_dir))  # --data's default
+    assert main(["rig", "calibrate", "--quick", "--out", str(out)]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == f"wrote {out}"
+    assert out.read_text(encoding="utf-8") == printed
+    assert set(rig.load_params(out).as_dict()) == names
+    assert rig.DEFAULT_PARAMS_PATH.read_bytes() == shipped
+
+
+def test_a_ragged_stack_of_step_tests_is_named(real_data_dir, tmp_path, capsys):
+    for name in ("ROT225.M", "ROT445.M", "A_MORRIS.M"):
+        (tmp_path / name).write_bytes((real_data_dir / name).read_bytes())
+    lines = (real_data_dir / "ROT335.M").read_text().splitlines()
+    (tmp_path / "ROT335.M").write_text("\n".join(lines[:-21] + ["];"]) + "\n")  # 700 rows, not 720
+    with pytest.raises(LabkitError, match=r"ROT335\.M: 700 rows .* 720 rows"):
+        load_measurements(tmp_path)
+    assert main(["rig", "calibrate", "--quick", "--data", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "ROT335.M" in err[0] and "Traceback" not in err[0]

@@ -2,7 +2,13 @@
 
 from __future__ import annotations
 
+import json
 import math
+import os
+import re
+import shutil
+import subprocess
+import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -10,16 +16,19 @@ import numpy as np
 import pytest
 
 from labkit import rig
-from labkit.controllaw import LawState, RigController, law_step
+from labkit.cli import main
 from labkit.design import design_chain
 from labkit.errors import LabkitError
 from labkit.fit import fit_step
 from labkit.io import read_profile, read_run, read_step_test
+from labkit.law import RigController, replay_law, verify_run
+from labkit.rig.simulate import STEP_ROWS, STEP_T_S
 from labkit.sim import simulate_linear
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data"
 SHIPPED = ("ROT225.M", "ROT335.M", "ROT445.M", "A_VIRTUAL.M", "B_VIRTUAL.M", "INPUT.TXT", "lab.toml")
+SHIPPED_ORDER = SHIPPED  # the order make_data writes them in
 #: The report's printed coefficients (a1, a2, c0, c1, 2K), a controller for the error checks.
 PRINTED = (0.91219, 0.08781, 0.36410, -0.34429, 2 * 111.40)
 
@@ -41,7 +50,7 @@ def test_params_file_round_trips(params, tmp_path):
 
 def test_shipped_params_file_names_the_refit_command():
     head = (DATA / "rig_params.toml").read_text().splitlines()[:5]
-    assert any("python -m labkit.rig calibrate" in line for line in head)
+    assert any("labkit rig calibrate --data" in line and "--out data/rig_params.toml" in line for line in head)
 
 
 @pytest.mark.parametrize(
@@ -119,14 +128,14 @@ def test_arm_inertia_follows_its_law(params):
 
 def test_without_non_idealities_the_step_test_is_first_order(params):
     A, B = params.first_order(445, viscous=False)
-    t = np.arange(rig.STEP_ROWS) * rig.STEP_T_S
+    t = np.arange(STEP_ROWS) * STEP_T_S
     volts = 24.0 * 127 / 128
     x = A * volts * (t - B * (1.0 - np.exp(-t / B)))
-    exact = np.diff(x, prepend=0.0) / rig.STEP_T_S
+    exact = np.diff(x, prepend=0.0) / STEP_T_S
     errs = []
     for dt in (0.0005, 0.00025):
         counts = rig.simulate_step_tests_batch(params, 445, switches=rig.IDEAL, dt_s=dt)[:, 0]
-        speed = np.diff(counts, prepend=0.0) / rig.STEP_T_S
+        speed = np.diff(counts, prepend=0.0) / STEP_T_S
         drive = t < 1.0
         errs.append(np.max(np.abs(speed - exact)[drive]) / (A * volts))
     assert errs[0] < 0.01
@@ -157,25 +166,13 @@ def test_without_non_idealities_the_rig_is_the_reports_linear_diagram(params, ar
     assert worst[1] < 0.6 * worst[0]
 
 
-def test_inlined_batch_law_equals_controllaw():
-    rng = np.random.default_rng(1)
-    ctl = RigController(0.91219, 0.08781, 0.36410, -0.34429, 222.8)
-    coeffs = tuple(np.full(64, v) for v in (ctl.a1, ctl.a2, ctl.c0, ctl.c1, ctl.two_K))
-    on = np.ones(64, dtype=bool)
-    state = LawState.zeros(64)
-    m1 = np.zeros(64)
-    m2 = np.zeros(64)
-    e1 = np.zeros(64)
-    for _ in range(200):
-        err = rng.integers(-3000, 3000, 64).astype(float)
-        speed = rng.normal(0, 150000, 64).round(-2)
-        ref, state = law_step(state, err, speed, ctl)
-        pwm, m, e = rig.law_step_arrays(err, speed, m1, m2, e1, coeffs, on, on)
-        m2, m1, e1 = m1, m, e
-        # the same operations in the same order: bit-identical, not merely close
-        assert np.array_equal(pwm, ref)
-        assert np.array_equal(m, state.m1_volts)
-        assert np.array_equal(e, state.e1_rad_s)
+def test_the_rig_and_the_replay_run_one_law(params):
+    """The law of a simulated run, replayed on its own logged columns, gives its PWM bit for bit."""
+    ctl = rig.report_controller()
+    sim = rig.simulate_run(params, 445, rig.course_profile(), ctl, seed=11)
+    typed = rig.round_controller(ctl)  # the rig runs the coefficients as typed (rounding switch on)
+    np.testing.assert_array_equal(replay_law(sim.frame(), typed, feedback="free"), sim.pwm)
+    assert np.max(np.abs(sim.pwm)) == 126 and np.any(np.abs(sim.pwm) < 126)
 
 
 def test_a_batch_equals_its_members_run_alone(params):
@@ -294,8 +291,6 @@ def test_shipped_step_tests_have_the_course_layout():
 
 
 def test_shipped_runs_follow_the_law_and_the_profile():
-    from labkit.controllaw import verify_run
-
     profile = read_profile(DATA / "INPUT.TXT").data["setpoint_counts"].to_numpy()
     np.testing.assert_array_equal(profile, np.repeat([3072, 1024, 2048, 2560, 0], 400))
     ctl = rig.round_controller(rig.report_controller())
@@ -337,7 +332,7 @@ def test_replaying_the_virtual_run_on_the_model_is_close(params):
 
 def test_gap_shares_on_the_virtual_run(params):
     run = read_run(DATA / "A_VIRTUAL.M")
-    g = rig.gap_shares(run, 445, params=params)
+    g = rig.gap_shares(run, 445, rig.report_controller(), params=params)
     assert g.names == rig.Switches.names()
     assert g.full_rms_counts < 5.0 < 20.0 < g.linear_rms_counts
     assert set(g.share) == set(g.alone_rms_counts) == set(g.names)
@@ -345,6 +340,23 @@ def test_gap_shares_on_the_virtual_run(params):
     # each share is (linear − alone)/(linear − full)
     s = g.share["saturation"]
     assert s == pytest.approx((g.linear_rms_counts - g.alone_rms_counts["saturation"]) / (g.linear_rms_counts - g.full_rms_counts))
+
+
+def test_gap_shares_full_model_is_the_replay(params):
+    # B_VIRTUAL.M was made with the parameter file's slip phase; estimated from the run it
+    # comes out elsewhere, so gap shares that took the file's phase modelled the run otherwise
+    run = read_run(DATA / "B_VIRTUAL.M")
+    ctl = rig.report_controller()
+    r = rig.replay(run, 335, ctl, params=params)
+    g = rig.gap_shares(run, 335, ctl, params=params)
+    assert g.slip_phase_counts == r.slip_phase_counts != params.encoder_slip_phase_counts
+    np.testing.assert_array_equal(g.full_output_counts, r.simulated.output_counts)
+    assert g.full_rms_counts == r.rms_counts
+    # a phase given explicitly is used as it is
+    fixed = rig.gap_shares(run, 335, ctl, params=params, slip_phase_counts=params.encoder_slip_phase_counts)
+    b = rig.simulate_runs_batch(params, 335, run.data["setpoint_counts"], ctl)  # the parameters' phase
+    assert fixed.slip_phase_counts == params.encoder_slip_phase_counts
+    np.testing.assert_array_equal(fixed.full_output_counts, b.output_counts[:, 0])
 
 
 def test_replay_and_gap_shares_refuse_a_step_test_naming_the_file(params):
@@ -357,6 +369,125 @@ def test_replay_and_gap_shares_refuse_a_step_test_naming_the_file(params):
         rig.replay(read_run(DATA / "A_VIRTUAL.M").data.drop(columns="setpoint_counts"), 445, PRINTED, params=params)
 
 
-def test_module_command_line_reports_user_errors(tmp_path, capsys):
-    assert rig.main(["replay", str(tmp_path / "nope.M"), "--arm", "445"]) == 2
-    assert "nope.M" in capsys.readouterr().err
+# ----------------------------------------------------------------------------- command line
+
+
+def _run_cli(*args: str, cwd: Path, env: dict | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "labkit.rig", *args], capture_output=True, text=True, cwd=cwd,
+                          env={**os.environ, "PYTHONWARNINGS": "", **(env or {})})
+
+
+def test_module_command_line_is_labkit_rig(tmp_path):
+    proc = _run_cli("replay", str(tmp_path / "nope.M"), "--arm", "445", cwd=tmp_path)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert len(proc.stderr.strip().splitlines()) == 1 and "nope.M" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_make_data_needs_out(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["rig", "make-data"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--out" in err[0]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_make_data_prints_each_file_it_wrote(capsys, tmp_path):
+    assert main(["rig", "make-data", "--out", str(tmp_path / "d")]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines == [f"wrote {tmp_path / 'd' / name}" for name in SHIPPED_ORDER]
+    assert sorted(p.name for p in (tmp_path / "d").iterdir()) == sorted(SHIPPED)
+
+
+def test_calibrate_needs_the_course_files_named(capsys, monkeypatch):
+    monkeypatch.delenv("LABKIT_REAL_DATA", raising=False)
+    shipped = rig.DEFAULT_PARAMS_PATH.read_bytes()
+    assert main(["rig", "calibrate", "--quick"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--data" in err[0] and "LABKIT_REAL_DATA" in err[0]
+    assert rig.DEFAULT_PARAMS_PATH.read_bytes() == shipped
+
+
+def test_calibrate_refuses_a_folder_without_the_course_files(capsys, tmp_path):
+    assert main(["rig", "calibrate", "--data", str(tmp_path)]) == 2
+    assert str(tmp_path) in capsys.readouterr().err
+
+
+def _snapshot(root: Path, skip: tuple[str, ...] = ()) -> dict[str, tuple[int, int]]:
+    """Every file under ``root`` (but the ``skip`` folders) with its size and modification time."""
+    out = {}
+    for dirpath, dirnames, filenames in os.walk(root):
+        dirnames[:] = [d for d in dirnames if d not in skip]
+        for f in filenames:
+            st = (Path(dirpath) / f).stat()
+            out[str(Path(dirpath) / f)] = (st.st_size, st.st_mtime_ns)
+    return out
+
+
+def test_the_command_line_writes_only_where_told(tmp_path):
+    """From another folder: nothing new in the package or the repository, numba's cache in the user's."""
+    package = Path(rig.__file__).resolve().parents[1]
+    before = {**_snapshot(package), **_snapshot(ROOT, skip=(".git", ".venv", "_build", ".hypothesis"))}
+    env = {"XDG_CACHE_HOME": str(tmp_path / "cache"), "NUMBA_CACHE_DIR": ""}
+    work = tmp_path / "work"
+    work.mkdir()
+    proc = _run_cli("replay", str(DATA / "B_VIRTUAL.M"), "--arm", "335", "--controller", ",".join(map(str, PRINTED)),
+                    cwd=work, env=env)
+    assert proc.returncode == 0, proc.stderr
+    proc = _run_cli("make-data", "--out", str(tmp_path / "d"), cwd=work, env=env)
+    assert proc.returncode == 0, proc.stderr
+    after = {**_snapshot(package), **_snapshot(ROOT, skip=(".git", ".venv", "_build", ".hypothesis"))}
+    assert after == before
+    assert list(work.iterdir()) == []
+    cached = list((tmp_path / "cache" / "labkit" / "numba").rglob("*.nbi"))
+    assert {p.name.split("-")[0] for p in cached} >= {"kernel.runs_kernel", "kernel.advance_kernel"}
+
+
+def test_numba_cache_folder_follows_the_users_settings(monkeypatch, tmp_path):
+    from labkit.numba_cache import cache_dir
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "mine"))
+    assert cache_dir().parent == tmp_path / "mine"
+    monkeypatch.delenv("NUMBA_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert cache_dir().parent == tmp_path / "xdg" / "labkit" / "numba"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert cache_dir().parent == tmp_path / "home" / ".cache" / "labkit" / "numba"
+
+
+def test_every_compiled_module_keys_the_cache():
+    """Numba checks a cached function against its own file only; the folder's hash covers the rest."""
+    from labkit.numba_cache import COMPILED_MODULES
+
+    package = Path(rig.__file__).resolve().parents[1]
+    users = {p.relative_to(package).as_posix() for p in package.rglob("*.py")
+             if re.search(r"^@cached_njit", p.read_text(encoding="utf-8"), re.MULTILINE)}
+    assert users == set(COMPILED_MODULES)
+
+
+def test_installed_package_reads_its_shipped_parameters(tmp_path):
+    """A non-editable install (pip, into a folder) finds rig_params.toml as package data."""
+    src = tmp_path / "src"
+    for name in ("labkit", "data"):
+        shutil.copytree(ROOT / name, src / name, ignore=shutil.ignore_patterns("__pycache__"))
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy(ROOT / name, src / name)
+    site = tmp_path / "site"
+    pip = subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
+                          "--no-index", "--target", str(site), str(src)], capture_output=True, text=True)
+    if pip.returncode != 0:
+        pytest.skip(f"cannot build the package here: {pip.stderr.strip().splitlines()[-1:]}")
+    env = {"PYTHONPATH": str(site), "XDG_CACHE_HOME": str(tmp_path / "cache"), "NUMBA_CACHE_DIR": ""}
+    installed = _snapshot(site)
+    code = ("import labkit.rig as r; print(r.__file__); print(r.DEFAULT_PARAMS_PATH);"
+            " print(r.load_params() == r.RigParams(**r.load_params().as_dict()))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path,
+                          env={**os.environ, **env})
+    assert proc.returncode == 0, proc.stderr
+    module, params_path, ok = proc.stdout.splitlines()
+    assert Path(module).is_relative_to(site) and Path(params_path) == site / "labkit" / "shipped" / "rig_params.toml"
+    assert ok == "True"
+    proc = _run_cli("replay", str(DATA / "A_VIRTUAL.M"), "--arm", "445", "--json", cwd=tmp_path, env=env)
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["rms_counts"] < 10
+    assert _snapshot(site) == installed

@@ -1,7 +1,8 @@
 """Calibration of the virtual rig against the course's measured files.
 
-``python -m labkit.rig calibrate [--data DIR] [--out FILE] [--quick]`` refits
-data/rig_params.toml. What is fitted:
+``labkit rig calibrate --data DIR [--out FILE] [--quick]`` refits the rig's
+parameters (the shipped ones are data/rig_params.toml); it writes only the file
+``--out`` names, and without it prints the parameter file. What is fitted:
 
 * the three step tests ROT225/335/445.M (motor speed over the whole file, the first
   50 ms weighted up, so the backlash transient and the coast-down after the drive
@@ -29,27 +30,31 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 from scipy.optimize import least_squares
 
 from labkit.errors import LabkitError
-from labkit.rig import (
+from labkit.identify import identify_run
+from labkit.io import read_run, read_step_test
+from labkit.rig.params import RigParams, params_text
+from labkit.rig.replay import estimate_slip_phase, step_fidelity
+from labkit.rig.simulate import (
     FULL,
-    RigParams,
-    estimate_slip_phase,
-    save_params,
+    RUN_T_S,
+    STEP_ROWS,
+    STEP_T_S,
     simulate_runs_batch,
     simulate_step_tests_batch,
-    step_fidelity,
 )
 
 __all__ = [
+    "DE_ITERATIONS",
     "FIT_NAMES",
     "Measurements",
     "calibrate",
-    "calibrate_and_save",
     "fidelity_summary",
     "load_measurements",
-    "write_params_file",
+    "params_file_text",
 ]
 
 ARMS = (225, 335, 445)
@@ -125,13 +130,11 @@ class RunData:
     speed: np.ndarray
     controller: tuple
 
-    def frame(self):
+    def frame(self) -> pd.DataFrame:
         """The run as a DataFrame (for :func:`labkit.rig.estimate_slip_phase`)."""
-        import pandas as pd
-
         return pd.DataFrame(
             {
-                "time_s": np.arange(self.setpoint.size) * 0.008,
+                "time_s": np.arange(self.setpoint.size) * RUN_T_S,
                 "setpoint_counts": self.setpoint,
                 "motor_counts": self.motor,
                 "output_counts": self.output,
@@ -180,13 +183,10 @@ def load_measurements(data_dir: str | Path, runs: tuple[str, ...] = ("A",)) -> M
     -------
     Measurements
     """
-    from labkit.controllaw import identify_run
-    from labkit.io import read_run, read_step_test
-
     d = Path(data_dir)
     if not (d / "ROT445.M").is_file():
         raise LabkitError(f"{d}: the course's measured files (ROT445.M, ...) are not there")
-    steps = [read_step_test(d / f"ROT{a}.M").data for a in ARMS]
+    steps = [_step_test(d / f"ROT{a}.M") for a in ARMS]
     t = steps[0]["time_s"].to_numpy(float)
     Y = np.column_stack([s["motor_speed_counts_per_s"].to_numpy(float) for s in steps])
     last = (t >= 0.9 - 1e-9) & (t < 1.0 - 1e-9)
@@ -197,6 +197,11 @@ def load_measurements(data_dir: str | Path, runs: tuple[str, ...] = ("A",)) -> M
             raise LabkitError(f"calibration runs: expected 'A' and/or 'B', got {key!r}")
         name, arm = RUN_FILES[key]
         run = read_run(d / name)
+        if abs(run.sample_time_s - RUN_T_S) > 1e-9:
+            raise LabkitError(
+                f"{d / name}: sample time {run.sample_time_s:g} s; the calibration simulates the course's"
+                f" runs at {RUN_T_S:g} s"
+            )
         ident = identify_run(run)
         df = run.data
         out.append(
@@ -208,6 +213,17 @@ def load_measurements(data_dir: str | Path, runs: tuple[str, ...] = ("A",)) -> M
             )
         )
     return Measurements(t, Y, final, tuple(out))
+
+
+def _step_test(path: Path):
+    """A step test's data, checked to have the layout the calibration simulates (720 rows at 2 ms)."""
+    f = read_step_test(path)
+    if len(f.data) != STEP_ROWS or abs(f.sample_time_s - STEP_T_S) > 1e-9:
+        raise LabkitError(
+            f"{path}: {len(f.data)} rows at {1000 * f.sample_time_s:g} ms; the calibration needs the"
+            f" course's step-test layout, {STEP_ROWS} rows at {1000 * STEP_T_S:g} ms, in all three files"
+        )
+    return f.data
 
 
 def _params_of(x: np.ndarray, base: RigParams) -> RigParams:
@@ -249,7 +265,7 @@ def residuals_batch(X: np.ndarray, meas: Measurements, base: RigParams, phases: 
     counts = simulate_step_tests_batch(
         [p for p in params for _ in ARMS], [a for _ in params for a in ARMS], switches=sw, dt_s=STEP_DT_S, warn=False
     )
-    speed = np.diff(counts, axis=0, prepend=np.zeros((1, counts.shape[1]))) / 0.002
+    speed = np.diff(counts, axis=0, prepend=np.zeros((1, counts.shape[1]))) / STEP_T_S
     Y = np.tile(meas.step_speed, (1, P))
     F = np.tile(meas.final_speed, P)
     w = np.where(meas.t_step_s <= 0.050 + 1e-9, FIRST_50MS_WEIGHT, 1.0)[:, None]
@@ -301,7 +317,7 @@ def calibrate(
         Folder of the course's files.
     start : RigParams, optional
         Starting point (default: the documented defaults of :class:`RigParams`, so the
-        command is deterministic and reproduces data/rig_params.toml).
+        command gives the shipped parameters of data/rig_params.toml again).
     max_nfev : int
         Iterations of least_squares (each one batched simulation of the Jacobian).
     quick : bool
@@ -365,7 +381,7 @@ def _figures_batch(params: list[RigParams], meas: Measurements, phases: tuple[fl
     counts = simulate_step_tests_batch(
         [p for p in params for _ in ARMS], [a for _ in params for a in ARMS], dt_s=STEP_DT_S, warn=False
     )
-    speed = np.diff(counts, axis=0, prepend=np.zeros((1, counts.shape[1]))) / 0.002
+    speed = np.diff(counts, axis=0, prepend=np.zeros((1, counts.shape[1]))) / STEP_T_S
     r = 100.0 * (speed - np.tile(meas.step_speed, (1, P))) / np.tile(meas.final_speed, P)
     drive, first = t < 1.0 - 1e-9, t <= 0.050 + 1e-9
     Y = np.tile(meas.step_speed, (1, P))
@@ -450,7 +466,7 @@ def fidelity_summary(params: RigParams, meas: Measurements) -> dict[str, float]:
     """
     out: dict[str, float] = {}
     counts = simulate_step_tests_batch([params] * 3, list(ARMS), switches=FULL, dt_s=STEP_DT_S, warn=False)
-    speed = np.diff(counts, axis=0, prepend=np.zeros((1, 3))) / 0.002
+    speed = np.diff(counts, axis=0, prepend=np.zeros((1, 3))) / STEP_T_S
     for i, a in enumerate(ARMS):
         f = step_fidelity(meas.t_step_s, meas.step_speed[:, i], speed[:, i])
         out[f"ROT{a}_drive_pct"] = f.drive_pct
@@ -468,59 +484,29 @@ def fidelity_summary(params: RigParams, meas: Measurements) -> dict[str, float]:
 
 HEADER = """\
 Parameters of the virtual rig (labkit.rig), fitted to the course's measured files.
-Refit (reads ../shared/rig-data; about 30 s on one core; deterministic: it starts from
-the defaults of labkit.rig.RigParams and rewrites this file):
-    python -m labkit.rig calibrate [--data DIR] [--out data/rig_params.toml]
+Refit (about 20 s on one core; it starts from the defaults of labkit.rig.RigParams,
+so it gives these parameters again, to about eight digits, and the same figures):
+    labkit rig calibrate --data ../shared/rig-data --out data/rig_params.toml
 @FITTED@
 armature_resistance_ohm is assumed (it only sets the scale of torques and inertias)."""
 
 
-def calibrate_and_save(
-    data_dir: str | Path,
-    out: str | Path,
-    quick: bool = False,
-    runs: tuple[str, ...] = ("A",),
-    de_iterations: int = DE_ITERATIONS,
-) -> RigParams:
-    """Run :func:`calibrate` and write the parameters with the refit command as header.
-
-    Parameters
-    ----------
-    data_dir : str or Path
-    out : str or Path
-        The TOML file to write.
-    quick : bool
-        A few iterations only.
-    runs : tuple of str
-        Closed-loop runs to fit (see :func:`calibrate`).
-    de_iterations : int
-        Generations of the optional second stage.
-
-    Returns
-    -------
-    RigParams
-    """
-    params, summary = calibrate(data_dir, quick=quick, runs=runs, de_iterations=de_iterations, verbose=False)
-    write_params_file(params, out, summary, runs)
-    for k, v in summary.items():
-        print(f"{k} = {v:.4g}")
-    return params
-
-
-def write_params_file(
-    params: RigParams, out: str | Path, summary: dict[str, float], runs: tuple[str, ...] = ("A",)
-) -> None:
-    """Write the parameter file with the refit command and the fit's figures as header.
+def params_file_text(params: RigParams, summary: dict[str, float], runs: tuple[str, ...] = ("A",)) -> str:
+    """The parameter file of a calibration: the refit command and the fit's figures as header.
 
     Parameters
     ----------
     params : RigParams
-    out : str or Path
     summary : dict
-        Figures to list in the header (``seconds`` and ``nfev`` are left out, so the
-        file does not change with the machine's speed).
+        :func:`calibrate`'s summary; its figures are listed in the header (``seconds``,
+        ``nfev`` and ``cost`` are left out, so the text does not depend on the machine's speed).
     runs : tuple of str
         The closed-loop runs that were fitted.
+
+    Returns
+    -------
+    str
+        TOML text, read back by :func:`labkit.rig.load_params`.
     """
     fitted = " and ".join(RUN_FILES[r][0] for r in runs)
     held = [RUN_FILES[r][0] for r in RUN_FILES if r not in runs]
@@ -529,4 +515,4 @@ def write_params_file(
     for k, v in summary.items():
         if k not in ("seconds", "nfev", "cost"):
             lines.append(f"    {k} = {v:.4g}")
-    save_params(params, out, "\n".join(lines))
+    return params_text(params, "\n".join(lines))

@@ -1,0 +1,84 @@
+"""The virtual rig: a calibrated nonlinear model of the position-control rig.
+
+The model makes the files in ``data/`` (the course's own measured files may not be
+shipped) and measures, switch by switch, how much each non-ideality adds to the gap
+between the report's linear simulation and the experiment. Its parts:
+
+* :mod:`labkit.rig.params` — :class:`RigParams`, their TOML file, the shipped default;
+* :mod:`labkit.rig.kernel` — the numba-compiled physics, encoders and law;
+* :mod:`labkit.rig.simulate` — :class:`Switches`, step tests and closed-loop runs, one or a batch;
+* :mod:`labkit.rig.replay` — a logged run on the model: slip phase, :func:`replay`,
+  :func:`gap_shares`, step-test fidelity;
+* :mod:`labkit.rig.data` — the shipped data (:func:`make_data`), the course's profile,
+  the report's controller;
+* :mod:`labkit.rig.calibrate` — the fit of the parameters to the course's files.
+
+``python -m labkit.rig ...`` is the command line's ``labkit rig ...``.
+"""
+
+from labkit.rig.data import REPORT_DESIGN, course_profile, make_data, report_controller
+from labkit.rig.params import (
+    ARM_RANGE_MM,
+    DEFAULT_PARAMS_PATH,
+    RigParams,
+    RigWarning,
+    arm_inertia_kg_m2,
+    load_params,
+    params_text,
+    save_params,
+)
+from labkit.rig.replay import (
+    GapShares,
+    Replay,
+    StepFidelity,
+    estimate_slip_phase,
+    gap_shares,
+    replay,
+    step_fidelity,
+)
+from labkit.rig.simulate import (
+    FULL,
+    IDEAL,
+    BatchRuns,
+    RunSim,
+    StepSim,
+    Switches,
+    round_controller,
+    simulate_run,
+    simulate_runs_batch,
+    simulate_step_test,
+    simulate_step_tests_batch,
+)
+
+__all__ = [
+    "ARM_RANGE_MM",
+    "DEFAULT_PARAMS_PATH",
+    "FULL",
+    "IDEAL",
+    "REPORT_DESIGN",
+    "BatchRuns",
+    "GapShares",
+    "Replay",
+    "RigParams",
+    "RigWarning",
+    "RunSim",
+    "StepFidelity",
+    "StepSim",
+    "Switches",
+    "arm_inertia_kg_m2",
+    "course_profile",
+    "estimate_slip_phase",
+    "gap_shares",
+    "load_params",
+    "make_data",
+    "params_text",
+    "replay",
+    "report_controller",
+    "round_controller",
+    "save_params",
+    "simulate_run",
+    "simulate_runs_batch",
+    "simulate_step_test",
+    "simulate_step_tests_batch",
+    "step_fidelity",
+]

@@ -1,0 +1,111 @@
+"""The virtual rig's shipped data: the course's set-point profile, the report's controller, make_data.
+
+:func:`make_data` writes the stand-ins for the course's files that the workbook ships
+in ``data/`` (the course's own measured files may not be redistributed).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from labkit.config import SHIPPED_LAB_TOML
+from labkit.errors import LabkitError
+from labkit.io import atomic_write, write_profile, write_run, write_step_test
+from labkit.law import RigController
+from labkit.rig.params import RigParams, load_params
+from labkit.rig.simulate import simulate_run, simulate_step_test
+
+#: The course's set-point profile: these levels, output counts, each held this many samples.
+PROFILE_LEVELS = (3072, 1024, 2048, 2560, 0)
+PROFILE_HOLD = 400
+#: The report's design (A = 11667, B = 0.143, T = 8 ms, tau = 41 ms, gear 38.4).
+REPORT_DESIGN = dict(A=11667.0, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4)
+#: Seed of the encoders' sub-count phases in the shipped files.
+DATA_SEED = 20240607
+
+
+def course_profile() -> np.ndarray:
+    """The course's set-point profile: 3072, 1024, 2048, 2560, 0 counts, 400 samples each.
+
+    Returns
+    -------
+    ndarray
+        2000 set points, output counts.
+    """
+    return np.repeat(np.array(PROFILE_LEVELS, dtype=float), PROFILE_HOLD)
+
+
+def report_controller() -> RigController:
+    """The report's design as a RigController, unrounded.
+
+    Computed by :func:`labkit.design.design_chain` from A = 11667, B = 0.143, T = 8 ms,
+    τ = 41 ms and gear 38.4 (:data:`REPORT_DESIGN`); :func:`round_controller` gives
+    the coefficients as typed into the rig.
+
+    Returns
+    -------
+    RigController
+    """
+    from labkit.design import design_chain  # here, not at the top: the rig needs python-control only for this
+
+    return design_chain(**REPORT_DESIGN).controller()
+
+
+# ----------------------------------------------------------------------------- shipped data
+
+
+def make_data(out_dir: str | Path, params: RigParams | None = None) -> list[Path]:
+    """Write the workbook's data files, made by the virtual rig.
+
+    ROT225.M, ROT335.M, ROT445.M (step tests), A_VIRTUAL.M (the report's design on the
+    445 mm arm), B_VIRTUAL.M (the same controller on the 335 mm arm), INPUT.TXT (the
+    set-point profile) and, only if the folder has none yet, lab.toml (a student's
+    edited lab.toml is kept). Seeded encoder phases: the same parameters give
+    byte-identical files. Every file is written atomically.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        Folder to write into (created if missing).
+    params : RigParams, optional
+        Default: the shipped parameters (:func:`labkit.rig.load_params`).
+
+    Returns
+    -------
+    list of Path
+        The files written (lab.toml only when it was absent and so written).
+    """
+    p = params if params is not None else load_params()
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise LabkitError(f"{out}: cannot create the output folder: {exc}") from None
+    rng = np.random.default_rng(DATA_SEED)
+    written: list[Path] = []
+    for arm in (225, 335, 445):
+        sim = simulate_step_test(p, arm, seed=int(rng.integers(0, 2**31 - 1)))
+        path = out / f"ROT{arm}.M"
+        write_step_test(path, sim.frame())
+        written.append(path)
+    sp = course_profile()
+    ctl = report_controller()
+    for name, arm in (("A_VIRTUAL.M", 445), ("B_VIRTUAL.M", 335)):
+        sim = simulate_run(p, arm, sp, ctl, seed=int(rng.integers(0, 2**31 - 1)))
+        path = out / name
+        write_run(path, sim.frame())
+        written.append(path)
+    path = out / "INPUT.TXT"
+    # LF endings, where the course's profile file has CRLF: the profile is defined by its five
+    # levels, so in the course's own line endings this file would be the course's file byte for
+    # byte, and the repository holds no copies of the course's files. The reader takes both.
+    write_profile(path, sp, newline="\n")
+    written.append(path)
+    path = out / "lab.toml"
+    if not path.exists():  # never overwrite a student's edited lab description
+        atomic_write(path, SHIPPED_LAB_TOML.encode("ascii"))
+        written.append(path)
+    return written
+
