@@ -31,7 +31,9 @@ from dataclasses import replace
 import numpy as np
 
 from labkit import rig
-from labkit.controllaw import COUNTS_PER_REV, PWM_PER_VOLT, RAD_PER_COUNT, VOLT_LIMIT
+from labkit.rig.kernel import integration_coefficients
+from labkit.rig.simulate import RUN_T_S
+from labkit.units import COUNTS_PER_REV, PWM_PER_VOLT, RAD_PER_COUNT, VOLT_LIMIT
 
 
 def _sweep(params: rig.RigParams, n: int, seed: int = 0) -> list[rig.RigParams]:
@@ -56,15 +58,14 @@ def python_control_run(params: rig.RigParams, arm_mm: float, setpoint: np.ndarra
 
     Same integration step, law, quantisation, saturation and encoder slip as
     :func:`labkit.rig.simulate_runs_batch` (full switches, zero computation delay).
-    The law is :func:`labkit.controllaw.law_step`'s arithmetic written out per sample.
+    The law is :func:`labkit.law.law_sample`'s arithmetic written out per sample.
     """
     import control
 
-    T = rig.RUN_T_S
+    T = RUN_T_S
     nsub = round(T / dt)
-    # The model's per-step integration coefficients: no public function gives them, so
-    # this uses the simulator's own (rig._coefficients); everything else is public.
-    co = {k: float(v[0]) for k, v in rig._coefficients([params], [arm_mm], [rig.FULL], dt).items()}
+    # The model's per-step integration coefficients, as the kernel gets them.
+    co = {k: float(v[0]) for k, v in integration_coefficients([params], [arm_mm], [rig.FULL], dt).items()}
     typed = rig.round_controller(controller)  # as typed into the rig (coefficient rounding on)
     a1, a2, c0, c1, two_K = typed.a1, typed.a2, typed.c0, typed.c1, typed.two_K
     slip, phase = params.encoder_slip_counts, params.encoder_slip_phase_counts
