@@ -455,6 +455,22 @@ def test_numba_cache_folder_follows_the_users_settings(monkeypatch, tmp_path):
     assert cache_dir().parent == tmp_path / "home" / ".cache" / "labkit" / "numba"
 
 
+def test_the_rigs_scales_are_defined_in_units_only():
+    import labkit.identify
+    import labkit.law
+    import labkit.rig.calibrate
+
+    scales = {"COUNTS_PER_REV", "RAD_PER_COUNT", "PWM_PER_VOLT", "VOLTS_PER_PWM", "PWM_LIMIT", "VOLT_LIMIT"}
+    for module in (rig, labkit.law, labkit.identify, labkit.rig.calibrate):
+        assert not scales & set(module.__all__), module.__name__
+    assert not any(hasattr(rig, name) for name in scales)
+    package = Path(rig.__file__).resolve().parents[1]
+    defined = {p.relative_to(package).as_posix() for p in package.rglob("*.py")
+               if re.search(r"^(COUNTS_PER_REV|RAD_PER_COUNT|PWM_PER_VOLT|VOLTS_PER_PWM|PWM_LIMIT|VOLT_LIMIT)\b\s*=",
+                            p.read_text(encoding="utf-8"), re.MULTILINE)}
+    assert defined == {"units.py"}
+
+
 def test_every_compiled_module_keys_the_cache():
     """Numba checks a cached function against its own file only; the folder's hash covers the rest."""
     from labkit.numba_cache import COMPILED_MODULES

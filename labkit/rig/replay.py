@@ -286,9 +286,9 @@ def gap_shares(
     """Measure each non-ideality's share of the gap between linear model and experiment.
 
     One batched simulation of 2 + 2·8 runs (all off, all on, each alone, each left
-    out), after the slip-phase scan of :func:`estimate_slip_phase`; together about a
-    second for a 2000-sample run. The full model is the simulation :func:`replay`
-    makes of the run with the same controller.
+    out), after the slip-phase scan of :func:`estimate_slip_phase` (64 runs); together
+    well under a second for a 2000-sample run. The full model is the simulation
+    :func:`replay` makes of the run with the same controller.
 
     Parameters
     ----------
