@@ -1,62 +1,108 @@
 """First-order fit of a step test: motor speed y(t) = V·A·(1 − e^(−t/B)).
 
-The course's step tests drive the motor with +127 PWM units (called 24 V, the
-report's convention) and log the motor speed in counts/s. The speed during that
-drive segment is fitted with a first-order response whose gain ``A`` is in
-counts/s per volt and whose time constant ``B`` is in seconds.
+The course's step tests drive the motor with +127 PWM units and log the motor
+speed in counts/s. The speed during that drive segment is fitted with a
+first-order response whose gain ``A`` is in counts/s per volt and whose time
+constant ``B`` is in seconds.
 
-Two methods are offered:
+Volts
+    ``A`` follows the report's convention: the +127 drive counts as
+    :data:`~labkit.units.REPORT_DRIVE_VOLTS` = 24 V, full scale. At 24/128 V
+    per unit it is really :data:`~labkit.units.STEP_DRIVE_VOLTS` = 23.8125 V,
+    so the true gain is 24/23.8125 = 1.0079 times larger
+    (``fit.A_at(STEP_DRIVE_VOLTS)``). Every :class:`StepFit` records the volts
+    it divided by in ``drive_volts``.
 
-``"graphical"`` (default)
-    The report's own reading of the plot. The final speed is the mean of the
-    speed over the last ``plateau_s`` seconds (0.1 s by default, i.e. the last
-    50 samples at 2 ms) of the drive segment: the logged speed is quantised in steps of 1/(2 ms) = 500 counts/s
-    and ripples by a few hundred counts/s, so one sample is not a fair reading,
-    and 0.1 s is long enough to average that out while staying on the plateau
-    (the motor is within 1 % of its final speed there). ``A`` is that speed
-    divided by the drive volts; ``B`` is the time at which the speed first
-    reaches 1 − e^(−1) ≈ 63.2 % of the final speed, linearly interpolated
-    between the two samples around the crossing.
-``"lsq"``
-    Nonlinear least squares (:func:`scipy.optimize.curve_fit`) of the model to
-    every sample of the segment, started from the graphical estimate, with
-    standard errors from the covariance matrix.
+When the drive starts, and what the logged speed is
+    The rig software reads the encoder at each row's time t_k, logs the row and
+    then applies the row's drive, which acts over the following sample. So the
+    +127 drive starts at the time t0 of the first +127 row, and the logged
+    speed of row k (the count change since the row before, over T) is the mean
+    speed over the sample (t_k − T, t_k], not the speed at t_k. The course's
+    files show this: the first +127 row logs speed 0 and the next already 15
+    counts; at 1 s the first −127 row still logs the full plateau speed and the
+    decay shows only from the row after. (The counts of the first rows
+    extrapolate back to a start 0.25–0.4 ms after t0: a lag inside the first
+    sample, from the amplifier and the motor's inductance, which the model
+    leaves out; modelling it would shorten B by about as much, 0.3 ms, a sixth
+    of B's standard error.) For the first-order model,
+    with t counted from t0 and t ≥ T, the logged speed is
+
+        v̄(t) = V·A·[1 − (B/T)·(1 − e^(−T/B))·e^(−(t − T)/B)]
+
+    (:func:`first_order_logged_speed`). The rows that carry the drive are the
+    ones after t0 up to and including the first −127 row, whose sample is the
+    drive's last. Taking the logged speed for the speed at t_k instead makes B
+    about 1.1 ms too long at T = 2 ms.
+
+Methods
+    ``"graphical"`` (default)
+        The report's own reading of the plot. The final speed is the mean of
+        the speed over the last ``plateau_s`` seconds (0.1 s by default, i.e.
+        the last 50 samples at 2 ms) of the +127 rows: the logged speed is
+        quantised in steps of 1/(2 ms) = 500 counts/s and ripples by a few
+        hundred counts/s, so one sample is not a fair reading, and 0.1 s is long
+        enough to average that out while staying on the plateau. ``A`` is that
+        speed divided by the drive volts; ``B`` is the time at which the speed
+        first reaches 1 − e^(−1) ≈ 63.2 % of the final speed, linearly
+        interpolated between the two samples around the crossing.
+    ``"lsq"``
+        Nonlinear least squares of v̄ to the drive rows, started from the
+        graphical estimate.
+
+Standard errors of ``"lsq"``
+    The residuals are far from independent: the first 50 ms hold the gearbox
+    transient (the motor runs through the backlash, hits the arm, dips and
+    recovers), hundreds of times larger than the later ripple, and both ring.
+    On the course's step tests their autocorrelation is about 0.95 at one
+    sample, falls to about 0.1 by 10 ms and then swings between −0.5 and +0.1
+    with the ringing. The errors therefore come from a Newey–West
+    (heteroscedasticity and autocorrelation consistent) sandwich,
+    (JᵀJ)⁻¹·S·(JᵀJ)⁻¹·n/(n − 2), with S summing the products of the residual-
+    weighted Jacobian rows up to a lag of ``hac_lag_s`` with Bartlett weights
+    1 − l/(L + 1). The default lag is 10 ms (5 samples at 2 ms): the span over
+    which the residuals are positively correlated, and also the usual rule of
+    thumb 4·(n/100)^(2/9) for the 500 samples of a step test. Longer lags add
+    the negative lobes of the ringing, which cancel part of the variance and
+    shrink the errors; the default does not count on that cancellation. A lag
+    of 0 gives White's heteroscedasticity-robust errors. None of this covers
+    the bias of fitting a first-order curve to a response that is not first
+    order: the errors say how well the data pin down this model, not how good
+    the model is.
 """
 
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy.optimize import OptimizeWarning, curve_fit
+from scipy.optimize import least_squares
 
-from labkit.errors import LabkitError, positive
+from labkit.errors import LabkitError, finite, positive
 from labkit.metrics import first_crossing
-from labkit.units import VOLTS_PER_PWM
+from labkit.units import REPORT_DRIVE_VOLTS, STEP_DRIVE_PWM, VOLTS_PER_PWM
 
 __all__ = [
-    "DRIVE_PWM",
-    "NOMINAL_DRIVE_VOLTS",
+    "FIT_METHODS",
+    "ONE_TAU_FRACTION",
     "StepFit",
     "drive_volts",
+    "first_order_logged_speed",
     "first_order_speed",
     "fit_step",
 ]
 
-#: PWM units of the step tests' positive drive segment.
-DRIVE_PWM = 127
-#: Volts the report assigns to the +127 drive (it divides the final speed by 24).
-NOMINAL_DRIVE_VOLTS = 24.0
 #: Fraction of the final value reached after one time constant, 1 − e^(−1).
 ONE_TAU_FRACTION = 1.0 - math.exp(-1.0)
 
 #: The fitting methods: the report's reading of the plot, and least squares.
 FIT_METHODS = ("graphical", "lsq")
 _MIN_SAMPLES = 10
+# Relative tolerances of the least-squares solver (far below any error the data allow).
+_LSQ_TOL = 1e-12
 
 
 @dataclass(frozen=True)
@@ -66,23 +112,31 @@ class StepFit:
     Attributes
     ----------
     A_counts_per_s_per_V : float
-        Steady-state speed gain, motor counts/s per volt of drive.
+        Steady-state speed gain, motor counts/s per volt of drive (volts as in ``drive_volts``).
     B_s : float
         Time constant, s.
     method : str
         ``"graphical"`` or ``"lsq"``.
     A_stderr : float or None
-        Standard error of ``A`` (counts/s/V); ``None`` for the graphical method.
+        Standard error of ``A`` (counts/s/V), Newey–West with ``hac_lag_samples``;
+        ``None`` for the graphical method.
     B_stderr : float or None
-        Standard error of ``B`` (s); ``None`` for the graphical method.
+        Standard error of ``B`` (s), likewise.
     residual_rms_counts_per_s : float
-        Root-mean-square of measured minus model speed over the segment, counts/s.
+        Root-mean-square of measured minus model speed over the rows the method
+        reads, counts/s: the +127 rows against y(t) for ``"graphical"``, the drive
+        rows against the logged-speed model v̄(t) for ``"lsq"``.
     t0_s : float
-        Time of the segment's first sample, s (the model's time origin).
+        Time of the first +127 row, s: the drive starts there (the model's time origin).
     t_end_s : float
-        Time of the segment's last sample, s.
+        Time of the last row the method reads, s: the last +127 row for
+        ``"graphical"``, the first −127 row (the drive's last sample) for ``"lsq"``.
     drive_volts : float
-        Volts the drive was taken to be (24 V for +127, the report's convention).
+        Volts the +127 drive was taken to be (24 V, the report's convention, by default).
+    sample_time_s : float
+        The step test's sample time T, s.
+    hac_lag_samples : int or None
+        Lag of the Newey–West errors, samples; ``None`` for the graphical method.
     """
 
     A_counts_per_s_per_V: float
@@ -94,6 +148,23 @@ class StepFit:
     t0_s: float
     t_end_s: float
     drive_volts: float
+    sample_time_s: float
+    hac_lag_samples: int | None
+
+    def A_at(self, volts: float) -> float:
+        """The gain A for another reading of the drive's volts, A·drive_volts/volts.
+
+        Parameters
+        ----------
+        volts : float
+            Volts the +127 drive is taken to be, e.g. ``labkit.units.STEP_DRIVE_VOLTS``.
+
+        Returns
+        -------
+        float
+            Counts/s per volt.
+        """
+        return self.A_counts_per_s_per_V * self.drive_volts / positive("volts", volts)
 
 
 def drive_volts(pwm: Any) -> Any:
@@ -113,7 +184,7 @@ def drive_volts(pwm: Any) -> Any:
     return float(volts) if volts.ndim == 0 else volts
 
 
-def first_order_speed(t_s: Any, A: float, B: float, volts: float = NOMINAL_DRIVE_VOLTS) -> np.ndarray:
+def first_order_speed(t_s: Any, A: float, B: float, volts: float = REPORT_DRIVE_VOLTS) -> np.ndarray:
     """Speed of the first-order model, ``volts * A * (1 - exp(-t/B))``, zero for t < 0.
 
     Parameters
@@ -136,6 +207,49 @@ def first_order_speed(t_s: Any, A: float, B: float, volts: float = NOMINAL_DRIVE
     return np.where(t >= 0.0, volts * A * -np.expm1(-np.maximum(t, 0.0) / B), 0.0)
 
 
+def first_order_logged_speed(
+    t_s: Any, A: float, B: float, T_s: Any, volts: float = REPORT_DRIVE_VOLTS
+) -> np.ndarray:
+    """What the rig logs of the first-order model: its mean speed over the sample (t − T, t].
+
+    Parameters
+    ----------
+    t_s : array_like
+        Time of the logged row since the step, s.
+    A : float
+        Gain, counts/s per volt.
+    B : float
+        Time constant, s.
+    T_s : float or array_like
+        Length of the sample that ends at ``t_s``, s (broadcast against ``t_s``).
+    volts : float, optional
+        Step size, V (default 24).
+
+    Returns
+    -------
+    numpy.ndarray
+        Speed, counts/s: 0 for t ≤ 0, ``volts·A·(t + B·(e^(−t/B) − 1))/T`` for a
+        sample that holds the step, and
+        ``volts·A·(1 − (B/T)(1 − e^(−T/B)) e^(−(t − T)/B))`` after it.
+    """
+    t, T = np.broadcast_arrays(np.asarray(t_s, dtype=float), np.asarray(T_s, dtype=float))
+    before = t - T
+    after_start = volts * A * (1.0 - (B / T) * -np.expm1(-T / B) * np.exp(-np.maximum(before, 0.0) / B))
+    tp = np.maximum(t, 0.0)
+    straddling = volts * A * (tp + B * np.expm1(-tp / B)) / T
+    return np.where(before >= 0.0, after_start, straddling)
+
+
+def _logged_speed_jacobian(t: np.ndarray, T: np.ndarray, A: float, B: float, volts: float) -> np.ndarray:
+    """d v̄/dA and d v̄/dB for rows whose sample starts at or after the step (t − T ≥ 0)."""
+    u = t - T
+    E = np.exp(-u / B)
+    G = -np.expm1(-T / B)
+    h = (B / T) * G * E
+    dh_dB = (E / T) * (G * (1.0 + u / B) - (T / B) * np.exp(-T / B))
+    return np.column_stack([volts * (1.0 - h), -volts * A * dh_dB])
+
+
 def _source_name(step: Any) -> str:
     path = getattr(step, "path", None)
     if path is not None:
@@ -145,8 +259,8 @@ def _source_name(step: Any) -> str:
     return "<step-test DataFrame>"
 
 
-def _drive_segment(step: Any) -> tuple[str, np.ndarray, np.ndarray]:
-    """Return (name, time_s, speed) of the first contiguous +127 drive segment."""
+def _drive_rows(step: Any) -> tuple[str, np.ndarray, np.ndarray, int, int]:
+    """(name, time_s, speed, first, last) with first..last the +127 rows of the first drive segment."""
     name = _source_name(step)
     df = step if isinstance(step, pd.DataFrame) else getattr(step, "data", None)
     if not isinstance(df, pd.DataFrame):
@@ -160,20 +274,21 @@ def _drive_segment(step: Any) -> tuple[str, np.ndarray, np.ndarray]:
     t = df["time_s"].to_numpy(dtype=float)
     v = df["motor_speed_counts_per_s"].to_numpy(dtype=float)
     pwm = df["drive_pwm"].to_numpy(dtype=float)
-    on = np.flatnonzero(pwm == DRIVE_PWM)
+    on = np.flatnonzero(pwm == STEP_DRIVE_PWM)
     if on.size == 0:
-        raise LabkitError(f"{name}: no +{DRIVE_PWM} PWM drive step found in column drive_pwm")
-    start = int(on[0])
-    stop = start
-    while stop + 1 < pwm.size and pwm[stop + 1] == DRIVE_PWM:
-        stop += 1
-    seg = slice(start, stop + 1)
-    if stop + 1 - start < _MIN_SAMPLES:
+        raise LabkitError(f"{name}: no +{STEP_DRIVE_PWM} PWM drive step found in column drive_pwm")
+    first = int(on[0])
+    last = first
+    while last + 1 < pwm.size and pwm[last + 1] == STEP_DRIVE_PWM:
+        last += 1
+    if last + 1 - first < _MIN_SAMPLES:
         raise LabkitError(
-            f"{name}: the +{DRIVE_PWM} drive segment has {stop + 1 - start} samples, "
+            f"{name}: the +{STEP_DRIVE_PWM} drive segment has {last + 1 - first} samples, "
             f"at least {_MIN_SAMPLES} are needed for a fit"
         )
-    return name, t[seg], v[seg]
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v)) and np.all(np.diff(t) > 0)):
+        raise LabkitError(f"{name}: time_s must increase and time and speed be finite numbers")
+    return name, t, v, first, last
 
 
 def _graphical(name: str, t: np.ndarray, v: np.ndarray, volts: float, plateau_s: float) -> tuple[float, float]:
@@ -186,7 +301,7 @@ def _graphical(name: str, t: np.ndarray, v: np.ndarray, volts: float, plateau_s:
     if not final > 0.0 or spread <= 0.0 or final < 0.05 * float(np.max(np.abs(v))):
         raise LabkitError(
             f"{name}: the motor speed does not rise to a positive plateau during the "
-            f"+{DRIVE_PWM} drive (final speed {final:g} counts/s); cannot fit a first-order step"
+            f"+{STEP_DRIVE_PWM} drive (final speed {final:g} counts/s); cannot fit a first-order step"
         )
     level = ONE_TAU_FRACTION * final
     t_cross = first_crossing(tt, v, level)
@@ -198,12 +313,53 @@ def _graphical(name: str, t: np.ndarray, v: np.ndarray, volts: float, plateau_s:
     return final / volts, t_cross
 
 
+def _newey_west(J: np.ndarray, resid: np.ndarray, lag: int) -> np.ndarray:
+    """Newey–West covariance of least-squares parameters, Bartlett weights up to ``lag``."""
+    n, k = J.shape
+    scores = J * resid[:, None]
+    S = scores.T @ scores
+    for lag_l in range(1, lag + 1):
+        C = scores[lag_l:].T @ scores[:-lag_l]
+        S += (1.0 - lag_l / (lag + 1.0)) * (C + C.T)
+    H = np.linalg.inv(J.T @ J)
+    return H @ S @ H * (n / (n - k))
+
+
+def _lsq(
+    name: str, t: np.ndarray, T: np.ndarray, v: np.ndarray, volts: float, start: tuple[float, float], lag: int
+) -> tuple[float, float, float, float]:
+    """Fit v̄ to (t, T, v), from ``start`` = (A, B); return A, B and their Newey–West errors."""
+
+    def resid(p: np.ndarray) -> np.ndarray:
+        return first_order_logged_speed(t, p[0], p[1], T, volts) - v
+
+    def jac(p: np.ndarray) -> np.ndarray:
+        return _logged_speed_jacobian(t, T, p[0], p[1], volts)
+
+    lower = [0.0, 1e-6 * float(np.min(T))]
+    x0 = [max(start[0], 1e-9), max(start[1], 2.0 * lower[1])]
+    with np.errstate(over="ignore", under="ignore"):
+        sol = least_squares(
+            resid, x0, jac=jac, bounds=(lower, [np.inf, np.inf]), x_scale="jac",
+            xtol=_LSQ_TOL, ftol=_LSQ_TOL, gtol=_LSQ_TOL,
+        )
+    A, B = float(sol.x[0]), float(sol.x[1])
+    if sol.status <= 0 or not (A > 0.0 and B > lower[1]):
+        raise LabkitError(f"{name}: least-squares fit of the drive segment did not converge ({sol.message})")
+    cov = _newey_west(jac(sol.x), resid(sol.x), lag)
+    var = np.diag(cov)
+    if not (np.all(np.isfinite(var)) and np.all(var >= 0.0)):
+        raise LabkitError(f"{name}: least-squares fit gave no finite standard errors")
+    return A, B, float(math.sqrt(var[0])), float(math.sqrt(var[1]))
+
+
 def fit_step(
     step: Any,
     method: str = "graphical",
     *,
-    volts: float = NOMINAL_DRIVE_VOLTS,
+    volts: float = REPORT_DRIVE_VOLTS,
     plateau_s: float = 0.1,
+    hac_lag_s: float = 0.010,
 ) -> StepFit:
     """Fit ``y = volts·A·(1 − e^(−t/B))`` to the +127 drive segment of a step test.
 
@@ -214,12 +370,15 @@ def fit_step(
         ``drive_pwm`` (a ``LabFile`` from :mod:`labkit.io`, or its ``.data``).
     method : {"graphical", "lsq"}
         Graphical reading (final speed and interpolated 63.2 % crossing) or
-        nonlinear least squares.
+        least squares of the logged (sample-mean) speed.
     volts : float, optional
         Volts the +127 drive stands for; 24 V as in the report.
     plateau_s : float, optional
         Length of the end of the segment averaged for the final speed, s
         (graphical method, and the starting point of ``lsq``).
+    hac_lag_s : float, optional
+        Lag of the Newey–West standard errors of ``lsq``, s (10 ms; 0 for
+        White's errors); rounded to whole samples.
 
     Returns
     -------
@@ -229,41 +388,41 @@ def fit_step(
     Raises
     ------
     LabkitError
-        Unknown method, no +127 drive step, or a speed that does not rise.
+        Unknown method, no +127 drive step, a speed that does not rise, a
+        negative lag, or a least-squares fit that does not converge.
     """
     if method not in FIT_METHODS:
         raise LabkitError(f"fit method {method!r} is unknown; expected one of {', '.join(FIT_METHODS)}")
     volts = positive("volts", volts)
     plateau_s = positive("plateau_s", plateau_s)
-    name, t, v = _drive_segment(step)
-    tt = t - t[0]
-    A, B = _graphical(name, t, v, volts, plateau_s)
-    A_se: float | None = None
-    B_se: float | None = None
-    if method == "lsq":
-
-        def model(x: np.ndarray, a: float, b: float) -> np.ndarray:
-            return volts * a * -np.expm1(-x / b)
-
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("error", OptimizeWarning)
-                popt, pcov = curve_fit(model, tt, v, p0=[A, B], bounds=([0.0, 1e-9], [np.inf, np.inf]))
-        except (RuntimeError, ValueError, OptimizeWarning) as exc:
-            raise LabkitError(f"{name}: least-squares fit of the drive segment failed ({exc})") from exc
-        if not np.all(np.isfinite(pcov)):
-            raise LabkitError(f"{name}: least-squares fit gave no finite standard errors")
-        A, B = float(popt[0]), float(popt[1])
-        A_se, B_se = (float(s) for s in np.sqrt(np.diag(pcov)))
-    resid = v - volts * A * -np.expm1(-tt / B)
+    lag_s = finite("hac_lag_s", hac_lag_s)
+    if lag_s < 0.0:
+        raise LabkitError(f"hac_lag_s={hac_lag_s!r}: expected a lag of 0 s or more")
+    name, t, v, first, last = _drive_rows(step)
+    on = slice(first, last + 1)
+    A, B = _graphical(name, t[on], v[on], volts, plateau_s)
+    T_median = float(np.median(np.diff(t[on])))
+    t0 = float(t[first])
+    if method == "graphical":
+        tt = t[on] - t0
+        resid = v[on] - first_order_speed(tt, A, B, volts)
+        return StepFit(
+            A_counts_per_s_per_V=float(A), B_s=float(B), method=method, A_stderr=None, B_stderr=None,
+            residual_rms_counts_per_s=float(np.sqrt(np.mean(resid**2))), t0_s=t0, t_end_s=float(t[last]),
+            drive_volts=float(volts), sample_time_s=T_median, hac_lag_samples=None,
+        )
+    rows = np.arange(first + 1, min(last + 2, t.size))
+    tt = t[rows] - t0
+    T_rows = t[rows] - t[rows - 1]
+    lag = int(round(lag_s / T_median))
+    if lag >= rows.size:
+        raise LabkitError(
+            f"hac_lag_s={hac_lag_s!r}: a lag of {lag} samples is not shorter than the {rows.size} drive rows"
+        )
+    A, B, A_se, B_se = _lsq(name, tt, T_rows, v[rows], volts, (A, B), lag)
+    resid = v[rows] - first_order_logged_speed(tt, A, B, T_rows, volts)
     return StepFit(
-        A_counts_per_s_per_V=float(A),
-        B_s=float(B),
-        method=method,
-        A_stderr=A_se,
-        B_stderr=B_se,
-        residual_rms_counts_per_s=float(np.sqrt(np.mean(resid**2))),
-        t0_s=float(t[0]),
-        t_end_s=float(t[-1]),
-        drive_volts=float(volts),
+        A_counts_per_s_per_V=A, B_s=B, method=method, A_stderr=A_se, B_stderr=B_se,
+        residual_rms_counts_per_s=float(np.sqrt(np.mean(resid**2))), t0_s=t0, t_end_s=float(t[rows[-1]]),
+        drive_volts=float(volts), sample_time_s=T_median, hac_lag_samples=lag,
     )
