@@ -2,15 +2,23 @@
 
 Gp(s) = Kv / (s(1 + Bs)) maps the drive voltage to the motor-shaft angle in
 rad, with Kv = A·2π/8192 rad/s per volt (A in counts/s per volt from the step
-fit). Its zero-order-hold equivalent at sample time T has one pole at z = 1 (the
-integrator), one at z = a = e^(−T/B) and one zero at z = −z1. The velocity
-plant, from volts to motor speed in rad/s as the rig measures it (the position
-change over one sample divided by T), is
+fit). Its zero-order-hold equivalent at sample time T is worked out by hand
+(with x = T/B):
 
-    Gv(z) = Gp(z)·(z − 1)/(T z) = g (z + z1) / (z (z − a)).
+    Gp(z) = Kv·B·(p z + q) / ((z − 1)(z − a)),   a = e^(−x),
+    p = x − 1 + e^(−x),   q = 1 − e^(−x) − x·e^(−x),
 
-The pole/zero pair at z = 1 is cancelled exactly by polynomial division (the
-remainder is checked to be negligible), not left to a numerical tolerance.
+so the zero sits at z = −z1 with z1 = q/p, which depends on x only, not on A.
+The velocity plant, from volts to motor speed in rad/s as the rig measures it
+(the position change over one sample divided by T), is
+
+    Gv(z) = Gp(z)·(z − 1)/(T z) = g (z + z1) / (z (z − a)),   g = Kv·p/x.
+
+Both p and q lose all their digits to cancellation when x is small (a short
+sample against a slow motor), so for x < 0.5 they come from their power series,
+p = Σ (−x)^k/k! and q = Σ (−1)^k (k − 1) x^k/k! over k ≥ 2, divided by x²/2
+before use; for larger x the exponentials are used as they stand (with expm1).
+Nothing here goes through a numerical c2d or a polynomial division.
 """
 
 from __future__ import annotations
@@ -19,15 +27,16 @@ import math
 from dataclasses import dataclass
 
 import control
-import numpy as np
 
 from labkit.errors import LabkitError, positive
-from labkit.units import COUNTS_PER_REV
+from labkit.units import RAD_PER_COUNT
 
-__all__ = ["COUNTS_PER_REV", "VelocityPlant", "motor_plant", "velocity_plant"]
+__all__ = ["VelocityPlant", "motor_plant", "velocity_plant"]
 
-
-_REL_TOL = 1e-9
+#: Below this x = T/B the ZOH terms come from their series (see the module docstring).
+_SERIES_BELOW = 0.5
+#: Terms of the series: the next one is below 0.5^25/27! ≈ 3e-36 of the first.
+_SERIES_TERMS = 25
 
 
 def motor_plant(A: float, B: float) -> control.TransferFunction:
@@ -47,8 +56,38 @@ def motor_plant(A: float, B: float) -> control.TransferFunction:
     """
     A = positive("A", A)
     B = positive("B", B)
-    kv = A * 2.0 * math.pi / COUNTS_PER_REV
-    return control.tf([kv], [B, 1.0, 0.0])
+    return control.tf([A * RAD_PER_COUNT], [B, 1.0, 0.0])
+
+
+def _zoh_zero_and_gain(x: float) -> tuple[float, float]:
+    """The ZOH zero z1 and the relative gain g/Kv of Kv/(s(1 + Bs)) for x = T/B.
+
+    Parameters
+    ----------
+    x : float
+        Sample time over time constant, T/B (> 0; ``inf`` is the limit of a very slow sample).
+
+    Returns
+    -------
+    z1 : float
+        The zero of Gp(z) and Gv(z) is at z = −z1; 0 < z1 < 1, z1 → 1 as x → 0.
+    gain : float
+        g/Kv = p/x, dimensionless; → x/2 as x → 0 and → 1 as x → ∞.
+    """
+    if x < _SERIES_BELOW:
+        # P = 2p/x², Q = 2q/x²: sums over j = k − 2 of 2(−x)^j/(j + 2)! and of (j + 1) times that
+        P = Q = 0.0
+        term = 1.0  # 2(−x)^j/(j + 2)!
+        for j in range(_SERIES_TERMS):
+            P += term
+            Q += (j + 1) * term
+            term *= -x / (j + 3)
+        return Q / P, 0.5 * x * P
+    e = math.exp(-x)
+    xe = x * e if e > 0.0 else 0.0  # x·e^(−x) → 0 (and x = inf must not give inf·0)
+    q = -math.expm1(-x) - xe
+    p_over_x = 1.0 + math.expm1(-x) / x
+    return q / (x * p_over_x), p_over_x
 
 
 @dataclass(frozen=True)
@@ -74,9 +113,9 @@ class VelocityPlant:
     Gp_s : control.TransferFunction
         Gp(s), rad per volt.
     Gp_z : control.TransferFunction
-        ZOH Gp(z) from control.c2d, rad per volt.
+        ZOH Gp(z) = g·T (z + z1)/((z − 1)(z − a)), rad per volt, from the closed form.
     Gv_z : control.TransferFunction
-        Gv(z), rad/s per volt, with the z = 1 pole/zero pair cancelled.
+        Gv(z) = g (z + z1)/(z (z − a)), rad/s per volt.
     """
 
     A_counts_per_s_per_V: float
@@ -94,16 +133,6 @@ class VelocityPlant:
     def gp_z_gain(self) -> float:
         """Leading numerator coefficient of Gp(z) = g·T, rad per volt."""
         return self.gv * self.T_s
-
-
-def _coeffs(poly: np.ndarray) -> np.ndarray:
-    """Drop leading coefficients that are zero relative to the largest one."""
-    p = np.atleast_1d(np.asarray(poly, dtype=float))
-    scale = float(np.max(np.abs(p))) if p.size else 0.0
-    i = 0
-    while i < p.size - 1 and abs(p[i]) <= 1e-14 * scale:
-        i += 1
-    return p[i:]
 
 
 def velocity_plant(A: float, B: float, T: float) -> VelocityPlant:
@@ -126,43 +155,34 @@ def velocity_plant(A: float, B: float, T: float) -> VelocityPlant:
     Raises
     ------
     LabkitError
-        A, B or T not positive and finite, or a discretisation without its
-        integrator pole at z = 1.
+        A, B or T not positive and finite; T/B so small that the pole e^(−T/B)
+        is 1 in floating point; a gain that overflows.
     """
     A = positive("A", A)
     B = positive("B", B)
     T = positive("sample time T", T)
-    gp_s = motor_plant(A, B)
-    gp_z = control.c2d(gp_s, T, "zoh")
-    num = _coeffs(gp_z.num[0][0])
-    den = _coeffs(gp_z.den[0][0])
-    num, den = num / den[0], den / den[0]
-    if num.size != 2 or den.size != 3:
+    x = T / B
+    a = math.exp(-x)
+    if a == 1.0:
         raise LabkitError(
-            f"plant A={A:g}, B={B:g}, T={T:g}: ZOH gave numerator order {num.size - 1} and "
-            f"denominator order {den.size - 1}, expected 1 and 2"
+            f"plant B={B:g} s, T={T:g} s: T/B = {x:.3g} is so small that the pole e^(-T/B) is 1 in "
+            "floating point; the sample time must be a fair fraction of the time constant"
         )
-    # Divide the denominator by (z - 1): den = (z - 1)(z - a) + remainder.
-    quotient, remainder = np.polydiv(den, np.array([1.0, -1.0]))
-    if abs(float(remainder[-1])) > _REL_TOL * float(np.max(np.abs(den))):
-        raise LabkitError(
-            f"plant A={A:g}, B={B:g}, T={T:g}: the discretised plant has no pole at z = 1 "
-            f"(remainder {float(remainder[-1]):.3g}); cannot form the velocity plant"
-        )
-    a = -float(quotient[1]) / float(quotient[0])
-    g_times_T = float(num[0])
-    z1 = float(num[1]) / g_times_T
-    gv = g_times_T / T
-    gv_z = control.tf([gv, gv * z1], [1.0, -a, 0.0], T)
+    z1, gain = _zoh_zero_and_gain(x)
+    kv = A * RAD_PER_COUNT
+    gv = kv * gain
+    gT = gv * T
+    if not (math.isfinite(kv) and math.isfinite(gT)):
+        raise LabkitError(f"plant A={A:g}, B={B:g}, T={T:g}: the gain overflows (expected a finite Gp(z))")
     return VelocityPlant(
         A_counts_per_s_per_V=A,
         B_s=B,
         T_s=T,
-        Kv_rad_per_s_per_V=A * 2.0 * math.pi / COUNTS_PER_REV,
+        Kv_rad_per_s_per_V=kv,
         gv=gv,
         z1=z1,
         a=a,
-        Gp_s=gp_s,
-        Gp_z=gp_z,
-        Gv_z=gv_z,
+        Gp_s=motor_plant(A, B),
+        Gp_z=control.tf([gT, gT * z1], [1.0, -(1.0 + a), a], T),
+        Gv_z=control.tf([gv, gv * z1], [1.0, -a, 0.0], T),
     )

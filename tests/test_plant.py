@@ -5,11 +5,14 @@ from __future__ import annotations
 import math
 
 import control
+import mpmath
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from labkit.errors import LabkitError
-from labkit.plant import COUNTS_PER_REV, VelocityPlant, motor_plant, velocity_plant
+from labkit.plant import VelocityPlant, motor_plant, velocity_plant
 
 
 def agrees_to(x: float, ref: float, digits: int = 4) -> bool:
@@ -24,10 +27,6 @@ def agrees_to(x: float, ref: float, digits: int = 4) -> bool:
 @pytest.fixture(scope="module")
 def report_plant():
     return velocity_plant(11667.0, 0.143, 0.008)
-
-
-def test_counts_per_rev():
-    assert COUNTS_PER_REV == 8192
 
 
 def test_motor_plant_is_Kv_over_s_1_plus_Bs(report):
@@ -92,3 +91,73 @@ def test_refuses_non_positive_parameters(kw):
 def test_refuses_non_number():
     with pytest.raises(LabkitError, match="A='x'"):
         motor_plant("x", 0.1)
+
+
+def log_uniform(lo: float, hi: float):
+    return st.floats(math.log10(lo), math.log10(hi)).map(lambda e: 10.0**e)
+
+
+def closed_form_50_digits(A: float, B: float, T: float) -> tuple[float, float, float]:
+    """z1, g and a of the ZOH of A·2π/8192/(s(1 + Bs)) at T, evaluated with 50 digits."""
+    with mpmath.workdps(50):
+        x = mpmath.mpf(T) / mpmath.mpf(B)
+        e = mpmath.exp(-x)
+        p = x - 1 + e
+        q = 1 - e - x * e
+        kv = mpmath.mpf(A) * 2 * mpmath.pi / 8192
+        return float(q / p), float(kv * p / x), float(e)
+
+
+@settings(max_examples=300, deadline=None, derandomize=True)
+@given(A=log_uniform(1e2, 1e30), B=log_uniform(1e-3, 10.0), T=log_uniform(1e-6, 0.1))
+def test_closed_form_agrees_with_50_digits(A, B, T):
+    p = velocity_plant(A, B, T)
+    z1, g, a = closed_form_50_digits(A, B, T)
+    assert p.z1 == pytest.approx(z1, rel=1e-9)
+    assert p.gv == pytest.approx(g, rel=1e-9)
+    assert p.a == pytest.approx(a, rel=1e-12)
+    assert 0.0 < p.z1 < 1.0
+
+
+@pytest.mark.parametrize(
+    "A,B,T",
+    [
+        (100.0, 0.143, 1e-6),  # numeric c2d gave z1 = 0.99959 instead of 0.9999977
+        (11667.0, 0.143, 1e-6),  # ... and refused this plant (no pole at z = 1)
+        (1e28, 0.143, 0.008),  # ... and z1 = -0.0 instead of the report's 0.98153
+    ],
+)
+def test_former_c2d_failures(A, B, T):
+    z1, g, _ = closed_form_50_digits(A, B, T)
+    p = velocity_plant(A, B, T)
+    assert p.z1 == pytest.approx(z1, rel=1e-12) and p.gv == pytest.approx(g, rel=1e-12)
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(A=st.floats(2000.0, 30000.0), B=st.floats(0.05, 0.5), T=st.floats(0.002, 0.020))
+def test_python_control_c2d_agrees_where_it_is_accurate(A, B, T):
+    """control.c2d (numeric ZOH) as the oracle of Gp(z), for the course's magnitudes."""
+    p = velocity_plant(A, B, T)
+    ref = control.c2d(motor_plant(A, B), T, "zoh")
+    num = np.trim_zeros(np.asarray(ref.num[0][0], float), "f")
+    den = np.asarray(ref.den[0][0], float)
+    num, den = num / den[0], den / den[0]
+    np.testing.assert_allclose(num, [p.gp_z_gain, p.gp_z_gain * p.z1], rtol=1e-7)
+    np.testing.assert_allclose(den, [1.0, -(1.0 + p.a), p.a], rtol=1e-9)
+    for z in np.exp(1j * np.linspace(0.05, 3.0, 5)):
+        assert complex(p.Gp_z(z)) == pytest.approx(complex(ref(z)), rel=1e-7)
+
+
+def test_z1_does_not_depend_on_A():
+    z1 = {velocity_plant(A, 0.143, 0.008).z1 for A in (1e-3, 1.0, 11667.0, 1e28, 1e300)}
+    assert len(z1) == 1
+
+
+def test_refuses_a_pole_that_is_one_in_floating_point():
+    with pytest.raises(LabkitError, match=r"T/B = 1e-17 is so small that the pole e\^\(-T/B\) is 1"):
+        velocity_plant(11667.0, 1e15, 0.01)
+
+
+def test_refuses_a_gain_that_overflows():
+    with pytest.raises(LabkitError, match=r"A=1e\+300, B=1e-300, T=1e\+300: the gain overflows"):
+        velocity_plant(1e300, 1e-300, 1e300)
