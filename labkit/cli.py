@@ -154,7 +154,7 @@ def _design(inputs: _DesignInputs):
     if A is None:
         fit = fit_step(read_step_test(inputs.step_file), method=inputs.fit)
         A, B = fit.A_counts_per_s_per_V, fit.B_s
-    return design_chain(A, B, inputs.T, inputs.tau, inputs.gear_ratio, fit=fit)
+    return design_chain(A=A, B=B, T=inputs.T, tau=inputs.tau, gear_ratio=inputs.gear_ratio, fit=fit)
 
 
 def design_summary(design) -> dict[str, object]:

@@ -24,21 +24,40 @@ Outer loop
     The closed-loop poles solve (z − 1)(z − zp) + K k (z + z1) = 0. The
     breakaway point, where two real poles meet, is the root between zp and 1 of
     dK/dz = 0, i.e. z² + 2 z1 z − (zp + z1(1 + zp)) = 0, so
-    z = −z1 + sqrt((1 + z1)(zp + z1)).
+    z = −z1 + sqrt((1 + z1)(zp + z1)). Written with d = 1 − zp (from expm1) and
+    s = sqrt(1 − d/(1 + z1)) this is z = 1 − d/(1 + s), and the gain there is
+    K = d²/(k (1 + z1)(1 + s)²): no difference of nearly equal numbers, so K
+    keeps its digits even when zp is within 1e-12 of 1.
+
+Plausibility
+    :func:`design_chain` warns (:class:`labkit.errors.LabkitWarning`) about
+    designs that compute but make no sense on the rig, most often a unit slip
+    (ms typed as s): a sample time not shorter than τ or than B, a τ over
+    100 times B, a controller whose one count of speed error per sample already
+    asks for more than the ±126-unit clip, and coefficients or a K that typing
+    them into the rig (5 and 2 decimals) changes by more than 1 %.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import control
 import numpy as np
 
-from labkit.errors import LabkitError, finite
+from labkit.errors import LabkitError, LabkitWarning, finite
 from labkit.fit import StepFit
 from labkit.plant import VelocityPlant, velocity_plant
+from labkit.units import (
+    RAD_PER_COUNT,
+    RIG_GAIN_FACTOR,
+    TYPED_COEFFICIENT_DECIMALS,
+    TYPED_GAIN_DECIMALS,
+    VOLT_LIMIT,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     from labkit.controllaw import RigController
@@ -54,8 +73,10 @@ __all__ = [
     "ragazzini",
 ]
 
-#: The rig software multiplies the position error by 2K (see the notes).
-RIG_GAIN_FACTOR = 2.0
+# A typed value that differs from the design by more than this fraction draws a warning.
+_TYPED_TOLERANCE = 0.01
+# A desired τ more than this many times B draws a warning.
+_TAU_OVER_B_LIMIT = 100.0
 
 
 @dataclass(frozen=True)
@@ -113,9 +134,9 @@ class OuterLoop:
     K_break : float
         Gain K at the breakaway point (the rig is given 2K).
     closed_loop_poles : tuple of complex
-        Closed-loop poles at ``K_break``.
+        Closed-loop poles at ``K_break``: the double real pole at ``z_break``.
     closed_loop_tau_s : float
-        Equivalent time constant of the dominant closed-loop pole, −T/ln|p|, s.
+        Equivalent time constant of that double pole, −T/ln(z_break), s.
     """
 
     inner: InnerDesign
@@ -211,11 +232,15 @@ def ragazzini(plant: VelocityPlant, tau_s: float) -> InnerDesign:
             f"desired pole zp = exp(-T/tau) = {zp!r} for T={T:g} s, tau={tau:g} s is not inside (0, 1); "
             "choose tau comparable to the sample time"
         )
-    b0 = (1.0 - zp) / (1.0 + z1)
+    b0 = -math.expm1(-T / tau) / (1.0 + z1)  # (1 − zp)/(1 + z1) without cancellation
     a2 = b0 * z1
     a1 = 1.0 - a2
     c0 = b0 / g
     c1 = -c0 * a
+    if not math.isfinite(c0):
+        raise LabkitError(
+            f"plant g={g!r}: the controller gain c0 = b0/g overflows (expected a finite gain; is A or B absurd?)"
+        )
     F = control.tf([b0, b0 * z1], [1.0, -zp, 0.0], T)
     Gc = control.tf([c0, c1, 0.0], [1.0, -a1, -a2], T)
     return InnerDesign(plant=plant, tau_s=tau, zp=zp, b0=b0, F=F, Gc=Gc, a1=a1, a2=a2, c0=c0, c1=c1)
@@ -282,15 +307,6 @@ def gain_at(outer: OuterLoop, z: complex) -> float:
     return float(abs(den / num))
 
 
-def _tau_from_poles(poles: tuple[complex, ...], T: float) -> float:
-    r = max(abs(p) for p in poles)
-    if r >= 1.0:
-        return math.inf
-    if r == 0.0:
-        return 0.0
-    return -T / math.log(r)
-
-
 def outer_loop(inner: InnerDesign, gear_ratio: float) -> OuterLoop:
     """Close the position loop and find the breakaway gain in closed form.
 
@@ -305,19 +321,39 @@ def outer_loop(inner: InnerDesign, gear_ratio: float) -> OuterLoop:
     -------
     OuterLoop
         Forward path, breakaway point and gain, closed-loop poles and time constant.
+
+    Raises
+    ------
+    LabkitError
+        A gear ratio that is not positive; a zero −z1 that leaves no breakaway
+        point between zp and 1; a forward-path gain or K_break outside the
+        floating-point range.
     """
     gear = finite("gear_ratio", gear_ratio)
     if gear <= 0.0:
         raise LabkitError(f"gear_ratio={gear_ratio!r}: must be positive")
     T, zp, z1, b0 = inner.plant.T_s, inner.zp, inner.plant.z1, inner.b0
     k = RIG_GAIN_FACTOR * b0 * T / gear
-    G = control.tf([k, k * z1], [1.0, -(1.0 + zp), zp], T)
-    # dK/dz = 0  <=>  z^2 + 2 z1 z - (zp + z1 (1 + zp)) = 0; the root between zp and 1.
-    z_break = -z1 + math.sqrt((1.0 + z1) * (zp + z1))
+    if not (math.isfinite(k) and k > 0.0):
+        raise LabkitError(
+            f"outer loop: k = 2·b0·T/gear = {k!r} for T={T:g} s, gear_ratio={gear:g} is outside the "
+            "floating-point range (expected a positive finite gain)"
+        )
+    # dK/dz = 0 has the root z = -z1 + sqrt((1 + z1)(zp + z1)) = 1 - d/(1 + s) between zp and 1
+    d = -math.expm1(-T / inner.tau_s)  # 1 - zp
+    s_squared = 1.0 - d / (1.0 + z1)  # (zp + z1)/(1 + z1)
+    if not s_squared > 0.0:
+        raise LabkitError(
+            f"no breakaway point between zp={zp:g} and 1 for the zero at {-z1:g} (the zero must lie left of -zp)"
+        )
+    s = math.sqrt(s_squared)
+    z_break = 1.0 - d / (1.0 + s)
+    K_break = d * d / (k * (1.0 + z1) * (1.0 + s) ** 2)
     if not (zp < z_break < 1.0):
-        raise LabkitError(f"no breakaway point between zp={zp:g} and 1 (got {z_break:g}) for zero at {-z1:g}")
-    K_break = (1.0 - z_break) * (z_break - zp) / (k * (z_break + z1))
-    poles = _sorted_poles(np.roots(_char_poly(k, zp, z1, K_break)))
+        raise LabkitError(f"no breakaway point between zp={zp!r} and 1 in floating point (got {z_break!r})")
+    if not (math.isfinite(K_break) and K_break > 0.0):
+        raise LabkitError(f"outer loop: the breakaway gain K = {K_break!r} is outside the floating-point range")
+    G = control.tf([k, k * z1], [1.0, -(1.0 + zp), zp], T)
     return OuterLoop(
         inner=inner,
         gear_ratio=gear,
@@ -325,12 +361,54 @@ def outer_loop(inner: InnerDesign, gear_ratio: float) -> OuterLoop:
         G=G,
         z_break=z_break,
         K_break=K_break,
-        closed_loop_poles=poles,
-        closed_loop_tau_s=_tau_from_poles(poles, T),
+        closed_loop_poles=(complex(z_break), complex(z_break)),
+        closed_loop_tau_s=-T / math.log1p(-d / (1.0 + s)),
     )
 
 
+def _typed(value: float, decimals: int) -> float | None:
+    """``value`` as typed with ``decimals`` decimals, or None if that keeps it within the tolerance."""
+    typed = round(value, decimals) + 0.0  # no "-0.00000"
+    return None if abs(typed - value) <= _TYPED_TOLERANCE * abs(value) else typed
+
+
+def _warn_implausible(design: Design) -> None:
+    """Warn (LabkitWarning) about a design that computes but makes no sense on the rig."""
+    p, i, o = design.plant, design.inner, design.outer
+    T, B, tau = p.T_s, p.B_s, i.tau_s
+    hints = []
+    if T >= tau:
+        hints.append(f"the sample time T = {T:g} s is not shorter than the desired time constant tau = {tau:g} s")
+    if T >= B:
+        hints.append(f"the sample time T = {T:g} s is not shorter than the plant's time constant B = {B:g} s")
+    if tau > _TAU_OVER_B_LIMIT * B:
+        hints.append(f"tau = {tau:g} s is {tau / B:.3g} times the plant's time constant B = {B:g} s")
+    one_count_volts = abs(i.c0) * RAD_PER_COUNT / T
+    if one_count_volts > VOLT_LIMIT:
+        hints.append(
+            f"c0 = {i.c0:.4g} V per rad/s turns one count of speed change per sample into {one_count_volts:.3g} V, "
+            f"beyond the rig's {VOLT_LIMIT:g} V clip"
+        )
+    for name, value in (("a2", i.a2), ("c0", i.c0), ("c1", i.c1)):
+        typed = _typed(value, TYPED_COEFFICIENT_DECIMALS)
+        if typed is not None:
+            hints.append(f"{name} = {value:.4g} typed with {TYPED_COEFFICIENT_DECIMALS} decimals is "
+                         f"{typed:.{TYPED_COEFFICIENT_DECIMALS}f}")
+    typed = _typed(o.K_break, TYPED_GAIN_DECIMALS)
+    if typed is not None:
+        hints.append(f"K = {o.K_break:.4g} typed with {TYPED_GAIN_DECIMALS} decimals is {typed:.{TYPED_GAIN_DECIMALS}f}"
+                     f" (2K = {RIG_GAIN_FACTOR * typed:.{TYPED_GAIN_DECIMALS}f})")
+    if hints:
+        warnings.warn(
+            f"implausible design (A={p.A_counts_per_s_per_V:g}, B={B:g} s, T={T:g} s, tau={tau:g} s, "
+            f"gear_ratio={o.gear_ratio:g}): " + "; ".join(hints) + " (a unit slip? times are in s, A in counts/s per V)",
+            LabkitWarning,
+            stacklevel=3,
+        )
+
+
 def design_chain(
+    *,
     A: float,
     B: float,
     T: float,
@@ -339,6 +417,8 @@ def design_chain(
     fit: StepFit | None = None,
 ) -> Design:
     """Run the whole chain: plant, Ragazzini inner loop, outer loop at the breakaway gain.
+
+    All arguments are keywords: T and tau are both times in s and easy to swap.
 
     Parameters
     ----------
@@ -359,8 +439,22 @@ def design_chain(
     -------
     Design
         Plant, inner and outer designs.
+
+    Raises
+    ------
+    LabkitError
+        Any input that is not a positive finite number, or a design that cannot
+        be computed in floating point; never another exception.
+
+    Warns
+    -----
+    LabkitWarning
+        A design that computes but is implausible on the rig (see the module
+        docstring), most often because a time was typed in ms.
     """
     plant = velocity_plant(A, B, T)
     inner = ragazzini(plant, tau)
     outer = outer_loop(inner, gear_ratio)
-    return Design(fit=fit, plant=plant, inner=inner, outer=outer)
+    design = Design(fit=fit, plant=plant, inner=inner, outer=outer)
+    _warn_implausible(design)
+    return design

@@ -1,4 +1,5 @@
-"""The one error class for users' mistakes (bad files, impossible parameters), and its checks."""
+"""The error class for users' mistakes (bad files, impossible parameters), its checks, and the
+warning class for results that are computed but implausible."""
 
 import math
 
@@ -8,6 +9,15 @@ class LabkitError(Exception):
 
     The message names the file or option and says what was expected. The command
     line prints it as one line on stderr and exits with status 2.
+    """
+
+
+class LabkitWarning(UserWarning):
+    """A result that is computed but implausible, most likely from a unit slip.
+
+    For example a sample time in ms typed as s (8 instead of 0.008), or a gain so
+    small that the rig would be given 0.00. The command line prints it as one
+    line on stderr and carries on.
     """
 
 

@@ -156,19 +156,19 @@ def velocity_plant(A: float, B: float, T: float) -> VelocityPlant:
     ------
     LabkitError
         A, B or T not positive and finite; T/B so small that the pole e^(−T/B)
-        is 1 in floating point; a gain that overflows.
+        or the zero −z1 is 1 in floating point; a gain that overflows.
     """
     A = positive("A", A)
     B = positive("B", B)
     T = positive("sample time T", T)
     x = T / B
     a = math.exp(-x)
-    if a == 1.0:
-        raise LabkitError(
-            f"plant B={B:g} s, T={T:g} s: T/B = {x:.3g} is so small that the pole e^(-T/B) is 1 in "
-            "floating point; the sample time must be a fair fraction of the time constant"
-        )
     z1, gain = _zoh_zero_and_gain(x)
+    if a == 1.0 or z1 == 1.0:
+        raise LabkitError(
+            f"plant B={B:g} s, T={T:g} s: T/B = {x:.3g} is so small that the pole e^(-T/B) or the zero -z1 "
+            "is at 1 in floating point; the sample time must be a fair fraction of the time constant"
+        )
     kv = A * RAD_PER_COUNT
     gv = kv * gain
     gT = gv * T

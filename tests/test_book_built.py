@@ -155,7 +155,8 @@ def _design_K() -> float:
     lab = load_lab()
     d = lab.design
     fit = fit_step(read_step_test(d.step_file), method=d.fit)
-    design = design_chain(fit.A_counts_per_s_per_V, fit.B_s, d.sample_time_s, d.tau_s, d.gear_ratio, fit=fit)
+    design = design_chain(A=fit.A_counts_per_s_per_V, B=fit.B_s, T=d.sample_time_s, tau=d.tau_s, gear_ratio=d.gear_ratio,
+                          fit=fit)
     return design.outer.K_break
 
 

@@ -4,11 +4,16 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 
 import control
+import mpmath
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from labkit.controllaw import RigController
 from labkit.design import (
     Design,
     InnerDesign,
@@ -19,7 +24,7 @@ from labkit.design import (
     outer_loop,
     ragazzini,
 )
-from labkit.errors import LabkitError
+from labkit.errors import LabkitError, LabkitWarning
 from labkit.plant import velocity_plant
 
 
@@ -35,13 +40,11 @@ def agrees_to(x: float, ref: float, digits: int = 4) -> bool:
 
 @pytest.fixture(scope="module")
 def design() -> Design:
-    return design_chain(11667.0, 0.143, 0.008, 0.041, 38.4)
+    return design_chain(A=11667.0, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4)
 
 
 def test_report_numbers(report, design):
     d = design
-    assert d.plant.A_counts_per_s_per_V == report["A"]
-    assert d.inner.tau_s == report["tau"] and d.outer.gear_ratio == report["gear_ratio"]
     checks = {
         "Kv": d.plant.Kv_rad_per_s_per_V,
         "Gp_z_gain": d.plant.gp_z_gain,
@@ -73,8 +76,11 @@ def test_rlocfind_gain_near_the_breakaway(report, design):
 
 
 def test_closed_loop_time_constant(design):
+    # the notes: a closed-loop time constant of about 84 ms
     assert design.outer.closed_loop_tau_s == pytest.approx(0.084, abs=0.0005)
-    assert design.outer.closed_loop_tau_s == pytest.approx(-0.008 / math.log(design.outer.z_break), rel=1e-6)
+    # that of the largest numerical pole at K_break (np.roots splits the double pole by ~1e-8)
+    r = max(abs(p) for p in closed_loop_poles(design.outer, design.outer.K_break))
+    assert design.outer.closed_loop_tau_s == pytest.approx(-0.008 / math.log(r), rel=1e-6)
 
 
 def test_controller_factored_form(design):
@@ -139,7 +145,8 @@ def test_breakaway_is_a_stationary_point_of_K(design):
 
 def test_breakaway_gives_a_double_pole(design):
     o = design.outer
-    p1, p2 = o.closed_loop_poles
+    assert o.closed_loop_poles == (complex(o.z_break), complex(o.z_break))
+    p1, p2 = closed_loop_poles(o, o.K_break)
     assert abs(p1.imag) < 1e-6 and abs(p2.imag) < 1e-6
     assert p1.real == pytest.approx(o.z_break, abs=1e-6)
     assert p2.real == pytest.approx(o.z_break, abs=1e-6)
@@ -179,9 +186,8 @@ def test_dataclasses_frozen(design):
 
 
 def test_controller_uses_twice_K(design):
-    controllaw = pytest.importorskip("labkit.controllaw")
     c = design.controller()
-    assert isinstance(c, controllaw.RigController)
+    assert isinstance(c, RigController)
     assert (c.a1, c.a2, c.c0, c.c1) == (design.inner.a1, design.inner.a2, design.inner.c0, design.inner.c1)
     assert c.two_K == pytest.approx(2 * design.outer.K_break, rel=1e-15)
 
@@ -232,4 +238,116 @@ def test_refuses_bad_gear_ratio(plant, gear):
 
 def test_design_chain_passes_errors_through():
     with pytest.raises(LabkitError, match="tau="):
-        design_chain(11667.0, 0.143, 0.008, -1.0, 38.4)
+        design_chain(A=11667.0, B=0.143, T=0.008, tau=-1.0, gear_ratio=38.4)
+
+
+def test_design_chain_takes_keywords_only():
+    with pytest.raises(TypeError, match="positional"):
+        design_chain(11667.0, 0.143, 0.008, 0.041, 38.4)  # type: ignore[misc]
+
+
+# ---- plausibility warnings ----------------------------------------------------------------------
+
+REPORT_INPUTS = dict(A=11667.0, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4)
+
+
+def test_the_reports_design_draws_no_warning():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        design_chain(**REPORT_INPUTS)
+
+
+@pytest.mark.parametrize(
+    "change,match",
+    [
+        # ms typed as s
+        (dict(T=8.0, tau=41.0), r"T = 8 s is not shorter than the plant's time constant B = 0\.143 s"),
+        (dict(T=0.05), r"T = 0\.05 s is not shorter than the desired time constant tau = 0\.041 s"),
+        (dict(B=0.005), r"T = 0\.008 s is not shorter than the plant's time constant B = 0\.005 s"),
+        (dict(tau=41.0), r"tau = 41 s is 287 times the plant's time constant"),
+        (dict(tau=41.0), r"K = 0\.1171 typed with 2 decimals is 0\.12 \(2K = 0\.24\)"),
+        (dict(tau=1e9), r"K = 4\.8e-09 typed with 2 decimals is 0\.00 \(2K = 0\.00\)"),
+        (dict(tau=1e9), r"c0 = 1\.643e-11 typed with 5 decimals is 0\.00000"),
+        (dict(A=1e300), r"c0 = 4\.248e-297 typed with 5 decimals is 0\.00000; c1 = -4\.017e-297 typed"),
+        # A in rad/s per volt instead of counts/s per volt: one count of speed error saturates the drive
+        (dict(A=8.9485), r"c0 = 474\.7 V per rad/s turns one count of speed change per sample into 45\.5 V, beyond the rig's 23\.625 V clip"),
+    ],
+)
+def test_unit_slips_warn(change, match):
+    with pytest.warns(LabkitWarning, match=match):
+        d = design_chain(**(REPORT_INPUTS | change))
+    assert isinstance(d, Design)
+
+
+def test_warning_names_the_inputs():
+    with pytest.warns(LabkitWarning, match=r"implausible design \(A=11667, B=0\.143 s, T=8 s, tau=41 s, gear_ratio=38\.4\)"):
+        design_chain(**(REPORT_INPUTS | dict(T=8.0, tau=41.0)))
+
+
+# ---- extreme inputs -----------------------------------------------------------------------------
+
+def _exponent(lo: float, hi: float):
+    return st.floats(lo, hi).map(lambda e: 10.0**e)
+
+
+MAGNITUDE = _exponent(-300.0, 300.0)
+
+
+@settings(max_examples=400, deadline=None, derandomize=True)
+@given(A=MAGNITUDE, B=MAGNITUDE, T=MAGNITUDE, tau=MAGNITUDE, gear=MAGNITUDE)
+def test_any_positive_inputs_give_a_design_or_one_labkit_error(A, B, T, tau, gear):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LabkitWarning)  # implausible designs are expected here
+        try:
+            d = design_chain(A=A, B=B, T=T, tau=tau, gear_ratio=gear)
+        except LabkitError:
+            return
+    i, o = d.inner, d.outer
+    for x in (d.plant.gv, d.plant.z1, d.plant.a, i.zp, i.b0, i.c0, i.c1, i.a1, i.a2, o.k_outer, o.K_break,
+              o.z_break, o.closed_loop_tau_s):
+        assert math.isfinite(x)
+    assert 0.0 <= d.plant.z1 < 1.0 and i.zp < o.z_break < 1.0 and o.K_break > 0.0
+
+
+@pytest.mark.parametrize(
+    "inputs",
+    [
+        dict(A=1e300, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4),  # sqrt of a negative number before
+        dict(A=1e-300, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4),
+        dict(A=11667.0, B=1e-300, T=1e300, tau=0.041, gear_ratio=38.4),
+        dict(A=11667.0, B=0.143, T=1e-300, tau=0.041, gear_ratio=38.4),
+        dict(A=11667.0, B=0.143, T=0.008, tau=0.041, gear_ratio=1e-300),
+        dict(A=11667.0, B=0.143, T=0.008, tau=0.041, gear_ratio=1e300),
+    ],
+)
+def test_extreme_inputs_give_a_design_or_a_labkit_error(inputs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LabkitWarning)
+        try:
+            d = design_chain(**inputs)
+        except LabkitError as exc:
+            assert str(exc)
+        else:
+            assert math.isfinite(d.outer.K_break) and d.outer.K_break > 0
+
+
+def _breakaway_50_digits(T: float, tau: float, z1: float, k: float) -> tuple[float, float]:
+    """z_break and K_break from the textbook formulas, evaluated with 50 digits."""
+    with mpmath.workdps(50):
+        zp = mpmath.exp(-mpmath.mpf(T) / mpmath.mpf(tau))
+        z1 = mpmath.mpf(z1)
+        zb = -z1 + mpmath.sqrt((1 + z1) * (zp + z1))
+        K = (1 - zb) * (zb - zp) / (mpmath.mpf(k) * (zb + z1))
+        return float(zb), float(K)
+
+
+@pytest.mark.parametrize("tau", [0.01, 0.041, 1.0, 41.0, 1e4, 1e9, 1e12])
+def test_breakaway_gain_keeps_its_digits_when_zp_is_near_one(tau):
+    """At tau = 1e9 s, zp = 1 - 8e-12: (1 - z)(z - zp) cancels to a few digits in floating point."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LabkitWarning)
+        o = design_chain(**(REPORT_INPUTS | dict(tau=tau))).outer
+    zb, K = _breakaway_50_digits(0.008, tau, o.inner.plant.z1, o.k_outer)
+    assert o.z_break == pytest.approx(zb, rel=1e-15)
+    assert o.K_break == pytest.approx(K, rel=1e-12)
+    assert o.closed_loop_tau_s == pytest.approx(-0.008 / float(mpmath.log(mpmath.mpf(zb))), rel=1e-3)

@@ -153,9 +153,10 @@ def test_z1_does_not_depend_on_A():
     assert len(z1) == 1
 
 
-def test_refuses_a_pole_that_is_one_in_floating_point():
-    with pytest.raises(LabkitError, match=r"T/B = 1e-17 is so small that the pole e\^\(-T/B\) is 1"):
-        velocity_plant(11667.0, 1e15, 0.01)
+@pytest.mark.parametrize("B", [1e15, 1.6e14])  # T/B = 1e-17: a = 1; 6.3e-17: a < 1 but z1 = 1
+def test_refuses_a_pole_or_zero_that_is_one_in_floating_point(B):
+    with pytest.raises(LabkitError, match=r"is so small that the pole e\^\(-T/B\) or the zero -z1 is at 1"):
+        velocity_plant(11667.0, B, 0.01)
 
 
 def test_refuses_a_gain_that_overflows():

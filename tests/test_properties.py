@@ -1,6 +1,7 @@
 """Hypothesis properties of the design chain over random plants and designs.
 
 Ranges: B 0.05–0.5 s, T 2–20 ms, τ 10–200 ms, A 2000–30000 counts/s/V, gear 5–100.
+(The ZOH plant itself is checked against mpmath and control.c2d in test_plant.py.)
 """
 
 from __future__ import annotations
@@ -8,11 +9,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from labkit.design import closed_loop_poles, design_chain, gain_at
-from labkit.plant import velocity_plant
+
+# These are properties of the algebra; some corners of the ranges (T ≥ τ) are implausible on the
+# rig and warn, which test_design.py checks on its own.
+pytestmark = pytest.mark.filterwarnings("ignore::labkit.errors.LabkitWarning")
 
 A_S = st.floats(2000.0, 30000.0)
 B_S = st.floats(0.05, 0.5)
@@ -24,54 +29,31 @@ SETTINGS = settings(max_examples=50, deadline=None)
 UNIT_CIRCLE = np.exp(1j * np.linspace(0.02, math.pi - 0.02, 15))
 
 
-def zoh_closed_form(Kv: float, B: float, T: float) -> tuple[float, float, float]:
-    """ZOH of Kv/(s(1+Bs)) written out by hand: (n1 z + n0)/((z − 1)(z − a)).
-
-    (1 − z⁻¹)·Z{Kv/(s²(1+Bs))} gives n1 = Kv·B·(x − 1 + e^(−x)), n0 = Kv·B·(1 − e^(−x) − x·e^(−x)),
-    x = T/B, a = e^(−x); written with expm1 to avoid cancellation.
-    """
-    x = T / B
-    a = math.exp(-x)
-    n1 = Kv * B * (x + math.expm1(-x))
-    n0 = Kv * B * (-math.expm1(-x) - x * a)
-    return n1, n0, a
-
-
-@SETTINGS
-@given(A=A_S, B=B_S, T=T_S)
-def test_zoh_matches_the_closed_form(A, B, T):
-    p = velocity_plant(A, B, T)
-    n1, n0, a = zoh_closed_form(A * 2 * math.pi / 8192, B, T)
-    assert math.isclose(p.gp_z_gain, n1, rel_tol=1e-7)
-    assert math.isclose(p.z1, n0 / n1, rel_tol=1e-7)
-    assert math.isclose(p.a, a, rel_tol=1e-9)
-    assert math.isclose(p.gv, n1 / T, rel_tol=1e-7)
-    for z in UNIT_CIRCLE[::3]:
-        expected = (n1 * z + n0) / ((z - 1) * (z - a))
-        got = complex(p.Gp_z(z))
-        assert abs(got - expected) <= 1e-6 * abs(expected)
-
-
 @SETTINGS
 @given(A=A_S, B=B_S, T=T_S, tau=TAU_S, gear=GEAR_S)
 def test_design_invariants(A, B, T, tau, gear):
-    d = design_chain(A, B, T, tau, gear)
+    d = design_chain(A=A, B=B, T=T, tau=tau, gear_ratio=gear)
     i, p, o = d.inner, d.plant, d.outer
     # plant: the ZOH zero of this plant lies in (−1, 0)
     assert 0.0 < p.z1 < 1.0 and 0.0 < p.a < 1.0
-    # F(1) = 1 and zp = e^(−T/τ)
+    # F(1) = 1: no steady-state speed error
     assert abs(complex(i.F(1.0)) - 1.0) < 1e-9
-    assert math.isclose(i.zp, math.exp(-T / tau), rel_tol=1e-12)
-    # Gc has a pole at z = 1 (integral action): its denominator vanishes there, a1 + a2 = 1
-    assert abs(1.0 - i.a1 - i.a2) < 1e-12
+    # Gc has a pole at z = 1 (integral action)
     assert min(abs(r - 1.0) for r in i.Gc.poles()) < 1e-9
     # the closed inner loop reproduces F(z)
     for z in UNIT_CIRCLE:
         L = complex(i.Gc(z)) * complex(p.Gv_z(z))
         f = complex(i.F(z))
         assert abs(L / (1 + L) - f) <= 1e-7 * max(abs(f), 1e-6)
-    # outer loop: k = 2·b0·T/gear, breakaway between zp and 1
-    assert math.isclose(o.k_outer, 2 * i.b0 * T / gear, rel_tol=1e-12)
+    # the closed inner loop's characteristic polynomial is z²(z − a)(z − e^(−T/τ)): the desired pole,
+    # the delay, and the plant pole the controller cancels
+    loop = i.Gc * p.Gv_z
+    char = np.polyadd(loop.den[0][0], loop.num[0][0])
+    np.testing.assert_allclose(char / char[0], np.poly([0.0, 0.0, p.a, math.exp(-T / tau)]), atol=1e-9)
+    # outer loop: the forward path per unit K is 2·F(z)·Tz/(z − 1)/gear, breakaway between zp and 1
+    for z in UNIT_CIRCLE[::4]:
+        composed = 2.0 * complex(i.F(z)) * T * z / (z - 1.0) / gear
+        assert abs(complex(o.G(z)) - composed) <= 1e-9 * abs(composed)
     assert i.zp < o.z_break < 1.0
     assert o.K_break > 0
 
@@ -79,7 +61,7 @@ def test_design_invariants(A, B, T, tau, gear):
 @SETTINGS
 @given(A=A_S, B=B_S, T=T_S, tau=TAU_S, gear=GEAR_S)
 def test_breakaway_gain_gives_a_double_real_pole(A, B, T, tau, gear):
-    o = design_chain(A, B, T, tau, gear).outer
+    o = design_chain(A=A, B=B, T=T, tau=tau, gear_ratio=gear).outer
     z1, zp, k, K = o.inner.plant.z1, o.inner.zp, o.k_outer, o.K_break
     # independent check: discriminant of (z − 1)(z − zp) + K k (z + z1) vanishes at K_break
     b = K * k - (1 + zp)
@@ -89,7 +71,7 @@ def test_breakaway_gain_gives_a_double_real_pole(A, B, T, tau, gear):
     # the double root −b/2 is the breakaway point
     assert math.isclose(-b / 2, o.z_break, rel_tol=1e-9)
     # and the numerical poles agree: two (nearly) equal real poles at z_break
-    p1, p2 = o.closed_loop_poles
+    p1, p2 = closed_loop_poles(o, K)
     spread = 1e-6
     assert abs(p1.imag) < spread and abs(p2.imag) < spread
     assert abs(p1.real - o.z_break) < spread and abs(p2.real - o.z_break) < spread

@@ -42,7 +42,7 @@ def test_report_design_reproduces_logged_pwm(runs, report_law):
 
 
 def test_chain_design_reproduces_logged_pwm(runs, report):
-    ctrl = design_chain(report["A"], report["B"], report["T"], report["tau"], report["gear_ratio"]).controller()
+    ctrl = design_chain(A=report["A"], B=report["B"], T=report["T"], tau=report["tau"], gear_ratio=report["gear_ratio"]).controller()
     for run in runs.values():
         assert verify_run(run, ctrl).match_within_1_pwm >= 0.98
 
@@ -108,7 +108,7 @@ def test_identify_with_few_refits_still_reports_consistent_statistics(runs, refi
 
 def test_measured_response_slower_than_linear_simulation(runs, report):
     """The report's Part A finding: the rig is slower than the linear model, and both settle."""
-    d = design_chain(report["A"], report["B"], report["T"], report["tau"], report["gear_ratio"])
+    d = design_chain(A=report["A"], B=report["B"], T=report["T"], tau=report["tau"], gear_ratio=report["gear_ratio"])
     plants = {"A": None, "B": velocity_plant(11686.0, 0.1039, report["T"])}
     for name, run in runs.items():
         df = run.data

@@ -19,7 +19,7 @@ PROFILE = np.repeat([3072.0, 1024.0, 2048.0, 2560.0, 0.0], 400)  # the shape of 
 
 @pytest.fixture(scope="module")
 def design(report):
-    return design_chain(report["A"], report["B"], report["T"], report["tau"], report["gear_ratio"])
+    return design_chain(A=report["A"], B=report["B"], T=report["T"], tau=report["tau"], gear_ratio=report["gear_ratio"])
 
 
 def _by_hand(inner, Gv_num, Gv_den, two_K, gear, r_counts):
@@ -156,7 +156,7 @@ def test_a_controller_given_by_its_coefficients_simulates_like_its_design():
     """The difference equation typed into the rig (a RigController) is the design's Gc(z)."""
     from labkit.design import design_chain
 
-    d = design_chain(11667.0, 0.143, 0.008, 0.041, 38.4)
+    d = design_chain(A=11667.0, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4)
     sp = np.repeat([0.0, 3072.0, 1024.0], 150)
     ctl = d.controller()
     by_design = simulate_linear(d.inner, ctl.two_K, 38.4, sp)

@@ -88,11 +88,12 @@ def test_chapters_show_the_students_numbers(student, monkeypatch, chapter) -> No
     monkeypatch.setenv("LABKIT_CONFIG", str(student))
     cfg = load_lab(student).design
     fit = fit_step(read_step_test(cfg.step_file), method=cfg.fit)
-    want = design_chain(fit.A_counts_per_s_per_V, fit.B_s, cfg.sample_time_s, cfg.tau_s, cfg.gear_ratio, fit=fit)
+    want = design_chain(A=fit.A_counts_per_s_per_V, B=fit.B_s, T=cfg.sample_time_s, tau=cfg.tau_s,
+                        gear_ratio=cfg.gear_ratio, fit=fit)
     shipped_cfg = load_lab(DATA / "lab.toml").design
     shipped_fit = fit_step(read_step_test(shipped_cfg.step_file), method=shipped_cfg.fit)
-    shipped = design_chain(shipped_fit.A_counts_per_s_per_V, shipped_fit.B_s, shipped_cfg.sample_time_s,
-                           shipped_cfg.tau_s, shipped_cfg.gear_ratio)
+    shipped = design_chain(A=shipped_fit.A_counts_per_s_per_V, B=shipped_fit.B_s, T=shipped_cfg.sample_time_s,
+                           tau=shipped_cfg.tau_s, gear_ratio=shipped_cfg.gear_ratio)
 
     got, tex = glued(ROOT / "book" / f"{chapter}.ipynb")
     if chapter == "03_ragazzini":
