@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from labkit.errors import LabkitError
+from labkit.errors import LabkitError, finite
 
 __all__ = ["StepMetrics", "first_crossing", "segment_metrics", "step_metrics"]
 
@@ -46,7 +46,9 @@ class StepMetrics:
     steady_state_error_counts : float
         New set point minus the last output of the window, counts (the output's units).
     t_step_s : float
-        Time of the step, s.
+        Time of the set-point change the step belongs to, s. Signals run under
+        the same set point share it (:func:`segment_metrics` makes steps from the
+        set point only), so a table pairs their rows by this time.
     setpoint_from_counts, setpoint_to_counts : float
         Set point before and after the step, counts.
     """
@@ -165,12 +167,21 @@ def step_metrics(
     )
 
 
-def segment_metrics(time_s: Any, setpoint: Any, output: Any, initial: float | None = None) -> tuple[StepMetrics, ...]:
+def segment_metrics(time_s: Any, setpoint: Any, output: Any, initial: float = 0.0) -> tuple[StepMetrics, ...]:
     """Measures of every set-point step of a run-like signal.
 
-    Each change of the set point starts a window that ends at the next change
-    (or at the end). A set point already non-zero in the first sample counts as a
-    step from ``initial`` (default: the first output value) at the first sample.
+    Only changes of the set point make steps; the output never does. The set
+    point before the first sample is ``initial``, 0 counts by default: the rig
+    zeroes its counters where the arm rests when a run starts. So a set point
+    that already differs from ``initial`` at the first sample is a step from
+    ``initial`` at that sample (the course's runs ask for 3072 counts from
+    sample 0: their first move is a real step from rest), and a set point equal
+    to ``initial`` there is no step, wherever the output's first sample lies (an
+    arm resting 2 counts off is not a step, nor is an output already at the set
+    point). Each window runs from its set-point change to the next one, or to
+    the end. The steps, their times and set points therefore depend on the set
+    point alone, and every signal run under the same set point gets the same
+    list, step for step: tables can pair signals by ``t_step_s``.
 
     Parameters
     ----------
@@ -181,7 +192,9 @@ def segment_metrics(time_s: Any, setpoint: Any, output: Any, initial: float | No
     output : array-like
         Response per sample, counts.
     initial : float, optional
-        Set point before the first sample; default the first output sample.
+        Set point before the first sample, counts (default 0, the rest position
+        where the rig zeroes its counters). Give the set point the signal was
+        at before it starts, for a signal cut out of a longer run.
 
     Returns
     -------
@@ -195,14 +208,10 @@ def segment_metrics(time_s: Any, setpoint: Any, output: Any, initial: float | No
         raise LabkitError(f"time_s, setpoint and output differ in length ({t.size}, {r.size}, {y.size})")
     if t.size < 2:
         raise LabkitError("need at least 2 samples")
-    before = float(y[0]) if initial is None else float(initial)
-    starts: list[tuple[int, float]] = []
-    if r[0] != before:
-        starts.append((0, before))
-    for i in np.flatnonzero(np.diff(r) != 0) + 1:
-        starts.append((int(i), float(r[i - 1])))
+    before = np.concatenate([[float(finite("initial", initial))], r[:-1]])
+    starts = np.flatnonzero(r != before)
     result = []
-    for j, (i, s0) in enumerate(starts):
-        t_end = float(t[starts[j + 1][0]]) if j + 1 < len(starts) else None
-        result.append(step_metrics(t, y, s0, float(r[i]), float(t[i]), t_end))
+    for j, i in enumerate(starts):
+        t_end = float(t[starts[j + 1]]) if j + 1 < starts.size else None
+        result.append(step_metrics(t, y, float(before[i]), float(r[i]), float(t[i]), t_end))
     return tuple(result)

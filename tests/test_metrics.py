@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 from labkit.errors import LabkitError
@@ -90,3 +92,77 @@ def test_bad_inputs():
         step_metrics(t, t, 0.0, 1.0, 20.0)
     with pytest.raises(LabkitError, match="increasing"):
         step_metrics(t[::-1], t, 0.0, 1.0, 0.0)
+
+
+# ---- which windows are steps ----------------------------------------------------------------------
+
+T_RUN = 0.008
+
+
+def _steps(segs):
+    return [(s.t_step_s, s.setpoint_from_counts, s.setpoint_to_counts) for s in segs]
+
+
+def test_set_point_non_zero_from_sample_0_is_a_step_from_rest():
+    """The course's runs: 3072 counts asked for from sample 0, the arm at rest (here 2 counts off)."""
+    t = np.arange(400) * T_RUN
+    r = np.full(t.size, 3072.0)
+    y = 2.0 + 3070.0 * first_order(t, 0.1)
+    segs = segment_metrics(t, r, y)
+    assert _steps(segs) == [(0.0, 0.0, 3072.0)]
+    # normalised from the set point 0, not from the output's first sample: y reaches a fraction x of
+    # 3072 when 1 − e^(−t/τ) = (3072x − 2)/3070
+    crossing = [-0.1 * math.log(1.0 - (3072.0 * x - 2.0) / 3070.0) for x in (0.1, 0.9)]
+    assert segs[0].rise_time_s == pytest.approx(crossing[1] - crossing[0], abs=T_RUN / 10)
+
+
+def test_arm_resting_a_few_counts_off_with_set_point_0_is_no_step():
+    t = np.arange(300) * T_RUN
+    r = np.where(t < 1.0, 0.0, 1024.0)
+    y = np.where(t < 1.0, 2.0, 2.0 + 1022.0 * first_order(t - 1.0, 0.05))
+    segs = segment_metrics(t, r, y)
+    assert _steps(segs) == [(pytest.approx(1.0), 0.0, 1024.0)]
+    assert segs[0].rise_time_s is not None
+
+
+@pytest.mark.parametrize("start", [0.0, 1000.0])
+def test_output_equal_to_the_set_point_at_sample_0(start):
+    """Nothing to measure at sample 0 when the set point is where it was before the run (initial)."""
+    t = np.arange(300) * T_RUN
+    r = np.where(t < 1.0, start, start + 512.0)
+    y = np.where(t < 1.0, start, start + 512.0 * first_order(t - 1.0, 0.05))
+    segs = segment_metrics(t, r, y, initial=start)
+    assert _steps(segs) == [(pytest.approx(1.0), start, start + 512.0)]
+    # with the default (counters zeroed at rest) a set point of 1000 at sample 0 is a move from 0 that the
+    # output has already made: a step whose measures are all reached at once
+    first = segment_metrics(t, r, y)[0]
+    if start == 0.0:
+        assert first.t_step_s == pytest.approx(1.0)
+    else:
+        assert (first.t_step_s, first.setpoint_from_counts, first.rise_time_s, first.settling_time_s) == (0.0, 0.0, 0.0, 0.0)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(
+    levels=st.lists(st.integers(-3000, 3000), min_size=1, max_size=5),
+    y0=st.lists(st.floats(-5000.0, 5000.0), min_size=2, max_size=2),
+    noise=st.integers(0, 2**32 - 1),
+)
+def test_steps_depend_on_the_set_point_alone(levels, y0, noise):
+    """Two responses to the same set point (different first samples, different shapes) get the same
+    steps at the same times, so tables can pair them by t_step_s."""
+    r = np.repeat(np.array(levels, dtype=float), 50)
+    t = np.arange(r.size) * T_RUN
+    rng = np.random.default_rng(noise)
+    a = np.r_[y0[0], r[1:] + rng.normal(0.0, 30.0, r.size - 1)]
+    b = np.r_[y0[1], r[:-1]]  # one sample late
+    sa, sb = segment_metrics(t, r, a), segment_metrics(t, r, b)
+    assert _steps(sa) == _steps(sb)
+    changes = [0.0] * (levels[0] != 0) + [50 * k * T_RUN for k in range(1, len(levels)) if levels[k] != levels[k - 1]]
+    assert [s[0] for s in _steps(sa)] == pytest.approx(changes)
+
+
+def test_bad_initial():
+    t = np.arange(10.0)
+    with pytest.raises(LabkitError, match="initial=nan: expected a finite number"):
+        segment_metrics(t, t, t, initial=math.nan)
