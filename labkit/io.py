@@ -6,9 +6,11 @@ runs (``A_*.M`` / ``B_*.M``, matrix ``RUN``, 7 columns, time in ms). Set-point
 profiles (``INPUT.TXT``) hold one value per line. The same tables may also come as
 CSV with a header row of the column names below (time already in seconds).
 
-Files are parsed as text; nothing is ever evaluated. Every problem with a file
-raises :class:`labkit.errors.LabkitError` naming the file, the line and what was
-expected.
+Files are parsed as text; nothing is ever evaluated. In the .M files and in the
+plain .TXT tables alike, ``%`` starts a comment that runs to the end of the line;
+outside a matrix only blank lines and comments may stand, before it as after it.
+Every problem with a file raises :class:`labkit.errors.LabkitError` naming the
+file, the line and what was expected.
 """
 
 from __future__ import annotations
@@ -151,6 +153,16 @@ def _strip_comment(line: str) -> str:
     return line.split("%", 1)[0]
 
 
+def _outside_matrix(path: Path, index: int, line: str, where: str) -> None:
+    """Refuse anything but blanks and % comments on line ``index`` (0-based) before or after the matrix."""
+    code = _strip_comment(line).strip()
+    if code:
+        raise LabkitError(
+            f"{path}: line {index + 1}: unexpected text {where} the matrix: {code[:40]!r} "
+            "(expected one matrix per file, with only % comments outside it)"
+        )
+
+
 def _parse_matrix(path: Path, text: str) -> tuple[str, np.ndarray, list[int]]:
     lines = _lines(text)
     start = None
@@ -161,6 +173,8 @@ def _parse_matrix(path: Path, text: str) -> tuple[str, np.ndarray, list[int]]:
             break
     if start is None:
         raise LabkitError(f"{path}: no matrix found (expected a MATLAB assignment 'NAME = [ rows ];')")
+    for j in range(start):
+        _outside_matrix(path, j, lines[j], "before")
     name = m.group(1)
     rows: list[tuple[int, list[float]]] = []
     closed = None
@@ -184,8 +198,7 @@ def _parse_matrix(path: Path, text: str) -> tuple[str, np.ndarray, list[int]]:
             f"{path}: line {start + 1}: unclosed matrix: '{name} = [' is never closed (expected '];')"
         )
     for j in range(closed + 1, len(lines)):
-        if _strip_comment(lines[j]).strip():
-            raise LabkitError(f"{path}: line {j + 1}: unexpected text after the matrix (expected one matrix per file)")
+        _outside_matrix(path, j, lines[j], "after")
     if not rows:
         raise LabkitError(f"{path}: line {start + 1}: the matrix {name} is empty (expected rows of numbers)")
     data, linenos = _table(path, rows)
@@ -195,7 +208,7 @@ def _parse_matrix(path: Path, text: str) -> tuple[str, np.ndarray, list[int]]:
 def _parse_plain(path: Path, text: str) -> tuple[np.ndarray, list[int]]:
     rows = []
     for i, line in enumerate(_lines(text)):
-        tokens = [t for t in _SPLIT.split(line.strip()) if t]
+        tokens = [t for t in _SPLIT.split(_strip_comment(line).strip()) if t]
         if tokens:
             rows.append((i + 1, _cells(path, i + 1, tokens)))
     return _table(path, rows)

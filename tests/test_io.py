@@ -177,6 +177,34 @@ def test_text_after_matrix(tmp_path):
     _raises(put(tmp_path, "two.M", "A = [1];\nB = [2];\n"), r"line 2: unexpected text after the matrix")
 
 
+@pytest.mark.parametrize("suffix", [".M", ".TXT"])
+@pytest.mark.parametrize(
+    "text,pattern",
+    [
+        ("% saved by the rig\nrun 7\nTEST = [\n" + STEP_ROWS + "];\n", r"line 2: unexpected text before the matrix: 'run 7'"),
+        ("TEST = [\n" + STEP_ROWS + "];\n\nrun 7 % done\n", r"line 8: unexpected text after the matrix: 'run 7'"),
+    ],
+)
+def test_text_before_and_after_the_matrix_alike(tmp_path, suffix, text, pattern):
+    _raises(put(tmp_path, "rot" + suffix, text), pattern + r" \(expected one matrix per file, with only % comments")
+
+
+def test_comments_and_blanks_around_the_matrix(tmp_path):
+    text = "% ROT999: made up\n\n   % arm 445 mm\nTEST = [\n" + STEP_ROWS + "];\n% end\n\n"
+    lab = io.read_step_test(put(tmp_path, "ROT999.M", text))
+    assert lab.data.shape == (4, 5) and lab.data["motor_counts"].iloc[-1] == 150
+
+
+def test_plain_text_strips_comments_like_the_matrix_reader(tmp_path):
+    text = "% INPUT profile, counts\r\n  3072 % first step\r\n%\r\n  1024\r\n  % a note\r\n     0\r\n"
+    lab = io.read_profile(put(tmp_path, "input.txt", text))
+    np.testing.assert_array_equal(lab.data["setpoint_counts"], [3072, 1024, 0])
+    rows = io.read_step_test(put(tmp_path, "rot.TXT", "% no matrix here\n" + STEP_ROWS.replace("127    18\n", "127    18 % on\n")))
+    assert rows.matrix_name is None and rows.data.shape == (4, 5)
+    # a line number still points at the right line once comments are gone
+    _raises(put(tmp_path, "bad.txt", "% head\n1\n% note\nx\n"), r"line 4: 'x' is not a number")
+
+
 def test_ragged_rows(tmp_path):
     text = "TEST = [\n" + STEP_ROWS + "      8      300       50000.000  127\n];\n"
     _raises(put(tmp_path, "ragged.M", text), r"line 6: ragged rows: 4 values, expected 5 as on line 2")
