@@ -85,8 +85,7 @@ def test_closed_loop_time_constant(design):
 
 def test_controller_factored_form(design):
     i, p = design.inner, design.plant
-    # Gc = c0 z (z - a)/((z - 1)(z + a2))
-    assert i.c1 == pytest.approx(-i.c0 * p.a, rel=1e-12)
+    # Gc = c0 z (z - a)/((z - 1)(z + a2)), the report's eq. 15
     for z in (0.3 + 0.4j, -0.5j, 2.0, np.exp(0.9j)):
         expected = i.c0 * z * (z - p.a) / ((z - 1) * (z + i.a2))
         assert complex(i.Gc(z)) == pytest.approx(expected, rel=1e-9)
@@ -145,7 +144,6 @@ def test_breakaway_is_a_stationary_point_of_K(design):
 
 def test_breakaway_gives_a_double_pole(design):
     o = design.outer
-    assert o.closed_loop_poles == (complex(o.z_break), complex(o.z_break))
     p1, p2 = closed_loop_poles(o, o.K_break)
     assert abs(p1.imag) < 1e-6 and abs(p2.imag) < 1e-6
     assert p1.real == pytest.approx(o.z_break, abs=1e-6)

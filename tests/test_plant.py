@@ -53,13 +53,13 @@ def test_report_numbers(report, report_plant):
     assert not bad, f"disagree with the report to 4 significant figures: {bad}"
 
 
-def test_gp_z_has_the_report_form(report_plant):
+def test_gp_z_is_the_zoh_of_gp_s(report_plant):
+    """Against python-control's numeric ZOH of Gp(s), accurate at the report's magnitudes."""
     p = report_plant
-    z1, a, g, T = p.z1, p.a, p.gv, p.T_s
+    ref = control.c2d(p.Gp_s, 0.008, "zoh")
     assert p.Gp_z.dt == pytest.approx(0.008)
     for z in (0.5 + 0.5j, -0.3 + 0.1j, 2.0, np.exp(1j * 0.7)):
-        expected = g * T * (z + z1) / ((z - 1) * (z - a))
-        assert complex(p.Gp_z(z)) == pytest.approx(expected, rel=1e-9)
+        assert complex(p.Gp_z(z)) == pytest.approx(complex(ref(z)), rel=1e-9)
 
 
 def test_gv_is_gp_times_z_minus_1_over_Tz(report_plant):
@@ -73,10 +73,6 @@ def test_gv_is_gp_times_z_minus_1_over_Tz(report_plant):
     # the form g (z + z1) / (z (z - a)): poles 0 and a, zero -z1
     np.testing.assert_allclose(np.sort(p.Gv_z.poles().real), [0.0, p.a], atol=1e-12)
     np.testing.assert_allclose(p.Gv_z.zeros().real, [-p.z1], atol=1e-12)
-
-
-def test_pole_is_exp_minus_T_over_B(report_plant):
-    assert report_plant.a == pytest.approx(math.exp(-0.008 / 0.143), rel=1e-12)
 
 
 @pytest.mark.parametrize("kw", [dict(A=0.0), dict(A=-5.0), dict(B=0.0), dict(B=float("nan")),

@@ -82,5 +82,6 @@ def test_breakaway_gain_gives_a_double_real_pole(A, B, T, tau, gear):
     assert all(abs(p.imag) > 0 for p in hi)
     # rlocfind at the breakaway returns that gain
     assert math.isclose(gain_at(o, o.z_break), K, rel_tol=1e-9)
-    # the equivalent time constant is that of the double pole
-    assert math.isclose(o.closed_loop_tau_s, -T / math.log(o.z_break), rel_tol=1e-5)
+    # the equivalent time constant is that of the (numerical) double pole
+    r = max(abs(p) for p in closed_loop_poles(o, K))
+    assert math.isclose(o.closed_loop_tau_s, -T / math.log(r), rel_tol=1e-5)
