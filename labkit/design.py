@@ -344,7 +344,7 @@ def outer_loop(inner: InnerDesign, gear_ratio: float) -> OuterLoop:
     s_squared = 1.0 - d / (1.0 + z1)  # (zp + z1)/(1 + z1)
     if not s_squared > 0.0:
         raise LabkitError(
-            f"no breakaway point between zp={zp:g} and 1 for the zero at {-z1:g} (the zero must lie left of -zp)"
+            f"no breakaway point between zp={zp:g} and 1 for the zero at {-z1:g} (the zero -z1 must lie left of zp)"
         )
     s = math.sqrt(s_squared)
     z_break = 1.0 - d / (1.0 + s)
@@ -401,7 +401,8 @@ def _warn_implausible(design: Design) -> None:
     if hints:
         warnings.warn(
             f"implausible design (A={p.A_counts_per_s_per_V:g}, B={B:g} s, T={T:g} s, tau={tau:g} s, "
-            f"gear_ratio={o.gear_ratio:g}): " + "; ".join(hints) + " (a unit slip? times are in s, A in counts/s per V)",
+            f"gear_ratio={o.gear_ratio:g}): " + "; ".join(hints)
+            + " (a unit slip? times are in s, A in counts/s per V)",
             LabkitWarning,
             stacklevel=3,
         )

@@ -53,16 +53,16 @@ Methods
 Standard errors of ``"lsq"``
     The residuals are far from independent: the first 50 ms hold the gearbox
     transient (the motor runs through the backlash, hits the arm, dips and
-    recovers), hundreds of times larger than the later ripple, and both ring.
-    On the course's step tests their autocorrelation is about 0.95 at one
-    sample, falls to about 0.1 by 10 ms and then swings between −0.5 and +0.1
-    with the ringing. The errors therefore come from a Newey–West
+    recovers), some 30 times larger than the later ripple, and both ring. On
+    the course's step tests their autocorrelation is about 0.95 at one sample,
+    falls to about 0.1 by 10 ms and then swings between −0.5 and +0.15 with the
+    ringing. The errors therefore come from a Newey–West
     (heteroscedasticity and autocorrelation consistent) sandwich,
     (JᵀJ)⁻¹·S·(JᵀJ)⁻¹·n/(n − 2), with S summing the products of the residual-
     weighted Jacobian rows up to a lag of ``hac_lag_s`` with Bartlett weights
     1 − l/(L + 1). The default lag is 10 ms (5 samples at 2 ms): the span over
     which the residuals are positively correlated, and also the usual rule of
-    thumb 4·(n/100)^(2/9) for the 500 samples of a step test. Longer lags add
+    thumb ⌊4·(n/100)^(2/9)⌋ for the 500 samples of a step test. Longer lags add
     the negative lobes of the ringing, which cancel part of the variance and
     shrink the errors; the default does not count on that cancellation. A lag
     of 0 gives White's heteroscedasticity-robust errors. None of this covers

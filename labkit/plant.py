@@ -156,7 +156,7 @@ def velocity_plant(A: float, B: float, T: float) -> VelocityPlant:
     ------
     LabkitError
         A, B or T not positive and finite; T/B so small that the pole e^(−T/B)
-        or the zero −z1 is 1 in floating point; a gain that overflows.
+        is 1 or the zero −z1 is −1 in floating point; a gain that overflows.
     """
     A = positive("A", A)
     B = positive("B", B)
@@ -166,8 +166,8 @@ def velocity_plant(A: float, B: float, T: float) -> VelocityPlant:
     z1, gain = _zoh_zero_and_gain(x)
     if a == 1.0 or z1 == 1.0:
         raise LabkitError(
-            f"plant B={B:g} s, T={T:g} s: T/B = {x:.3g} is so small that the pole e^(-T/B) or the zero -z1 "
-            "is at 1 in floating point; the sample time must be a fair fraction of the time constant"
+            f"plant B={B:g} s, T={T:g} s: T/B = {x:.3g} is so small that in floating point the pole e^(-T/B) "
+            "is at 1 or the zero at -1; the sample time must be a fair fraction of the time constant"
         )
     kv = A * RAD_PER_COUNT
     gv = kv * gain

@@ -234,6 +234,14 @@ def test_refuses_bad_gear_ratio(plant, gear):
         outer_loop(ragazzini(plant, 0.041), gear)
 
 
+def test_refuses_a_zero_right_of_zp_before_taking_a_square_root(plant):
+    # (1 + z1)(zp + z1) < 0: the old code took its square root first (math domain error)
+    inner = ragazzini(dataclasses.replace(plant, z1=-0.9), 0.041)
+    match = r"no breakaway point between zp=0\.822734 and 1 for the zero at 0\.9 \(the zero -z1 must lie left of zp\)"
+    with pytest.raises(LabkitError, match=match):
+        outer_loop(inner, 38.4)
+
+
 def test_design_chain_passes_errors_through():
     with pytest.raises(LabkitError, match="tau="):
         design_chain(A=11667.0, B=0.143, T=0.008, tau=-1.0, gear_ratio=38.4)
@@ -268,7 +276,8 @@ def test_the_reports_design_draws_no_warning():
         (dict(tau=1e9), r"c0 = 1\.643e-11 typed with 5 decimals is 0\.00000"),
         (dict(A=1e300), r"c0 = 4\.248e-297 typed with 5 decimals is 0\.00000; c1 = -4\.017e-297 typed"),
         # A in rad/s per volt instead of counts/s per volt: one count of speed error saturates the drive
-        (dict(A=8.9485), r"c0 = 474\.7 V per rad/s turns one count of speed change per sample into 45\.5 V, beyond the rig's 23\.625 V clip"),
+        (dict(A=8.9485),
+         r"c0 = 474\.7 V per rad/s turns one count of speed change per sample into 45\.5 V, beyond the rig's 23\.625 V"),
     ],
 )
 def test_unit_slips_warn(change, match):
@@ -278,7 +287,8 @@ def test_unit_slips_warn(change, match):
 
 
 def test_warning_names_the_inputs():
-    with pytest.warns(LabkitWarning, match=r"implausible design \(A=11667, B=0\.143 s, T=8 s, tau=41 s, gear_ratio=38\.4\)"):
+    match = r"implausible design \(A=11667, B=0\.143 s, T=8 s, tau=41 s, gear_ratio=38\.4\)"
+    with pytest.warns(LabkitWarning, match=match):
         design_chain(**(REPORT_INPUTS | dict(T=8.0, tau=41.0)))
 
 

@@ -181,7 +181,8 @@ def test_text_after_matrix(tmp_path):
 @pytest.mark.parametrize(
     "text,pattern",
     [
-        ("% saved by the rig\nrun 7\nTEST = [\n" + STEP_ROWS + "];\n", r"line 2: unexpected text before the matrix: 'run 7'"),
+        ("% saved by the rig\nrun 7\nTEST = [\n" + STEP_ROWS + "];\n",
+         r"line 2: unexpected text before the matrix: 'run 7'"),
         ("TEST = [\n" + STEP_ROWS + "];\n\nrun 7 % done\n", r"line 8: unexpected text after the matrix: 'run 7'"),
     ],
 )
@@ -199,7 +200,8 @@ def test_plain_text_strips_comments_like_the_matrix_reader(tmp_path):
     text = "% INPUT profile, counts\r\n  3072 % first step\r\n%\r\n  1024\r\n  % a note\r\n     0\r\n"
     lab = io.read_profile(put(tmp_path, "input.txt", text))
     np.testing.assert_array_equal(lab.data["setpoint_counts"], [3072, 1024, 0])
-    rows = io.read_step_test(put(tmp_path, "rot.TXT", "% no matrix here\n" + STEP_ROWS.replace("127    18\n", "127    18 % on\n")))
+    commented = "% no matrix here\n" + STEP_ROWS.replace("127    18\n", "127    18 % on\n")
+    rows = io.read_step_test(put(tmp_path, "rot.TXT", commented))
     assert rows.matrix_name is None and rows.data.shape == (4, 5)
     # a line number still points at the right line once comments are gone
     _raises(put(tmp_path, "bad.txt", "% head\n1\n% note\nx\n"), r"line 4: 'x' is not a number")

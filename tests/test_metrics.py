@@ -139,7 +139,8 @@ def test_output_equal_to_the_set_point_at_sample_0(start):
     if start == 0.0:
         assert first.t_step_s == pytest.approx(1.0)
     else:
-        assert (first.t_step_s, first.setpoint_from_counts, first.rise_time_s, first.settling_time_s) == (0.0, 0.0, 0.0, 0.0)
+        assert (first.t_step_s, first.setpoint_from_counts) == (0.0, 0.0)
+        assert first.rise_time_s == 0.0 and first.settling_time_s == 0.0
 
 
 @settings(max_examples=60, deadline=None, derandomize=True)

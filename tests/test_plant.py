@@ -151,7 +151,7 @@ def test_z1_does_not_depend_on_A():
 
 @pytest.mark.parametrize("B", [1e15, 1.6e14])  # T/B = 1e-17: a = 1; 6.3e-17: a < 1 but z1 = 1
 def test_refuses_a_pole_or_zero_that_is_one_in_floating_point(B):
-    with pytest.raises(LabkitError, match=r"is so small that the pole e\^\(-T/B\) or the zero -z1 is at 1"):
+    with pytest.raises(LabkitError, match=r"so small that in floating point the pole e\^\(-T/B\) is at 1 or the zero at -1"):
         velocity_plant(11667.0, B, 0.01)
 
 
