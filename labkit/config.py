@@ -1,13 +1,22 @@
 """A student's lab in one file: ``data/lab.toml``.
 
-The file names the step test the design is fitted to, the assigned sample time,
-time constant and gear ratio, and the runs of Part A and Part B; the shipped file
-(:data:`SHIPPED_LAB_TOML`, written by :func:`labkit.rig.make_data`) shows every key.
-``fit`` is optional (default ``"graphical"``), and so is ``step_file`` in
-``[part_a]`` (default: the design's).
+The file has three sections. ``[design]`` holds the assigned sample time, time
+constant and gear ratio, and the plant: either ``step_file``, the step test to fit
+(with ``fit``, ``"graphical"`` by default, or ``"lsq"``), or the plant's ``A``
+(counts/s per volt) and ``B`` (s) given directly, as the report did after reading
+them off its plot. With ``A`` and ``B`` a ``step_file`` may still be named (the
+book plots it), but ``fit`` may not. ``[part_a]`` and ``[part_b]`` name the
+closed-loop run of each part and its arm length; ``step_file`` there is the step
+test of that part's arm (optional in ``[part_a]``, where it defaults to the
+design's).
+
+The run files may be missing: a lab is designed before it is run. The paths are
+kept, and :meth:`PartConfig.existing_run_file` names the file and its key when
+something needs the run. Every other named file must exist.
 
 Paths are relative to the folder of the file, or absolute. The environment
-variable ``LABKIT_CONFIG`` points to another file.
+variable ``LABKIT_CONFIG`` points to another file. The shipped file
+(:data:`SHIPPED_LAB_TOML`, written by :func:`labkit.rig.make_data`) shows the keys.
 """
 
 from __future__ import annotations
@@ -45,10 +54,12 @@ arm_mm = 335
 #: The shipped lab file (virtual-rig data, package data ``labkit.shipped``), used when nothing else is named.
 DEFAULT_LAB = Path(str(resources.files("labkit.shipped") / "lab.toml"))
 
-_DESIGN_KEYS = {"step_file": str, "sample_time": float, "tau": float, "gear_ratio": float, "fit": str}
+_DESIGN_KEYS = {
+    "step_file": str, "sample_time": float, "tau": float, "gear_ratio": float, "fit": str, "A": float, "B": float,
+}
 _PART_KEYS = {"run_file": str, "step_file": str, "arm_mm": float}
 _REQUIRED = {
-    "design": {"step_file", "sample_time", "tau", "gear_ratio"},
+    "design": {"sample_time", "tau", "gear_ratio"},
     "part_a": {"run_file", "arm_mm"},
     "part_b": {"run_file", "step_file", "arm_mm"},
 }
@@ -60,8 +71,9 @@ class DesignConfig:
 
     Attributes
     ----------
-    step_file : Path
-        Step test the plant is fitted to (absolute).
+    step_file : Path or None
+        Step test (absolute): the plant is fitted to it unless ``A`` and ``B`` are
+        given; None when the file gives ``A`` and ``B`` and names no step test.
     sample_time_s : float
         Control period T, s.
     tau_s : float
@@ -69,14 +81,20 @@ class DesignConfig:
     gear_ratio : float
         Motor turns per output turn.
     fit : str
-        ``"graphical"`` or ``"lsq"``.
+        ``"graphical"`` or ``"lsq"``: how a step test is fitted.
+    A_counts_per_s_per_V : float or None
+        Plant gain A given in the file, counts/s per volt (None: fit ``step_file``).
+    B_s : float or None
+        Plant time constant B given in the file, s (None: fit ``step_file``).
     """
 
-    step_file: Path
+    step_file: Path | None
     sample_time_s: float
     tau_s: float
     gear_ratio: float
     fit: str = "graphical"
+    A_counts_per_s_per_V: float | None = None
+    B_s: float | None = None
 
 
 @dataclass(frozen=True)
@@ -86,21 +104,56 @@ class PartConfig:
     Attributes
     ----------
     run_file : Path
-        Logged closed-loop run (absolute).
+        Logged closed-loop run (absolute). It may not exist yet: read it through
+        :meth:`existing_run_file`.
     step_file : Path or None
         Step test of this part's arm (None: the design's step test).
     arm_mm : float
         Arm length, mm.
+    section : str
+        ``"part_a"`` or ``"part_b"``, for messages.
+    lab_path : Path
+        The lab file the section came from, for messages.
     """
 
     run_file: Path
     step_file: Path | None
     arm_mm: float
+    section: str
+    lab_path: Path
+
+    def existing_run_file(self) -> Path:
+        """The run file, checked to exist.
+
+        Returns
+        -------
+        Path
+
+        Raises
+        ------
+        LabkitError
+            The run has not been recorded yet: the message names the file and the
+            lab file's key.
+        """
+        if not self.run_file.is_file():
+            raise LabkitError(
+                f"{self.lab_path}: [{self.section}] run_file: no such file ({self.run_file});"
+                " record the run, or point the key at it"
+            )
+        return self.run_file
 
 
 @dataclass(frozen=True)
 class LabConfig:
-    """A whole lab file: where it is, the design and the two parts."""
+    """A whole lab file.
+
+    Attributes
+    ----------
+    path : Path
+        The lab file (absolute).
+    design : DesignConfig
+    part_a, part_b : PartConfig
+    """
 
     path: Path
     design: DesignConfig
@@ -137,13 +190,16 @@ def _value(file: Path, section: str, key: str, raw: object, kind: type) -> objec
     return positive(where, raw)
 
 
-def _file(file: Path, section: str, key: str, name: str) -> Path:
+def _path(file: Path, name: str) -> Path:
     path = Path(name)
-    if not path.is_absolute():
-        path = file.parent / path
+    return (path if path.is_absolute() else file.parent / path).resolve()
+
+
+def _file(file: Path, section: str, key: str, name: str) -> Path:
+    path = _path(file, name)
     if not path.is_file():
         raise LabkitError(f"{file}: [{section}] {key} = {name!r}: no such file ({path})")
-    return path.resolve()
+    return path
 
 
 def _section(file: Path, doc: dict, section: str) -> dict[str, object]:
@@ -162,13 +218,41 @@ def _section(file: Path, doc: dict, section: str) -> dict[str, object]:
     return {key: _value(file, section, key, raw, allowed[key]) for key, raw in table.items()}
 
 
+def _design(file: Path, d: dict[str, object]) -> DesignConfig:
+    given = ("A" in d) + ("B" in d)
+    if given == 1:
+        raise LabkitError(
+            f"{file}: [design] A and B go together: give both (the plant, as read off a step test),"
+            " or neither and a step_file to fit"
+        )
+    if given and "fit" in d:
+        raise LabkitError(
+            f"{file}: [design] fit = {d['fit']!r} cannot be used with A and B: the plant is given,"
+            " nothing is fitted; remove fit (or A and B)"
+        )
+    if not given and "step_file" not in d:
+        raise LabkitError(f"{file}: [design] missing key 'step_file' (or give the plant as A and B)")
+    fit = d.get("fit", "graphical")
+    if fit not in FIT_METHODS:
+        raise LabkitError(f"{file}: [design] fit = {fit!r}; expected one of {', '.join(FIT_METHODS)}")
+    return DesignConfig(
+        step_file=_file(file, "design", "step_file", d["step_file"]) if "step_file" in d else None,
+        sample_time_s=d["sample_time"],
+        tau_s=d["tau"],
+        gear_ratio=d["gear_ratio"],
+        fit=fit,
+        A_counts_per_s_per_V=d.get("A"),
+        B_s=d.get("B"),
+    )
+
+
 def load_lab(path: str | os.PathLike | None = None) -> LabConfig:
     """Read a lab file (see the module docstring for its keys).
 
     Parameters
     ----------
     path : path-like, optional
-        The lab file; default ``$LABKIT_CONFIG`` or the project's ``data/lab.toml``.
+        The lab file; default ``$LABKIT_CONFIG`` or the shipped ``data/lab.toml``.
 
     Returns
     -------
@@ -177,8 +261,8 @@ def load_lab(path: str | os.PathLike | None = None) -> LabConfig:
     Raises
     ------
     LabkitError
-        For a missing or malformed file, unknown or missing keys, bad values or
-        files that do not exist.
+        For a missing or malformed file, unknown or missing keys, bad values, a
+        plant given twice or half, or step tests that do not exist.
     """
     file = config_path(path).resolve()
     if not file.is_file():
@@ -190,25 +274,17 @@ def load_lab(path: str | os.PathLike | None = None) -> LabConfig:
     unknown = sorted(set(doc) - set(_REQUIRED))
     if unknown:
         raise LabkitError(f"{file}: unknown section [{unknown[0]}]; expected [design], [part_a], [part_b]")
-    d = _section(file, doc, "design")
-    fit = d.get("fit", "graphical")
-    if fit not in FIT_METHODS:
-        raise LabkitError(f"{file}: [design] fit = {fit!r}; expected one of {', '.join(FIT_METHODS)}")
-    design = DesignConfig(
-        step_file=_file(file, "design", "step_file", d["step_file"]),
-        sample_time_s=d["sample_time"],
-        tau_s=d["tau"],
-        gear_ratio=d["gear_ratio"],
-        fit=fit,
-    )
+    design = _design(file, _section(file, doc, "design"))
     parts = []
     for section in ("part_a", "part_b"):
         p = _section(file, doc, section)
         parts.append(
             PartConfig(
-                run_file=_file(file, section, "run_file", p["run_file"]),
+                run_file=_path(file, p["run_file"]),
                 step_file=_file(file, section, "step_file", p["step_file"]) if "step_file" in p else None,
                 arm_mm=p["arm_mm"],
+                section=section,
+                lab_path=file,
             )
         )
     return LabConfig(path=file, design=design, part_a=parts[0], part_b=parts[1])

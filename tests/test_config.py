@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from labkit.config import DEFAULT_LAB, load_lab
+from labkit.config import SHIPPED_LAB_TOML, load_lab
 from labkit.errors import LabkitError
 
 GOOD = """\
@@ -41,9 +41,12 @@ def test_reads_every_key_with_paths_relative_to_the_file(lab_dir: Path, monkeypa
     assert lab.design.step_file == (lab_dir / "ROT445.M").resolve()
     assert (lab.design.sample_time_s, lab.design.tau_s, lab.design.gear_ratio) == (0.008, 0.041, 38.4)
     assert lab.design.fit == "graphical"
-    assert lab.part_a.run_file.name == "A_VIRTUAL.M" and lab.part_a.arm_mm == 445.0
+    assert lab.design.A_counts_per_s_per_V is None and lab.design.B_s is None
+    assert lab.part_a.run_file == (lab_dir / "A_VIRTUAL.M").resolve() and lab.part_a.arm_mm == 445.0
+    assert lab.part_a.existing_run_file() == lab.part_a.run_file
     assert lab.part_a.step_file is None
     assert lab.part_b.step_file == (lab_dir / "ROT335.M").resolve() and lab.part_b.arm_mm == 335.0
+    assert (lab.part_a.section, lab.part_b.section) == ("part_a", "part_b")
 
 
 def test_absolute_paths_are_kept(lab_dir: Path, tmp_path_factory) -> None:
@@ -62,11 +65,15 @@ def test_environment_variable_points_to_another_file(lab_dir: Path, monkeypatch)
     assert load_lab().path == other.resolve()
 
 
-def test_default_is_the_projects_lab_file(monkeypatch) -> None:
+def test_without_a_name_the_shipped_lab_is_read_from_any_folder(tmp_path: Path, monkeypatch) -> None:
+    """The default is the installed package data, whatever the working folder, and it is the
+    file make_data writes; its named files are there (the book builds from it)."""
     monkeypatch.delenv("LABKIT_CONFIG", raising=False)
-    assert DEFAULT_LAB == Path(__file__).resolve().parents[1] / "data" / "lab.toml"
-    if DEFAULT_LAB.is_file():
-        assert load_lab().path == DEFAULT_LAB
+    monkeypatch.chdir(tmp_path)
+    lab = load_lab()
+    assert lab.path.is_absolute() and lab.path.read_text(encoding="utf-8") == SHIPPED_LAB_TOML
+    assert lab.design.step_file.name == "ROT445.M" and lab.design.step_file.is_file()
+    assert lab.part_b.existing_run_file().name == "B_VIRTUAL.M"
 
 
 def test_fit_defaults_to_graphical(lab_dir: Path) -> None:
@@ -104,3 +111,72 @@ def test_missing_section_and_missing_file(lab_dir: Path) -> None:
         load_lab(lab_dir / "lab.toml")
     with pytest.raises(LabkitError, match="nope.toml: no such lab file"):
         load_lab(lab_dir / "nope.toml")
+
+
+def test_a_lab_loads_before_its_runs_exist(lab_dir: Path) -> None:
+    """A student designs before the lab session: the runs are kept as paths, and only what
+    needs a run fails, naming the file and the lab key."""
+    (lab_dir / "A_VIRTUAL.M").unlink()
+    (lab_dir / "B_VIRTUAL.M").unlink()
+    lab = load_lab(lab_dir / "lab.toml")
+    assert lab.design.step_file == (lab_dir / "ROT445.M").resolve()
+    assert lab.part_a.run_file == (lab_dir / "A_VIRTUAL.M").resolve()
+    for part, key in ((lab.part_a, r"\[part_a\] run_file"), (lab.part_b, r"\[part_b\] run_file")):
+        with pytest.raises(LabkitError, match=key) as info:
+            part.existing_run_file()
+        assert "lab.toml" in str(info.value) and part.run_file.name in str(info.value)
+
+
+def test_step_tests_must_still_exist(lab_dir: Path) -> None:
+    (lab_dir / "ROT445.M").unlink()
+    with pytest.raises(LabkitError, match=r"\[design\] step_file = 'ROT445.M': no such file"):
+        load_lab(lab_dir / "lab.toml")
+
+
+REPORT_PLANT = GOOD.replace('step_file = "ROT445.M"\n', "A = 11667\nB = 0.143\n").replace('fit = "graphical"\n', "")
+
+
+def test_the_plant_may_be_given_as_A_and_B_without_a_step_test(lab_dir: Path) -> None:
+    (lab_dir / "ROT445.M").unlink()
+    (lab_dir / "lab.toml").write_text(REPORT_PLANT)
+    d = load_lab(lab_dir / "lab.toml").design
+    assert (d.A_counts_per_s_per_V, d.B_s, d.step_file) == (11667.0, 0.143, None)
+    assert (d.sample_time_s, d.tau_s, d.gear_ratio) == (0.008, 0.041, 38.4)
+
+
+def test_with_A_and_B_a_step_test_may_still_be_named_and_must_exist(lab_dir: Path) -> None:
+    text = REPORT_PLANT.replace("A = 11667", 'step_file = "ROT445.M"\nA = 11667')
+    (lab_dir / "lab.toml").write_text(text)
+    d = load_lab(lab_dir / "lab.toml").design
+    assert d.step_file == (lab_dir / "ROT445.M").resolve() and d.A_counts_per_s_per_V == 11667.0
+    (lab_dir / "ROT445.M").unlink()
+    with pytest.raises(LabkitError, match=r"\[design\] step_file = 'ROT445.M': no such file"):
+        load_lab(lab_dir / "lab.toml")
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "match"),
+    [
+        ("B = 0.143\n", "", r"\[design\] A and B go together"),
+        ("A = 11667\n", "", r"\[design\] A and B go together"),
+        ("B = 0.143", 'B = 0.143\nfit = "lsq"', r"\[design\] fit = 'lsq' cannot be used with A and B"),
+        ("A = 11667\nB = 0.143\n", "", r"\[design\] missing key 'step_file' \(or give the plant as A and B\)"),
+        ("A = 11667", "A = -11667", r"\[design\] A=-11667: expected a positive number"),
+        ("B = 0.143", 'B = "0.143"', r"\[design\] B: expected a number"),
+        ("A = 11667", "A = true", r"\[design\] A: expected a number"),
+        ("B = 0.143", "B = 0.143\nb = 1", r"\[design\] unknown key 'b'"),
+    ],
+)
+def test_a_plant_given_half_or_twice_is_refused(lab_dir: Path, old: str, new: str, match: str) -> None:
+    assert old in REPORT_PLANT
+    (lab_dir / "lab.toml").write_text(REPORT_PLANT.replace(old, new, 1))
+    with pytest.raises(LabkitError, match=match) as info:
+        load_lab(lab_dir / "lab.toml")
+    assert "lab.toml" in str(info.value)
+
+
+def test_results_are_frozen(lab_dir: Path) -> None:
+    lab = load_lab(lab_dir / "lab.toml")
+    for obj, field in ((lab, "path"), (lab.design, "tau_s"), (lab.part_a, "arm_mm")):
+        with pytest.raises(AttributeError, match="cannot assign"):
+            setattr(obj, field, None)
