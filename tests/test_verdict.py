@@ -1,0 +1,214 @@
+"""The verdict "was this run made with this design?" (labkit.verdict).
+
+References: the report's design (A = 11667, B = 0.143, T = 8 ms, τ = 41 ms, gear 38.4)
+made data/A_VIRTUAL.M and data/B_VIRTUAL.M (data/README.md) and the course's
+A_MORRIS.M and B_MORRIS.M (rig-facts); the book's design is the graphical fit of
+data/ROT445.M, whose c0 is 2.3 % above the report's. Synthetic runs are made by
+labkit.controllaw.law_step, the rig's law, which the verdict does not use.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from labkit.controllaw import LawState, RigController, law_step
+from labkit.design import design_chain
+from labkit.errors import LabkitError
+from labkit.fit import fit_step
+from labkit.io import read_run, read_step_test
+from labkit.units import PWM_PER_VOLT, RAD_PER_COUNT
+from labkit.verdict import TOLERANCE, judge_run
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+T = 0.008
+REPORT_CHAIN = {"T": T, "tau": 0.041, "gear_ratio": 38.4}
+
+
+@pytest.fixture(scope="module")
+def report_design():
+    return design_chain(A=11667.0, B=0.143, **REPORT_CHAIN).controller()
+
+
+@pytest.fixture(scope="module")
+def book_design():
+    fit = fit_step(read_step_test(DATA / "ROT445.M"), method="graphical")
+    return design_chain(A=fit.A_counts_per_s_per_V, B=fit.B_s, fit=fit, **REPORT_CHAIN).controller()
+
+
+@pytest.fixture(scope="module")
+def virtual_runs():
+    return {name: read_run(DATA / f"{name}_VIRTUAL.M") for name in ("A", "B")}
+
+
+def scaled(c: RigController, gain: float = 0.0, two_K: float = 0.0) -> RigController:
+    """c with c0 and c1 (its gain) and 2K moved by the given fractions."""
+    return dataclasses.replace(c, c0=c.c0 * (1 + gain), c1=c.c1 * (1 + gain), two_K=c.two_K * (1 + two_K))
+
+
+@pytest.mark.parametrize("name", ["A", "B"])
+def test_virtual_runs_were_made_with_the_reports_design(virtual_runs, report_design, name) -> None:
+    v = judge_run(virtual_runs[name], report_design, sample_time_s=T)
+    assert v.made_with_design, v.reasons
+    # the law that made the run leaves only rounding: no sample beyond the 1-unit bound
+    assert v.n_used == v.n_unsaturated > 1900
+    assert abs(v.gain_error) <= 3 * v.gain_error_stderr and abs(v.two_K_error) <= 3 * v.two_K_error_stderr
+    assert any("within" in r for r in v.reasons)
+
+
+@pytest.mark.parametrize("name", ["A", "B"])
+def test_virtual_runs_were_not_made_with_the_books_design(virtual_runs, report_design, book_design, name) -> None:
+    """The graphical fit's c0 is 2.3 % above the report's: the run's law must come out that much weaker."""
+    assert book_design.c0 / report_design.c0 - 1 == pytest.approx(0.023, abs=0.001)
+    v = judge_run(virtual_runs[name], book_design, sample_time_s=T)
+    assert not v.made_with_design
+    assert v.gain_error == pytest.approx(report_design.c0 / book_design.c0 - 1, abs=0.005)
+    assert any("weaker" in r and "more than the 1.5 %" in r for r in v.reasons), v.reasons
+
+
+@pytest.mark.parametrize(
+    ("gain", "two_K"),
+    [(-0.03, 0), (-0.02, 0), (0.02, 0), (0.03, 0), (0, -0.05), (0, 0.05)],
+)
+@pytest.mark.parametrize("name", ["A", "B"])
+def test_perturbed_designs_are_refused(virtual_runs, report_design, name, gain, two_K) -> None:
+    v = judge_run(virtual_runs[name], scaled(report_design, gain, two_K), sample_time_s=T)
+    assert not v.made_with_design
+    # the fit recovers the perturbation: the run's law is 1/(1 + s) times the design's
+    assert v.gain_error == pytest.approx(1 / (1 + gain) - 1, abs=0.005)
+    assert v.two_K_error == pytest.approx(1 / (1 + two_K) - 1, abs=0.006)
+
+
+def test_another_sample_time_is_refused(virtual_runs, report_design) -> None:
+    v = judge_run(virtual_runs["A"], report_design, sample_time_s=0.005)
+    assert not v.made_with_design
+    assert (v.run_T_s, v.design_T_s) == (T, 0.005)
+    assert "The run's sample time is 8 ms, the design's 5 ms." in v.reasons
+
+
+def run_frame(error, speed, pwm, T_s=T) -> pd.DataFrame:
+    n = len(pwm)
+    return pd.DataFrame({
+        "time_s": T_s * np.arange(n),
+        "error_counts": np.asarray(error, dtype=float),
+        "motor_speed_counts_per_s": np.asarray(speed, dtype=float),
+        "pwm": np.asarray(pwm, dtype=float),
+    })
+
+
+@pytest.mark.parametrize("n", [3, 2000])
+def test_a_run_at_rest_cannot_tell(report_design, n) -> None:
+    v = judge_run(run_frame(np.zeros(n), np.zeros(n), np.zeros(n)), report_design, sample_time_s=T)
+    assert not v.made_with_design
+    assert math.isnan(v.gain_error) and math.isinf(v.gain_error_stderr)
+    assert any("never moves" in r for r in v.reasons)
+
+
+def test_a_run_that_barely_moves_cannot_tell(report_design) -> None:
+    """A short nudge of speed and error: the law moves the PWM by a few units, too few to tell 1.5 %."""
+    n = 400
+    speed = np.zeros(n)
+    speed[100:110] = 2000.0
+    err = np.zeros(n)
+    err[200:210] = 5.0
+    pwm = drive(report_design, err, speed)
+    assert 2 <= np.abs(pwm).max() <= 10
+    v = judge_run(run_frame(err, speed, pwm), report_design, sample_time_s=T)
+    assert not v.made_with_design
+    assert v.gain_error_stderr > TOLERANCE / 3
+    assert any("moves too little" in r for r in v.reasons)
+
+
+def drive(controller: RigController, error, speed) -> np.ndarray:
+    """The PWM the rig's law (labkit.controllaw.law_step) gives on these signals."""
+    state = LawState.zeros(1)
+    out = np.empty(len(error))
+    for k, (e, s) in enumerate(zip(error, speed)):
+        pwm, state = law_step(state, e, s, controller)
+        out[k] = pwm[0]
+    return out
+
+
+def synthetic_run(controller: RigController, seed: int, n: int = 600) -> pd.DataFrame:
+    """A run made by the law: noisy speed that follows the drive a little (so the PWM stays off the clip)."""
+    rng = np.random.default_rng(seed)
+    g = RAD_PER_COUNT * PWM_PER_VOLT * controller.c0
+    S = 20.0 / g  # a speed change that moves the PWM by about 20 units
+    err = np.round(rng.normal(0.0, S / (3.0 * controller.two_K), n))
+    noise = rng.normal(0.0, S, n)
+    state = LawState.zeros(1)
+    pwm, spd = np.zeros(n), np.zeros(n)
+    for k in range(n):
+        spd[k] = 125.0 * np.round((0.05 * pwm[k - 1] / g * (k > 0) + noise[k]) / 125.0)
+        out, state = law_step(state, err[k], spd[k], controller)
+        pwm[k] = out[0]
+    return run_frame(err, spd, pwm)
+
+
+controllers = st.builds(
+    lambda a2, c0, zero, two_K: RigController(1.0 - a2, a2, c0, -zero * c0, two_K),
+    st.floats(0.02, 0.2), st.floats(0.1, 1.0), st.floats(0.85, 0.98), st.floats(50.0, 500.0),
+)
+
+
+@settings(max_examples=25, deadline=None)
+@given(controllers, st.integers(0, 2**32 - 1), st.floats(0.03, 0.1), st.sampled_from([-1.0, 1.0]))
+def test_any_law_is_told_from_itself_scaled(controller, seed, size, sign) -> None:
+    run = synthetic_run(controller, seed)
+    same = judge_run(run, controller, sample_time_s=T)
+    assert same.made_with_design, same.reasons
+    # rounding alone keeps the true law's residual within 1 unit; the fitted law, off by its own
+    # rounding noise, may push one or two samples just past it
+    assert same.n_unsaturated - same.n_used <= 0.01 * same.n_unsaturated
+    s = sign * size
+    for design, fitted in ((scaled(controller, gain=s), "gain_error"), (scaled(controller, two_K=s), "two_K_error")):
+        v = judge_run(run, design, sample_time_s=T)
+        assert not v.made_with_design
+        se = getattr(v, f"{fitted}_stderr")
+        assert getattr(v, fitted) == pytest.approx(1 / (1 + s) - 1, abs=5 * se + 1e-3)
+
+
+def test_verdict_is_frozen_and_refuses_bad_input(virtual_runs, report_design) -> None:
+    v = judge_run(virtual_runs["A"], report_design, sample_time_s=T)
+    with pytest.raises(dataclasses.FrozenInstanceError, match="made_with_design"):
+        v.made_with_design = False  # type: ignore[misc]
+    with pytest.raises(LabkitError, match="expected a RigController"):
+        judge_run(virtual_runs["A"], (0.9, 0.1, 0.36, -0.34, 222.8), sample_time_s=T)
+    with pytest.raises(LabkitError, match="sample_time_s=0: expected a positive number"):
+        judge_run(virtual_runs["A"], report_design, sample_time_s=0)
+    with pytest.raises(LabkitError, match="ROT445.M: a closed-loop run"):
+        judge_run(read_step_test(DATA / "ROT445.M"), report_design, sample_time_s=T)
+
+
+# ----------------------------------------------------------------------------- the course's runs
+
+
+@pytest.fixture(scope="module")
+def real_runs(real_data_dir):
+    return {name: read_run(real_data_dir / f"{name}_MORRIS.M") for name in ("A", "B")}
+
+
+@pytest.mark.realdata
+@pytest.mark.parametrize("name", ["A", "B"])
+def test_real_runs_were_made_with_the_reports_design_despite_their_noise(real_runs, report_design, name) -> None:
+    v = judge_run(real_runs[name], report_design, sample_time_s=T)
+    assert v.made_with_design, v.reasons
+    # the real rig's jitter: a few samples beyond rounding, and the gain off by more than rounding explains
+    assert 0 < v.n_unsaturated - v.n_used < 0.05 * v.n_unsaturated
+    assert any("left out" in r for r in v.reasons)
+
+
+@pytest.mark.realdata
+@pytest.mark.parametrize("name", ["A", "B"])
+def test_real_runs_were_not_made_with_other_designs(real_runs, report_design, book_design, name) -> None:
+    for design in (book_design, scaled(report_design, gain=0.03), scaled(report_design, gain=-0.03),
+                   scaled(report_design, two_K=0.05), scaled(report_design, two_K=-0.05),
+                   dataclasses.replace(report_design, two_K=report_design.K)):
+        assert not judge_run(real_runs[name], design, sample_time_s=T).made_with_design, design
