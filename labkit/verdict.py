@@ -14,7 +14,9 @@ How it works
        with e the velocity error from the logged position error and speed. The
        one-step residual is r(k) = p(k) − a1·p(k−1) − a2·p(k−2) − u(k). If the run
        was made with this law, r(k) is the rounding of three outputs to whole PWM
-       units and no more: |r(k)| ≤ ½(1 + |a1| + |a2|) = 1 unit, exactly.
+       units and no more: |r(k)| ≤ ½(1 + |a1| + |a2|) = 1 unit, exactly. (A past
+       output at the ±126 clip counts as exactly ±126: the rig feeds back its
+       clipped value.)
     2. *Fit two corrections.* A law whose gain (c0 and c1 together) is larger by a
        fraction x, and whose 2K is larger by a fraction y, adds x·u(k) + y·w(k) to
        the residual, w(k) being the part of u(k) that comes from the position error.
@@ -27,8 +29,10 @@ How it works
        where the logged speed jitters by more than the law saw.
     3. *Decide.* The run was made with the design when its sample time is the
        design's, it moves enough that rounding alone leaves x and y uncertain by
-       at most a third of the tolerance, and |x| and |y| are within the tolerance,
-       1.5 %.
+       at most a third of the tolerance (so that a law off by the tolerance is
+       three standard errors away), and |x| and |y| are within the tolerance,
+       1.5 %. A run at rest, or one that moves too little, cannot tell, and the
+       answer is then "not made with this design".
 
 Why 1.5 %
     Rounding alone gives x a standard error of about 0.15 % on the course's 16 s
