@@ -2,18 +2,26 @@
 
 Commands::
 
-    labkit design [STEPFILE] [--sample-time T --tau TAU --gear-ratio N]
-                  [--fit graphical|lsq] [--A A --B B] [--config FILE] [--json]
+    labkit design [STEPFILE [--fit graphical|lsq] | --A A --B B]
+                  [--sample-time T --tau TAU --gear-ratio N] [--config FILE] [--json]
     labkit verify-run RUNFILE [--step-file STEPFILE] [design options] [--json]
     labkit identify RUNFILE [--json]
+    labkit --version
     labkit rig make-data [--out DIR] [--params FILE]
     labkit rig replay RUNFILE --arm MM [--controller a1,a2,c0,c1,2K] [--params FILE] [--json]
     labkit rig calibrate [--data DIR] [--out FILE] [--runs A|A,B] [--evolve N] [--quick]
 
 ``python -m labkit.rig ...`` is the same as ``labkit rig ...``.
 
-A user's mistake (a bad file, a missing or impossible option) prints one line on
-stderr and exits with status 2.
+The plant comes from one place: a step test to fit (STEPFILE, or ``--step-file``
+for verify-run), or ``--A`` and ``--B``, or else the ``--config`` lab file (its
+step test or its A and B). Options given on the command line override the lab
+file's values.
+
+A user's mistake (a bad file, a missing or impossible option, no command) prints
+one line on stderr and exits with status 2. Output cut short by a closed pipe
+(``labkit identify RUN --json | head -c 10``) ends quietly with status 141, as
+for other programs stopped by SIGPIPE.
 """
 
 from __future__ import annotations
@@ -21,15 +29,19 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import numbers
 import os
 import sys
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
+from labkit import __version__
 from labkit.errors import LabkitError, positive
 
 EXIT_USAGE = 2
+#: Exit status when stdout is closed early (128 + SIGPIPE, what a shell shows for a killed writer).
+EXIT_BROKEN_PIPE = 141
 
 
 class _Parser(argparse.ArgumentParser):
@@ -49,8 +61,8 @@ def _add_design_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tau", type=_positive("--tau"), metavar="TAU", help="inner-loop time constant, s")
     p.add_argument("--gear-ratio", type=_positive("--gear-ratio"), metavar="N", help="motor turns per output turn")
     p.add_argument("--fit", choices=("graphical", "lsq"), help="how to fit the step test (default graphical)")
-    p.add_argument("--A", type=_positive("--A"), metavar="A", help="plant gain, counts/s per volt (skips the fit)")
-    p.add_argument("--B", type=_positive("--B"), metavar="B", help="plant time constant, s (skips the fit)")
+    p.add_argument("--A", type=_positive("--A"), metavar="A", help="plant gain, counts/s per volt (instead of a step test)")
+    p.add_argument("--B", type=_positive("--B"), metavar="B", help="plant time constant, s (instead of a step test)")
     p.add_argument("--config", metavar="FILE", help="take the design values from this lab.toml")
 
 
@@ -62,7 +74,9 @@ def build_parser() -> argparse.ArgumentParser:
     argparse.ArgumentParser
     """
     parser = _Parser(prog="labkit", description="Digital position-control lab: design, check and simulate.")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    parser.add_argument("--version", action="version", version=f"labkit {__version__}")
+    # Not required here: main() names the commands when none is given.
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
 
     p = sub.add_parser("design", help="fit a step test and design the controller")
     p.add_argument("step_file", nargs="?", metavar="STEPFILE", help="step test (ROT*.M or .csv)")
@@ -103,6 +117,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 @dataclass(frozen=True)
 class _DesignInputs:
+    """What the design chain needs: the plant (a step test to fit, or A and B) and the assigned values."""
+
     step_file: Path | None
     A: float | None
     B: float | None
@@ -112,31 +128,45 @@ class _DesignInputs:
     fit: str
 
 
-def _design_inputs(args: argparse.Namespace, step_file: str | None) -> _DesignInputs:
-    """Merge explicit options over a --config file; name what is missing."""
+def _design_inputs(args: argparse.Namespace, step_file: str | None, step_option: str) -> _DesignInputs:
+    """Merge explicit options over a --config file; refuse a plant given twice; name what is missing."""
     from labkit.config import load_lab
 
-    values: dict[str, object] = {"step_file": None, "T": None, "tau": None, "gear_ratio": None, "fit": "graphical"}
+    if (args.A is None) != (args.B is None):
+        raise LabkitError("--A and --B go together: give both, or neither to fit a step test")
+    if args.A is not None and step_file is not None:
+        raise LabkitError(f"{step_option} and --A/--B both give the plant: give a step test to fit, or --A and --B")
+    if args.A is not None and args.fit is not None:
+        raise LabkitError("--fit with --A and --B: nothing is fitted when A and B are given; drop --fit")
+    values: dict[str, object] = {"T": None, "tau": None, "gear_ratio": None, "fit": "graphical"}
+    plant: tuple[Path | None, float | None, float | None] = (None, None, None)  # step test, A, B
     if args.config:
         lab = load_lab(args.config).design
-        values.update(
-            step_file=lab.step_file, T=lab.sample_time_s, tau=lab.tau_s, gear_ratio=lab.gear_ratio, fit=lab.fit
-        )
+        values.update(T=lab.sample_time_s, tau=lab.tau_s, gear_ratio=lab.gear_ratio, fit=lab.fit)
+        if lab.A_counts_per_s_per_V is not None:
+            plant = (None, lab.A_counts_per_s_per_V, lab.B_s)
+        else:
+            plant = (lab.step_file, None, None)
     explicit = {"T": args.sample_time, "tau": args.tau, "gear_ratio": args.gear_ratio, "fit": args.fit}
     values.update({k: v for k, v in explicit.items() if v is not None})
-    if step_file is not None:
-        values["step_file"] = Path(step_file)
-    if (args.A is None) != (args.B is None):
-        raise LabkitError("--A and --B go together: give both, or neither to fit the step test")
+    if args.A is not None:
+        plant = (None, args.A, args.B)
+    elif step_file is not None:
+        plant = (Path(step_file), None, None)
+    elif args.fit is not None and plant[1] is not None:
+        raise LabkitError(
+            f"--fit: the lab file {args.config} gives the plant as A and B, so there is no step test to fit;"
+            f" give {step_option} too"
+        )
     for key, option in (("T", "--sample-time"), ("tau", "--tau"), ("gear_ratio", "--gear-ratio")):
         if values[key] is None:
             raise LabkitError(f"missing {option} (give it, or --config FILE)")
-    if args.A is None and values["step_file"] is None:
-        raise LabkitError("no plant: give a step-test file, --A and --B, or --config FILE")
+    if plant == (None, None, None):
+        raise LabkitError(f"no plant: give {step_option}, --A and --B, or --config FILE")
     return _DesignInputs(
-        step_file=values["step_file"],
-        A=args.A,
-        B=args.B,
+        step_file=plant[0],
+        A=plant[1],
+        B=plant[2],
         T=values["T"],
         tau=values["tau"],
         gear_ratio=values["gear_ratio"],
@@ -146,15 +176,16 @@ def _design_inputs(args: argparse.Namespace, step_file: str | None) -> _DesignIn
 
 def _design(inputs: _DesignInputs):
     from labkit.design import design_chain
-    from labkit.fit import fit_step
-    from labkit.io import read_step_test
 
     fit = None
     A, B = inputs.A, inputs.B
     if A is None:
+        from labkit.fit import fit_step
+        from labkit.io import read_step_test
+
         fit = fit_step(read_step_test(inputs.step_file), method=inputs.fit)
         A, B = fit.A_counts_per_s_per_V, fit.B_s
-    return design_chain(A, B, inputs.T, inputs.tau, inputs.gear_ratio, fit=fit)
+    return design_chain(A=A, B=B, T=inputs.T, tau=inputs.tau, gear_ratio=inputs.gear_ratio, fit=fit)
 
 
 def design_summary(design) -> dict[str, object]:
@@ -201,33 +232,59 @@ def design_summary(design) -> dict[str, object]:
 
 
 def _plain(value):
+    """A JSON value: whole numbers kept, floats without a negative zero, null for NaN and infinities."""
     if isinstance(value, (list, tuple)):
         return [_plain(v) for v in value]
-    if value is None or isinstance(value, str):
+    if value is None or isinstance(value, (str, bool)):
         return value
-    return float(value)
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    x = float(value)
+    return x + 0.0 if math.isfinite(x) else None
 
 
-def _signed(x: float, digits: int = 5) -> str:
-    return f"{'-' if x < 0 else '+'} {abs(x):.{digits}f}"
+def _sig(x: float, digits: int = 5) -> str:
+    """``x`` to ``digits`` significant figures; zero without a sign."""
+    return "0" if x == 0 else f"{x:.{digits}g}"
+
+
+def _signed(x: float) -> str:
+    return f"{'-' if x < 0 else '+'} {_sig(abs(x))}"
+
+
+def _typed(gain: float) -> str:
+    """A gain as a student types it: 2 decimals, or 3 significant figures below 1 (never a bare 0.00)."""
+    return f"{gain:.2f}" if abs(gain) >= 1.0 else _sig(gain, 3)
+
+
+def _warn_if_implausible(s: dict[str, object]) -> None:
+    """One warning line when the design's 2K is too small to be typed with the usual 2 decimals."""
+    if s["two_K"] < 1.0:
+        warnings.warn(
+            f"2K = {_sig(s['two_K'], 3)} is too small to type as a gain with 2 decimals: tau = {_sig(s['tau'])} s"
+            f" is {_sig(s['tau'] / s['T'], 3)} sample periods, where a design needs a few; check --tau and"
+            " --sample-time"
+        )
 
 
 def _print_design(s: dict[str, object]) -> None:
-    fit = f" ({s['fit']} fit)" if "fit" in s else ""
-    print(f"Plant{fit}: A = {s['A']:.5g} counts/s/V, B = {s['B']:.5g} s, Kv = {s['Kv']:.5g} rad/s/V")
-    print(f"  Gp(s) = {s['Kv']:.5g} / (s (1 + {s['B']:.5g} s))")
-    print(f"  Gv(z) = {s['gv']:.5f} (z {_signed(s['z1'])}) / (z (z {_signed(-s['a'])}))    T = {s['T']:g} s")
-    print(f"Inner loop (Ragazzini, tau = {s['tau']:g} s): zp = {s['zp']:.5f}, b0 = {s['b0']:.5f}")
-    print(f"  F(z)  = {s['b0']:.5f} (z {_signed(s['z1'])}) / (z (z {_signed(-s['zp'])}))")
+    fit = f" ({s['fit']} fit)" if "fit" in s else " (A and B given)"
+    print(f"Plant{fit}: A = {_sig(s['A'])} counts/s/V, B = {_sig(s['B'])} s, Kv = {_sig(s['Kv'])} rad/s/V")
+    print(f"  Gp(s) = {_sig(s['Kv'])} / (s (1 + {_sig(s['B'])} s))")
+    print(f"  Gv(z) = {_sig(s['gv'])} (z {_signed(s['z1'])}) / (z (z {_signed(-s['a'])}))    T = {_sig(s['T'])} s")
+    print(f"Inner loop (Ragazzini, tau = {_sig(s['tau'])} s): zp = {_sig(s['zp'])}, b0 = {_sig(s['b0'])}")
+    print(f"  F(z)  = {_sig(s['b0'])} (z {_signed(s['z1'])}) / (z (z {_signed(-s['zp'])}))")
     c0, c1 = s["gc_num"]
     _, m1, m2 = s["gc_den"]
-    print(f"  Gc(z) = ({c0:.5f} z^2 {_signed(c1)} z) / (z^2 {_signed(m1)} z {_signed(m2)})")
+    print(f"  Gc(z) = ({_sig(c0)} z^2 {_signed(c1)} z) / (z^2 {_signed(m1)} z {_signed(m2)})")
     print("Difference equation to type into the rig:")
-    print(f"  m(k) = {s['a1']:.5f} m(k-1) {_signed(s['a2'])} m(k-2) {_signed(c0)} e(k) {_signed(c1)} e(k-1)")
-    print(f"Outer loop (gear {s['gear_ratio']:g}, rig gain 2K): G(z) = {s['k_outer']:.5g} K (z {_signed(s['z1'])})"
-          f" / ((z - 1)(z {_signed(-s['zp'])}))")
-    print(f"  breakaway at z = {s['z_break']:.5f}: K = {s['K']:.2f} (enter 2K = {s['two_K']:.2f}),"
-          f" closed-loop time constant {1000 * s['closed_loop_tau']:.1f} ms")
+    print(f"  m(k) = {_sig(s['a1'])} m(k-1) {_signed(s['a2'])} m(k-2) {_signed(c0)} e(k) {_signed(c1)} e(k-1)")
+    print(f"Outer loop (gear {_sig(s['gear_ratio'])}, rig gain 2K): G(z) = {_sig(s['k_outer'])} K"
+          f" (z {_signed(s['z1'])}) / ((z - 1)(z {_signed(-s['zp'])}))")
+    tau_cl = s["closed_loop_tau"]  # None: a closed-loop pole on the unit circle
+    settles = f"{_sig(1000 * tau_cl, 3)} ms" if tau_cl is not None else "unbounded (a pole on the unit circle)"
+    print(f"  breakaway at z = {_sig(s['z_break'])}: K = {_typed(s['K'])} (enter 2K = {_typed(s['two_K'])}),"
+          f" closed-loop time constant {settles}")
 
 
 def _emit(args: argparse.Namespace, summary: dict[str, object], text) -> None:
@@ -238,28 +295,48 @@ def _emit(args: argparse.Namespace, summary: dict[str, object], text) -> None:
 
 
 def _cmd_design(args: argparse.Namespace) -> None:
-    summary = design_summary(_design(_design_inputs(args, args.step_file)))
+    summary = design_summary(_design(_design_inputs(args, args.step_file, "STEPFILE")))
+    _warn_if_implausible(summary)
     _emit(args, summary, _print_design)
 
 
 def _cmd_verify(args: argparse.Namespace) -> None:
     from labkit.controllaw import verify_run
     from labkit.io import read_run
+    from labkit.verdict import judge_run
 
     run = read_run(args.run_file)
-    design = _design(_design_inputs(args, args.step_file))
-    v = verify_run(run, design.controller())
+    design = _design(_design_inputs(args, args.step_file, "--step-file"))
+    controller = design.controller()
+    v = verify_run(run, controller)
+    verdict = judge_run(run, controller, sample_time_s=design.plant.T_s)
     summary = {
-        "T": float(v.T_s),
-        "match_within_1_pwm": float(v.match_within_1_pwm),
-        "max_abs_pwm_error": float(v.max_abs_pwm_error),
-        "n_samples": int(v.n_samples),
-        "K": float(design.outer.K_break),
+        "made_with_design": verdict.made_with_design,
+        "reasons": list(verdict.reasons),
+        "T": v.T_s,
+        "design_T": verdict.design_T_s,
+        "gain_error": verdict.gain_error,
+        "two_K_error": verdict.two_K_error,
+        "gain_error_stderr": verdict.gain_error_stderr,
+        "two_K_error_stderr": verdict.two_K_error_stderr,
+        "tolerance": verdict.tolerance,
+        "n_unsaturated": verdict.n_unsaturated,
+        "n_used": verdict.n_used,
+        "match_within_1_pwm": v.match_within_1_pwm,
+        "max_abs_pwm_error": v.max_abs_pwm_error,
+        "n_samples": v.n_samples,
+        "K": design.outer.K_break,
     }
+    summary = {k: _plain(value) for k, value in summary.items()}
 
     def text(s):
-        print(f"{args.run_file}: the design reproduces {100 * s['match_within_1_pwm']:.1f} % of the logged PWM"
-              f" within ±1 unit (largest difference {s['max_abs_pwm_error']:g} units, {s['n_samples']} samples)")
+        made = "was" if s["made_with_design"] else "was not"
+        print(f"{args.run_file}: The run {made} made with this design.")
+        for reason in s["reasons"]:
+            print(f"  - {reason}")
+        print(f"  (The design's law reproduces {_sig(100 * s['match_within_1_pwm'], 3)} % of the logged PWM within"
+              f" ±1 unit, the largest difference being {_sig(s['max_abs_pwm_error'])} PWM; on its own that share"
+              " cannot tell near controllers apart.)")
 
     _emit(args, summary, text)
 
@@ -279,16 +356,16 @@ def _cmd_identify(args: argparse.Namespace) -> None:
         "K": ident.K,
         "match_within_1_pwm": ident.match_within_1_pwm,
         "n_used": ident.n_used,
-        "stderr": {k: float(v) for k, v in ident.stderr.items()},
     }
-    summary = {k: (v if isinstance(v, dict) else float(v)) for k, v in summary.items()}
+    summary = {k: _plain(value) for k, value in summary.items()}
+    summary["stderr"] = {k: _plain(value) for k, value in ident.stderr.items()}
 
     def text(s):
-        print(f"{args.run_file}: T = {s['T']:g} s, from {int(s['n_used'])} unsaturated samples")
-        print(f"  m(k) = {s['a1']:.5f} m(k-1) {_signed(s['a2'])} m(k-2) {_signed(s['c0'])} e(k)"
+        print(f"{args.run_file}: T = {_sig(s['T'])} s, from {int(s['n_used'])} unsaturated samples")
+        print(f"  m(k) = {_sig(s['a1'])} m(k-1) {_signed(s['a2'])} m(k-2) {_signed(s['c0'])} e(k)"
               f" {_signed(s['c1'])} e(k-1)")
-        print(f"  2K = {s['two_K']:.2f} (K = {s['K']:.2f});"
-              f" reproduces {100 * s['match_within_1_pwm']:.1f} % of the logged PWM within ±1 unit")
+        print(f"  2K = {_typed(s['two_K'])} (K = {_typed(s['K'])});"
+              f" reproduces {_sig(100 * s['match_within_1_pwm'], 3)} % of the logged PWM within ±1 unit")
 
     _emit(args, summary, text)
 
@@ -351,6 +428,17 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
     print(f"labkit: warning: {message}", file=sys.stderr)
 
 
+def _quiet_stdout() -> None:
+    """Point stdout at the null device, so that nothing more is written into a closed pipe."""
+    try:
+        fd = sys.stdout.fileno()
+    except (OSError, ValueError):  # not a real file (e.g. captured in a test): nothing to redirect
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, fd)
+    os.close(devnull)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line.
 
@@ -362,14 +450,24 @@ def main(argv: list[str] | None = None) -> int:
     Returns
     -------
     int
-        0 on success, 2 for a user's mistake.
+        0 on success (also for ``--help`` and ``--version``), 2 for a user's mistake,
+        141 when stdout was closed before the output was written.
     """
     try:
-        args = build_parser().parse_args(argv)
+        try:
+            args = build_parser().parse_args(argv)
+        except SystemExit as exc:  # --help, --version: argparse printed them (its errors raise LabkitError)
+            return int(exc.code or 0)
+        if args.command is None:
+            raise LabkitError(f"no command; the commands are {', '.join(_COMMANDS)} (see labkit COMMAND --help)")
         with warnings.catch_warnings():
             warnings.simplefilter("default")
             warnings.showwarning = _one_line_warning
             _COMMANDS[args.command](args)
+        sys.stdout.flush()
+    except BrokenPipeError:  # e.g. `labkit identify RUN --json | head -c 10`: the reader has what it wanted
+        _quiet_stdout()
+        return EXIT_BROKEN_PIPE
     except LabkitError as exc:
         print(f"labkit: error: {exc}", file=sys.stderr)
         return EXIT_USAGE

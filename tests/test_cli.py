@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.metadata
 import json
 import math
 import os
@@ -12,11 +13,18 @@ import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+import labkit
 from labkit.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "data"
 REPORT_DESIGN = ["--sample-time", "0.008", "--tau", "0.041", "--gear-ratio", "38.4"]
+REPORT_PLANT = ["--A", "11667", "--B", "0.143"]
+# the command line as a child process (no console script needed), for exit statuses and pipes
+LABKIT = [sys.executable, "-m", "labkit.cli"]
 
 
 def run_json(capsys, *argv: str) -> dict:
@@ -143,9 +151,8 @@ def test_a_malformed_step_file_is_named(capsys, tmp_path) -> None:
 
 
 def test_the_console_script_exits_2_without_a_traceback(tmp_path) -> None:
-    exe = shutil.which("labkit", path=str(Path(sys.executable).parent)) or shutil.which("labkit")
-    if exe is None:
-        pytest.skip("the labkit console script is not installed in this environment")
+    exe = shutil.which("labkit", path=str(Path(sys.executable).parent))
+    assert exe is not None, f"no labkit console script beside {sys.executable}: is the project installed?"
     bad = tmp_path / "EMPTY.M"
     bad.write_text("")
     proc = subprocess.run([exe, "design", str(bad), *REPORT_DESIGN], capture_output=True, text=True,
@@ -178,3 +185,204 @@ def test_rig_replay_warns_in_one_line_outside_the_calibrated_arms(capsys) -> Non
     assert captured.err.strip().startswith("labkit: warning:") and "extrapolates" in captured.err
     assert len(captured.err.strip().splitlines()) == 1
     assert json.loads(captured.out)["rms_counts"] > 0
+
+
+# ----------------------------------------------------------------------------- where the plant comes from
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["design", str(DATA / "ROT445.M"), *REPORT_PLANT, *REPORT_DESIGN], "STEPFILE and --A/--B both give the plant"),
+        (["design", "--fit", "lsq", *REPORT_PLANT, *REPORT_DESIGN], "--fit with --A and --B"),
+        (["design", str(DATA / "ROT445.M"), "--fit", "lsq", *REPORT_PLANT, *REPORT_DESIGN], "both give the plant"),
+        (["verify-run", str(DATA / "A_VIRTUAL.M"), "--step-file", str(DATA / "ROT445.M"), *REPORT_PLANT,
+          *REPORT_DESIGN], "--step-file and --A/--B both give the plant"),
+    ],
+)
+def test_a_plant_given_twice_is_refused(capsys, argv, match) -> None:
+    """A step file beside --A/--B used to be ignored without a word."""
+    assert match in run_error(capsys, *argv)
+
+
+LAB_WITH_A_AND_B = """\
+[design]
+A = 11667
+B = 0.143
+sample_time = 0.008
+tau = 0.041
+gear_ratio = 38.4
+[part_a]
+run_file = "A_NOT_YET.M"
+arm_mm = 445
+[part_b]
+run_file = "B_NOT_YET.M"
+step_file = "{data}/ROT335.M"
+arm_mm = 335
+"""
+
+
+def test_a_lab_with_A_and_B_and_no_runs_yet_designs_from_them(capsys, tmp_path) -> None:
+    lab = tmp_path / "lab.toml"
+    lab.write_text(LAB_WITH_A_AND_B.format(data=DATA))
+    from_lab = run_json(capsys, "design", "--config", str(lab))
+    explicit = run_json(capsys, "design", *REPORT_PLANT, *REPORT_DESIGN)
+    assert from_lab == explicit and "fit" not in from_lab
+    assert from_lab["c0"] == pytest.approx(0.36410, abs=5e-5)
+    # a step test on the command line overrides the lab's plant and is fitted
+    fitted = run_json(capsys, "design", str(DATA / "ROT445.M"), "--config", str(lab))
+    assert fitted["fit"] == "graphical" and fitted["A"] != from_lab["A"]
+    # ... but --fit alone has nothing to fit
+    assert "gives the plant as A and B" in run_error(capsys, "design", "--config", str(lab), "--fit", "lsq")
+
+
+def test_the_shipped_lab_designs_before_its_runs_exist(capsys, tmp_path) -> None:
+    lab = tmp_path / "lab.toml"
+    lab.write_text((DATA / "lab.toml").read_text().replace('"ROT', f'"{DATA}/ROT'))
+    assert not (tmp_path / "A_VIRTUAL.M").exists()
+    out = run_json(capsys, "design", "--config", str(lab))
+    assert out == run_json(capsys, "design", str(DATA / "ROT445.M"), *REPORT_DESIGN)
+    # options on the command line override the lab file's
+    assert run_json(capsys, "design", "--config", str(lab), "--tau", "0.03")["tau"] == 0.03
+
+
+# ----------------------------------------------------------------------------- pipes, commands, version
+
+
+@pytest.mark.parametrize("argv", [["identify", str(DATA / "A_VIRTUAL.M"), "--json"],
+                                  ["design", *REPORT_PLANT, *REPORT_DESIGN]])
+def test_a_closed_pipe_ends_quietly(argv) -> None:
+    """The reader is gone before anything is written: status 141, nothing on stderr."""
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        proc = subprocess.run([*LABKIT, *argv], stdout=write_end, stderr=subprocess.PIPE, timeout=120)
+    finally:
+        os.close(write_end)
+    assert (proc.returncode, proc.stderr) == (141, b"")
+
+
+def test_piped_into_head_nothing_is_said() -> None:
+    producer = subprocess.Popen([*LABKIT, "identify", str(DATA / "A_VIRTUAL.M"), "--json"],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    head = subprocess.run(["head", "-c", "10"], stdin=producer.stdout, capture_output=True, timeout=120)
+    producer.stdout.close()
+    err = producer.stderr.read()
+    producer.stderr.close()
+    assert producer.wait(timeout=120) in (0, 141)  # 0 when everything fitted in the pipe before head left
+    assert err == b"" and head.stdout == b'{\n  "T": 0'
+
+
+def test_no_command_lists_the_commands(capsys) -> None:
+    line = run_error(capsys)
+    named = re.search(r"the commands are (.*?) \(", line)
+    assert named is not None, line
+    commands = named.group(1).split(", ")
+    assert commands == ["design", "verify-run", "identify", "rig"]
+    for command in commands:
+        with pytest.raises(SystemExit) as info:  # each is a real command: its --help works
+            from labkit.cli import build_parser
+            build_parser().parse_args([command, "--help"])
+        assert info.value.code == 0
+    capsys.readouterr()
+
+
+def test_version(capsys) -> None:
+    assert main(["--version"]) == 0
+    out = capsys.readouterr().out
+    assert out == f"labkit {labkit.__version__}\n"
+    assert labkit.__version__ == importlib.metadata.version("labkit")
+
+
+# ----------------------------------------------------------------------------- how numbers are printed
+
+
+def printed_numbers(line: str) -> list[float]:
+    """The numbers of a printed difference equation, with their signs."""
+    tokens = re.findall(r"([+-]?) ?(\d[\d.]*(?:e[+-]?\d+)?) (?:m|e)\(k", line)
+    return [float(num) * (-1.0 if sign == "-" else 1.0) for sign, num in tokens]
+
+
+def significant(x: float) -> int:
+    text = f"{abs(x):.12e}".split("e")[0].replace(".", "").rstrip("0")
+    return len(text)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(1e3, 1e7), st.floats(0.02, 0.5), st.floats(0.001, 0.02), st.floats(1.0, 20.0),
+       st.floats(5.0, 100.0))
+def test_coefficients_print_with_five_significant_figures(A, B, T, tau_periods, gear) -> None:
+    argv = ["design", "--A", repr(A), "--B", repr(B), "--sample-time", repr(T), "--tau", repr(tau_periods * T),
+            "--gear-ratio", repr(gear)]
+    import contextlib
+    import io
+
+    text, raw = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(text):
+        assert main(argv) == 0
+    with contextlib.redirect_stdout(raw):
+        assert main([*argv, "--json"]) == 0
+    want = json.loads(raw.getvalue())
+    line = next(ln for ln in text.getvalue().splitlines() if ln.strip().startswith("m(k) ="))
+    got = printed_numbers(line)
+    assert len(got) == 4, line
+    for g, w in zip(got, (want["a1"], want["a2"], want["c0"], want["c1"])):
+        assert g == pytest.approx(w, rel=5e-5)  # 5 significant figures, whatever the size
+    assert not re.search(r"-0(?![.\d]*[1-9])", text.getvalue()), text.getvalue()  # no negative zero
+
+
+def test_tiny_coefficients_keep_their_figures(capsys) -> None:
+    """A fast plant makes c0 and c1 small: fixed decimals printed c1 = -0.00010 (two figures)."""
+    assert main(["design", "--A", "1e7", "--B", "0.02", "--sample-time", "0.02", "--tau", "0.4",
+                 "--gear-ratio", "38.4"]) == 0
+    text = capsys.readouterr().out
+    assert "+ 1.0059e-05 e(k) - 3.7006e-06 e(k-1)" in text, text
+
+
+def test_an_implausible_design_warns_instead_of_printing_zero(capsys) -> None:
+    assert main(["design", *REPORT_PLANT, "--sample-time", "0.008", "--tau", "1e9", "--gear-ratio", "38.4"]) == 0
+    captured = capsys.readouterr()
+    assert not re.search(r"(?<![\d.])-?0\.00(?!\d)", captured.out), captured.out  # no bare 0.00
+    two_K = 2 * independent_design(11667, 0.143, 0.008, 1e9, 38.4)["K"]
+    assert f"enter 2K = {two_K:.3g})" in captured.out, captured.out  # 3 significant figures below 1
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("labkit: warning: 2K = ") and "--tau" in lines[0]
+    # the report's design is plausible: no warning
+    assert main(["design", *REPORT_PLANT, *REPORT_DESIGN]) == 0
+    assert capsys.readouterr().err == ""
+
+
+# ----------------------------------------------------------------------------- verify-run and the verdict
+
+
+def test_verify_run_says_whether_the_run_was_made_with_the_design(capsys) -> None:
+    run = str(DATA / "A_VIRTUAL.M")
+    assert main(["verify-run", run, *REPORT_PLANT, *REPORT_DESIGN]) == 0
+    made = capsys.readouterr().out
+    assert f"{run}: The run was made with this design." in made
+    assert main(["verify-run", run, "--config", str(DATA / "lab.toml")]) == 0  # the book's design
+    not_made = capsys.readouterr().out
+    assert f"{run}: The run was not made with this design." in not_made
+    assert "weaker than the design's in its gain" in not_made
+    out = run_json(capsys, "verify-run", run, "--config", str(DATA / "lab.toml"))
+    assert out["made_with_design"] is False and all(isinstance(r, str) for r in out["reasons"])
+    assert out["gain_error"] < -out["tolerance"]
+    assert run_json(capsys, "verify-run", run, *REPORT_PLANT, *REPORT_DESIGN)["made_with_design"] is True
+
+
+def test_verify_run_compares_the_sample_times(capsys) -> None:
+    out = run_json(capsys, "verify-run", str(DATA / "A_VIRTUAL.M"), *REPORT_PLANT,
+                   "--sample-time", "0.005", "--tau", "0.041", "--gear-ratio", "38.4")
+    assert out["made_with_design"] is False
+    assert "The run's sample time is 8 ms, the design's 5 ms." in out["reasons"]
+
+
+def test_verify_run_of_a_run_at_rest_cannot_say_yes(capsys, tmp_path) -> None:
+    """Three all-zero rows used to be reported as a 100 % match."""
+    rest = tmp_path / "A_REST.M"
+    rest.write_text("RUN = [\n0 0 0 0 0 0 0\n8 0 0 0 0 0 0\n16 0 0 0 0 0 0\n];\n")
+    out = run_json(capsys, "verify-run", str(rest), *REPORT_PLANT, *REPORT_DESIGN)
+    assert out["match_within_1_pwm"] == 1.0  # the share alone would say yes
+    assert out["made_with_design"] is False
+    assert any("never moves" in r for r in out["reasons"])
+    assert out["gain_error"] is None  # NaN is not JSON: null

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
 from labkit.cli import main
+
+DATA = Path(__file__).resolve().parents[1] / "data"
 
 pytestmark = pytest.mark.realdata
 
@@ -39,6 +42,16 @@ def test_verify_run_of_the_reports_design(capsys, real_data_dir, run, least) -> 
     out = run_json(capsys, "verify-run", str(real_data_dir / run), *REPORT_PLANT, *REPORT_DESIGN)
     assert out["match_within_1_pwm"] >= least
     assert out["T"] == 0.008
+    assert out["made_with_design"] is True, out["reasons"]
+    assert main(["verify-run", str(real_data_dir / run), *REPORT_PLANT, *REPORT_DESIGN]) == 0
+    assert "The run was made with this design." in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("run", ["A_MORRIS.M", "B_MORRIS.M"])
+def test_verify_run_against_the_fit_of_the_virtual_step_test(capsys, real_data_dir, run) -> None:
+    """The shipped lab's design (graphical fit of the virtual ROT445.M) is 2.3 % off in c0."""
+    out = run_json(capsys, "verify-run", str(real_data_dir / run), "--config", str(DATA / "lab.toml"))
+    assert out["made_with_design"] is False
 
 
 def test_verify_run_needs_the_factor_two(capsys, real_data_dir) -> None:
@@ -50,11 +63,14 @@ def test_verify_run_needs_the_factor_two(capsys, real_data_dir) -> None:
                    "--sample-time", "0.008", "--tau", "0.041", "--gear-ratio", "19.2")
     assert out["match_within_1_pwm"] < 0.9
     assert out["max_abs_pwm_error"] > 10
+    assert out["made_with_design"] is False
+    assert out["two_K_error"] == pytest.approx(1.0, abs=0.05)  # the rig ran twice this design's gain
 
 
 @pytest.mark.parametrize("run", ["A_MORRIS.M", "B_MORRIS.M"])
-def test_identify_recovers_what_the_rig_ran(capsys, real_data_dir, run) -> None:
+def test_identify_recovers_what_the_rig_ran(capsys, real_data_dir, report, run) -> None:
     out = run_json(capsys, "identify", str(real_data_dir / run))
     assert out["two_K"] == pytest.approx(TWO_K_RAN, rel=0.02)
-    assert out["a1"] + out["a2"] == pytest.approx(1.0, abs=1e-9)
+    assert out["a2"] == pytest.approx(report["a2"], abs=0.003)  # the report's 0.08781
+    assert out["c0"] == pytest.approx(report["c0"], rel=0.012)  # 1.0 % low on A_MORRIS (rig-facts)
     assert out["match_within_1_pwm"] >= 0.95
