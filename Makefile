@@ -1,6 +1,6 @@
-# Two commands for a new user: `make book` and `make test` (see README.md).
+# Two commands for a new user: `make book` and `make test` (see README.md); `make check` while working.
 # Every target is .PHONY: `book/` is a folder, and without .PHONY `make book` would do nothing.
-.PHONY: all venv book lab test data bench clean
+.PHONY: all venv book lab check test data bench clean
 
 PYTHON ?= python3
 VENV   := .venv
@@ -25,6 +25,11 @@ book: $(STAMP)
 # JupyterLab in the project environment, for students who edit the notebooks.
 lab: $(STAMP)
 	$(VENV)/bin/jupyter lab book/
+
+# The fast suite: every test but those marked `book` (executing notebooks, opening the built book
+# in a browser); no book build. Under 30 s on two cores.
+check: $(STAMP)
+	$(PY) -m pytest -n 2 -m "not book" tests
 
 # The whole suite: unit, property, real-data and nbmake tests, then the built-book check.
 # The book is built first (from clean) so that tests/test_book_built.py checks this very tree.

@@ -25,6 +25,9 @@ from pathlib import Path
 
 import pytest
 
+# executes notebooks or opens the built book: `make test` runs it, `make check` does not
+pytestmark = pytest.mark.book
+
 ROOT = Path(__file__).resolve().parents[1]
 HTML = ROOT / "_build" / "html"
 CHROMIUM = os.environ.get("LABKIT_CHROMIUM", "/usr/bin/chromium")

@@ -21,6 +21,9 @@ from labkit.fit import fit_step
 from labkit.glue import GLUE_PREFIX
 from labkit.io import read_step_test
 
+# executes notebooks or opens the built book: `make test` runs it, `make check` does not
+pytestmark = pytest.mark.book
+
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data"
 
