@@ -386,3 +386,22 @@ def test_verify_run_of_a_run_at_rest_cannot_say_yes(capsys, tmp_path) -> None:
     assert out["made_with_design"] is False
     assert any("never moves" in r for r in out["reasons"])
     assert out["gain_error"] is None  # NaN is not JSON: null
+
+
+def readme_commands() -> list[list[str]]:
+    """The ``labkit`` examples of the README's command-line section (its rig lines are the rig's own)."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    section = text.split("## The command line", 1)[1].split("\n## ", 1)[0]
+    block = section.split("```sh", 1)[1].split("```", 1)[0]
+    lines = [ln.split("#", 1)[0].split() for ln in block.splitlines()]
+    return [ln[1:] for ln in lines if ln and ln[0] == "labkit" and ln[1] != "rig"]
+
+
+def test_the_readmes_examples_run(capsys, monkeypatch) -> None:
+    monkeypatch.chdir(ROOT)
+    commands = readme_commands()
+    assert len(commands) >= 8
+    for argv in commands:
+        assert main(argv) == 0, argv
+        captured = capsys.readouterr()
+        assert captured.out and captured.err == "", argv
