@@ -147,8 +147,9 @@ def _fit(r: np.ndarray, X: np.ndarray, bound: float) -> tuple[np.ndarray, np.nda
         coef, *_ = np.linalg.lstsq(X[keep], r[keep], rcond=None)
         new_keep = np.abs(r - X @ coef) <= bound
         if np.array_equal(new_keep, keep) or np.count_nonzero(new_keep) < 2:
-            break
+            return coef, keep
         keep = new_keep
+    coef, *_ = np.linalg.lstsq(X[keep], r[keep], rcond=None)  # not settled: the fit of the last kept set
     return coef, keep
 
 

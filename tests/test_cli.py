@@ -279,12 +279,9 @@ def test_no_command_lists_the_commands(capsys) -> None:
     assert named is not None, line
     commands = named.group(1).split(", ")
     assert commands == ["design", "verify-run", "identify", "rig"]
-    for command in commands:
-        with pytest.raises(SystemExit) as info:  # each is a real command: its --help works
-            from labkit.cli import build_parser
-            build_parser().parse_args([command, "--help"])
-        assert info.value.code == 0
-    capsys.readouterr()
+    for command in commands:  # each is a real command: its help is printed, status 0
+        assert main([command, "--help"]) == 0
+        assert capsys.readouterr().out.startswith(f"usage: labkit {command}")
 
 
 def test_version(capsys) -> None:

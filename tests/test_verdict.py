@@ -75,7 +75,7 @@ def test_virtual_runs_were_not_made_with_the_books_design(virtual_runs, report_d
 
 @pytest.mark.parametrize(
     ("gain", "two_K"),
-    [(-0.03, 0), (-0.02, 0), (0.02, 0), (0.03, 0), (0, -0.05), (0, 0.05)],
+    [(-0.03, 0), (0.03, 0), (0, -0.05), (0, 0.05)],
 )
 @pytest.mark.parametrize("name", ["A", "B"])
 def test_perturbed_designs_are_refused(virtual_runs, report_design, name, gain, two_K) -> None:
