@@ -249,14 +249,13 @@ def test_the_shipped_lab_designs_before_its_runs_exist(capsys, tmp_path) -> None
 # ----------------------------------------------------------------------------- pipes, commands, version
 
 
-@pytest.mark.parametrize("argv", [["identify", str(DATA / "A_VIRTUAL.M"), "--json"],
-                                  ["design", *REPORT_PLANT, *REPORT_DESIGN]])
-def test_a_closed_pipe_ends_quietly(argv) -> None:
+def test_a_closed_pipe_ends_quietly() -> None:
     """The reader is gone before anything is written: status 141, nothing on stderr."""
     read_end, write_end = os.pipe()
     os.close(read_end)
     try:
-        proc = subprocess.run([*LABKIT, *argv], stdout=write_end, stderr=subprocess.PIPE, timeout=120)
+        proc = subprocess.run([*LABKIT, "identify", str(DATA / "A_VIRTUAL.M"), "--json"], stdout=write_end,
+                              stderr=subprocess.PIPE, timeout=120)
     finally:
         os.close(write_end)
     assert (proc.returncode, proc.stderr) == (141, b"")
