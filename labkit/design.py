@@ -71,6 +71,8 @@ __all__ = [
     "gain_at",
     "outer_loop",
     "ragazzini",
+    "coefficient_gap",
+    "step_lag_samples",
 ]
 
 # A typed value that differs from the design by more than this fraction draws a warning.
@@ -244,6 +246,60 @@ def ragazzini(plant: VelocityPlant, tau_s: float) -> InnerDesign:
     F = control.tf([b0, b0 * z1], [1.0, -zp, 0.0], T)
     Gc = control.tf([c0, c1, 0.0], [1.0, -a1, -a2], T)
     return InnerDesign(plant=plant, tau_s=tau, zp=zp, b0=b0, F=F, Gc=Gc, a1=a1, a2=a2, c0=c0, c1=c1)
+
+
+def coefficient_gap(tf: control.TransferFunction, reference: control.TransferFunction) -> float:
+    """Largest difference between the coefficients of two transfer functions, both made monic.
+
+    Parameters
+    ----------
+    tf, reference : control.TransferFunction
+        SISO, with numerators and denominators of the same orders.
+
+    Returns
+    -------
+    float
+        max |coefficient difference| (dimensionless).
+
+    Raises
+    ------
+    LabkitError
+        When the orders differ (they are then not the same transfer function).
+    """
+    def monic(g):
+        num = np.trim_zeros(np.atleast_1d(np.asarray(g.num_array[0, 0], dtype=float)), "f")
+        den = np.trim_zeros(np.atleast_1d(np.asarray(g.den_array[0, 0], dtype=float)), "f")
+        return num / den[0], den / den[0]
+
+    (n1, d1), (n2, d2) = monic(tf), monic(reference)
+    if n1.shape != n2.shape or d1.shape != d2.shape:
+        raise LabkitError(f"the transfer functions differ in order ({n1.size - 1}/{d1.size - 1} and "
+                          f"{n2.size - 1}/{d2.size - 1})")
+    return float(max(np.max(np.abs(n1 - n2)), np.max(np.abs(d1 - d2))))
+
+
+def step_lag_samples(inner: InnerDesign) -> float:
+    """How many samples F(z)'s step response lags the first-order response it was designed for.
+
+    With Y(z) = F(z)·z/(z − 1) the step response is, for k ≥ 1,
+
+        y(k) = 1 − c·zp^(k−1),   c = (zp + z1)/(1 + z1),
+
+    so its samples lie exactly on the first-order curve 1 − e^(−(t − d·T)/τ) delayed by
+    d = 1 − ln c / ln zp samples. The plant's delay of one sample is shortened by what the
+    kept zero at −z1 gives in the first sample; for z1 near 1, d is about one half.
+
+    Parameters
+    ----------
+    inner : InnerDesign
+
+    Returns
+    -------
+    float
+        d, in samples (between 0 and 1 for 0 < zp < 1 and 0 ≤ z1 < 1).
+    """
+    zp, z1 = inner.zp, inner.plant.z1
+    return 1.0 - math.log((zp + z1) / (1.0 + z1)) / math.log(zp)
 
 
 def _char_poly(outer_k: float, zp: float, z1: float, K: float) -> np.ndarray:

@@ -41,12 +41,15 @@ __all__ = [
     "Values",
     "equations",
     "figure",
+    "law_table",
     "number",
     "poly_latex",
     "factors_latex",
     "step_table",
     "table",
     "tf_latex",
+    "together",
+    "transfer_function",
     "values",
 ]
 
@@ -345,17 +348,22 @@ class Values:
     cl_tau: Number
 
 
-def values(design: Any) -> Values:
-    """Every number of a design, in the book's format.
+def _design(lab_or_design: Any) -> Any:
+    return getattr(lab_or_design, "design", lab_or_design)
+
+
+def values(lab: Any) -> Values:
+    """Every number of a lab's design, in the book's format.
 
     Parameters
     ----------
-    design : labkit.design.Design
+    lab : labkit.lab.Lab or labkit.design.Design
 
     Returns
     -------
     Values
     """
+    design = _design(lab)
     p, i, o = design.plant, design.inner, design.outer
     raw = {
         "A": p.A_counts_per_s_per_V, "B": p.B_s, "Kv": p.Kv_rad_per_s_per_V, "T": p.T_s, "tau": i.tau_s,
@@ -513,6 +521,50 @@ def tf_latex(tf: Any, lhs: str | None = None, form: str = "poly", f: Format = _P
     return f"{lhs} = {body}" if lhs else body
 
 
+#: Left-hand sides a chapter can name for :func:`transfer_function` (so it writes no LaTeX).
+LEFT_SIDES: Mapping[str, str] = MappingProxyType({
+    "Gp(s)": "G_p(s)", "Gp(z)": "G_p(z)", "Gv(z)": "G_v(z)", "F(z)": "F(z)", "Gc(z)": "G_c(z)", "G(z)": "G(z)",
+    "closed speed loop": "\\frac{G_c(z)\\,G_v(z)}{1 + G_c(z)\\,G_v(z)}",
+})
+
+
+def transfer_function(tf: Any, lhs: str | None = None, form: str = "poly", gain: str | None = None) -> Equation:
+    """A python-control transfer function as an :class:`Equation` (see :func:`tf_latex`).
+
+    Parameters
+    ----------
+    tf : control.TransferFunction
+    lhs : str, optional
+        Left-hand side: a key of :data:`LEFT_SIDES` (``"Gc(z)"``, ``"closed speed loop"``).
+    form : {"poly", "zpk"}
+    gain : str, optional
+        The kind of quantity the ``"zpk"`` gain is (a key of :data:`FORMATS`, e.g. ``"b0"``),
+        so that it is written as that quantity is everywhere else.
+
+    Returns
+    -------
+    Equation
+    """
+    if lhs is not None and lhs not in LEFT_SIDES:
+        raise ValueError(f"lhs={lhs!r}: expected one of {', '.join(LEFT_SIDES)}")
+    side = LEFT_SIDES[lhs] if lhs is not None else None
+    return Equation(tf_latex(tf, lhs=side, form=form, gain=FORMATS[gain] if gain else None))
+
+
+def together(*equations: Equation) -> Equation:
+    """Several equations shown as one, one line each, centred.
+
+    Parameters
+    ----------
+    *equations : Equation
+
+    Returns
+    -------
+    Equation
+    """
+    return Equation("\\begin{gathered} " + " \\\\[1ex] ".join(e.latex for e in equations) + " \\end{gathered}")
+
+
 def _plus(x: Number) -> str:
     """``+ 0.98153`` or ``- 0.98153``: a number as the second term of a sum."""
     return f"- {x.magnitude.latex}" if x.value < 0 else f"+ {x.latex}"
@@ -555,17 +607,18 @@ class Equations:
     K: Equation
 
 
-def equations(design: Any) -> Equations:
-    """The design's equations, written with its numbers in the book's formats.
+def equations(lab: Any) -> Equations:
+    """A lab's design equations, written with its numbers in the book's formats.
 
     Parameters
     ----------
-    design : labkit.design.Design
+    lab : labkit.lab.Lab or labkit.design.Design
 
     Returns
     -------
     Equations
     """
+    design = _design(lab)
     v = values(design)
     T, tau, B = (number(x, sig=4, trim=True).latex for x in (v.T.value, v.tau.value, v.B.value))
     z1 = _plus(v.z1)
@@ -581,7 +634,8 @@ def equations(design: Any) -> Equations:
         "Gc": tf_latex(design.inner.Gc, lhs="G_c(z)"),
         "Gc_factored": (f"G_c(z) = \\frac{{{v.c0.latex}\\,z\\,(z {_plus(number(-v.a.value, 'a'))})}}"
                         f"{{(z - 1)\\,(z {_plus(v.a2)})}}"),
-        "law": (f"m(k) = {v.a1.latex}\\,m(k-1) {_plus(v.a2)}\\,m(k-2) {_plus(v.c0)}\\,e(k) {_plus(v.c1)}\\,e(k-1)"),
+        "law": (f"\\begin{{aligned}} m(k) &= {v.a1.latex}\\,m(k-1) {_plus(v.a2)}\\,m(k-2) \\\\ "
+                f"&\\quad {_plus(v.c0)}\\,e(k) {_plus(v.c1)}\\,e(k-1) \\end{{aligned}}"),
         "G": (f"G(z) = \\frac{{{v.k.latex}\\,(z {z1})}}{{(z - 1)\\,(z {_plus(number(-v.zp.value, 'zp'))})}}"),
         "zb": f"z_b = -z_1 + \\sqrt{{(1 + z_1)(z_p + z_1)}} = {v.zb.latex}",
         "K": (f"K = \\frac{{(1 - z_b)(z_b - z_p)}}{{k\\,(z_b + z_1)}} = {v.K.latex}"),
@@ -599,6 +653,23 @@ class Text(str):
 
     def __repr__(self) -> str:
         return str(self)
+
+
+def law_table(lab: Any) -> Table:
+    """The difference equation's four coefficients, what each multiplies, and its value.
+
+    Parameters
+    ----------
+    lab : labkit.lab.Lab or labkit.design.Design
+
+    Returns
+    -------
+    Table
+    """
+    v = values(lab)
+    rows = [("a1", "m(k−1)", "", v.a1), ("a2", "m(k−2)", "", v.a2),
+            ("c0", "e(k)", "V per rad/s", v.c0), ("c1", "e(k−1)", "V per rad/s", v.c1)]
+    return table(("coefficient", "multiplies", "unit", "value"), rows)
 
 
 def _cell(x: Any) -> str:

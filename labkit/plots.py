@@ -1,7 +1,12 @@
-"""The workbook's one plotting style: figure sizes, fonts and the colours that
-stand for experiment, linear simulation and virtual rig in every chapter.
+"""The workbook's one plotting style, and its figures.
 
-Nothing here knows about notebooks; :mod:`labkit.glue` hands figures to the book.
+One place for figure sizes, fonts and the colours that stand for experiment, linear
+simulation and virtual rig in every chapter. Figures are sized so that, shown at the
+book's page width (about 670 px), their lettering is no smaller than the body text
+(16 px): 12 pt at 100 dpi. Legends go outside the axes, never on the data.
+
+The functions below the style build the chapters' figures from labkit's results and
+return a matplotlib Figure; :func:`labkit.display.figure` shows it in a notebook.
 """
 
 from __future__ import annotations
@@ -33,22 +38,24 @@ LINESTYLES = {
     "other": "-",
 }
 
-#: Figure sizes in inches: a full-width figure and a shorter one.
-FIGSIZE = (7.0, 3.6)
-FIGSIZE_TALL = (7.0, 5.2)
-FIGSIZE_SQUARE = (4.8, 4.8)
+#: Figure sizes in inches (at :data:`DPI`, 6.7 in is the page width of the book, 670 px).
+FIGSIZE = (6.7, 4.0)
+FIGSIZE_TALL = (6.7, 6.0)
+FIGSIZE_SQUARE = (6.7, 6.0)
 DPI = 100
+#: The smallest lettering, points: 12 pt at 100 dpi is 16.7 px, the body text's 16 px.
+FONT_PT = 12.0
 
 _RC = {
     "figure.figsize": FIGSIZE,
     "figure.dpi": DPI,
     "savefig.dpi": DPI,
-    "font.size": 10.0,
-    "axes.titlesize": 10.0,
-    "axes.labelsize": 10.0,
-    "legend.fontsize": 9.0,
-    "xtick.labelsize": 9.0,
-    "ytick.labelsize": 9.0,
+    "font.size": FONT_PT,
+    "axes.titlesize": FONT_PT,
+    "axes.labelsize": FONT_PT,
+    "legend.fontsize": FONT_PT,
+    "xtick.labelsize": FONT_PT,
+    "ytick.labelsize": FONT_PT,
     "axes.grid": True,
     "grid.alpha": 0.3,
     "lines.linewidth": 1.4,
@@ -175,8 +182,8 @@ def pole_zero(ax, zeros: Iterable[complex], poles: Iterable[complex], kind: str 
         ax.plot(p.real, p.imag, "x", color=color, ms=8, mew=1.5, linestyle="none", label=f"{prefix}poles")
 
 
-def finish(ax, xlabel: str | None = None, ylabel: str | None = None, legend: bool = True, loc: str = "best") -> None:
-    """Label the axes (with units) and add the legend.
+def finish(ax, xlabel: str | None = None, ylabel: str | None = None, legend: bool = True, ncol: int = 2) -> None:
+    """Label the axes (with units) and put the legend above them, off the data.
 
     Parameters
     ----------
@@ -185,12 +192,55 @@ def finish(ax, xlabel: str | None = None, ylabel: str | None = None, legend: boo
         Axis labels; give the unit in them, e.g. ``"time (s)"``.
     legend : bool
         Add a legend when the axes hold labelled artists.
-    loc : str
-        Legend location.
+    ncol : int
+        Columns of the legend.
     """
     if xlabel is not None:
         ax.set_xlabel(xlabel)
     if ylabel is not None:
         ax.set_ylabel(ylabel)
     if legend and ax.get_legend_handles_labels()[0]:
-        ax.legend(loc=loc)
+        # outside the axes (constrained layout makes room for it), so it never hides a curve
+        ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=ncol, borderaxespad=0.3)
+
+
+# ----------------------------------------------------------------------------- the chapters' figures
+
+
+def speed_loop_step(inner, lag_samples: float, seconds: float | None = None):
+    """Chapter 3: the designed speed loop's step response and the drive it asks for.
+
+    Top: the samples of F(z)'s step response, the first-order response with time constant
+    τ, and the same delayed by ``lag_samples`` (on which the samples lie). Bottom: the
+    controller output for a unit step of speed request.
+
+    Parameters
+    ----------
+    inner : labkit.design.InnerDesign
+    lag_samples : float
+        The lag of F(z)'s samples behind the first-order response (:func:`labkit.design.step_lag_samples`).
+    seconds : float, optional
+        Length shown, s (default six time constants).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import control
+
+    T, tau = inner.plant.T_s, inner.tau_s
+    n = int(round((seconds or 6.0 * tau) / T)) + 1
+    t = np.arange(n) * T
+    w = np.asarray(control.forced_response(inner.F, T=t, U=np.ones(n)).outputs, dtype=float).reshape(-1)
+    m = np.asarray(control.forced_response(control.feedback(inner.Gc, inner.plant.Gv_z), T=t, U=np.ones(n)).outputs,
+                   dtype=float).reshape(-1)
+    fine = np.linspace(0.0, t[-1], 400)
+    fig, (ax, axm) = figure(2, 1, tall=True, sharex=True, gridspec_kw={"height_ratios": [3, 2]})
+    plot_signal(ax, fine, -np.expm1(-fine / tau), "setpoint", "first order, τ")
+    delayed = np.where(fine >= lag_samples * T, -np.expm1(-(fine - lag_samples * T) / tau), 0.0)
+    plot_signal(ax, fine, delayed, "fit", "the same, delayed")
+    ax.plot(t, w, "o", ms=4, color=COLORS["linear"], label="F(z), at the samples")
+    finish(ax, ylabel="speed / request", ncol=3)
+    axm.step(t, m, where="post", color=COLORS["other"])
+    finish(axm, xlabel="time (s)", ylabel="m (V per rad/s)", legend=False)
+    return fig

@@ -191,7 +191,8 @@ _NOTEBOOK_JS = """
     '.jp-MarkdownCell .jp-InputArea > .myst, .jp-MarkdownCell .jp-RenderedMarkdown, .jp-OutputArea'));
   return {
     text: shown.map(e => e.innerText).join('\\n'),
-    mjx: nb.querySelectorAll('mjx-container').length,
+    // formulas: jupyterlab-myst typesets Markdown with KaTeX, JupyterLab typesets outputs with MathJax
+    formulas: nb.querySelectorAll('.katex').length + nb.querySelectorAll('mjx-container').length,
     images: nb.querySelectorAll('.jp-OutputArea-output img').length,
     errors: Array.from(nb.querySelectorAll(
       '.jp-OutputArea-output[data-mime-type="application/vnd.jupyter.stderr"], ' +
@@ -242,7 +243,7 @@ def run_all(browser: object, url: str, notebooks: list[str], at_once: int = 3,
                 continue
             # Markdown renders (and MathJax typesets) once the cells above it have run: wait
             # until two looks a second apart agree.
-            if last is None or last["mjx"] != report["mjx"] or last["text"] != report["text"]:
+            if last is None or last["formulas"] != report["formulas"] or last["text"] != report["text"]:
                 running[name] = (page, started, report)
                 continue
             report["seconds"] = time.monotonic() - started

@@ -1,13 +1,17 @@
-"""The book's notebooks are committed clean, and their text holds no hand-typed results.
+"""The book's notebooks are committed clean, read in two renderers, and hold no hand-typed results.
 
 - no outputs, no execution counts;
 - every chapter in _toc.yml exists, and every notebook in book/ is a chapter;
 - no markdown cell holds a design number typed by hand: every decimal with three or
   more significant figures or three or more decimal places (and every integer of five or
-  more digits) must come from a glue role;
-- glue is never taken from another page (``other.ipynb::key``: equations and figures
-  would silently not render), and every glued key is glued by the page itself;
-- every glued figure has a name and a caption and is referenced from the text.
+  more digits) must come from an ``{eval}`` role;
+- nothing that only the book renders: no glue roles or directives (JupyterLab shows them
+  raw), and every ``{eval}`` names a value that a code cell above it assigns;
+- code cells that teach: at most 25 lines, and no LaTeX written in a notebook (equations
+  come from labkit.display);
+- every figure cell has a name and a caption (cell metadata) and is referenced from the text;
+- every numbered chapter starts with the front matter that numbers its equations in
+  JupyterLab as the book does.
 """
 
 from __future__ import annotations
@@ -44,7 +48,7 @@ def code_cells(nb: dict) -> list[str]:
 
 
 # ------------------------------------------------------------ hand-typed numbers
-_GLUE_ROLE = re.compile(r"\{glue(?::[a-z]+)?\}`[^`]*`")
+_GLUE_ROLE = re.compile(r"\{(?:glue(?::[a-z]+)?|eval)\}`[^`]*`")
 _REF_ROLE = re.compile(r"\{(?:numref|ref|eq|doc|download|term|prf:ref|exercise|solution)\}`[^`]*`")
 _GLUE_DIRECTIVE = re.compile(r"^\s*(`{3,}|:{3,})\{glue(?::[a-z]+)?\}.*$", re.M)
 _DIRECTIVE_OPTION = re.compile(r"^\s*:(?:name|label|width|height|figwidth|align|format|class|label|nowrap)\s*:.*$", re.M)
@@ -114,33 +118,81 @@ def test_no_design_number_typed_by_hand(path):
         assert not found, f"{path.name}: markdown cell {i} types {found} by hand; glue them from the computation"
 
 
+def cells(nb: dict) -> list[tuple[str, str, dict]]:
+    """(cell type, source, metadata) of every cell, in order."""
+    return [(c["cell_type"], "".join(c["source"]) if isinstance(c["source"], list) else c["source"], c.get("metadata", {}))
+            for c in nb["cells"]]
+
+
+def code_lines(source: str) -> int:
+    """Lines of a code cell a student reads: not blank, not only a comment."""
+    return sum(1 for line in source.splitlines() if line.strip() and not line.strip().startswith("#"))
+
+
+_EVAL = re.compile(r"\{eval\}`([^`]+)`")
+_ASSIGNED = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*(?:\s*,\s*[A-Za-z_][A-Za-z0-9_]*)*)\s*=[^=]", re.M)
+_IMPORTED = re.compile(r"^\s*(?:from\s+\S+\s+)?import\s+(.+)$", re.M)
+_LATEX_IN_CODE = re.compile(r"\\(?:frac|left|right|begin|end|cdot|times|sqrt|underbrace|text|mathrm|qquad|quad|[,;!])(?![A-Za-z])")
+
+
+def defined_names(code: str) -> set[str]:
+    """Names a code cell binds at its top level (assignments and imports)."""
+    names = set()
+    for m in _ASSIGNED.finditer(code):
+        names |= {n.strip() for n in m.group(1).split(",")}
+    for m in _IMPORTED.finditer(code):
+        for part in m.group(1).split(","):
+            names.add(part.split(" as ")[-1].strip().split(".")[0])
+    return names
+
+
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
-def test_glue_comes_from_the_same_page(path):
-    nb = load(path)
-    code = "\n".join(code_cells(nb))
-    for i, md in enumerate(markdown_cells(nb)):
-        keys = [m.group(1) for m in re.finditer(r"\{glue(?::[a-z]+)?\}`([^`:]+(?:::[^`:]+)?)[^`]*`", md)]
-        keys += re.findall(r"^\s*(?:`{3,}|:{3,})\{glue(?::[a-z]+)?\}\s+(\S+)\s*$", md, flags=re.M)
-        for key in keys:
-            assert "::" not in key, f"{path.name}: cell {i} glues {key!r} from another page"
-            assert re.search(r"""["']""" + re.escape(key) + r"""["']""", code), (
-                f"{path.name}: cell {i} uses glue key {key!r} that no code cell of this page glues"
-            )
+def test_nothing_only_the_book_renders(path):
+    """No glue (JupyterLab shows it raw), and every {eval} is bound by a code cell above it."""
+    known: set[str] = set()
+    for i, (kind, source, _) in enumerate(cells(load(path))):
+        if kind == "code":
+            known |= defined_names(source)
+            continue
+        assert "{glue" not in source, f"{path.name}: cell {i} uses glue, which JupyterLab cannot show"
+        for expr in _EVAL.findall(source):
+            assert expr.split(".")[0] in known, f"{path.name}: cell {i} evaluates {expr!r} before any code cell sets it"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_code_cells_are_short_and_write_no_latex(path):
+    for i, (kind, source, _) in enumerate(cells(load(path))):
+        if kind != "code":
+            continue
+        assert code_lines(source) <= 25, f"{path.name}: code cell {i} has {code_lines(source)} lines (at most 25)"
+        latex = _LATEX_IN_CODE.findall(source)
+        assert not latex, f"{path.name}: code cell {i} writes LaTeX ({latex}); equations come from labkit.display"
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
 def test_every_figure_is_named_captioned_and_referenced(path):
-    mds = markdown_cells(load(path))
-    text = "\n".join(mds)
-    for block in re.finditer(r"^(`{3,}|:{3,})\{glue:figure\}\s+(\S+)\s*\n(.*?)^\1\s*$", text, flags=re.M | re.S):
-        key, body = block.group(2), block.group(3)
-        name = re.search(r"^\s*:name:\s*(\S+)\s*$", body, flags=re.M)
-        assert name, f"{path.name}: figure {key!r} has no :name:"
-        caption = [ln for ln in body.splitlines() if ln.strip() and not ln.strip().startswith(":")]
-        assert caption, f"{path.name}: figure {key!r} has no caption"
-        assert f"{{numref}}`{name.group(1)}`" in text or re.search(r"\{numref\}`[^`]*<" + re.escape(name.group(1)) + ">`", text), (
-            f"{path.name}: figure {name.group(1)!r} is never referenced from the text"
-        )
+    nb = load(path)
+    text = "\n".join(markdown_cells(nb))
+    for i, (kind, source, meta) in enumerate(cells(nb)):
+        if kind != "code" or "display.figure(" not in source:
+            continue
+        figure = meta.get("mystnb", {}).get("figure", {})
+        assert figure.get("name"), f"{path.name}: figure cell {i} has no name (metadata mystnb.figure.name)"
+        assert figure.get("caption", "").strip(), f"{path.name}: figure cell {i} has no caption"
+        assert f"{{numref}}`{figure['name']}`" in text, f"{path.name}: figure {figure['name']!r} is never referenced"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_numbered_chapters_number_their_equations_in_jupyterlab_as_in_the_book(path):
+    files = [Path(f).stem for f in toc_files()]
+    number = files.index(path.stem)  # the root page is 0 and unnumbered
+    first = next(source for kind, source, _ in cells(load(path)) if kind == "markdown")
+    front = re.match(r"---\s*\nnumbering:\s*\n\s+enumerator:\s*\"(\d+)\.%s\"\s*\n---\s*\n", first)
+    if number == 0:
+        assert front is None, f"{path.name}: the root page is not numbered; it needs no front matter"
+    else:
+        assert front and int(front.group(1)) == number, (
+            f"{path.name}: the first cell must start with front matter numbering: enumerator: \"{number}.%s\"")
 
 
 def test_toc_and_book_folder_agree():
