@@ -1,0 +1,143 @@
+"""labkit.display: one format per quantity, equations from the design's own numbers, tables, figures."""
+
+from __future__ import annotations
+
+import re
+
+import control
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from labkit import display
+from labkit.design import design_chain
+from labkit.metrics import StepMetrics
+
+
+@pytest.fixture(scope="module")
+def report():
+    """The report's design, whose printed numbers are the references here."""
+    return design_chain(A=11667.0, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4)
+
+
+# ---------------------------------------------------------------- numbers
+@pytest.mark.parametrize(
+    ("x", "kind", "text"),
+    [
+        (0.82273, "zp", "0.82273"),          # poles and rig coefficients: 5 decimals, as the report
+        (0.08781, "a2", "0.08781"),
+        (-0.34429, "c1", "-0.34429"),
+        (111.3989, "K", "111.40"),            # 5 significant figures
+        (95.87654, "K", "95.877"),
+        (3.72747e-5, "k", "3.727 × 10⁻⁵"),    # small magnitudes as powers of ten
+        (0.008, "T", "8 ms"),                 # the lab's inputs, trimmed, in ms
+        (0.0005, "T", "0.5 ms"),
+        (0.041, "tau", "41 ms"),
+        (38.4, "gear", "38.4"),
+        (11666.67, "A", "11667 counts/s/V"),
+        (277.3, "counts", "277 counts"),      # never rounds digits before the point away
+        (4.04, "counts", "4.0 counts"),
+        (-1e-13, "tiny", "-1 × 10⁻¹³"),
+    ],
+)
+def test_each_kind_has_its_format(x, kind, text):
+    assert str(display.number(x, kind)) == text
+
+
+@pytest.mark.parametrize("x", [-0.0, -1e-9, -0.0004])
+@pytest.mark.parametrize("kind", ["percent", "change", "counts", "pwm", "volts"])
+def test_no_negative_zero(x, kind):
+    text = display.number(x, kind).bare
+    if float(text.split(" ")[0].replace("×", "")) == 0.0 if "×" not in text else False:
+        assert not text.startswith("-"), text
+    assert not re.fullmatch(r"-0(\.0+)?", text), text
+
+
+@settings(deadline=None, max_examples=200)
+@given(st.floats(min_value=1e-12, max_value=1e12, allow_nan=False), st.sampled_from([1, 2, 3, 4, 5, 6]))
+def test_significant_figures_round_to_the_value(x, sig):
+    n = display.number(x, sig=sig)
+    text = n.bare.replace(" × 10", "e").translate(str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789"))
+    back = float(text)
+    assert back == pytest.approx(x, rel=0.51 * 10.0 ** (1 - sig) * 1.0001)
+
+
+def test_latex_and_text_agree(report):
+    v = display.values(report)
+    for name in ("zp", "c0", "K", "k", "z1"):
+        n = getattr(v, name)
+        assert n.latex.replace(" \\times 10^{", "e").rstrip("}") == n.bare.replace(" × 10", "e").translate(
+            str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789"))
+
+
+def test_values_are_the_reports_to_the_printed_digits(report):
+    v = display.values(report)
+    assert (v.zp.bare, v.z1.bare, v.a.bare, v.b0.bare, v.a2.bare) == ("0.82273", "0.98153", "0.94559", "0.08946", "0.08781")
+    assert (v.a1.bare, v.c1.bare, v.K.bare, v.zb.bare) == ("0.91219", "-0.34428", "111.40", "0.90929")
+
+
+# ---------------------------------------------------------------- equations
+def _numbers_in(tex: str) -> list[float]:
+    return [float(x) for x in re.findall(r"\d+\.\d+", tex)]
+
+
+def test_equations_carry_the_designs_numbers(report):
+    v, eq = display.values(report), display.equations(report)
+    assert v.zp.latex in eq.zp.latex and v.zp.latex in eq.F.latex
+    assert v.b0.latex in eq.b0.latex and v.z1.latex in eq.Gv_z.latex
+    for name in ("a1", "a2", "c0"):
+        assert getattr(v, name).latex in eq.law.latex
+    assert v.c1.magnitude.latex in eq.law.latex and "- " + v.c1.magnitude.latex in eq.law.latex
+    assert v.K.latex in eq.K.latex and v.zb.latex in eq.zb.latex
+
+
+def test_transfer_function_zpk_reads_back(report):
+    tex = display.tf_latex(report.inner.Gc, form="zpk")
+    assert "(z - 1)" in tex and "(z - 0.94559)" in tex and "(z + 0.08781)" in tex and "z\\," in tex
+
+
+def test_left_sides_are_named_not_written():
+    with pytest.raises(ValueError, match="lhs="):
+        display.transfer_function(control.tf([1.0], [1.0, 0.5], 0.1), lhs="\\frac{a}{b}")
+
+
+# ---------------------------------------------------------------- tables
+def _step(t, r0, r1, rise):
+    return StepMetrics(rise_time_s=rise, settling_time_s=None, overshoot_pct=0.0, steady_state_error_counts=-0.2,
+                       t_step_s=t, setpoint_from_counts=r0, setpoint_to_counts=r1)
+
+
+def test_step_table_pairs_steps_by_time_not_by_place():
+    signals = {"experiment": [_step(0.0, 0, 3072, 0.3), _step(3.2, 3072, 1024, 0.2)],
+               "model": [_step(3.2, 3072, 1024, 0.25)]}  # the model misses the first step
+    rows = display.step_table(signals).rows
+    assert rows[0][:3] == ("0 → 3072", "experiment", "300")
+    assert rows[1][:3] == ("0 → 3072", "model", "–")
+    assert rows[3][:3] == ("3072 → 1024", "model", "250")
+    assert all(r[5] == "0" for r in rows if r[5] != "–")  # -0.2 rounds to 0, never "-0"
+
+
+def test_table_cells_and_width():
+    t = display.table(["a", "b"], [[display.number(-0.5, "change"), None]])
+    assert t.rows == (("-0.50", "–"),)
+    assert t._repr_markdown_().splitlines()[1] == "|---|---|"
+    with pytest.raises(ValueError, match="cells"):
+        display.table(["a"], [[1, 2]])
+
+
+def test_figure_is_one_png_and_closes_the_figure():
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1])
+    shown = display.figure(fig)
+    assert shown._repr_png_().startswith(b"\x89PNG")
+    assert not plt.fignum_exists(fig.number)
+    fig2, ax2 = plt.subplots()
+    ax2.plot([0, 1], [0, 1])
+    assert display.figure(fig2).png == shown.png  # the same figure gives the same bytes
+
+
+def test_text_shows_without_quotes():
+    assert repr(display.Text("The run was made with this design.")) == "The run was made with this design."
