@@ -57,7 +57,7 @@ def test_no_negative_zero(x, kind):
 @settings(deadline=None, max_examples=200)
 @given(st.floats(min_value=1e-12, max_value=1e12, allow_nan=False), st.sampled_from([1, 2, 3, 4, 5, 6]))
 def test_significant_figures_round_to_the_value(x, sig):
-    n = display.number(x, sig=sig)
+    n = display.number(x, sig=sig, small_sig=sig)
     text = n.bare.replace(" × 10", "e").translate(str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789"))
     back = float(text)
     assert back == pytest.approx(x, rel=0.51 * 10.0 ** (1 - sig) * 1.0001)
