@@ -203,6 +203,13 @@ class Lab:
         return None if f is None else read_step_test(f)
 
     @cached_property
+    def virtual_step(self) -> bool:
+        """True when the design's step test is one of the virtual rig's shipped files."""
+        from labkit.rig import is_virtual
+
+        return self.config.design.step_file is not None and is_virtual(self.config.design.step_file)
+
+    @cached_property
     def fits(self) -> Mapping[str, StepFit]:
         """Both fits of the design's step test, by method (empty without a step test)."""
         if self.step is None:
@@ -308,6 +315,13 @@ class Part:
     def T_s(self) -> float:
         """The run's own sample time, s."""
         return self.run.sample_time_s
+
+    @cached_property
+    def virtual_run(self) -> bool:
+        """True when the run is one of the virtual rig's shipped files (a model's output, not a measurement)."""
+        from labkit.rig import is_virtual
+
+        return is_virtual(self.config.existing_run_file())
 
     @cached_property
     def step(self) -> LabFile | None:

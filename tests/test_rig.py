@@ -507,3 +507,19 @@ def test_installed_package_reads_its_shipped_parameters(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["rms_counts"] < 10
     assert _snapshot(site) == installed
+
+
+def test_is_virtual_tells_the_shipped_files_from_others(tmp_path):
+    from labkit.rig import SHIPPED_FILES, is_virtual
+
+    for name in SHIPPED_FILES:
+        assert is_virtual(ROOT / "data" / name), name
+        copy = tmp_path / name
+        copy.write_bytes((ROOT / "data" / name).read_bytes())
+        assert is_virtual(copy), f"a copy of {name} is still the virtual rig's"
+    edited = tmp_path / "edited.M"
+    data = bytearray((ROOT / "data" / "A_VIRTUAL.M").read_bytes())
+    data[-10] = ord("9") if data[-10] != ord("9") else ord("8")
+    edited.write_bytes(bytes(data))
+    assert not is_virtual(edited)
+    assert not is_virtual(ROOT / "data" / "lab.toml") and not is_virtual(tmp_path / "missing.M")

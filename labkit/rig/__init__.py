@@ -16,7 +16,7 @@ between the report's linear simulation and the experiment. Its parts:
 ``python -m labkit.rig ...`` is the command line's ``labkit rig ...``.
 """
 
-from labkit.rig.data import REPORT_DESIGN, course_profile, make_data, report_controller
+from labkit.rig.data import REPORT_DESIGN, SHIPPED_FILES, course_profile, is_virtual, make_data, report_controller
 from labkit.rig.params import (
     ARM_RANGE_MM,
     DEFAULT_PARAMS_PATH,
@@ -70,6 +70,7 @@ __all__ = [
     "estimate_slip_phase",
     "gap_shares",
     "load_params",
+    "is_virtual",
     "make_data",
     "params_text",
     "replay",

@@ -109,3 +109,35 @@ def make_data(out_dir: str | Path, params: RigParams | None = None) -> list[Path
         written.append(path)
     return written
 
+
+
+#: The files :func:`make_data` writes for the lab (besides lab.toml).
+SHIPPED_FILES = ("ROT225.M", "ROT335.M", "ROT445.M", "A_VIRTUAL.M", "B_VIRTUAL.M", "INPUT.TXT")
+
+
+def is_virtual(path: str | Path) -> bool:
+    """True when ``path`` holds one of the virtual rig's shipped files, byte for byte.
+
+    A shipped file copied elsewhere still counts; a real measurement, or a file made by the
+    virtual rig with other parameters, does not.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    bool
+    """
+    from importlib import resources
+
+    p = Path(path)
+    if not p.is_file():
+        return False
+    size = p.stat().st_size
+    shipped = resources.files("labkit.shipped")
+    for name in SHIPPED_FILES:
+        ref = shipped / name
+        if ref.is_file() and len(ref.read_bytes()) == size and ref.read_bytes() == p.read_bytes():
+            return True
+    return False
