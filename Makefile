@@ -34,10 +34,12 @@ lab: $(STAMP)
 check: $(STAMP)
 	$(PY) -m pytest -n 2 -m "not book" tests
 
-# The whole suite: unit, property, real-data and nbmake tests, then the built-book check.
-# The book is built first (from clean) so that tests/test_book_built.py checks this very tree.
+# The whole suite: unit, property, real-data and nbmake tests, the checks of the built pages in
+# Chromium and of every chapter in JupyterLab, for the shipped lab and another student's. The
+# book is built first (from clean) so that the page checks read this very tree; tests that
+# share a build or a JupyterLab run stay on one worker (--dist loadgroup).
 test: book
-	$(PY) -m pytest -n 2 --nbmake tests book
+	$(PY) -m pytest -n 2 --dist loadgroup --nbmake tests book
 
 # Regenerate the shipped data files from the virtual rig (byte-identical for the same parameters).
 data: $(STAMP)
@@ -46,6 +48,7 @@ data: $(STAMP)
 # Speed measurements (not timed tests).
 bench: $(STAMP)
 	$(PY) benchmarks/bench_rig.py
+	$(PY) benchmarks/bench_book.py
 
 clean:
 	rm -rf _build

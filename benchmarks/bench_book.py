@@ -1,8 +1,9 @@
 """How long `make book` takes from clean, against its floor.
 
-The floor (issue 4): the number of chapters times one cold kernel start that imports
-numpy, scipy, python-control, matplotlib and pandas, plus about 2 s of Sphinx. The
-target is a build within 1.2 times that floor.
+The floor: the number of chapters times one cold kernel start that imports numpy, scipy,
+python-control, matplotlib and pandas, plus about 2 s of Sphinx. The build executes every
+chapter inline while Sphinx reads it, two chapters at a time (book/_ext/build.py), so it can
+stay at or under that floor although each chapter also computes its own results.
 
 Run from the project folder with the project environment::
 
@@ -11,7 +12,8 @@ Run from the project folder with the project environment::
 Prints ``chapters=``, ``kernel_floor_s=`` (one cold kernel with the imports, best of
 the repeats), ``floor_s=``, ``build_s=`` (best of the repeats) and ``ratio=``. It
 rebuilds ``_build/`` (the book is left built). With ``--cold-numba`` the virtual
-rig's compiled-kernel cache is removed before every build, as on a fresh clone.
+rig's compiled-kernel cache (labkit.numba_cache.cache_dir) is removed before every build, as on
+a fresh machine.
 """
 
 from __future__ import annotations
@@ -52,15 +54,15 @@ def cold_kernel_s() -> float:
 
 
 def build_s(cold_numba: bool) -> float:
-    """Seconds for a clean `jupyter-book build` as `make book` runs it."""
+    """Seconds for a clean build as `make book` runs it."""
     shutil.rmtree(ROOT / "_build", ignore_errors=True)
     if cold_numba:
-        for cache in (ROOT / "labkit" / "__pycache__").glob("*.nb[ci]"):
-            cache.unlink()
-    exe = Path(sys.executable).with_name("jupyter-book")
+        from labkit.numba_cache import cache_dir
+
+        shutil.rmtree(cache_dir(), ignore_errors=True)
     t0 = time.perf_counter()
-    subprocess.run([str(exe), "build", ".", "--builder", "html", "-n", "-W", "--keep-going"],
-                   cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
+    subprocess.run([sys.executable, str(ROOT / "book" / "_ext" / "build.py"), "--jobs", "2", ".", "--builder", "html",
+                    "-n", "-W", "--keep-going"], cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
     return time.perf_counter() - t0
 
 

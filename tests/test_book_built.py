@@ -1,180 +1,122 @@
-"""The built book, opened in a real headless Chromium.
+"""The built book, as a reader sees it: opened in headless Chromium, and read for its formats.
 
-For every chapter page of ``_build/html``: equations are typeset by the offline
-MathJax (``<mjx-container>`` elements in the DOM, one per math element of the
-page), every ``<img>`` has loaded (``naturalWidth > 0``, checked by a small
-script injected into a copy of the page) and its file exists, and the root-locus
-and audit pages show the breakaway gain K that the design chain gives for the
-configured lab (``data/lab.toml`` or ``$LABKIT_CONFIG``, the same the build used).
+For every page of ``_build/html``: the offline MathJax typesets every formula (one
+``<mjx-container>`` per math element), every image loads, and no raw LaTeX is left. Over every
+page's text (code cells' source left out): no negative zero and no long run of leading zeros
+(small magnitudes are written as powers of ten). The pages show the configured lab's own design
+(``data/lab.toml`` or ``$LABKIT_CONFIG``, the one the build used), the chapters are numbered in
+reading order although they are read in parallel, and each has a download button.
 
-Skips with a reason when the book has not been built or Chromium is missing,
-unless ``CI`` or ``LABKIT_BOOK_CHECK`` is set: then both are failures.
+Skips with a reason when the book has not been built or Chromium is missing, unless ``CI`` or
+``LABKIT_BOOK_CHECK`` is set: then both are failures.
 """
 
 from __future__ import annotations
 
 import html
-import itertools
-import json
-import os
 import re
-import shutil
-import subprocess
-import tempfile
 from pathlib import Path
 
 import pytest
 
-# executes notebooks or opens the built book: `make test` runs it, `make check` does not
+from browser import ROOT, chromium, need, open_page, toc_pages
+
 pytestmark = pytest.mark.book
 
-ROOT = Path(__file__).resolve().parents[1]
 HTML = ROOT / "_build" / "html"
-CHROMIUM = os.environ.get("LABKIT_CHROMIUM", "/usr/bin/chromium")
-DEMANDED = bool(os.environ.get("CI") or os.environ.get("LABKIT_BOOK_CHECK"))
-
-_CHECK_SCRIPT = """
-<script>
-(function () {
-  var done = false;
-  function report() {
-    if (done) { return; }
-    done = true;
-    var imgs = Array.prototype.slice.call(document.images);
-    var bad = imgs.filter(function (i) { return !(i.complete && i.naturalWidth > 0); })
-                  .map(function (i) { return i.getAttribute('src'); });
-    var out = document.createElement('pre');
-    out.id = 'labkit-check';
-    out.textContent = JSON.stringify({
-      images: imgs.length,
-      broken: bad,
-      mjx: document.getElementsByTagName('mjx-container').length,
-      mathjax: !!(window.MathJax && window.MathJax.version),
-      text: document.body.innerText
-    });
-    document.body.appendChild(out);
-  }
-  window.addEventListener('load', function () {
-    var mj = window.MathJax && window.MathJax.startup && window.MathJax.startup.promise;
-    (mj || Promise.resolve()).then(function () { setTimeout(report, 300); });
-    setTimeout(report, 6000);
-  });
-})();
-</script>
-"""
-
-
-def _toc_pages() -> list[str]:
-    text = (ROOT / "_toc.yml").read_text(encoding="utf-8")
-    return re.findall(r"^\s*(?:-\s*)?(?:root|file):\s*(\S+)\s*$", text, flags=re.M)
-
-
-PAGES = _toc_pages()
-_PROBES = itertools.count()
+PAGES = toc_pages()
 
 
 @pytest.fixture(scope="module")
 def built() -> Path:
-    if not (HTML / "index.html").is_file():
-        msg = f"the book is not built ({HTML}/index.html missing); run `make book` first"
-        if DEMANDED:
-            pytest.fail(msg)
-        pytest.skip(msg)
-    if not (Path(CHROMIUM).is_file() or shutil.which(CHROMIUM)):
-        msg = f"Chromium not found at {CHROMIUM}; install it with `apt-get install -y chromium`"
-        if DEMANDED:
-            pytest.fail(msg)
-        pytest.skip(msg)
+    need((HTML / "index.html").is_file(), f"the book is not built ({HTML}/index.html missing); run `make book` first")
     return HTML
 
 
-def _chromium_dom(url: str) -> subprocess.CompletedProcess:
-    profile = tempfile.mkdtemp(prefix="labkit-chromium-")
-    try:
-        cmd = [
-            CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
-            "--disable-background-networking", "--disable-component-update", "--disable-sync",
-            "--no-first-run", f"--user-data-dir={profile}", "--virtual-time-budget=8000",
-            "--dump-dom", url,
-        ]
-        return subprocess.run(cmd, capture_output=True, text=True, timeout=120, check=False)
-    finally:
-        shutil.rmtree(profile, ignore_errors=True)
+@pytest.fixture(scope="module")
+def reports(built) -> dict[str, dict]:
+    """Every page opened once in Chromium."""
+    with chromium() as browser:
+        return {page: open_page(browser, built / f"{page}.html") for page in PAGES}
 
 
-def open_in_chromium(page: Path, attempts: int = 3) -> tuple[dict, str]:
-    """Load a copy of ``page`` (with the check script) in headless Chromium; return the report and the DOM.
-
-    On a loaded machine Chromium now and then dumps the DOM before the page's load
-    event; such a run is repeated (up to ``attempts`` times).
-    """
-    source = page.read_text(encoding="utf-8")
-    # a unique name per process: xdist workers may open the same page at once
-    probe = page.with_name(f"_labkit_check_{os.getpid()}_{next(_PROBES)}_{page.name}")
-    probe.write_text(source.replace("</body>", _CHECK_SCRIPT + "</body>"), encoding="utf-8")
-    try:
-        for _ in range(attempts):
-            proc = _chromium_dom(probe.as_uri())
-            m = re.search(r'<pre id="labkit-check">(.*?)</pre>', proc.stdout, flags=re.S)
-            if m:
-                return json.loads(html.unescape(m.group(1))), proc.stdout
-    finally:
-        probe.unlink(missing_ok=True)
-    raise AssertionError(f"{page.name}: Chromium gave no check report (exit {proc.returncode}): {proc.stderr[-300:]}")
+def page_source(built: Path, page: str) -> str:
+    return (built / f"{page}.html").read_text(encoding="utf-8")
 
 
-def _math_elements(source: str) -> int:
-    return len(re.findall(r'class="math notranslate nohighlight"', source))
+def _main(source: str) -> str:
+    return source[source.index("<main"):source.index("</main>")]
 
 
-@pytest.mark.parametrize("chapter", PAGES)
-def test_page_typesets_its_math_and_loads_its_images(built, chapter):
-    page = built / f"{chapter}.html"
-    assert page.is_file(), f"{chapter} was not built"
-    source = page.read_text(encoding="utf-8")
-    report, _ = open_in_chromium(page)
+def prose(source: str) -> str:
+    """The text of a page's main content without its code cells' source, math kept as LaTeX."""
+    main = re.sub(r"<(pre|code)[^>]*>.*?</\1>", " ", _main(source), flags=re.S)
+    return html.unescape(re.sub(r"<[^>]+>", " ", main)).replace("\u2212", "-")
 
-    n_math = _math_elements(source)
+
+@pytest.mark.parametrize("page", PAGES)
+def test_page_typesets_its_math_and_loads_its_images(built, reports, page):
+    source = page_source(built, page)
+    report = reports[page]
+    n_math = len(re.findall(r'class="math notranslate nohighlight"', source))
     if n_math:
-        assert report["mathjax"], f"{chapter}: MathJax did not load (offline copy missing?)"
-        assert report["mjx"] >= n_math, f"{chapter}: {report['mjx']} typeset of {n_math} math elements"
-    assert "\\frac" not in report["text"], f"{chapter}: raw LaTeX left on the page"
-
-    srcs = re.findall(r'<img[^>]*\ssrc="([^"]+)"', source)
+        assert report["mathjax"], f"{page}: MathJax did not load (offline copy missing?)"
+        assert report["mjx"] >= n_math, f"{page}: {report['mjx']} typeset of {n_math} math elements"
+    assert "\\frac" not in report["text"] and "\\begin" not in report["text"], f"{page}: raw LaTeX left on the page"
+    srcs = re.findall(r'<img[^>]*\ssrc="([^"]+)"', _main(source))
     for src in srcs:
-        if src.startswith("data:"):
-            continue
-        assert (page.parent / src.split("?")[0]).resolve().is_file(), f"{chapter}: image {src} missing"
+        if not src.startswith("data:"):
+            assert (built / page).parent.joinpath(src.split("?")[0]).resolve().is_file(), f"{page}: image {src} missing"
     assert report["images"] == len(srcs)
-    assert report["broken"] == [], f"{chapter}: images that did not load: {report['broken']}"
+    assert report["broken"] == [], f"{page}: images that did not load: {report['broken']}"
 
 
-def _design_K() -> float:
-    from labkit.config import load_lab
-    from labkit.design import design_chain
-    from labkit.fit import fit_step
-    from labkit.io import read_step_test
-
-    lab = load_lab()
-    d = lab.design
-    fit = fit_step(read_step_test(d.step_file), method=d.fit)
-    design = design_chain(A=fit.A_counts_per_s_per_V, B=fit.B_s, T=d.sample_time_s, tau=d.tau_s, gear_ratio=d.gear_ratio,
-                          fit=fit)
-    return design.outer.K_break
+#: A negative zero ("-0", "-0.00", "- 0.000"), not followed by a further non-zero digit.
+NEGATIVE_ZERO = re.compile(r"(?<![\w.])-\s?0(?:\.0+)?(?![\d.]*[1-9])(?![\d.])")
+#: Four or more zeros after the decimal point before the first significant digit.
+LEADING_ZEROS = re.compile(r"(?<![\w.])0\.0000\d")
 
 
-@pytest.mark.parametrize("chapter", [p for p in PAGES if p.endswith("04_root_locus")])
-def test_the_glued_K_is_shown(built, chapter):
-    K = f"{_design_K():.2f}"
-    report, dom = open_in_chromium(built / f"{chapter}.html")
-    assert re.search(r'<span class="pasted-text">' + re.escape(K) + "</span>", dom), (
-        f"{chapter}: the glued K = {K} of the configured lab is not on the page"
-    )
-    assert K in report["text"]
+@pytest.mark.parametrize(("text", "bad"), [
+    ("c1 = -0.00 %", True), ("a share of -0.0", True), ("- 0.000 counts", True), ("at -0.0001", False),
+    ("0.00003728 K", True), ("3.727 × 10⁻⁵", False), ("-0.34429", False), ("z - 0.82273", False),
+])
+def test_the_format_checks_find_what_they_should(text, bad):
+    assert bool(NEGATIVE_ZERO.search(text) or LEADING_ZEROS.search(text)) is bad
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_no_negative_zero_and_no_long_run_of_zeros(built, page):
+    text = prose(page_source(built, page))
+    for pattern in (NEGATIVE_ZERO, LEADING_ZEROS):
+        found = [text[max(0, m.start() - 30):m.end() + 10] for m in pattern.finditer(text)]
+        assert not found, f"{page}: {pattern.pattern} in {found[:3]}"
+
+
+def test_the_pages_show_the_configured_labs_design(built, reports):
+    """The numbers to type into the rig, as the lab pipeline gives them for the lab the build used."""
+    from labkit import display
+    from labkit.lab import Lab
+
+    v = display.values(Lab.load())
+    text = " ".join(reports[p]["text"] for p in PAGES).replace("\u2212", "-")
+    for name in ("c0", "c1", "a1", "a2", "K", "zb", "zp"):
+        assert getattr(v, name).bare in text, f"{name} = {getattr(v, name).bare} is on no page"
+    locus = next(p for p in PAGES if p.endswith("04_root_locus"))
+    assert v.K.bare in reports[locus]["text"], "the root-locus page does not show the design's K"
+
+
+def test_chapters_are_numbered_in_reading_order(built):
+    """Sphinx reads the chapters in parallel; the navigation still numbers them 1, 2, ... in _toc.yml's order."""
+    nav = page_source(built, PAGES[0])
+    titles = dict.fromkeys(re.findall(r'<a class="reference internal" href="([^"#]+)\.html">\s*(\d+)\.\s', nav))
+    order = [href.rsplit("/", 1)[-1] for href, _ in titles]
+    numbers = [int(n) for _, n in titles]
+    assert order == [p.rsplit("/", 1)[-1] for p in PAGES[1:]], order
+    assert numbers == list(range(1, len(PAGES))), numbers
 
 
 def test_every_chapter_has_a_download_button(built):
-    for chapter in PAGES:
-        source = (built / f"{chapter}.html").read_text(encoding="utf-8")
-        assert f'_sources/{chapter}.ipynb"' in source, f"{chapter}: no notebook download link"
-        assert (built / "_sources" / f"{chapter}.ipynb").is_file()
+    for page in PAGES:
+        assert f'_sources/{page}.ipynb"' in page_source(built, page), f"{page}: no notebook download link"
+        assert (built / "_sources" / f"{page}.ipynb").is_file()

@@ -1,8 +1,8 @@
 """Every chapter as a student sees it in JupyterLab after Run All, checked against its built page.
 
-The project's own JupyterLab (with jupyterlab-myst) runs each chapter in headless Chromium,
-for the shipped lab and for another student's lab (``LABKIT_CONFIG``, with the book built
-for that lab too). The rendered notebook must show no raw role or directive text, no error
+The project's own JupyterLab (with jupyterlab-myst) runs each chapter in headless Chromium, for
+the shipped lab here and for another student's lab in tests/test_student_book.py (with the book
+built for that lab). The rendered notebook must show no raw role or directive text, no error
 output and no failed ``{eval}``; it must show every design number its page shows; and it must
 have at least 90 % as many typeset formulas and as many images as the page.
 
@@ -13,10 +13,7 @@ Skips with a reason when the book is not built or Chromium is missing, unless ``
 from __future__ import annotations
 
 import html
-import os
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -28,27 +25,6 @@ pytestmark = [pytest.mark.book, pytest.mark.xdist_group("jupyterlab")]
 CHAPTERS = [page.rsplit("/", 1)[-1] for page in toc_pages()]
 NOTEBOOKS = [ROOT / "book" / f"{name}.ipynb" for name in CHAPTERS]
 BUILT = ROOT / "_build" / "html"
-
-#: Another student's lab: the design on the 335 mm arm with a faster sample and loop, fitted by
-#: least squares; Part A on that arm, Part B on the 445 mm arm (the shipped runs were made at 8 ms
-#: with another controller, so neither is "made with this design").
-STUDENT_LAB = """\
-[design]
-step_file = "{data}/ROT335.M"
-sample_time = 0.005
-tau = 0.030
-gear_ratio = 38.4
-fit = "lsq"
-
-[part_a]
-run_file = "{data}/B_VIRTUAL.M"
-arm_mm = 335
-
-[part_b]
-run_file = "{data}/A_VIRTUAL.M"
-step_file = "{data}/ROT445.M"
-arm_mm = 445
-"""
 
 #: What a renderer leaves when it does not know a role or directive.
 RAW = re.compile(r"\{(?:eval|numref|doc|eq|ref|math|figure|glue[:a-z]*|exercise|solution|admonition)\}"
@@ -140,18 +116,3 @@ def _lab_check(built: Path, config: Path | None, workdir: Path) -> None:
 def test_the_shipped_lab_in_jupyterlab_shows_what_the_book_shows(tmp_path):
     need((BUILT / "index.html").is_file(), f"the book is not built ({BUILT}); run `make book` first")
     _lab_check(BUILT, None, tmp_path)
-
-
-def test_another_students_lab_in_jupyterlab_shows_what_its_book_shows(tmp_path):
-    need((BUILT / "index.html").is_file(), f"the book is not built ({BUILT}); run `make book` first")
-    lab = tmp_path / "lab.toml"
-    lab.write_text(STUDENT_LAB.format(data=ROOT / "data"), encoding="utf-8")
-    out = tmp_path / "book"
-    env = dict(os.environ, LABKIT_CONFIG=str(lab))
-    build = subprocess.run(
-        [sys.executable, str(ROOT / "book" / "_ext" / "build.py"), "--jobs", "2", str(ROOT), "--path-output", str(out),
-         "--builder", "html", "-n", "-W", "--keep-going"],
-        cwd=ROOT, env=env, capture_output=True, text=True, timeout=600,
-    )
-    assert build.returncode == 0, build.stdout[-3000:] + build.stderr[-2000:]
-    _lab_check(out / "_build" / "html", lab, tmp_path / "lab")

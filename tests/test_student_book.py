@@ -1,115 +1,87 @@
-"""Another student's lab.toml regenerates the chapters with that student's numbers.
+"""Another student's lab rebuilds the whole book with that student's numbers, in both renderers.
 
-Chapters 3 and 4 are executed (as the book build does) with ``LABKIT_CONFIG``
-pointing at a lab file with another step test, sample time, time constant and
-gear ratio; what they glue must be that student's design, not the shipped one.
+The book is built once (into a temporary folder) with ``LABKIT_CONFIG`` pointing at a lab with
+another design arm, sample time, time constant and fit, whose Part B is on yet another arm, and
+whose runs were not made with its design. Every page must then show that student's design (as
+the lab pipeline computes it), and every chapter must show in JupyterLab what its page shows.
 """
 
 from __future__ import annotations
 
-import math
-import re
+import os
+import subprocess
+import sys
 from pathlib import Path
 
-import nbformat
 import pytest
-from nbclient import NotebookClient
 
-from labkit.config import load_lab
-from labkit.design import design_chain
-from labkit.fit import fit_step
-from labkit.glue import GLUE_PREFIX
-from labkit.io import read_step_test
+from browser import ROOT, chromium, need, open_page, toc_pages
+from test_jupyterlab import DESIGN_NUMBERS, check_chapters
 
-# executes notebooks or opens the built book: `make test` runs it, `make check` does not
-pytestmark = pytest.mark.book
+pytestmark = [pytest.mark.book, pytest.mark.xdist_group("student")]
 
-ROOT = Path(__file__).resolve().parents[1]
-DATA = ROOT / "data"
-
-STUDENT = """\
+#: The design on the 335 mm arm with a faster sample and loop, fitted by least squares; Part A on
+#: that arm, Part B on the 445 mm arm. The shipped runs were made at 8 ms with the report's
+#: controller, so neither is "made with this design".
+STUDENT_LAB = """\
 [design]
 step_file = "{data}/ROT335.M"
 sample_time = 0.005
 tau = 0.030
-gear_ratio = 40.0
+gear_ratio = 38.4
 fit = "lsq"
+
 [part_a]
-run_file = "{data}/A_VIRTUAL.M"
-arm_mm = 445
-[part_b]
 run_file = "{data}/B_VIRTUAL.M"
-step_file = "{data}/ROT225.M"
-arm_mm = 225
+arm_mm = 335
+
+[part_b]
+run_file = "{data}/A_VIRTUAL.M"
+step_file = "{data}/ROT445.M"
+arm_mm = 445
 """
 
 
-def glued(notebook: Path) -> tuple[dict[str, float], dict[str, str]]:
-    """Execute a chapter from the book folder; return its glued numbers and equations (LaTeX)."""
-    nb = nbformat.read(notebook, as_version=4)
-    client = NotebookClient(nb, timeout=120, kernel_name="python3",
-                            resources={"metadata": {"path": str(notebook.parent)}})
-    client.execute()
-    numbers: dict[str, float] = {}
-    latex: dict[str, str] = {}
-    for cell in nb.cells:
-        for output in cell.get("outputs", []):
-            name = output.get("metadata", {}).get("scrapbook", {}).get("name")
-            data = output.get("data", {})
-            if not name:
-                continue
-            if GLUE_PREFIX + "text/latex" in data:
-                latex[name] = data[GLUE_PREFIX + "text/latex"]
-            else:
-                try:
-                    numbers[name] = float(data.get(GLUE_PREFIX + "text/plain", ""))
-                except ValueError:
-                    pass
-    return numbers, latex
-
-
-def latex_numbers(tex: str) -> list[float]:
-    """The decimal numbers of an equation, with their signs."""
-    return [float(m.replace(" ", "")) for m in re.findall(r"[-+]?\s*\d+\.\d+", tex)]
-
-
 @pytest.fixture(scope="module")
-def student(tmp_path_factory) -> Path:
-    lab = tmp_path_factory.mktemp("student") / "lab.toml"
-    lab.write_text(STUDENT.format(data=DATA.as_posix()))
-    return lab
+def student(tmp_path_factory) -> tuple[Path, Path]:
+    """(the student's lab file, the html folder of the book built for it)."""
+    need((ROOT / "_build" / "html" / "index.html").is_file() or bool(os.environ.get("LABKIT_BOOK_CHECK")),
+         "the book is not built; run `make book` first")
+    tmp = tmp_path_factory.mktemp("student")
+    lab = tmp / "lab.toml"
+    lab.write_text(STUDENT_LAB.format(data=ROOT / "data"), encoding="utf-8")
+    out = tmp / "book"
+    build = subprocess.run(
+        [sys.executable, str(ROOT / "book" / "_ext" / "build.py"), "--jobs", "2", str(ROOT), "--path-output", str(out),
+         "--builder", "html", "-n", "-W", "--keep-going"],
+        cwd=ROOT, env=dict(os.environ, LABKIT_CONFIG=str(lab)), capture_output=True, text=True, timeout=900,
+    )
+    assert build.returncode == 0, build.stdout[-3000:] + build.stderr[-2000:]
+    return lab, out / "_build" / "html"
 
 
-def test_the_student_design_is_really_another_design(student) -> None:
-    shipped, other = load_lab(DATA / "lab.toml").design, load_lab(student).design
-    assert (other.sample_time_s, other.tau_s, other.gear_ratio) != (
-        shipped.sample_time_s, shipped.tau_s, shipped.gear_ratio)
+def test_the_students_book_shows_the_students_design(student):
+    from labkit import display
+    from labkit.lab import Lab
+
+    lab_file, html = student
+    lab = Lab.load(lab_file)
+    shipped = display.values(Lab.load(ROOT / "data" / "lab.toml"))
+    v = display.values(lab)
+    with chromium() as browser:
+        texts = {page: open_page(browser, html / f"{page}.html")["text"].replace("\u2212", "-") for page in toc_pages()}
+    everything = " ".join(texts.values())
+    for name in ("T", "tau", "zp", "c0", "c1", "a1", "a2", "K", "zb"):
+        ours, theirs = getattr(v, name).bare, getattr(shipped, name).bare
+        assert ours != theirs, f"{name} is the same in both labs; the check would prove nothing"
+        assert ours in everything, f"{name} = {ours} of the student's lab is on no page"
+    for part in (lab.part_a, lab.part_b):
+        assert not part.made_with_design
+    assert "The run was not made with this design" in everything
 
 
-@pytest.mark.parametrize("chapter", ["03_ragazzini", "04_root_locus"])
-def test_chapters_show_the_students_numbers(student, monkeypatch, chapter) -> None:
-    monkeypatch.setenv("LABKIT_CONFIG", str(student))
-    cfg = load_lab(student).design
-    fit = fit_step(read_step_test(cfg.step_file), method=cfg.fit)
-    want = design_chain(A=fit.A_counts_per_s_per_V, B=fit.B_s, T=cfg.sample_time_s, tau=cfg.tau_s,
-                        gear_ratio=cfg.gear_ratio, fit=fit)
-    shipped_cfg = load_lab(DATA / "lab.toml").design
-    shipped_fit = fit_step(read_step_test(shipped_cfg.step_file), method=shipped_cfg.fit)
-    shipped = design_chain(A=shipped_fit.A_counts_per_s_per_V, B=shipped_fit.B_s, T=shipped_cfg.sample_time_s,
-                           tau=shipped_cfg.tau_s, gear_ratio=shipped_cfg.gear_ratio)
-
-    got, tex = glued(ROOT / "book" / f"{chapter}.ipynb")
-    if chapter == "03_ragazzini":
-        i = want.inner
-        assert got["T_ms"] == pytest.approx(1e3 * cfg.sample_time_s)
-        assert got["tau_ms"] == pytest.approx(1e3 * cfg.tau_s)
-        assert latex_numbers(tex["eq_zp"])[-1] == pytest.approx(i.zp, rel=1e-4)
-        # m(k) = a1 m(k-1) + a2 m(k-2) + c0 e(k) + c1 e(k-1), as typed into the rig
-        assert latex_numbers(tex["eq_diff"]) == pytest.approx([i.a1, i.a2, i.c0, i.c1], rel=1e-4)
-        assert not math.isclose(i.c0, shipped.inner.c0, rel_tol=1e-3)
-    else:
-        assert got["K"] == pytest.approx(want.outer.K_break, rel=1e-9)
-        assert got["z_break"] == pytest.approx(want.outer.z_break, rel=1e-9)
-        assert got["k_outer"] == pytest.approx(want.outer.k_outer, rel=1e-9)
-        assert got["gear"] == pytest.approx(cfg.gear_ratio)
-        assert not math.isclose(got["K"], shipped.outer.K_break, rel_tol=1e-3)
+def test_the_students_chapters_in_jupyterlab_show_what_their_pages_show(student, tmp_path):
+    lab_file, html = student
+    problems, seen = check_chapters(html, lab_file, tmp_path)
+    assert not problems, "\n".join(problems)
+    assert seen == set(DESIGN_NUMBERS), f"design numbers no page shows: {sorted(set(DESIGN_NUMBERS) - seen)}"
