@@ -26,15 +26,17 @@ from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from labkit.config import DesignConfig, LabConfig, PartConfig, load_lab
 from labkit.design import InnerDesign, OuterLoop, design_chain
 from labkit.errors import LabkitError, positive
 from labkit.fit import FIT_METHODS, StepFit, fit_step
 from labkit.io import LabFile, read_run, read_step_test
-from labkit.law import RigController
 from labkit.plant import VelocityPlant, velocity_plant
+
+if TYPE_CHECKING:  # the law (and numba, which compiles it) is imported only when a run is used
+    from labkit.law import RigController
 
 __all__ = ["Lab", "Part", "RigInputs"]
 
