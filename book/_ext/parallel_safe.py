@@ -7,6 +7,11 @@ sphinx-jupyterbook-latex acts on the LaTeX builder only, and sphinx-multitoc-num
 numbers the sections after all documents are read, in the main process. This extension
 declares them safe once the configuration is read; ``tests/test_book_built.py`` checks the
 numbering of the built pages.
+
+Sphinx also hands each reader process a fixed run of documents (the first half of the chapters
+to one, the second half to the other), so the heavy chapters that simulate the rig all land on one
+core. Here every chapter is a task of its own: a process that finishes takes the next chapter,
+and the two cores stay busy until the end.
 """
 
 from __future__ import annotations
@@ -23,7 +28,15 @@ def _declare_safe(app, config) -> None:
             extension.parallel_write_safe = True
 
 
+def one_per_chunk(arguments, nproc, maxbatch=10):
+    """Sphinx's ``make_chunks`` with one document per chunk (the processes share them as they go)."""
+    return [[name] for name in arguments]
+
+
 def setup(app):
     """Sphinx entry point."""
+    import sphinx.builders
+
+    sphinx.builders.make_chunks = one_per_chunk
     app.connect("config-inited", _declare_safe)
     return {"parallel_read_safe": True, "parallel_write_safe": True}
