@@ -27,13 +27,14 @@ for other programs stopped by SIGPIPE.
 from __future__ import annotations
 
 import argparse
+import codecs
 import json
 import math
 import numbers
 import os
 import sys
 import warnings
-from dataclasses import dataclass
+from dataclasses import replace
 from pathlib import Path
 
 from labkit import __version__
@@ -116,22 +117,13 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-@dataclass(frozen=True)
-class _DesignInputs:
-    """What the design chain needs: the plant (a step test to fit, or A and B) and the assigned values."""
+def _lab(args: argparse.Namespace, step_file: str | None, step_option: str):
+    """The lab the options describe (a :class:`labkit.lab.Lab`), options over a ``--config`` file.
 
-    step_file: Path | None
-    A: float | None
-    B: float | None
-    T: float
-    tau: float
-    gear_ratio: float
-    fit: str
-
-
-def _design_inputs(args: argparse.Namespace, step_file: str | None, step_option: str) -> _DesignInputs:
-    """Merge explicit options over a --config file; refuse a plant given twice; name what is missing."""
-    from labkit.config import load_lab
+    The plant comes from one place: ``step_file`` (fitted), ``--A`` and ``--B``, or the lab file.
+    A plant given twice or by half, and a value missing without a lab file, are refused by name.
+    """
+    from labkit.lab import Lab
 
     if (args.A is None) != (args.B is None):
         raise LabkitError("--A and --B go together: give both, or neither to fit a step test")
@@ -139,68 +131,43 @@ def _design_inputs(args: argparse.Namespace, step_file: str | None, step_option:
         raise LabkitError(f"{step_option} and --A/--B both give the plant: give a step test to fit, or --A and --B")
     if args.A is not None and args.fit is not None:
         raise LabkitError("--fit with --A and --B: nothing is fitted when A and B are given; drop --fit")
-    values: dict[str, object] = {"T": None, "tau": None, "gear_ratio": None, "fit": "graphical"}
-    plant: tuple[Path | None, float | None, float | None] = (None, None, None)  # step test, A, B
-    if args.config:
-        lab = load_lab(args.config).design
-        values.update(T=lab.sample_time_s, tau=lab.tau_s, gear_ratio=lab.gear_ratio, fit=lab.fit)
-        if lab.A_counts_per_s_per_V is not None:
-            plant = (None, lab.A_counts_per_s_per_V, lab.B_s)
-        else:
-            plant = (lab.step_file, None, None)
-    explicit = {"T": args.sample_time, "tau": args.tau, "gear_ratio": args.gear_ratio, "fit": args.fit}
-    values.update({k: v for k, v in explicit.items() if v is not None})
-    if args.A is not None:
-        plant = (None, args.A, args.B)
-    elif step_file is not None:
-        plant = (Path(step_file), None, None)
-    elif args.fit is not None and plant[1] is not None:
+    given = {"T": args.sample_time, "tau": args.tau, "gear_ratio": args.gear_ratio}
+    given = {key: value for key, value in given.items() if value is not None}
+    if args.config is None:
+        for key, option in (("T", "--sample-time"), ("tau", "--tau"), ("gear_ratio", "--gear-ratio")):
+            if key not in given:
+                raise LabkitError(f"missing {option} (give it, or --config FILE)")
+        if args.A is not None:
+            return Lab.from_values(A=args.A, B=args.B, **given)
+        if step_file is None:
+            raise LabkitError(f"no plant: give {step_option}, --A and --B, or --config FILE")
+        return Lab.from_step_test(step_file, fit=args.fit or "graphical", **given)
+    lab = Lab.load(args.config)
+    if lab.plant_given and args.fit is not None and step_file is None:
         raise LabkitError(
             f"--fit: the lab file {args.config} gives the plant as A and B, so there is no step test to fit;"
             f" give {step_option} too"
         )
-    for key, option in (("T", "--sample-time"), ("tau", "--tau"), ("gear_ratio", "--gear-ratio")):
-        if values[key] is None:
-            raise LabkitError(f"missing {option} (give it, or --config FILE)")
-    if plant == (None, None, None):
-        raise LabkitError(f"no plant: give {step_option}, --A and --B, or --config FILE")
-    return _DesignInputs(
-        step_file=plant[0],
-        A=plant[1],
-        B=plant[2],
-        T=values["T"],
-        tau=values["tau"],
-        gear_ratio=values["gear_ratio"],
-        fit=values["fit"],
-    )
+    if lab.plant_given and step_file is not None:  # the step test replaces the lab file's A and B
+        d = lab.config.design
+        values = {"T": d.sample_time_s, "tau": d.tau_s, "gear_ratio": d.gear_ratio, **given}
+        return Lab.from_step_test(step_file, fit=args.fit or d.fit, **values)
+    changes = {**given, "fit": args.fit, "A": args.A, "B": args.B, "step_file": step_file}
+    return lab.with_values(**{key: value for key, value in changes.items() if value is not None})
 
 
-def _design(inputs: _DesignInputs):
-    from labkit.design import design_chain
-
-    fit = None
-    A, B = inputs.A, inputs.B
-    if A is None:
-        from labkit.fit import fit_step
-        from labkit.io import read_step_test
-
-        fit = fit_step(read_step_test(inputs.step_file), method=inputs.fit)
-        A, B = fit.A_counts_per_s_per_V, fit.B_s
-    return design_chain(A=A, B=B, T=inputs.T, tau=inputs.tau, gear_ratio=inputs.gear_ratio, fit=fit)
-
-
-def design_summary(design) -> dict[str, object]:
-    """The design as plain numbers in SI units (the ``--json`` object).
+def design_summary(lab) -> dict[str, object]:
+    """A lab's design as plain numbers in SI units (the ``--json`` object), at full precision.
 
     Parameters
     ----------
-    design : labkit.design.Design
+    lab : labkit.lab.Lab
 
     Returns
     -------
     dict
     """
-    plant, inner, outer = design.plant, design.inner, design.outer
+    plant, inner, outer = lab.plant, lab.inner, lab.outer
     out: dict[str, object] = {
         "A": plant.A_counts_per_s_per_V,
         "B": plant.B_s,
@@ -225,10 +192,10 @@ def design_summary(design) -> dict[str, object]:
         "z_break": outer.z_break,
         "closed_loop_tau": outer.closed_loop_tau_s,
     }
-    if design.fit is not None:
-        out["fit"] = design.fit.method
-        out["A_stderr"] = design.fit.A_stderr
-        out["B_stderr"] = design.fit.B_stderr
+    if lab.fit is not None:
+        out["fit"] = lab.fit.method
+        out["A_stderr"] = lab.fit.A_stderr
+        out["B_stderr"] = lab.fit.B_stderr
     return {k: _plain(v) for k, v in out.items()}
 
 
@@ -244,63 +211,80 @@ def _plain(value):
     return x + 0.0 if math.isfinite(x) else None
 
 
-def _sig(x: float, digits: int = 5) -> str:
-    """``x`` to ``digits`` significant figures; zero without a sign."""
-    return "0" if x == 0 else f"{x:.{digits}g}"
+# The text output writes every number as the book does (labkit.display: one format per quantity).
 
 
-def _signed(x: float) -> str:
-    return f"{'-' if x < 0 else '+'} {_sig(abs(x))}"
+def _term(n) -> str:
+    """A display Number as the second term of a sum: ``+ 0.98153`` or ``- 0.98153``."""
+    text = n.bare
+    return f"- {text[1:]}" if text.startswith("-") else f"+ {text}"
 
 
-def _typed(gain: float) -> str:
-    """A gain as a student types it: 2 decimals, or 3 significant figures below 1 (never a bare 0.00)."""
-    return f"{gain:.2f}" if abs(gain) >= 1.0 else _sig(gain, 3)
+def _law_text(a1: float, a2: float, c0: float, c1: float) -> str:
+    """The rig's difference equation with its coefficients in the book's format."""
+    from labkit.display import number
+
+    a1, a2, c0, c1 = (number(x, kind) for x, kind in ((a1, "a1"), (a2, "a2"), (c0, "c0"), (c1, "c1")))
+    return f"m(k) = {a1.bare} m(k-1) {_term(a2)} m(k-2) {_term(c0)} e(k) {_term(c1)} e(k-1)"
 
 
-def _print_design(s: dict[str, object]) -> None:
-    fit = f" ({s['fit']} fit)" if "fit" in s else " (A and B given)"
-    print(f"Plant{fit}: A = {_sig(s['A'])} counts/s/V, B = {_sig(s['B'])} s, Kv = {_sig(s['Kv'])} rad/s/V")
-    print(f"  Gp(s) = {_sig(s['Kv'])} / (s (1 + {_sig(s['B'])} s))")
-    print(f"  Gv(z) = {_sig(s['gv'])} (z {_signed(s['z1'])}) / (z (z {_signed(-s['a'])}))    T = {_sig(s['T'])} s")
-    print(f"Inner loop (Ragazzini, tau = {_sig(s['tau'])} s): zp = {_sig(s['zp'])}, b0 = {_sig(s['b0'])}")
-    print(f"  F(z)  = {_sig(s['b0'])} (z {_signed(s['z1'])}) / (z (z {_signed(-s['zp'])}))")
-    c0, c1 = s["gc_num"]
-    _, m1, m2 = s["gc_den"]
-    print(f"  Gc(z) = ({_sig(c0)} z^2 {_signed(c1)} z) / (z^2 {_signed(m1)} z {_signed(m2)})")
+def _negative(n):
+    """The display Number ``-n``, in ``n``'s format."""
+    return replace(n, value=-n.value)
+
+
+def _factor(n) -> str:
+    """``(z - 0.94559)``: the factor of a root at the display Number ``n``."""
+    return f"(z {_term(_negative(n))})"
+
+
+def _print_design(lab) -> None:
+    from labkit.display import values
+
+    v = values(lab)
+    source = f" ({lab.fit.method} fit)" if lab.fit is not None else " (A and B given)"
+    print(f"Plant{source}: A = {v.A}, B = {v.B}, Kv = {v.Kv}")
+    print(f"  Gp(s) = {v.Kv.bare} / (s (1 + {v.B.bare} s))")
+    print(f"  Gv(z) = {v.g.bare} (z {_term(v.z1)}) / (z {_factor(v.a)})    T = {v.T}")
+    print(f"Inner loop (Ragazzini, tau = {v.tau}): zp = {v.zp.bare}, b0 = {v.b0.bare}")
+    print(f"  F(z)  = {v.b0.bare} (z {_term(v.z1)}) / (z {_factor(v.zp)})")
+    print(f"  Gc(z) = ({v.c0.bare} z^2 {_term(v.c1)} z) / (z^2 {_term(_negative(v.a1))} z {_term(_negative(v.a2))})")
     print("Difference equation to type into the rig:")
-    print(f"  m(k) = {_sig(s['a1'])} m(k-1) {_signed(s['a2'])} m(k-2) {_signed(c0)} e(k) {_signed(c1)} e(k-1)")
-    print(f"Outer loop (gear {_sig(s['gear_ratio'])}, rig gain 2K): G(z) = {_sig(s['k_outer'])} K"
-          f" (z {_signed(s['z1'])}) / ((z - 1)(z {_signed(-s['zp'])}))")
-    tau_cl = s["closed_loop_tau"]  # None: a closed-loop pole on the unit circle
-    settles = f"{_sig(1000 * tau_cl, 3)} ms" if tau_cl is not None else "unbounded (a pole on the unit circle)"
-    print(f"  breakaway at z = {_sig(s['z_break'])}: K = {_typed(s['K'])}, closed-loop time constant {settles}")
-    print(f"Type K = {_typed(s['K'])} into the rig (its software multiplies the position error by"
-          f" 2K = {_typed(s['two_K'])}).")
+    print(f"  {_law_text(lab.inner.a1, lab.inner.a2, lab.inner.c0, lab.inner.c1)}")
+    print(f"Outer loop (gear {v.gear}, rig gain 2K): G(z) = {v.k.bare} K (z {_term(v.z1)}) / ((z - 1){_factor(v.zp)})")
+    settles = v.cl_tau if math.isfinite(v.cl_tau.value) else "unbounded (a pole on the unit circle)"
+    print(f"  breakaway at z = {v.zb.bare}: K = {v.K.bare}, closed-loop time constant {settles}")
+    print(f"Type K = {v.K.bare} into the rig (its software multiplies the position error by 2K = {v.two_K.bare}).")
 
 
 def _emit(args: argparse.Namespace, summary: dict[str, object], text) -> None:
+    """Print ``summary`` as JSON with --json, else call ``text()``."""
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
-        text(summary)
+        text()
 
 
 def _cmd_design(args: argparse.Namespace) -> None:
-    summary = design_summary(_design(_design_inputs(args, args.step_file, "STEPFILE")))
-    _emit(args, summary, _print_design)
+    lab = _lab(args, args.step_file, "STEPFILE")
+    _emit(args, design_summary(lab), lambda: _print_design(lab))
+
+
+def _samples(share: float, n: int) -> str:
+    """``1998 of 2000 samples``: a share of a run's samples, counted (exact, never rounded to all)."""
+    return f"{round(share * n)} of {n} samples"
 
 
 def _cmd_verify(args: argparse.Namespace) -> None:
+    from labkit.display import number
     from labkit.io import read_run
     from labkit.law import verify_run
     from labkit.verdict import judge_run
 
     run = read_run(args.run_file)
-    design = _design(_design_inputs(args, args.step_file, "--step-file"))
-    controller = design.controller()
-    v = verify_run(run, controller)
-    verdict = judge_run(run, controller, sample_time_s=design.plant.T_s)
+    lab = _lab(args, args.step_file, "--step-file")
+    v = verify_run(run, lab.controller)
+    verdict = judge_run(run, lab.controller, sample_time_s=lab.T_s)  # the test Part.verdict runs
     summary = {
         "made_with_design": verdict.made_with_design,
         "reasons": list(verdict.reasons),
@@ -316,27 +300,28 @@ def _cmd_verify(args: argparse.Namespace) -> None:
         "match_within_1_pwm": v.match_within_1_pwm,
         "max_abs_pwm_error": v.max_abs_pwm_error,
         "n_samples": v.n_samples,
-        "K": design.outer.K_break,
+        "K": lab.outer.K_break,
     }
-    summary = {k: _plain(value) for k, value in summary.items()}
 
-    def text(s):
-        made = "was" if s["made_with_design"] else "was not"
+    def text():
+        made = "was" if verdict.made_with_design else "was not"
         print(f"{args.run_file}: The run {made} made with this design.")
-        for reason in s["reasons"]:
+        for reason in verdict.reasons:
             print(f"  - {reason}")
-        print(f"  (The design's law reproduces {_sig(100 * s['match_within_1_pwm'], 3)} % of the logged PWM within"
-              f" ±1 unit, the largest difference being {_sig(s['max_abs_pwm_error'])} PWM; on its own that share"
+        print(f"  (The design's law gives the logged PWM within ±1 unit on {_samples(v.match_within_1_pwm, v.n_samples)},"
+              f" the largest difference being {number(v.max_abs_pwm_error, 'pwm')}; on its own that share"
               " cannot tell near controllers apart.)")
 
-    _emit(args, summary, text)
+    _emit(args, {k: _plain(value) for k, value in summary.items()}, text)
 
 
 def _cmd_identify(args: argparse.Namespace) -> None:
+    from labkit.display import number
     from labkit.identify import identify_run
     from labkit.io import read_run
 
-    ident = identify_run(read_run(args.run_file))
+    run = read_run(args.run_file)
+    ident = identify_run(run)
     summary = {
         "T": ident.T_s,
         "a1": ident.a1,
@@ -351,12 +336,11 @@ def _cmd_identify(args: argparse.Namespace) -> None:
     summary = {k: _plain(value) for k, value in summary.items()}
     summary["stderr"] = {k: _plain(value) for k, value in ident.stderr.items()}
 
-    def text(s):
-        print(f"{args.run_file}: T = {_sig(s['T'])} s, from {int(s['n_used'])} unsaturated samples")
-        print(f"  m(k) = {_sig(s['a1'])} m(k-1) {_signed(s['a2'])} m(k-2) {_signed(s['c0'])} e(k)"
-              f" {_signed(s['c1'])} e(k-1)")
-        print(f"  2K = {_typed(s['two_K'])} (K = {_typed(s['K'])});"
-              f" reproduces {_sig(100 * s['match_within_1_pwm'], 3)} % of the logged PWM within ±1 unit")
+    def text():
+        print(f"{args.run_file}: T = {number(ident.T_s, 'T')}, from {ident.n_used} unsaturated samples")
+        print(f"  {_law_text(ident.a1, ident.a2, ident.c0, ident.c1)}")
+        print(f"  2K = {number(ident.two_K, 'K')} (K = {number(ident.K, 'K')}); gives the logged PWM within ±1 unit"
+              f" on {_samples(ident.match_within_1_pwm, len(run.data))}")
 
     _emit(args, summary, text)
 
@@ -391,7 +375,8 @@ def _cmd_rig(args: argparse.Namespace) -> None:
     result = rig.replay(read_run(args.run_file), args.arm, controller=controller, params=params)
     summary = {"rms_counts": float(result.rms_counts), "pwm_match_within_2": float(result.pwm_match_within_2)}
 
-    def text(s):
+    def text():
+        s = summary
         print(f"{args.run_file} on the virtual rig ({args.arm:g} mm arm): output RMS {s['rms_counts']:.2f} counts,"
               f" PWM within ±2 units on {100 * s['pwm_match_within_2']:.1f} % of samples")
 
@@ -429,6 +414,54 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
     print(f"labkit: warning: {message}", file=sys.stderr)
 
 
+#: ASCII spellings of the characters the text output uses (powers of ten: see _ascii_spelling).
+_ASCII = {"×": "x", "±": "+/-", "→": "->", "–": "-", "−": "-", "τ": "tau", "≤": "<=", "≥": ">="}
+_SUPERSCRIPT = "⁻⁰¹²³⁴⁵⁶⁷⁸⁹"
+_ENCODING_ERRORS = "labkit-ascii"
+
+
+def _ascii_spelling(exc: UnicodeError) -> tuple[str, int]:
+    """Codec error handler: write what the output's encoding lacks in ASCII (``10⁻¹⁵`` as ``10^-15``).
+
+    A superscript the encoding lacks starts an exponent: the whole exponent is spelled out, its
+    encodable digits too (cp1252 has ``¹`` but not ``⁻`` or ``⁵``). Other characters without a
+    spelling are written as backslash escapes.
+    """
+    if not isinstance(exc, UnicodeEncodeError):
+        raise exc
+    text, i, out = exc.object, exc.start, []
+    while i < exc.end:
+        if text[i] in _SUPERSCRIPT:
+            j = i
+            while j < len(text) and text[j] in _SUPERSCRIPT:
+                j += 1
+            out.append("^" + text[i:j].translate(str.maketrans(_SUPERSCRIPT, "-0123456789")))
+            i = j
+        else:
+            out.append(_ASCII.get(text[i]) or text[i].encode("ascii", "backslashreplace").decode("ascii"))
+            i += 1
+    return "".join(out), i
+
+
+def _spell_out_unencodable() -> None:
+    """Let stdout and stderr write in ASCII what their encoding cannot (an ASCII or cp1252 console).
+
+    The text output uses the book's ``×``, superscript powers of ten and ``±``; without this, a
+    terminal or file in such an encoding would stop the command with a UnicodeEncodeError.
+    """
+    codecs.register_error(_ENCODING_ERRORS, _ascii_spelling)
+    for stream in (sys.stdout, sys.stderr):
+        encoding = getattr(stream, "encoding", None)
+        if not encoding or not hasattr(stream, "reconfigure"):
+            continue
+        try:
+            (_SUPERSCRIPT + "".join(_ASCII)).encode(encoding)
+        except UnicodeEncodeError:
+            stream.reconfigure(errors=_ENCODING_ERRORS)
+        except LookupError:  # an encoding Python does not know: leave the stream alone
+            continue
+
+
 def _quiet_stdout() -> None:
     """Point stdout at the null device, so that nothing more is written into a closed pipe."""
     try:
@@ -454,6 +487,7 @@ def main(argv: list[str] | None = None) -> int:
         0 on success (also for ``--help`` and ``--version``), 2 for a user's mistake,
         141 when stdout was closed before the output was written.
     """
+    _spell_out_unencodable()
     try:
         try:
             args = build_parser().parse_args(argv)

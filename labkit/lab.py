@@ -165,6 +165,38 @@ class Lab:
                               B_s=positive("B", B))
         return cls(LabConfig(path=None, design=design, part_a=None, part_b=None))
 
+    @classmethod
+    def from_step_test(cls, step_file: str | os.PathLike, *, T: float, tau: float, gear_ratio: float,
+                       fit: str = "graphical") -> Lab:
+        """A lab given by a step test to fit and the design values (no lab file: no Part A or B).
+
+        Parameters
+        ----------
+        step_file : path-like
+            The step test the plant is fitted to (relative to the working folder).
+        T : float
+            Sample time, s.
+        tau : float
+            Desired speed-loop time constant, s.
+        gear_ratio : float
+            Motor turns per output turn.
+        fit : {"graphical", "lsq"}
+            How the step test is fitted.
+
+        Returns
+        -------
+        Lab
+
+        Raises
+        ------
+        LabkitError
+            A missing step file, an unknown fit or a value that is not a positive number.
+        """
+        design = DesignConfig(step_file=None, sample_time_s=positive("T", T), tau_s=positive("tau", tau),
+                              gear_ratio=positive("gear_ratio", gear_ratio))
+        design = _changed(design, None, {"step_file": step_file, "fit": fit})
+        return cls(LabConfig(path=None, design=design, part_a=None, part_b=None))
+
     def with_values(self, **changes: Any) -> Lab:
         """This lab with design values changed (see :meth:`load`); its runs stay the same.
 

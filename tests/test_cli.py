@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 
 import labkit
 from labkit.cli import main
+from labkit.units import TYPED_COEFFICIENT_DECIMALS
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data"
@@ -112,9 +113,30 @@ def test_human_summary_names_the_difference_equation(capsys) -> None:
     text = capsys.readouterr().out
     line = re.search(r"m\(k\) = (\S+) m\(k-1\) \+ (\S+) m\(k-2\) \+ (\S+) e\(k\) - (\S+) e\(k-1\)", text)
     assert line is not None, text
-    got = [float(g) for g in line.groups()]
-    assert got == pytest.approx([0.91219, 0.08781, 0.36410, 0.34429], abs=2e-5)
-    assert "K = 111.40" in text
+    # written as they are typed into the rig: 5 decimals, as the report prints them (eq. 14)
+    assert all(re.fullmatch(r"\d\.\d{5}", g) for g in line.groups()), line.group(0)
+    a1, a2, c0, c1 = line.groups()
+    assert (a1, a2) == ("0.91219", "0.08781")
+    # the report's c0 and c1 come from its rounded b0: one unit of the 5th decimal apart
+    assert [float(c0), float(c1)] == pytest.approx([0.36410, 0.34429], abs=1.01e-5)
+    assert "K = 111.40" in text and "2K = 222.80" in text
+
+
+def test_the_text_has_the_reports_printed_digits(capsys, report) -> None:
+    """The report's design printed in the book's formats: its own digits where it printed them right."""
+    assert main(["design", *REPORT_PLANT, *REPORT_DESIGN]) == 0
+    text = capsys.readouterr().out
+    for piece in ("A = 11667 counts/s/V", "zp = 0.82273", "b0 = 0.08946", "(z + 0.98153)", "(z - 0.94559)",
+                  "Gv(z) = 0.24570 ", "(z - 0.82273)", "z = 0.90929", "K = 111.40", "T = 8 ms", "tau = 41 ms",
+                  "gear 38.4", "Kv = 8.9485 rad/s/V"):  # 8.9485 = 11667·2π/8192 (the report's 8.9482 is a slip)
+        assert piece in text, piece
+    k = re.search(r"G\(z\) = (\S+ × 10\S+) K", text)
+    assert k is not None, text  # a small gain as a power of ten, as in the book
+    # the report's 0.00003728 is 2·b0·T/38.4 from its rounded b0 = 0.08946 (3.7275e-5, rounded up): one unit
+    # of the 4th figure from the unrounded 3.72747e-5
+    assert parse_number(k.group(1))[0] == pytest.approx(report["k_outer"], abs=1.01e-8)
+    tau_cl = re.search(r"closed-loop time constant (\d+\.\d) ms", text)
+    assert tau_cl is not None and float(tau_cl.group(1)) == pytest.approx(84, abs=0.5), text
 
 
 @pytest.mark.parametrize(
@@ -293,37 +315,53 @@ def test_version(capsys) -> None:
 # ----------------------------------------------------------------------------- how numbers are printed
 
 
-def printed_numbers(line: str) -> list[float]:
-    """The numbers of a printed difference equation, with their signs."""
-    tokens = re.findall(r"([+-]?) ?(\d[\d.]*(?:e[+-]?\d+)?) (?:m|e)\(k", line)
-    return [float(num) * (-1.0 if sign == "-" else 1.0) for sign, num in tokens]
+_SUPERSCRIPT_DIGITS = str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789")
+NUMBER = r"\d[\d.]*(?: × 10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)?"
 
 
-def significant(x: float) -> int:
-    text = f"{abs(x):.12e}".split("e")[0].replace(".", "").rstrip("0")
-    return len(text)
+def parse_number(text: str) -> tuple[float, float]:
+    """A printed magnitude (``0.08781`` or ``1.006 × 10⁻⁵``) and half a unit of its last digit."""
+    mantissa, _, power = text.partition(" × 10")
+    exponent = int(power.translate(_SUPERSCRIPT_DIGITS)) if power else 0
+    decimals = len(mantissa.split(".")[1]) if "." in mantissa else 0
+    return float(mantissa) * 10.0**exponent, 0.5 * 10.0 ** (exponent - decimals)
+
+
+def printed_numbers(line: str) -> list[tuple[float, float, str]]:
+    """The numbers of a printed difference equation: (value with its sign, half a unit, as written)."""
+    tokens = re.findall(rf"([+-]?) ?({NUMBER}) (?:m|e)\(k", line)
+    out = []
+    for sign, written in tokens:
+        value, half_unit = parse_number(written)
+        out.append((-value if sign == "-" else value, half_unit, written))
+    return out
 
 
 @settings(max_examples=40, deadline=None)
 @given(st.floats(1e3, 1e7), st.floats(0.02, 0.5), st.floats(0.001, 0.02), st.floats(1.0, 20.0),
        st.floats(5.0, 100.0))
-def test_coefficients_print_with_five_significant_figures(A, B, T, tau_periods, gear) -> None:
+def test_coefficients_print_as_they_are_typed_into_the_rig(A, B, T, tau_periods, gear) -> None:
+    """Five decimals (the rig's), or a power of ten with 4 figures where 5 decimals would lose them."""
     argv = ["design", "--A", repr(A), "--B", repr(B), "--sample-time", repr(T), "--tau", repr(tau_periods * T),
             "--gear-ratio", repr(gear)]
     import contextlib
     import io
 
     text, raw = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(text):
+    with contextlib.redirect_stdout(text), contextlib.redirect_stderr(io.StringIO()):
         assert main(argv) == 0
-    with contextlib.redirect_stdout(raw):
+    with contextlib.redirect_stdout(raw), contextlib.redirect_stderr(io.StringIO()):
         assert main([*argv, "--json"]) == 0
     want = json.loads(raw.getvalue())
     line = next(ln for ln in text.getvalue().splitlines() if ln.strip().startswith("m(k) ="))
     got = printed_numbers(line)
     assert len(got) == 4, line
-    for g, w in zip(got, (want["a1"], want["a2"], want["c0"], want["c1"])):
-        assert g == pytest.approx(w, rel=5e-5)  # 5 significant figures, whatever the size
+    for (value, half_unit, written), w in zip(got, (want["a1"], want["a2"], want["c0"], want["c1"])):
+        assert abs(value - w) <= half_unit * (1 + 1e-9), (written, w)  # rounded, not truncated
+        if abs(w) >= 1e-3:
+            assert re.fullmatch(rf"\d+\.\d{{{TYPED_COEFFICIENT_DECIMALS}}}", written), written
+        else:  # 5 decimals would keep at most 2 figures: a power of ten keeps 4
+            assert re.fullmatch(r"\d\.\d{3} × 10⁻[¹²³⁴⁵⁶⁷⁸⁹⁰]+", written), written
     assert not re.search(r"-0(?![.\d]*[1-9])", text.getvalue()), text.getvalue()  # no negative zero
 
 
@@ -332,7 +370,14 @@ def test_tiny_coefficients_keep_their_figures(capsys) -> None:
     assert main(["design", "--A", "1e7", "--B", "0.02", "--sample-time", "0.02", "--tau", "0.4",
                  "--gear-ratio", "38.4"]) == 0
     text = capsys.readouterr().out
-    assert "+ 1.0059e-05 e(k) - 3.7006e-06 e(k-1)" in text, text
+    want = independent_design(1e7, 0.02, 0.02, 0.4, 38.4)
+    line = next(ln for ln in text.splitlines() if ln.strip().startswith("m(k) ="))
+    (_, _, c0), (_, _, c1) = printed_numbers(line)[2:]
+    assert "- " + c1 + " e(k-1)" in line  # c1 is negative
+    for written, value in ((c0, want["c0"]), (c1, want["c1"])):  # 4 figures, the closed form's
+        mantissa, exponent = f"{abs(value):.3e}".split("e")
+        assert written == f"{mantissa} × 10" + str(int(exponent)).translate(str.maketrans("-0123456789",
+                                                                                         "⁻⁰¹²³⁴⁵⁶⁷⁸⁹"))
 
 
 def test_an_implausible_design_warns_instead_of_printing_zero(capsys) -> None:
@@ -340,7 +385,10 @@ def test_an_implausible_design_warns_instead_of_printing_zero(capsys) -> None:
     captured = capsys.readouterr()
     assert not re.search(r"(?<![\d.])-?0\.00(?!\d)", captured.out), captured.out  # no bare 0.00
     two_K = 2 * independent_design(11667, 0.143, 0.008, 1e9, 38.4)["K"]
-    assert f"2K = {two_K:.3g})" in captured.out, captured.out  # 3 significant figures below 1
+    printed = re.search(rf"2K = ({NUMBER})\)", captured.out)
+    assert printed is not None, captured.out
+    value, half_unit = parse_number(printed.group(1))
+    assert "× 10⁻" in printed.group(1) and abs(value - two_K) <= half_unit, (printed.group(1), two_K)
     lines = captured.err.strip().splitlines()
     # one line: the design's own plausibility warning (labkit.design), naming tau and the typed K
     assert len(lines) == 1 and lines[0].startswith("labkit: warning: implausible design"), lines
@@ -403,3 +451,112 @@ def test_the_readmes_examples_run(capsys, monkeypatch) -> None:
         assert main(argv) == 0, argv
         captured = capsys.readouterr()
         assert captured.out and captured.err == "", argv
+
+
+# ----------------------------------------------------------------------------- the book's lab, the book's numbers
+
+
+def lab_with_A_and_B(tmp_path: Path) -> Path:
+    """The shipped lab with the plant given as the report's A and B instead of a fit (runs: the shipped ones)."""
+    lab = tmp_path / "lab_AB.toml"
+    lab.write_text(LAB_WITH_A_AND_B.format(data=DATA).replace("A_NOT_YET.M", str(DATA / "A_VIRTUAL.M"))
+                   .replace("B_NOT_YET.M", str(DATA / "B_VIRTUAL.M")))
+    return lab
+
+
+@pytest.mark.parametrize(
+    ("argv", "changes"),
+    [
+        ([], {}),
+        (["--tau", "0.03", "--sample-time", "0.005", "--fit", "lsq"], {"tau": 0.03, "T": 0.005, "fit": "lsq"}),
+        ([str(DATA / "ROT335.M")], {"step_file": DATA / "ROT335.M"}),
+        (REPORT_PLANT, {"A": 11667.0, "B": 0.143}),
+    ],
+)
+def test_design_gives_the_books_numbers(capsys, argv, changes) -> None:
+    """The command line and the book compute one lab the same way and write its numbers alike."""
+    from labkit import display
+    from labkit.lab import Lab
+
+    lab = Lab.load(DATA / "lab.toml", **changes)
+    out = run_json(capsys, "design", "--config", str(DATA / "lab.toml"), *argv)
+    book = {"A": lab.A, "B": lab.B, "T": lab.T_s, "tau": lab.tau_s, "gear_ratio": lab.gear_ratio,
+            "zp": lab.inner.zp, "b0": lab.inner.b0, "a1": lab.rig_inputs.a1, "a2": lab.rig_inputs.a2,
+            "c0": lab.rig_inputs.c0, "c1": lab.rig_inputs.c1, "K": lab.rig_inputs.K, "z_break": lab.outer.z_break}
+    assert {key: out[key] for key in book} == book  # exactly, not approximately
+    assert ("fit" in out) is (lab.fit is not None)
+    assert main(["design", "--config", str(DATA / "lab.toml"), *argv]) == 0
+    text = capsys.readouterr().out
+    v = display.values(lab)
+    for name in ("A", "B", "Kv", "T", "tau", "gear", "a", "z1", "g", "zp", "b0", "a1", "a2", "c0", "c1", "k", "K",
+                 "two_K", "zb", "cl_tau"):
+        assert getattr(v, name).magnitude.bare in text, name  # signs are written as "+ x" / "- x"
+    assert f"Type K = {v.K.bare} into the rig" in text and f"2K = {v.two_K.bare})" in text
+
+
+@pytest.mark.parametrize("part", ["a", "b"])
+@pytest.mark.parametrize("plant", ["fitted", "A and B"])
+def test_verify_run_gives_the_books_verdict(capsys, tmp_path, plant, part) -> None:
+    """The verdict on a Part's run is the one the book shows for that Part (Lab.part_x.verdict)."""
+    from labkit.lab import Lab
+
+    lab_file = DATA / "lab.toml" if plant == "fitted" else lab_with_A_and_B(tmp_path)
+    the_part = getattr(Lab.load(lab_file), f"part_{part}")
+    book, run = the_part.verdict, str(the_part.config.run_file)
+    out = run_json(capsys, "verify-run", run, "--config", str(lab_file))
+    assert out["made_with_design"] is book.made_with_design
+    assert out["reasons"] == list(book.reasons)
+    assert (out["gain_error"], out["two_K_error"]) == (book.gain_error, book.two_K_error)
+    # data/README.md: both shipped runs were made with the report's controller (A = 11667, B = 0.143)
+    assert book.made_with_design is (plant == "A and B")
+    assert main(["verify-run", run, "--config", str(lab_file)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == f"{run}: The run {'was' if book.made_with_design else 'was not'} made with this design."
+    assert lines[1:1 + len(book.reasons)] == [f"  - {r}" for r in book.reasons]
+
+
+def test_verify_run_counts_the_samples_it_reproduces(capsys) -> None:
+    """A share is written as a count, so that 1997 of 2000 never reads as "100 %"."""
+    run = str(DATA / "A_VIRTUAL.M")
+    out = run_json(capsys, "verify-run", run, *REPORT_PLANT, *REPORT_DESIGN)
+    assert main(["verify-run", run, *REPORT_PLANT, *REPORT_DESIGN]) == 0
+    counted = re.search(r"within ±1 unit on (\d+) of (\d+) samples", capsys.readouterr().out)
+    assert counted is not None
+    assert int(counted.group(2)) == out["n_samples"] == 2000  # data/README.md: 2000 rows
+    assert int(counted.group(1)) / 2000 == out["match_within_1_pwm"]
+
+
+@pytest.mark.parametrize(("encoding", "times", "plus_minus"), [("ascii", "x", "+/-"), ("cp1252", "×", "±")])
+def test_a_terminal_without_the_books_characters_gets_them_spelled_out(encoding, times, plus_minus) -> None:
+    """× 10⁻⁵ and ± stopped the command with a UnicodeEncodeError on an ASCII or cp1252 output."""
+    env = {**os.environ, "PYTHONIOENCODING": encoding}
+    argv = [*LABKIT, "design", *REPORT_PLANT, "--sample-time", "0.008", "--tau", "1e9", "--gear-ratio", "38.4"]
+    proc = subprocess.run(argv, capture_output=True, env=env, timeout=120)
+    assert proc.returncode == 0 and b"Traceback" not in proc.stderr, proc.stderr
+    text = proc.stdout.decode(encoding)
+    two_K = 2 * independent_design(11667, 0.143, 0.008, 1e9, 38.4)["K"]  # 9.6e-9: exponent ⁻⁹
+    mantissa = f"{two_K:.3e}".split("e")[0]
+    assert f"2K = {mantissa} {times} 10^-9)" in text, text
+    assert f"{times} 10^-12 m(k-2)" in text, text  # cp1252 has ¹ and ², not ⁻: the whole exponent spelled out
+    proc = subprocess.run([*LABKIT, "verify-run", str(DATA / "A_VIRTUAL.M"), *REPORT_PLANT, *REPORT_DESIGN],
+                          capture_output=True, env=env, timeout=120)
+    assert proc.returncode == 0 and f"within {plus_minus}1 unit" in proc.stdout.decode(encoding), proc.stderr
+
+
+def test_the_formats_need_neither_ipython_nor_matplotlib() -> None:
+    """labkit.display (and the command line that uses it) imports without IPython and matplotlib."""
+    script = (
+        "import sys, importlib.abc\n"
+        "class Block(importlib.abc.MetaPathFinder):\n"
+        "    def find_spec(self, name, path, target=None):\n"
+        "        if name.split('.')[0] in ('IPython', 'matplotlib'):\n"
+        "            raise ImportError('blocked ' + name)\n"
+        "sys.meta_path.insert(0, Block())\n"
+        "import labkit.cli, labkit.display as d\n"
+        "print(d.number(3.72747e-5, 'k'), d.number(111.3989, 'K'), d.number(0.0878061, 'a2'))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, timeout=120,
+                          env={**os.environ, "PYTHONIOENCODING": "utf-8"})
+    assert proc.returncode == 0, proc.stderr
+    # the book's formats: k as a power of ten, K to 5 figures, a2 to the rig's 5 decimals (the report's)
+    assert proc.stdout.decode("utf-8") == "3.727 × 10⁻⁵ 111.40 0.08781\n"
