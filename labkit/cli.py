@@ -18,6 +18,13 @@ for verify-run), or ``--A`` and ``--B``, or else the ``--config`` lab file (its
 step test or its A and B). Options given on the command line override the lab
 file's values.
 
+``design`` and ``verify-run`` compute through :class:`labkit.lab.Lab`, as the book
+does, so that a lab gives the same numbers and the same verdict in both. The text
+output writes each number in the book's format for its kind
+(:data:`labkit.display.FORMATS`: the rig's coefficients with 5 decimals, K with 5
+significant figures, small magnitudes as powers of ten); ``--json`` gives every
+number at full precision. Shares of a run's samples are written as counts.
+
 A user's mistake (a bad file, a missing or impossible option, no command) prints
 one line on stderr and exits with status 2. Output cut short by a closed pipe
 (``labkit identify RUN --json | head -c 10``) ends quietly with status 141, as
@@ -35,7 +42,6 @@ import os
 import sys
 import warnings
 from dataclasses import replace
-from pathlib import Path
 
 from labkit import __version__
 from labkit.errors import LabkitError, positive
@@ -239,6 +245,7 @@ def _factor(n) -> str:
 
 
 def _print_design(lab) -> None:
+    """The design of ``lab`` as text: the chain's transfer functions, then what to type into the rig."""
     from labkit.display import values
 
     v = values(lab)
@@ -252,8 +259,7 @@ def _print_design(lab) -> None:
     print("Difference equation to type into the rig:")
     print(f"  {_law_text(lab.inner.a1, lab.inner.a2, lab.inner.c0, lab.inner.c1)}")
     print(f"Outer loop (gear {v.gear}, rig gain 2K): G(z) = {v.k.bare} K (z {_term(v.z1)}) / ((z - 1){_factor(v.zp)})")
-    settles = v.cl_tau if math.isfinite(v.cl_tau.value) else "unbounded (a pole on the unit circle)"
-    print(f"  breakaway at z = {v.zb.bare}: K = {v.K.bare}, closed-loop time constant {settles}")
+    print(f"  breakaway at z = {v.zb.bare}: K = {v.K.bare}, closed-loop time constant {v.cl_tau}")
     print(f"Type K = {v.K.bare} into the rig (its software multiplies the position error by 2K = {v.two_K.bare}).")
 
 
@@ -308,7 +314,8 @@ def _cmd_verify(args: argparse.Namespace) -> None:
         print(f"{args.run_file}: The run {made} made with this design.")
         for reason in verdict.reasons:
             print(f"  - {reason}")
-        print(f"  (The design's law gives the logged PWM within ±1 unit on {_samples(v.match_within_1_pwm, v.n_samples)},"
+        reproduced = _samples(v.match_within_1_pwm, v.n_samples)
+        print(f"  (The design's law gives the logged PWM within ±1 unit on {reproduced},"
               f" the largest difference being {number(v.max_abs_pwm_error, 'pwm')}; on its own that share"
               " cannot tell near controllers apart.)")
 

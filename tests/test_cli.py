@@ -374,10 +374,10 @@ def test_tiny_coefficients_keep_their_figures(capsys) -> None:
     line = next(ln for ln in text.splitlines() if ln.strip().startswith("m(k) ="))
     (_, _, c0), (_, _, c1) = printed_numbers(line)[2:]
     assert "- " + c1 + " e(k-1)" in line  # c1 is negative
+    superscript = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
     for written, value in ((c0, want["c0"]), (c1, want["c1"])):  # 4 figures, the closed form's
         mantissa, exponent = f"{abs(value):.3e}".split("e")
-        assert written == f"{mantissa} × 10" + str(int(exponent)).translate(str.maketrans("-0123456789",
-                                                                                         "⁻⁰¹²³⁴⁵⁶⁷⁸⁹"))
+        assert written == f"{mantissa} × 10" + str(int(exponent)).translate(superscript)
 
 
 def test_an_implausible_design_warns_instead_of_printing_zero(capsys) -> None:
@@ -526,21 +526,32 @@ def test_verify_run_counts_the_samples_it_reproduces(capsys) -> None:
     assert int(counted.group(1)) / 2000 == out["match_within_1_pwm"]
 
 
+def run_on_an_encoding(monkeypatch, encoding: str, *argv: str) -> str:
+    """Run the command line with stdout in ``encoding`` (as a console or a redirected file would be)."""
+    import io
+
+    raw = io.BytesIO()
+    out = io.TextIOWrapper(raw, encoding=encoding, newline="\n")
+    monkeypatch.setattr(sys, "stdout", out)
+    monkeypatch.setattr(sys, "stderr", io.TextIOWrapper(io.BytesIO(), encoding=encoding))
+    assert main(list(argv)) == 0
+    out.flush()
+    return raw.getvalue().decode(encoding)
+
+
 @pytest.mark.parametrize(("encoding", "times", "plus_minus"), [("ascii", "x", "+/-"), ("cp1252", "×", "±")])
-def test_a_terminal_without_the_books_characters_gets_them_spelled_out(encoding, times, plus_minus) -> None:
+def test_a_terminal_without_the_books_characters_gets_them_spelled_out(monkeypatch, encoding, times,
+                                                                        plus_minus) -> None:
     """× 10⁻⁵ and ± stopped the command with a UnicodeEncodeError on an ASCII or cp1252 output."""
-    env = {**os.environ, "PYTHONIOENCODING": encoding}
-    argv = [*LABKIT, "design", *REPORT_PLANT, "--sample-time", "0.008", "--tau", "1e9", "--gear-ratio", "38.4"]
-    proc = subprocess.run(argv, capture_output=True, env=env, timeout=120)
-    assert proc.returncode == 0 and b"Traceback" not in proc.stderr, proc.stderr
-    text = proc.stdout.decode(encoding)
+    text = run_on_an_encoding(monkeypatch, encoding, "design", *REPORT_PLANT, "--sample-time", "0.008",
+                              "--tau", "1e9", "--gear-ratio", "38.4")
     two_K = 2 * independent_design(11667, 0.143, 0.008, 1e9, 38.4)["K"]  # 9.6e-9: exponent ⁻⁹
     mantissa = f"{two_K:.3e}".split("e")[0]
     assert f"2K = {mantissa} {times} 10^-9)" in text, text
     assert f"{times} 10^-12 m(k-2)" in text, text  # cp1252 has ¹ and ², not ⁻: the whole exponent spelled out
-    proc = subprocess.run([*LABKIT, "verify-run", str(DATA / "A_VIRTUAL.M"), *REPORT_PLANT, *REPORT_DESIGN],
-                          capture_output=True, env=env, timeout=120)
-    assert proc.returncode == 0 and f"within {plus_minus}1 unit" in proc.stdout.decode(encoding), proc.stderr
+    text = run_on_an_encoding(monkeypatch, encoding, "verify-run", str(DATA / "A_VIRTUAL.M"), *REPORT_PLANT,
+                              *REPORT_DESIGN)
+    assert f"within {plus_minus}1 unit" in text, text
 
 
 def test_the_formats_need_neither_ipython_nor_matplotlib() -> None:
