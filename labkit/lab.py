@@ -36,7 +36,7 @@ from labkit.io import LabFile, read_run, read_step_test
 from labkit.law import RigController
 from labkit.plant import VelocityPlant, velocity_plant
 
-__all__ = ["Lab", "Part", "RigInputs"]
+__all__ = ["Lab", "Part", "RigInputs", "Setpoints"]
 
 #: The values of the design that :meth:`Lab.load` can change in code, and their lab.toml keys.
 _CHANGES = {"T": "sample_time", "tau": "tau", "gear_ratio": "gear_ratio", "fit": "fit", "A": "A", "B": "B",
@@ -282,6 +282,45 @@ class Lab:
         """Part B: the same controller on another arm."""
         return self._part("B")
 
+    # --- chapters 4-5: the root locus, the linear simulation of the design and its drive
+
+    @cached_property
+    def locus(self):
+        """The root locus of the position loop (:class:`labkit.locus.RootLocus`)."""
+        from labkit.locus import root_locus
+
+        return root_locus(self.outer)
+
+    @cached_property
+    def setpoints(self) -> Setpoints:
+        """The set points the design is simulated with: the Part A run's, else the shipped profile."""
+        from importlib.resources import as_file, files
+
+        from labkit.io import read_profile
+
+        part = self.config.part_a
+        if part is not None and part.run_file.is_file():
+            return Setpoints(counts=_read_only(self.part_a.run.data["setpoint_counts"].to_numpy(dtype=float)),
+                             path=part.run_file, from_run=True)
+        with as_file(files("labkit.shipped").joinpath(SHIPPED_PROFILE)) as path:
+            profile = read_profile(path)
+        return Setpoints(counts=_read_only(profile.data["setpoint_counts"].to_numpy(dtype=float)),
+                         path=Path(SHIPPED_PROFILE), from_run=False)
+
+    @cached_property
+    def linear(self):
+        """The linear simulation of the design (its controller on its plant, at its T) for :attr:`setpoints`."""
+        from labkit.sim import simulate_linear
+
+        return simulate_linear(self.inner, self.controller.two_K, self.gear_ratio, self.setpoints.counts, T_s=self.T_s)
+
+    @cached_property
+    def demand(self):
+        """The drive :attr:`linear` asks for, against the rig's limit (:class:`labkit.saturation.Demand`)."""
+        from labkit.saturation import drive_demand
+
+        return drive_demand(self.linear, self.controller)
+
 
 @dataclass(frozen=True, eq=False)
 class Part:
@@ -412,3 +451,33 @@ class Part:
     def virtual(self):
         """The virtual rig's output position for this run with :attr:`controller`, output counts."""
         return self.gap_shares.full_output_counts
+
+
+# --- chapters 4-5: the set points a design is simulated with
+
+#: The set-point profile shipped with the workbook (the course's INPUT.TXT levels), in labkit.shipped.
+SHIPPED_PROFILE = "INPUT.TXT"
+
+
+def _read_only(a):
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Setpoints:
+    """A set-point sequence, one value per sample: the rig steps through it one value per sample.
+
+    Attributes
+    ----------
+    counts : numpy.ndarray
+        Set point per sample, output counts.
+    path : Path
+        The file it came from (the shipped profile by its name alone).
+    from_run : bool
+        True when it is a run's set-point column, False for the shipped profile.
+    """
+
+    counts: Any
+    path: Path
+    from_run: bool
