@@ -308,6 +308,7 @@ FORMATS: Mapping[str, Format] = MappingProxyType({
     "z": _POLE,  # a point of the z-plane (the locus's re-entry point, a closed-loop pole)
     "duration": Format(sig=3, unit="s", trim=True),
     "pwm_per_count": Format(sig=3, unit="PWM units per count"),
+    "time_beyond": Format(sig=3, unit="ms", scale=1e3, trim=True),  # whole samples beyond a limit
 })
 
 
@@ -891,9 +892,9 @@ def complex_text(z: complex, kind: str = "z") -> Text:
     Text
     """
     z = complex(z)
-    re_part = number(z.real, kind)
-    im_part = number(abs(z.imag), kind)
-    if im_part.bare.strip("0.") == "":
+    fixed = replace(FORMATS[kind], small=0.0)  # both parts to the same decimals
+    re_part, im_part = Number(z.real, fixed), Number(abs(z.imag), fixed)
+    if float(im_part.bare) == 0.0:
         return Text(re_part.bare)
     return Text(f"{re_part.bare} ± {im_part.bare}j")
 
@@ -1071,7 +1072,7 @@ def demand_table(demand: Any) -> Table:
     Table
     """
     rows = [(f"{s.setpoint_from_counts:.0f} → {s.setpoint_to_counts:.0f}", number(s.peak_pwm, "pwm"),
-             number(s.peak_pwm / demand.limit_pwm, "ratio"), number(s.beyond_s, "time_ms"))
+             number(s.peak_pwm / demand.limit_pwm, "ratio"), number(s.beyond_s, "time_beyond"))
             for s in demand.steps]
     return table(("step (counts)", "largest demand (PWM units)", "times the limit",
                   f"beyond ±{demand.limit_pwm} (ms)"), rows)
@@ -1098,5 +1099,5 @@ def saturation_text(demand: Any) -> Text:
     n = len(demand.steps)
     which = ("every one of the" if len(over) == n else f"{len(over)} of the") + f" {n} set-point steps"
     return Text(f"At the step from {_step_words(big)} it asks for {peak}, {ratio} times the {demand.limit_pwm} the "
-                f"rig can give, and {number(big.beyond_s, 'time_ms')} of that move are beyond the limit. "
+                f"rig can give, and {number(big.beyond_s, 'time_beyond')} of that move are beyond the limit. "
                 f"The demand goes beyond the limit in {which}.")

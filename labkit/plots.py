@@ -293,7 +293,7 @@ def _locus_panel(ax, locus, window: tuple[float, float, float], arrows: list[tup
 
 #: The root-locus figure's size and its margins, inches (a fixed layout, so both panels scale x and y alike).
 LOCUS_SIZE = (6.7, 4.6)
-_LOCUS_MARGINS = {"left": 0.8, "right": 0.12, "bottom": 0.6, "top": 1.05, "gap": 0.85}
+_LOCUS_MARGINS = {"left": 0.8, "right": 0.3, "bottom": 0.6, "top": 1.05, "gap": 0.85}
 
 
 def root_locus(locus):

@@ -28,9 +28,9 @@ def report():
         (0.82273, "zp", "0.82273"),          # poles and rig coefficients: 5 decimals, as the report
         (0.08781, "a2", "0.08781"),
         (-0.34429, "c1", "-0.34429"),
-        (111.3989, "K", "111.40"),            # 5 significant figures
-        (95.87654, "K", "95.877"),
-        (3.72747e-5, "k", "3.727 × 10⁻⁵"),    # small magnitudes as powers of ten
+        (111.3989, "K", "111.40 1/s"),            # 5 significant figures
+        (95.87654, "K", "95.877 1/s"),
+        (3.72747e-5, "k", "3.727 × 10⁻⁵ s"),    # small magnitudes as powers of ten
         (0.008, "T", "8 ms"),                 # the lab's inputs, trimmed, in ms
         (0.0005, "T", "0.5 ms"),
         (0.041, "tau", "41 ms"),
@@ -141,3 +141,100 @@ def test_figure_is_one_png_and_closes_the_figure():
 
 def test_text_shows_without_quotes():
     assert repr(display.Text("The run was made with this design.")) == "The run was made with this design."
+
+
+# --- chapters 4-5: K and 2K, the locus's numbers, the rig's inputs, the drive against the limit
+from decimal import Decimal  # noqa: E402
+
+from labkit.lab import Lab  # noqa: E402
+from labkit.saturation import drive_demand  # noqa: E402
+from labkit.sim import simulate_linear  # noqa: E402
+
+
+def _plain(text: str) -> str:
+    return text.translate(str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789")).replace(" × 10", "e")
+
+
+@settings(deadline=None, max_examples=300)
+@given(st.floats(min_value=1e-9, max_value=1e6, allow_nan=False))
+def test_two_K_is_twice_the_K_shown_digit_for_digit(x):
+    K = display.number(x, "K")
+    two = display.twice(K)
+    assert Decimal(_plain(two.bare)) == 2 * Decimal(_plain(K.bare))
+    assert two.value == pytest.approx(2 * x, rel=1e-4)  # and it is 2K to the digits shown
+    assert two.format.unit == "1/s"
+
+
+def test_two_K_never_disagrees_with_K():
+    # K = 111.4449 is shown as 111.44; 2K rounded on its own would be 222.89, twice the K shown is 222.88
+    K = display.number(111.4449, "K")
+    assert (K.bare, display.twice(K).bare) == ("111.44", "222.88")
+    v = display.values(design_chain(A=11667.0, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4))
+    assert (str(v.K), str(v.two_K)) == ("111.40 1/s", "222.80 1/s")
+    # K = 111.4374...: K is shown as 111.44; 2K rounded on its own, 222.87, would not be twice that
+    v = display.values(design_chain(A=11700.0, B=0.082, T=0.008, tau=0.041, gear_ratio=38.4))
+    assert Decimal(v.two_K.bare) == 2 * Decimal(v.K.bare)
+
+
+def test_k_and_K_have_their_units(report):
+    v = display.values(report)
+    assert str(v.k) == "3.727 × 10⁻⁵ s" and v.K.format.unit == "1/s"
+
+
+@pytest.mark.parametrize(("z", "text"), [(complex(0.90722, 0.08858), "0.90722 ± 0.08858j"),
+                                         (complex(0.82110, -0.57079), "0.82110 ± 0.57079j"),
+                                         (complex(-1.0, 1e-12), "-1.00000"), (complex(0.0, -0.0), "0.00000")])
+def test_complex_points(z, text):
+    assert display.complex_text(z) == text
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    return Lab.load()
+
+
+def test_locus_values_and_equations(shipped):
+    lv, leq = display.locus_values(shipped), display.locus_equations(shipped)
+    loc = shipped.locus
+    assert float(lv.zr.bare) == pytest.approx(loc.z_reentry, abs=1e-5)
+    assert leq.K_limit.latex.endswith(f"= {lv.K_limit.latex}") and lv.r.latex in leq.r.latex
+    assert float(lv.margin.bare) == pytest.approx(loc.K_limit / loc.K_break, rel=0.05)
+    assert lv.doubled.startswith("a complex pair, ")  # 2K lies beyond the breakaway point
+    pole = complex(*map(float, lv.doubled.split(", ")[1].rstrip("j").split(" ± ")))
+    assert min(abs(p - pole) for p in loc.closed_loop_poles(2 * loc.K_break)) < 1e-5
+
+
+def test_the_rig_inputs_table_types_K_not_2K(shipped):
+    t = display.rig_inputs_table(shipped)
+    rows = {r[0]: r for r in t.rows}
+    assert list(rows) == ["a1", "a2", "c0", "c1", "K"]
+    assert rows["K"][3] == display.values(shipped).K.bare == "111.40" and rows["K"][2] == "1/s"
+    assert rows["c1"][3] == display.values(shipped).c1.bare
+    assert not any("222.8" in cell for r in t.rows for cell in r)
+
+
+def test_the_rig_error_equation_carries_2K(shipped):
+    tex = display.rig_error(shipped).latex
+    assert "222.80" in tex and "8192" in tex
+
+
+def _demand(steps):
+    d = design_chain(A=11667.0, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4)
+    ctl = d.controller()
+    sim = simulate_linear(d.inner, ctl.two_K, 38.4, np.repeat(np.asarray(steps, dtype=float), 200))
+    return drive_demand(sim, ctl)
+
+
+def test_saturation_text_for_steps_beyond_the_limit():
+    d = _demand([3072, 1024, 1100])
+    text = display.saturation_text(d)
+    assert text.startswith("At the step from 0 to 3072 counts it asks for 1019 PWM units, 8.1 times the 126")
+    assert "in 2 of the 3 set-point steps" in text  # 1024 → 1100 stays within
+    assert display.demand_table(d).rows[2][3] == "0"
+
+
+def test_saturation_text_when_the_drive_stays_within():
+    d = _demand([200, 100])
+    text = display.saturation_text(d)
+    assert "never has to clip" in text and "from 0 to 200 counts" in text
+    assert f"{round(200 * d.pwm_per_count)} PWM units" in text

@@ -1,0 +1,82 @@
+"""labkit.lab: the Lab pipeline's results."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from labkit import Lab, display
+from labkit.io import read_profile, read_run
+from labkit.sim import simulate_linear
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "data"
+
+
+# --- chapters 4-5: the root locus, the design's linear simulation and its drive
+
+LAB = """\
+[design]
+step_file = "{data}/ROT335.M"
+sample_time = 0.005
+tau = 0.030
+gear_ratio = 38.4
+fit = "lsq"
+
+[part_a]
+run_file = "{run}"
+arm_mm = 335
+
+[part_b]
+run_file = "{data}/A_VIRTUAL.M"
+step_file = "{data}/ROT445.M"
+arm_mm = 445
+"""
+
+
+def _lab(tmp_path, run: str) -> Lab:
+    path = tmp_path / "lab.toml"
+    path.write_text(LAB.format(data=DATA, run=run), encoding="utf-8")
+    return Lab.load(path)
+
+
+def test_the_locus_is_the_designs():
+    lab = Lab.load()
+    assert lab.locus.z_break == lab.outer.z_break and lab.locus.K_break == lab.outer.K_break
+    assert lab.locus is lab.locus  # computed once
+
+
+def test_the_design_is_simulated_with_the_part_a_runs_set_points_at_its_own_sample_time(tmp_path):
+    lab = _lab(tmp_path, f"{DATA}/B_VIRTUAL.M")  # a run logged at 8 ms; the design is at 5 ms
+    run = read_run(DATA / "B_VIRTUAL.M")
+    assert lab.setpoints.from_run and lab.setpoints.path.name == "B_VIRTUAL.M"
+    assert np.array_equal(lab.setpoints.counts, run.data["setpoint_counts"].to_numpy())
+    assert lab.linear.T_s == pytest.approx(0.005)  # one set point per sample, as the rig reads its file
+    expected = simulate_linear(lab.inner, 2 * lab.outer.K_break, 38.4, run.data["setpoint_counts"].to_numpy(),
+                               T_s=0.005)
+    assert np.allclose(lab.linear.output_counts, expected.output_counts)
+    assert display.setpoint_source(lab) == "the set points of the Part A run B_VIRTUAL.M"
+
+
+def test_a_run_not_yet_recorded_falls_back_to_the_shipped_profile(tmp_path):
+    lab = _lab(tmp_path, "A_NOT_YET.M")
+    assert not lab.setpoints.from_run and lab.setpoints.path.name == "INPUT.TXT"
+    shipped = read_profile(DATA / "INPUT.TXT").data["setpoint_counts"].to_numpy()
+    assert np.array_equal(lab.setpoints.counts, shipped)
+    text = display.setpoint_source(lab)
+    assert "INPUT.TXT" in text and "A_NOT_YET.M has not been recorded yet" in text
+    assert len(lab.demand.steps) == 5
+
+
+def test_a_lab_of_values_alone_uses_the_shipped_profile():
+    lab = Lab.from_values(A=11667.0, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4)
+    assert not lab.setpoints.from_run
+    assert "names no Part A run" in display.setpoint_source(lab)
+    assert lab.demand.pwm_per_count == pytest.approx(lab.inner.c0 * 2 * lab.outer.K_break * 2 * np.pi / 8192 * 128 / 24)
+
+
+def test_the_set_points_cannot_be_changed_in_place():
+    with pytest.raises(ValueError, match="read-only"):
+        Lab.load().setpoints.counts[0] = 1.0
