@@ -134,7 +134,8 @@ class OuterLoop:
     z_break : float
         Breakaway point of the real-axis locus between zp and 1.
     K_break : float
-        Gain K at the breakaway point (the rig is given 2K).
+        Gain K at the breakaway point, 1/s: the number typed into the rig, which multiplies
+        the position error by 2K itself.
     closed_loop_poles : tuple of complex
         Closed-loop poles at ``K_break``: the double real pole at ``z_break``.
     closed_loop_tau_s : float
@@ -319,7 +320,7 @@ def closed_loop_poles(outer: OuterLoop, K: float) -> tuple[complex, ...]:
     outer : OuterLoop
         The outer loop (its k, zp, z1).
     K : float
-        Gain (the rig is given 2K).
+        The position gain K typed into the rig, 1/s (the rig applies 2K).
 
     Returns
     -------

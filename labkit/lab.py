@@ -57,7 +57,8 @@ class RigInputs:
     c0, c1 : float
         Coefficients of e(k) and e(k−1), volts per rad/s.
     K : float
-        The position gain (rad/s of motor speed per rad of output error, before the rig's factor 2).
+        The position gain, 1/s: rad/s of motor-speed request per rad of output position error,
+        before the rig's factor 2.
     """
 
     a1: float

@@ -90,7 +90,9 @@ _FEEDBACKS = ("reconstructed", "logged", "free")
 
 @dataclass(frozen=True)
 class RigController:
-    """The five numbers typed into the rig software.
+    """The rig software's controller: its four coefficients and the gain 2K it applies.
+
+    The student types a1, a2, c0, c1 and K; the rig program doubles K itself (2K below).
 
     Attributes
     ----------

@@ -52,11 +52,6 @@ class StepDemand:
     t_peak_s: float
     beyond_s: float
 
-    @property
-    def size_counts(self) -> float:
-        """The step's size |Δr|, output counts."""
-        return abs(self.setpoint_to_counts - self.setpoint_from_counts)
-
 
 @dataclass(frozen=True)
 class Demand:
@@ -90,12 +85,7 @@ class Demand:
     @property
     def beyond(self) -> np.ndarray:
         """Per sample: True where the demand rounds to more than the limit."""
-        return np.abs(round_half_away(self.demand_pwm)) > self.limit_pwm
-
-    @property
-    def peak_pwm(self) -> float:
-        """The largest magnitude of the demand over the whole run, PWM units."""
-        return float(np.max(np.abs(self.demand_pwm)))
+        return _beyond(self.demand_pwm, self.limit_pwm)
 
     @property
     def largest(self) -> StepDemand:
@@ -107,10 +97,10 @@ class Demand:
         """The steps during which the demand goes beyond the limit."""
         return tuple(s for s in self.steps if s.beyond_s > 0.0)
 
-    @property
-    def beyond_share(self) -> float:
-        """The fraction of all samples beyond the limit (0 to 1)."""
-        return float(np.mean(self.beyond))
+
+def _beyond(demand_pwm: np.ndarray, limit_pwm: int) -> np.ndarray:
+    """True where a drive in PWM units rounds (half away from zero, as the rig does) to beyond the limit."""
+    return np.abs(round_half_away(demand_pwm)) > limit_pwm
 
 
 def drive_demand(sim: LinearSim, controller: RigController) -> Demand:
@@ -139,7 +129,7 @@ def drive_demand(sim: LinearSim, controller: RigController) -> Demand:
     starts = np.flatnonzero(r != before)
     if starts.size == 0:
         raise LabkitError("drive_demand: the set point never leaves 0 counts; there is no step to measure")
-    beyond = np.abs(round_half_away(d)) > PWM_LIMIT
+    beyond = _beyond(d, PWM_LIMIT)
     steps = []
     for j, i in enumerate(starts):
         end = int(starts[j + 1]) if j + 1 < starts.size else d.size

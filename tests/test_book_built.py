@@ -164,13 +164,13 @@ def _design_K() -> float:
 
 
 @pytest.mark.parametrize("chapter", [p for p in PAGES if p.endswith("04_root_locus")])
-def test_the_glued_K_is_shown(built, chapter):
-    K = f"{_design_K():.2f}"
+def test_the_labs_K_is_shown(built, chapter):
+    from labkit import Lab, display
+
+    K = display.values(Lab.load()).K  # as the book writes it ({eval}`v.K`), with its unit
+    assert f"{_design_K():.2f}" == f"{K.value:.2f}"
     report, dom = open_in_chromium(built / f"{chapter}.html")
-    assert re.search(r'<span class="pasted-text">' + re.escape(K) + "</span>", dom), (
-        f"{chapter}: the glued K = {K} of the configured lab is not on the page"
-    )
-    assert K in report["text"]
+    assert f"K = {K}" in report["text"], f"{chapter}: K = {K} of the configured lab is not on the page"
 
 
 def test_every_chapter_has_a_download_button(built):

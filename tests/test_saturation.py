@@ -37,8 +37,8 @@ def test_the_course_profile(design, report):
     per_count = report["c0"] * 2 * report["K_rlocfind"] * 2 * np.pi / 8192 * 128 / 24
     assert d.pwm_per_count == pytest.approx(per_count, rel=1e-3)
     assert d.largest.setpoint_to_counts == 3072.0 and d.largest.t_peak_s == 0.0
-    assert d.peak_pwm == pytest.approx(3072 * per_count, rel=1e-3)  # about eight times the limit
-    assert len(d.steps_beyond) == 5 and 0.0 < d.beyond_share < 0.1
+    assert d.largest.peak_pwm == pytest.approx(3072 * per_count, rel=1e-3)  # about eight times the limit
+    assert len(d.steps_beyond) == 5 and 0 < np.count_nonzero(d.beyond) < 0.1 * d.beyond.size
 
 
 def test_the_jump_at_each_step_is_the_closed_form(design):
@@ -64,9 +64,9 @@ def test_steps_below_the_largest_within_stay_within(design, share):
     _, probe = _demand(design, COURSE)
     small = share * probe.largest_step_within_counts
     _, d = _demand(design, np.repeat([small, 0.0], 300))
-    assert d.peak_pwm <= PWM_LIMIT and not d.steps_beyond
+    assert d.largest.peak_pwm <= PWM_LIMIT and not d.steps_beyond
     _, d = _demand(design, np.repeat([probe.largest_step_within_counts / share, 0.0], 300))
-    assert d.peak_pwm > PWM_LIMIT and d.steps_beyond
+    assert d.largest.peak_pwm > PWM_LIMIT and d.steps_beyond
 
 
 def test_a_set_point_that_never_moves_is_refused(design):
