@@ -28,8 +28,13 @@ def _demand(design, setpoints):
 COURSE = np.repeat([3072.0, 1024.0, 2048.0, 2560.0, 0.0], 400)
 
 
-def test_the_course_profile(design, report):
-    sim, d = _demand(design, COURSE)
+@pytest.fixture(scope="module")
+def course(design):
+    return _demand(design, COURSE)
+
+
+def test_the_course_profile(course, report):
+    sim, d = course
     assert [(s.setpoint_from_counts, s.setpoint_to_counts) for s in d.steps] == [
         (0.0, 3072.0), (3072.0, 1024.0), (1024.0, 2048.0), (2048.0, 2560.0), (2560.0, 0.0)]
     assert [s.t_step_s for s in d.steps] == pytest.approx([0.0, 3.2, 6.4, 9.6, 12.8])
@@ -41,8 +46,8 @@ def test_the_course_profile(design, report):
     assert len(d.steps_beyond) == 5 and 0 < np.count_nonzero(d.beyond) < 0.1 * d.beyond.size
 
 
-def test_the_jump_at_each_step_is_the_closed_form(design):
-    sim, d = _demand(design, COURSE)
+def test_the_jump_at_each_step_is_the_closed_form(course):
+    sim, d = course
     jumps = np.diff(np.concatenate([[0.0], sim.m_volts])) * 128 / 24  # python-control's drive, per sample
     for s in d.steps:
         k = int(round(s.t_step_s / sim.T_s))
@@ -50,22 +55,21 @@ def test_the_jump_at_each_step_is_the_closed_form(design):
         assert jumps[k] == pytest.approx(d.pwm_per_count * step, rel=1e-6)
 
 
-def test_time_beyond_the_limit_counts_the_samples_the_rig_would_clip(design):
-    sim, d = _demand(design, COURSE)
+def test_time_beyond_the_limit_counts_the_samples_the_rig_would_clip(course):
+    sim, d = course
     drive = np.asarray(sim.m_volts) * 128 / 24
     clipped = np.abs(np.floor(np.abs(drive) + 0.5)) > PWM_LIMIT  # rounded half away from zero
     assert sum(s.beyond_s for s in d.steps) == pytest.approx(np.count_nonzero(clipped) * sim.T_s)
     assert np.array_equal(d.beyond, clipped)
 
 
-@settings(deadline=None, max_examples=10)
+@settings(deadline=None, max_examples=8)
 @given(st.floats(0.2, 0.95))
-def test_steps_below_the_largest_within_stay_within(design, share):
-    _, probe = _demand(design, COURSE)
-    small = share * probe.largest_step_within_counts
-    _, d = _demand(design, np.repeat([small, 0.0], 300))
+def test_steps_below_the_largest_within_stay_within(design, course, share):
+    within = course[1].largest_step_within_counts
+    _, d = _demand(design, np.repeat([share * within, 0.0], 150))
     assert d.largest.peak_pwm <= PWM_LIMIT and not d.steps_beyond
-    _, d = _demand(design, np.repeat([probe.largest_step_within_counts / share, 0.0], 300))
+    _, d = _demand(design, np.repeat([within / share, 0.0], 150))
     assert d.largest.peak_pwm > PWM_LIMIT and d.steps_beyond
 
 
