@@ -30,6 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from labkit.units import TYPED_GAIN_DECIMALS
+
 __all__ = [
     "FORMATS",
     "Equation",
@@ -293,7 +295,9 @@ FORMATS: Mapping[str, Format] = MappingProxyType({
     "c1": _POLE,
     # the position loop
     "k": Format(sig=4, unit="s", small=1e-2),
-    "K": Format(sig=5, unit="1/s"),
+    # K as the rig takes it (typed with TYPED_GAIN_DECIMALS decimals); tiny gains, which cannot be
+    # typed that way (the design warns), in powers of ten
+    "K": Format(sig=None, decimals=TYPED_GAIN_DECIMALS, unit="1/s", small=10.0**-TYPED_GAIN_DECIMALS),
     "zb": _POLE,
     "cl_tau": Format(sig=3, unit="ms", scale=1e3),
     # everything else

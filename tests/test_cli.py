@@ -570,4 +570,4 @@ def test_the_formats_need_neither_ipython_nor_matplotlib() -> None:
                           env={**os.environ, "PYTHONIOENCODING": "utf-8"})
     assert proc.returncode == 0, proc.stderr
     # the book's formats: k as a power of ten, K to 5 figures, a2 to the rig's 5 decimals (the report's)
-    assert proc.stdout.decode("utf-8") == "3.727 × 10⁻⁵ 111.40 0.08781\n"
+    assert proc.stdout.decode("utf-8") == "3.727 × 10⁻⁵ s 111.40 1/s 0.08781\n"

@@ -28,8 +28,9 @@ def report():
         (0.82273, "zp", "0.82273"),          # poles and rig coefficients: 5 decimals, as the report
         (0.08781, "a2", "0.08781"),
         (-0.34429, "c1", "-0.34429"),
-        (111.3989, "K", "111.40 1/s"),            # 5 significant figures
-        (95.87654, "K", "95.877 1/s"),
+        (111.3989, "K", "111.40 1/s"),            # as typed into the rig: 2 decimals
+        (95.87654, "K", "95.88 1/s"),
+        (2.1537e-5, "K", "2.154 × 10⁻⁵ 1/s"),    # too small to type (the design warns)
         (3.72747e-5, "k", "3.727 × 10⁻⁵ s"),    # small magnitudes as powers of ten
         (0.008, "T", "8 ms"),                 # the lab's inputs, trimmed, in ms
         (0.0005, "T", "0.5 ms"),
@@ -161,7 +162,9 @@ def test_two_K_is_twice_the_K_shown_digit_for_digit(x):
     K = display.number(x, "K")
     two = display.twice(K)
     assert Decimal(_plain(two.bare)) == 2 * Decimal(_plain(K.bare))
-    assert two.value == pytest.approx(2 * x, rel=1e-4)  # and it is 2K to the digits shown
+    # and it is 2K to the digits shown: off by at most twice half a unit of K's last digit
+    last = Decimal(_plain(K.bare)).as_tuple().exponent
+    assert abs(Decimal(two.value) - 2 * Decimal(x)) <= Decimal(10) ** last * Decimal("1.0001")
     assert two.format.unit == "1/s"
 
 
