@@ -259,7 +259,7 @@ FORMATS: Mapping[str, Format] = MappingProxyType({
     "A": Format(sig=5, unit="counts/s/V"),
     "A_stderr": Format(sig=2, unit="counts/s/V"),
     "B": Format(sig=4, unit="s"),
-    "B_stderr": Format(sig=2, unit="s"),
+    "B_stderr": Format(sig=2, unit="ms", scale=1e3),
     "speed": Format(sig=4, unit="counts/s"),
     "Kv": Format(sig=5, unit="rad/s/V"),
     "g": Format(sig=5),
@@ -292,6 +292,14 @@ FORMATS: Mapping[str, Format] = MappingProxyType({
     "volts": Format(sig=3, unit="V"),
     "ratio": Format(sig=2),
     "tiny": Format(sig=1, small=1e-2, small_sig=1),
+    # chapters 0-2: the rig's scales, the fit's differences, the ZOH's terms
+    "counts_per_rev": Format(sig=None, decimals=0, unit="counts/rev"),
+    "drive_volts": Format(sig=4, unit="V", trim=True),
+    "A_change": Format(sig=2, unit="counts/s/V"),
+    "B_change": Format(sig=2, unit="ms", scale=1e3),
+    "rel_change": Format(sig=2, unit="%", sign=True, small=1e-2, small_sig=2),
+    "x": Format(sig=4),
+    "pq": Format(sig=4, small=1e-2),
 })
 
 
@@ -825,3 +833,411 @@ def figure(fig: Any, dpi: float | None = None) -> Figure:
     fig.savefig(buf, format="png", dpi=dpi or fig.dpi, metadata={"Software": None})
     plt.close(fig)
     return Figure(buf.getvalue())
+
+
+# --- chapters 0-2: the lab's files, the rig's scales, the step fit and the discretisation
+
+
+def _and(items: Sequence[str]) -> str:
+    """``a``, ``a and b``, ``a, b and c``."""
+    items = list(items)
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def _project_folder() -> Any:
+    """The book's project folder: the nearest folder at or above the working one that holds _toc.yml."""
+    from pathlib import Path
+
+    here = Path.cwd().resolve()
+    return next((f for f in (here, *here.parents) if (f / "_toc.yml").is_file()), None)
+
+
+def path(p: Any) -> Text:
+    """A file as the book names it: relative to the project folder when it is inside it, else absolute.
+
+    The project folder is the nearest folder at or above the working folder that holds
+    ``_toc.yml`` (a chapter runs in ``book/``, so that is the book's own folder).
+
+    Parameters
+    ----------
+    p : path-like
+
+    Returns
+    -------
+    Text
+        ``data/lab.toml``, or ``/tmp/lab.toml`` for a file elsewhere.
+    """
+    from pathlib import Path
+
+    full = Path(p).expanduser().resolve()
+    root = _project_folder()
+    if root is not None and full.is_relative_to(root):
+        return Text(full.relative_to(root).as_posix())
+    return Text(str(full))
+
+
+@dataclass(frozen=True)
+class Scales:
+    """The rig's fixed scales (:mod:`labkit.units`), each a :class:`Number`.
+
+    Attributes
+    ----------
+    counts_per_rev : Number
+        Encoder counts per revolution, on the motor shaft and on the output shaft alike.
+    pwm_full, volts_full : Number
+        Full scale of the amplifier: this many PWM units are this many volts.
+    pwm_limit : Number
+        Where the rig software clips its output, PWM units.
+    step_pwm, step_volts : Number
+        The step tests' drive in PWM units, and in volts at the amplifier's scale.
+    report_volts : Number
+        The volts the report takes that drive to be (full scale).
+    drive_gap : Number
+        How much larger A is when divided by ``step_volts`` instead of ``report_volts``, %.
+    rig_factor : Number
+        The rig software multiplies the position error by this times K.
+    """
+
+    counts_per_rev: Number
+    pwm_full: Number
+    volts_full: Number
+    pwm_limit: Number
+    step_pwm: Number
+    step_volts: Number
+    report_volts: Number
+    drive_gap: Number
+    rig_factor: Number
+
+
+def scales() -> Scales:
+    """The rig's fixed scales, written as the book writes them.
+
+    Returns
+    -------
+    Scales
+    """
+    from labkit import units
+
+    full_pwm = units.PWM_PER_VOLT * units.REPORT_DRIVE_VOLTS
+    return Scales(
+        counts_per_rev=number(units.COUNTS_PER_REV, "counts_per_rev"),
+        pwm_full=number(full_pwm, "pwm"),
+        volts_full=number(full_pwm * units.VOLTS_PER_PWM, "drive_volts"),
+        pwm_limit=number(units.PWM_LIMIT, "pwm"),
+        step_pwm=number(units.STEP_DRIVE_PWM, "pwm"),
+        step_volts=number(units.STEP_DRIVE_VOLTS, "drive_volts"),
+        report_volts=number(units.REPORT_DRIVE_VOLTS, "drive_volts"),
+        drive_gap=number(100.0 * (units.REPORT_DRIVE_VOLTS / units.STEP_DRIVE_VOLTS - 1.0), "change"),
+        rig_factor=number(units.RIG_GAIN_FACTOR, sig=None, decimals=0),
+    )
+
+
+_KIND_NAMES = {"step": "step test", "run": "closed-loop run"}
+
+
+def files_table(lab: Any) -> Table:
+    """The data files a lab names: role, file, kind, rows, sample time, and whether it is a shipped virtual-rig file.
+
+    Parameters
+    ----------
+    lab : labkit.lab.Lab
+
+    Returns
+    -------
+    Table
+        A run not recorded yet shows as such, with dashes.
+    """
+    from labkit.lab import lab_files
+
+    rows = []
+    for f in lab_files(lab):
+        if not f.exists:
+            rows.append((f.role, path(f.path), "not recorded yet", None, None, None))
+            continue
+        rows.append((f.role, path(f.path), _KIND_NAMES[f.kind], f.rows, number(f.sample_time_s, "T"),
+                     "yes" if f.virtual else "no"))
+    return table(("role", "file", "kind", "rows", "sample time (ms)", "shipped virtual-rig file"), rows)
+
+
+def data_origin(lab: Any) -> Text:
+    """Which of a lab's files are the virtual rig's shipped files (the model's output), in one or two sentences.
+
+    Parameters
+    ----------
+    lab : labkit.lab.Lab
+
+    Returns
+    -------
+    Text
+    """
+    from labkit.lab import lab_files
+
+    files = lab_files(lab)
+    if not files:
+        return Text("This lab names no data files.")
+    virtual = [f.role for f in files if f.exists and f.virtual]
+    other = [f.role for f in files if f.exists and not f.virtual]
+    missing = [f.role for f in files if not f.exists]
+
+    def be(items: list[str]) -> str:
+        return "is" if len(items) == 1 else "are"
+
+    virtual, other, missing = ([f"the {r}" for r in roles] for roles in (virtual, other, missing))
+    if virtual and not other:
+        what = "Every file this lab names" + (" that exists" if missing else "")
+        out = (f"{what} is one of the virtual rig's shipped files: its step tests and runs are the model's "
+               "output, not measurements.")
+    elif other and not virtual:
+        out = "None of the files this lab names is one of the virtual rig's shipped files."
+    elif virtual:
+        out = (f"Of the files this lab names, {_and(virtual)} {be(virtual)} the virtual rig's shipped files "
+               f"(the model's output, not measurements); {_and(other)} {be(other)} not.")
+    else:
+        out = ""
+    if missing:
+        late = f"{_and(missing)} {be(missing)} not recorded yet."
+        out += " " + late[0].upper() + late[1:]
+    return Text(out.strip())
+
+
+_PLANT_NAMES = {"graphical": "graphical reading", "lsq": "least squares", "given": "given in the lab file"}
+#: The same, as the object of "designing with ...".
+_PLANT_OBJECTS = {"graphical": "the graphical reading", "lsq": "the least-squares fit",
+                  "given": "the A and B given in the lab file"}
+
+
+def plant_source(lab: Any) -> Text:
+    """Where a lab's A and B come from, as a phrase (``fitted to ROT445.M by the graphical reading``).
+
+    Parameters
+    ----------
+    lab : labkit.lab.Lab
+
+    Returns
+    -------
+    Text
+    """
+    if lab.plant_given:
+        return Text("given directly in the lab file")
+    how = {"graphical": "the graphical reading", "lsq": "least squares"}[lab.fit.method]
+    return Text(f"fitted to the step test {lab.config.design.step_file.name} by {how}")
+
+
+def _given_curve(lab: Any) -> Any:
+    from labkit.fit import model_curve
+
+    return model_curve(lab.step, lab.A, lab.B, logged=True) if lab.plant_given and lab.step is not None else None
+
+
+def fit_table(lab: Any) -> Table:
+    """A and B of each plant the lab has (both fits of its step test, and A and B given in the lab file).
+
+    Parameters
+    ----------
+    lab : labkit.lab.Lab
+
+    Returns
+    -------
+    Table
+        One row per plant, the design's marked "(used)": A and its standard error
+        (counts/s/V), B (s) and its standard error (ms), and the RMS of logged minus
+        model speed (counts/s) where there is a step test to compare with.
+    """
+    used = "given" if lab.plant_given else lab.config.design.fit
+    rows = []
+
+    def name(key: str) -> str:
+        return _PLANT_NAMES[key] + (" (used)" if key == used else "")
+
+    for method, f in lab.fits.items():
+        se = (number(f.A_stderr, "A_stderr"), number(f.B_stderr, "B_stderr")) if f.A_stderr is not None else (None, None)
+        rows.append((name(method), number(f.A_counts_per_s_per_V, "A"), se[0], number(f.B_s, "B"), se[1],
+                     number(f.residual_rms_counts_per_s, "speed")))
+    if lab.plant_given:
+        curve = _given_curve(lab)
+        rms = number(curve.rms_counts_per_s, "speed") if curve is not None else None
+        rows.insert(0, (name("given"), number(lab.A, "A"), None, number(lab.B, "B"), None, rms))
+    return table(("plant", "A (counts/s/V)", "± A (counts/s/V)", "B (s)", "± B (ms)", "residual RMS (counts/s)"), rows)
+
+
+def _pct(new: float, old: float, kind: str = "change") -> Number:
+    return number(100.0 * (new / old - 1.0), kind)
+
+
+def _standard_errors(ratio: Mapping[str, float]) -> str:
+    """One sentence: in which of A and B the readings agree within one, two or more standard errors."""
+    groups: dict[str, list[str]] = {}
+    for name, r in ratio.items():
+        band = ("agree within one standard error" if r < 1.0 else
+                "differ by one to two standard errors" if r < 2.0 else "differ by more than two standard errors")
+        groups.setdefault(band, []).append(name)
+    parts = [f"{band} in {'both A and B' if len(names) == 2 else names[0]}" for band, names in groups.items()]
+    return "The readings " + " and ".join(parts) + "."
+
+
+def plant_comparison(lab: Any) -> Text:
+    """The lab's plants compared, in a few sentences: the two fits against the least-squares errors, and given values.
+
+    Parameters
+    ----------
+    lab : labkit.lab.Lab
+
+    Returns
+    -------
+    Text
+        Worded for what the lab has: both fits of a step test; A and B given and a
+        step test to compare them with; or A and B given and no step test.
+    """
+    if not lab.fits:
+        return Text("This lab gives A and B in its lab file and names no step test: there is nothing to fit, "
+                    "and the design uses the given values as they are.")
+    g, q = lab.fits["graphical"], lab.fits["lsq"]
+    out = []
+    if lab.plant_given:
+        out.append(
+            f"The lab file gives A = {number(lab.A, 'A')} and B = {number(lab.B, 'B')}. Against the step test's "
+            f"graphical reading that is {_pct(lab.A, g.A_counts_per_s_per_V)} in A and {_pct(lab.B, g.B_s)} in B; "
+            f"against its least-squares fit {_pct(lab.A, q.A_counts_per_s_per_V)} and {_pct(lab.B, q.B_s)}, or "
+            f"{number(abs(lab.A - q.A_counts_per_s_per_V) / q.A_stderr, 'ratio')} and "
+            f"{number(abs(lab.B - q.B_s) / q.B_stderr, 'ratio')} of that fit's standard errors.")
+    dA, dB = q.A_counts_per_s_per_V - g.A_counts_per_s_per_V, q.B_s - g.B_s
+    out.append(
+        f"The least-squares fit puts A {number(abs(dA), 'A_change')} {'above' if dA >= 0 else 'below'} the "
+        f"graphical reading ({_pct(q.A_counts_per_s_per_V, g.A_counts_per_s_per_V)}) and B "
+        f"{number(abs(dB), 'B_change')} {'longer' if dB >= 0 else 'shorter'} ({_pct(q.B_s, g.B_s)}). Its standard "
+        f"errors are {number(q.A_stderr, 'A_stderr')} and {number(q.B_stderr, 'B_stderr')}: the differences are "
+        f"{number(abs(dA) / q.A_stderr, 'ratio')} and {number(abs(dB) / q.B_stderr, 'ratio')} standard errors.")
+    out.append(_standard_errors({"A": abs(dA) / q.A_stderr, "B": abs(dB) / q.B_stderr}))
+    return Text(" ".join(out))
+
+
+def misfit(lab: Any, early_s: float) -> Text:
+    """Where the design's model misses the step test: the share of the squared residual early in the drive.
+
+    Parameters
+    ----------
+    lab : labkit.lab.Lab
+    early_s : float
+        Length of the early window after the drive starts, s.
+
+    Returns
+    -------
+    Text
+    """
+    from labkit.fit import fit_curve
+
+    if lab.step is None:
+        return Text("There is no step test to compare the model with.")
+    curve = _given_curve(lab) if lab.plant_given else fit_curve(lab.step, lab.fit)
+    share, early = number(100.0 * curve.share_before(early_s), "percent"), number(early_s, "T")
+    if curve.share_before(early_s) > 0.5:
+        return Text(f"Most of the misfit of the design's model lies in the first {early} of the drive: {share} of "
+                    "its sum of squared residuals. There the motor runs through the gearbox's play and then takes "
+                    "up the arm, a motion that no first-order model can follow.")
+    return Text(f"The misfit of the design's model is spread over the drive: the first {early} hold {share} of "
+                "its sum of squared residuals.")
+
+
+_CHOICE_ROWS = (("A (counts/s/V)", "A"), ("B (s)", "B"), ("plant pole a", "a"), ("zero at −z1, z1", "z1"),
+                ("c0 (V per rad/s)", "c0"), ("c1 (V per rad/s)", "c1"), ("a2", "a2"), ("K (1/s)", "K"))
+
+
+def plant_choice_table(lab: Any) -> Table:
+    """The design made with each plant the lab has, side by side, with the changes from the one it uses.
+
+    Parameters
+    ----------
+    lab : labkit.lab.Lab
+
+    Returns
+    -------
+    Table
+        One column per plant (the design's first), then one column of relative changes per other plant.
+    """
+    from labkit.lab import plant_choices
+
+    designs = plant_choices(lab)
+    names = list(designs)
+    vals = {k: values(d) for k, d in designs.items()}
+    header = ["quantity", f"{_PLANT_NAMES[names[0]]} (used)", *(_PLANT_NAMES[k] for k in names[1:])]
+    header += [f"change, {_PLANT_NAMES[k]} (%)" for k in names[1:]]
+    rows = []
+    for label, key in _CHOICE_ROWS:
+        cells = [getattr(vals[k], key) for k in names]
+        ref = cells[0].value
+        rows.append([label, *cells, *(_pct(c.value, ref, "rel_change") for c in cells[1:])])
+    return table(header, rows)
+
+
+def plant_choice_summary(lab: Any) -> Text:
+    """How far the choice of plant carries into the design, against the tolerance of the run test (chapter 6).
+
+    Parameters
+    ----------
+    lab : labkit.lab.Lab
+
+    Returns
+    -------
+    Text
+    """
+    from labkit.lab import plant_choices
+    from labkit.verdict import TOLERANCE
+
+    designs = plant_choices(lab)
+    names = list(designs)
+    if len(names) == 1:
+        return Text("With one plant only there is no other design to compare.")
+    used = designs[names[0]]
+    changes, within, beyond = [], [], []
+    for other in names[1:]:
+        d = designs[other]
+        c0 = d.inner.c0 / used.inner.c0 - 1.0
+        ba = (d.plant.B_s / d.plant.A_counts_per_s_per_V) / (used.plant.B_s / used.plant.A_counts_per_s_per_V) - 1.0
+        follows = abs(c0 - ba) <= 0.1 * abs(ba)
+        changes.append(
+            f"{'Designing' if not changes else 'designing'} with {_PLANT_OBJECTS[other]} instead changes c0 by "
+            f"{number(100.0 * c0, 'rel_change')} "
+            + (f"(nearly as much as B/A, {number(100.0 * ba, 'rel_change')})" if follows
+               else f"(B/A by {number(100.0 * ba, 'rel_change')})")
+            + f" and K by {_pct(d.outer.K_break, used.outer.K_break, 'rel_change')}")
+        (within if abs(c0) <= TOLERANCE else beyond).append(other)
+    tol = number(100.0 * TOLERANCE, "percent")
+    test = f"the {tol} by which the run test of chapter 6 lets a run's law differ in gain from a design"
+    if not beyond:
+        verdict = (f"{'That change' if len(within) == 1 else 'Both changes'} of c0 {'is' if len(within) == 1 else 'are'}"
+                   f" within {test}: by its gain, a run made with {'it' if len(within) == 1 else 'either'} could hardly be "
+                   "told from one made with the design.")
+    elif not within:
+        verdict = (f"{'That change' if len(beyond) == 1 else 'Both changes'} of c0 {'is' if len(beyond) == 1 else 'are'}"
+                   f" more than {test}: a run made with {'it' if len(beyond) == 1 else 'either'} would not pass as made "
+                   "with the design.")
+    else:
+        verdict = (f"The change with {_PLANT_OBJECTS[within[0]]} is within {test}, the change with "
+                   f"{_PLANT_OBJECTS[beyond[0]]} more than that: a run could tell the second from the design, "
+                   "hardly the first.")
+    return Text("; ".join(changes) + ". " + verdict)
+
+
+def zoh_terms(lab: Any) -> Equation:
+    """The terms of the closed-form ZOH plant with the lab's numbers: x = T/B, p, q, z1 = q/p and g.
+
+    Parameters
+    ----------
+    lab : labkit.lab.Lab or labkit.design.Design
+
+    Returns
+    -------
+    Equation
+    """
+    p = _design(lab).plant
+    v = values(lab)
+    x = p.T_s / p.B_s
+    pp = p.gv / p.Kv_rad_per_s_per_V * x  # g = Kv·p/x, kept to full precision by labkit.plant
+    qq = p.z1 * pp
+    T, B = (number(y, sig=4, trim=True).latex for y in (p.T_s, p.B_s))
+    lines = [
+        f"x = T/B = {T}/{B} = {number(x, 'x').latex}",
+        f"p = x - 1 + e^{{-x}} = {number(pp, 'pq').latex}, \\qquad q = 1 - e^{{-x}} - x\\,e^{{-x}} = {number(qq, 'pq').latex}",
+        f"z_1 = q/p = {v.z1.latex}, \\qquad g = K_v\\,p/x = {v.g.latex}",
+    ]
+    return together(*(Equation(line) for line in lines))

@@ -88,11 +88,14 @@ from labkit.units import REPORT_DRIVE_VOLTS, STEP_DRIVE_PWM, VOLTS_PER_PWM
 __all__ = [
     "FIT_METHODS",
     "ONE_TAU_FRACTION",
+    "ModelCurve",
     "StepFit",
     "drive_volts",
     "first_order_logged_speed",
     "first_order_speed",
+    "fit_curve",
     "fit_step",
+    "model_curve",
 ]
 
 #: Fraction of the final value reached after one time constant, 1 − e^(−1).
@@ -426,3 +429,114 @@ def fit_step(
         residual_rms_counts_per_s=float(np.sqrt(np.mean(resid**2))), t0_s=t0, t_end_s=float(t[rows[-1]]),
         drive_volts=float(volts), sample_time_s=T_median, hac_lag_samples=lag,
     )
+
+
+# --- chapters 0-2: the fitted models beside the logged speed
+
+
+@dataclass(frozen=True)
+class ModelCurve:
+    """A first-order model beside the logged speed, over the rows it is compared with.
+
+    Attributes
+    ----------
+    t_s : numpy.ndarray
+        Times of the rows, s, on the step test's own clock.
+    measured_counts_per_s : numpy.ndarray
+        The logged motor speed there, counts/s.
+    model_counts_per_s : numpy.ndarray
+        The model's speed there, counts/s (as the model is compared with the log).
+    t0_s : float
+        Time of the first +127 row, s: where the drive starts.
+    """
+
+    t_s: np.ndarray
+    measured_counts_per_s: np.ndarray
+    model_counts_per_s: np.ndarray
+    t0_s: float
+
+    @property
+    def residual_counts_per_s(self) -> np.ndarray:
+        """Logged minus model speed, counts/s."""
+        return self.measured_counts_per_s - self.model_counts_per_s
+
+    @property
+    def rms_counts_per_s(self) -> float:
+        """Root-mean-square of the residual, counts/s."""
+        return float(np.sqrt(np.mean(self.residual_counts_per_s**2)))
+
+    def share_before(self, seconds: float) -> float:
+        """Fraction of the residual's sum of squares in the first ``seconds`` after the drive starts.
+
+        Parameters
+        ----------
+        seconds : float
+            Length of the early window, s.
+
+        Returns
+        -------
+        float
+            Between 0 and 1 (0 when the model fits every row exactly).
+        """
+        r2 = self.residual_counts_per_s**2
+        total = float(np.sum(r2))
+        early = self.t_s - self.t0_s < positive("seconds", seconds)
+        return float(np.sum(r2[early])) / total if total > 0.0 else 0.0
+
+
+def model_curve(step: Any, A: float, B: float, *, logged: bool, volts: float = REPORT_DRIVE_VOLTS) -> ModelCurve:
+    """The first-order model of gain ``A`` and time constant ``B`` beside a step test's logged speed.
+
+    Parameters
+    ----------
+    step : LabFile or pandas.DataFrame
+        The step test.
+    A : float
+        Gain, counts/s per volt.
+    B : float
+        Time constant, s.
+    logged : bool
+        True: the model as the rig logs it (its mean speed over each sample,
+        :func:`first_order_logged_speed`) over the rows that carry the drive, as the
+        ``"lsq"`` fit compares it. False: its speed at the row times
+        (:func:`first_order_speed`) over the +127 rows, as the ``"graphical"`` reading does.
+    volts : float, optional
+        Volts the +127 drive stands for (24 V, the report's convention).
+
+    Returns
+    -------
+    ModelCurve
+
+    Raises
+    ------
+    LabkitError
+        Not a step test, or no +127 drive segment.
+    """
+    A, B, volts = positive("A", A), positive("B", B), positive("volts", volts)
+    _, t, v, first, last = _drive_rows(step)
+    t0 = float(t[first])
+    if not logged:
+        rows = np.arange(first, last + 1)
+        model = first_order_speed(t[rows] - t0, A, B, volts)
+    else:
+        rows = np.arange(first + 1, min(last + 2, t.size))
+        model = first_order_logged_speed(t[rows] - t0, A, B, t[rows] - t[rows - 1], volts)
+    return ModelCurve(t_s=t[rows], measured_counts_per_s=v[rows], model_counts_per_s=model, t0_s=t0)
+
+
+def fit_curve(step: Any, fit: StepFit) -> ModelCurve:
+    """A fit's model beside the step test it was fitted to, compared as its method compares it.
+
+    Parameters
+    ----------
+    step : LabFile or pandas.DataFrame
+        The step test.
+    fit : StepFit
+        Its fit (either method).
+
+    Returns
+    -------
+    ModelCurve
+        Its RMS residual is the fit's ``residual_rms_counts_per_s``.
+    """
+    return model_curve(step, fit.A_counts_per_s_per_V, fit.B_s, logged=fit.method == "lsq", volts=fit.drive_volts)

@@ -412,3 +412,105 @@ class Part:
     def virtual(self):
         """The virtual rig's output position for this run with :attr:`controller`, output counts."""
         return self.gap_shares.full_output_counts
+
+
+# --- chapters 0-2: the lab's files, and the design with each plant
+
+
+@dataclass(frozen=True)
+class NamedFile:
+    """One data file a lab names, and what it holds.
+
+    Attributes
+    ----------
+    role : str
+        What the lab uses it for (``"design step test"``, ``"Part A run"`` ...).
+    key : str
+        Where the lab file names it (``"[part_a] run_file"``).
+    path : Path
+        The file (absolute).
+    exists : bool
+        False for a run not recorded yet.
+    kind : str or None
+        ``"step"`` or ``"run"`` (None when the file does not exist).
+    rows : int or None
+        Number of samples (None when the file does not exist).
+    sample_time_s : float or None
+        Its sample time, s (None when the file does not exist).
+    virtual : bool
+        True when it is one of the virtual rig's shipped files (:func:`labkit.rig.is_virtual`).
+    """
+
+    role: str
+    key: str
+    path: Path
+    exists: bool
+    kind: str | None
+    rows: int | None
+    sample_time_s: float | None
+    virtual: bool
+
+
+def _named(role: str, key: str, path: Path, read) -> NamedFile:
+    from labkit.rig import is_virtual
+
+    if not path.is_file():
+        return NamedFile(role, key, path, False, None, None, None, False)
+    f = read()
+    return NamedFile(role, key, path, True, f.kind, len(f.data), float(f.sample_time_s), is_virtual(path))
+
+
+def lab_files(lab: Lab) -> tuple[NamedFile, ...]:
+    """The data files a lab names, in the order of its lab file (each read once, through the lab).
+
+    Parameters
+    ----------
+    lab : Lab
+
+    Returns
+    -------
+    tuple of NamedFile
+        The design's step test (when there is one), then each Part's run and its own
+        step test (when it names one). A lab given by its values alone has none.
+
+    Raises
+    ------
+    LabkitError
+        A named file that exists but is not a valid step test or run.
+    """
+    out = []
+    d = lab.config.design
+    if d.step_file is not None:
+        out.append(_named("design step test", "[design] step_file", d.step_file, lambda: lab.step))
+    for part in (lab.config.part_a, lab.config.part_b):
+        if part is None:
+            continue
+        p = getattr(lab, part.section)
+        out.append(_named(f"Part {p.name} run", f"[{part.section}] run_file", part.run_file, lambda p=p: p.run))
+        if part.step_file is not None:
+            out.append(_named(f"Part {p.name} step test", f"[{part.section}] step_file", part.step_file,
+                              lambda p=p: p.step))
+    return tuple(out)
+
+
+def plant_choices(lab: Lab) -> Mapping[str, Any]:
+    """The design made with each plant the lab has, the one it uses first.
+
+    Parameters
+    ----------
+    lab : Lab
+
+    Returns
+    -------
+    mapping of str to labkit.design.Design
+        ``"given"`` (A and B from the lab file) when the lab gives them, and one entry
+        per fit of the design's step test (``"graphical"``, ``"lsq"``) when it has one.
+        The first entry is :attr:`Lab.design` itself.
+    """
+    first = "given" if lab.plant_given else lab.config.design.fit
+    designs = {first: lab.design}
+    for method, f in lab.fits.items():
+        if method not in designs:
+            designs[method] = design_chain(A=f.A_counts_per_s_per_V, B=f.B_s, T=lab.T_s, tau=lab.tau_s,
+                                           gear_ratio=lab.gear_ratio, fit=f)
+    return MappingProxyType(designs)

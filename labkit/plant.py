@@ -27,11 +27,13 @@ import math
 from dataclasses import dataclass
 
 import control
+import numpy as np
 
 from labkit.errors import LabkitError, positive
+from labkit.fit import first_order_logged_speed
 from labkit.units import RAD_PER_COUNT
 
-__all__ = ["VelocityPlant", "motor_plant", "velocity_plant"]
+__all__ = ["VelocityPlant", "VelocityStep", "ZohCheck", "motor_plant", "velocity_plant", "velocity_step", "zoh_check"]
 
 #: Below this x = T/B the ZOH terms come from their series (see the module docstring).
 _SERIES_BELOW = 0.5
@@ -186,3 +188,114 @@ def velocity_plant(A: float, B: float, T: float) -> VelocityPlant:
         Gp_z=control.tf([gT, gT * z1], [1.0, -(1.0 + a), a], T),
         Gv_z=control.tf([gv, gv * z1], [1.0, -a, 0.0], T),
     )
+
+
+# --- chapters 0-2: the closed form checked, and the velocity plant's step
+
+
+@dataclass(frozen=True)
+class ZohCheck:
+    """The closed-form Gp(z) of a plant against python-control's numerical ``c2d``.
+
+    Attributes
+    ----------
+    c2d : control.TransferFunction
+        ``control.c2d(Gp(s), T, "zoh")``.
+    gain_gap : float
+        Relative difference of the leading numerator coefficients (c2d's over the closed form's, minus 1).
+    zero_gap : float
+        Distance between c2d's zero and the closed form's −z1.
+    pole_gap : float
+        Largest distance between c2d's poles and the closed form's, 1 and a.
+    """
+
+    c2d: control.TransferFunction
+    gain_gap: float
+    zero_gap: float
+    pole_gap: float
+
+    @property
+    def largest_gap(self) -> float:
+        """The largest of the three gaps (dimensionless)."""
+        return max(abs(self.gain_gap), self.zero_gap, self.pole_gap)
+
+
+def zoh_check(plant: VelocityPlant) -> ZohCheck:
+    """Discretise the plant's Gp(s) numerically and measure how far that is from the closed form.
+
+    Parameters
+    ----------
+    plant : VelocityPlant
+
+    Returns
+    -------
+    ZohCheck
+        The gaps are rounding-sized when T/B is a fair fraction; ``c2d`` loses
+        digits (and the gaps grow) as T/B goes to zero, the closed form does not.
+    """
+    c2d = control.c2d(plant.Gp_s, plant.T_s, "zoh")
+    num = np.trim_zeros(np.asarray(c2d.num_array[0, 0], dtype=float), "f")
+    den = np.trim_zeros(np.asarray(c2d.den_array[0, 0], dtype=float), "f")
+    zeros = np.roots(num)
+    poles = np.sort(np.roots(den).real)
+    return ZohCheck(
+        c2d=c2d,
+        gain_gap=float((num[0] / den[0]) / plant.gp_z_gain - 1.0),
+        zero_gap=float(np.max(np.abs(zeros + plant.z1))),
+        pole_gap=float(np.max(np.abs(poles - np.array([plant.a, 1.0])))),
+    )
+
+
+@dataclass(frozen=True)
+class VelocityStep:
+    """The velocity plant's response to a held 1 V step, beside the continuous model.
+
+    Attributes
+    ----------
+    t_s : numpy.ndarray
+        Sample instants kT, s.
+    gv_rad_per_s : numpy.ndarray
+        Gv(z)'s step response at the samples, rad/s.
+    mean_rad_per_s : numpy.ndarray
+        The continuous model's mean speed over the sample that ends at each instant, rad/s
+        (:func:`labkit.fit.first_order_logged_speed`: what the rig's count difference measures).
+    t_fine_s : numpy.ndarray
+        A fine time grid over the same span, s.
+    continuous_rad_per_s : numpy.ndarray
+        The continuous model's speed Kv·(1 − e^(−t/B)) on it, rad/s.
+    """
+
+    t_s: np.ndarray
+    gv_rad_per_s: np.ndarray
+    mean_rad_per_s: np.ndarray
+    t_fine_s: np.ndarray
+    continuous_rad_per_s: np.ndarray
+
+    @property
+    def largest_gap_rad_per_s(self) -> float:
+        """The largest difference between Gv(z)'s samples and the mean speeds, rad/s."""
+        return float(np.max(np.abs(self.gv_rad_per_s - self.mean_rad_per_s)))
+
+
+def velocity_step(plant: VelocityPlant, seconds: float | None = None) -> VelocityStep:
+    """Gv(z)'s response to a held 1 V step, and the continuous model's speed and mean speed.
+
+    Parameters
+    ----------
+    plant : VelocityPlant
+    seconds : float, optional
+        Length, s (default five time constants B, at least ten samples).
+
+    Returns
+    -------
+    VelocityStep
+    """
+    T, B = plant.T_s, plant.B_s
+    span = positive("seconds", seconds) if seconds is not None else 5.0 * B
+    n = max(10, int(round(span / T)))
+    t = np.arange(n + 1) * T
+    gv = np.asarray(control.forced_response(plant.Gv_z, T=t, U=np.ones(t.size)).outputs, dtype=float).reshape(-1)
+    mean = first_order_logged_speed(t, plant.A_counts_per_s_per_V, B, T, volts=1.0) * RAD_PER_COUNT
+    fine = np.linspace(0.0, t[-1], 400)
+    return VelocityStep(t_s=t, gv_rad_per_s=gv, mean_rad_per_s=mean, t_fine_s=fine,
+                        continuous_rad_per_s=plant.Kv_rad_per_s_per_V * -np.expm1(-fine / B))
