@@ -927,7 +927,7 @@ def scales() -> Scales:
         step_pwm=number(units.STEP_DRIVE_PWM, "pwm"),
         step_volts=number(units.STEP_DRIVE_VOLTS, "drive_volts"),
         report_volts=number(units.REPORT_DRIVE_VOLTS, "drive_volts"),
-        drive_gap=number(100.0 * (units.REPORT_DRIVE_VOLTS / units.STEP_DRIVE_VOLTS - 1.0), "change"),
+        drive_gap=number(100.0 * (units.REPORT_DRIVE_VOLTS / units.STEP_DRIVE_VOLTS - 1.0), "percent"),
         rig_factor=number(units.RIG_GAIN_FACTOR, sig=None, decimals=0),
     )
 
@@ -1138,7 +1138,7 @@ def misfit(lab: Any, early_s: float) -> Text:
                 "its sum of squared residuals.")
 
 
-_CHOICE_ROWS = (("A (counts/s/V)", "A"), ("B (s)", "B"), ("plant pole a", "a"), ("zero at −z1, z1", "z1"),
+_CHOICE_ROWS = (("A (counts/s/V)", "A"), ("B (s)", "B"), ("plant pole a", "a"), ("z1 (zero at −z1)", "z1"),
                 ("c0 (V per rad/s)", "c0"), ("c1 (V per rad/s)", "c1"), ("a2", "a2"), ("K (1/s)", "K"))
 
 
@@ -1236,8 +1236,53 @@ def zoh_terms(lab: Any) -> Equation:
     qq = p.z1 * pp
     T, B = (number(y, sig=4, trim=True).latex for y in (p.T_s, p.B_s))
     lines = [
-        f"x = T/B = {T}/{B} = {number(x, 'x').latex}",
+        f"x = T/B = {T}/{B} = {number(x, 'x').latex}, \\qquad a = e^{{-x}} = {v.a.latex}",
         f"p = x - 1 + e^{{-x}} = {number(pp, 'pq').latex}, \\qquad q = 1 - e^{{-x}} - x\\,e^{{-x}} = {number(qq, 'pq').latex}",
         f"z_1 = q/p = {v.z1.latex}, \\qquad g = K_v\\,p/x = {v.g.latex}",
     ]
     return together(*(Equation(line) for line in lines))
+
+
+def step_test(lab: Any) -> Text:
+    """What the lab's design step test is, in a sentence or two (its file, its sampling, whether it is virtual).
+
+    Parameters
+    ----------
+    lab : labkit.lab.Lab
+
+    Returns
+    -------
+    Text
+    """
+    if lab.step is None:
+        return Text("This lab gives A and B in its lab file and names no step test, so there is no logged curve "
+                    "to read them from.")
+    out = (f"This lab's step test is {lab.config.design.step_file.name}, {len(lab.step.data)} rows sampled every "
+           f"{number(lab.step.sample_time_s, 'T')}.")
+    if lab.virtual_step:
+        out += " It is one of the virtual rig's shipped files: the model's output, not a measurement."
+    if lab.plant_given:
+        out += (" The lab file gives A and B directly, so the step test is read here only to compare them with "
+                "what it shows.")
+    return Text(out)
+
+
+def zoh_agreement(check: Any) -> Text:
+    """How closely python-control's c2d agrees with the closed-form ZOH plant, in words.
+
+    Parameters
+    ----------
+    check : labkit.plant.ZohCheck
+
+    Returns
+    -------
+    Text
+    """
+    gap = check.largest_gap
+    said = f"Its zero and poles differ from the closed form's, and its gain relatively, by at most {number(gap, 'tiny')}"
+    if gap < 1e-9:
+        return Text(said + ": rounding error in the last digits of the arithmetic.")
+    shown = 0.5 * 10.0 ** -_POLE.decimals
+    where = "less than the last digit shown" if gap < shown else "enough to change the digits shown"
+    return Text(said + f", {where}. The sample is so short beside B that c2d's numerical route loses digits; "
+                "the closed form does not.")

@@ -413,7 +413,6 @@ def pole_zero_maps(plant):
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib.patches as mpatches
     from matplotlib.ticker import MaxNLocator
 
     gp = ([-plant.z1], [1.0, plant.a])
@@ -446,10 +445,10 @@ def pole_zero_maps(plant):
         ax.set_title(title, fontsize=FONT_PT)
         ax.xaxis.set_major_locator(MaxNLocator(2))
         ax.yaxis.set_major_locator(MaxNLocator(3))
-        main.add_patch(mpatches.Rectangle((c - w, -w), 2 * w, 2 * w, fill=False, ec="black", lw=0.8))
     shown = dict(zip(*reversed(main.get_legend_handles_labels())))
     order = ["Gp(z) poles", "Gv(z) poles", "Gp(z) zero", "Gv(z) zero", "unit circle"]  # a row per function
     fig.legend([shown[k] for k in order], order, loc="outside upper center", ncol=3)
+    fig.get_layout_engine().set(hspace=0.06)
     return fig
 
 
