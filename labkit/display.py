@@ -1127,7 +1127,8 @@ def misfit(lab: Any, early_s: float) -> Text:
     from labkit.fit import fit_curve
 
     if lab.step is None:
-        return Text("There is no step test to compare the model with.")
+        return Text("Without a step test the model cannot be set against a logged curve here; chapters 6 and 7 "
+                    "set the whole design against the logged runs.")
     curve = _given_curve(lab) if lab.plant_given else fit_curve(lab.step, lab.fit)
     share, early = number(100.0 * curve.share_before(early_s), "percent"), number(early_s, "T")
     if curve.share_before(early_s) > 0.5:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import re
 
 import control
@@ -141,3 +142,148 @@ def test_figure_is_one_png_and_closes_the_figure():
 
 def test_text_shows_without_quotes():
     assert repr(display.Text("The run was made with this design.")) == "The run was made with this design."
+
+
+# --- chapters 0-2: the lab's files, the rig's scales, the step fit and the discretisation
+from pathlib import Path  # noqa: E402
+
+from labkit.config import DEFAULT_LAB  # noqa: E402
+from labkit.lab import Lab, plant_choices  # noqa: E402
+from labkit.plant import velocity_plant, zoh_check  # noqa: E402
+from labkit.verdict import TOLERANCE  # noqa: E402
+
+DATA = DEFAULT_LAB.parent
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    return Lab.load(DEFAULT_LAB)
+
+
+def _write_lab(folder: Path, design: str, run_a: str = "A_VIRTUAL.M", step_b: str = "ROT335.M") -> Lab:
+    path = folder / "lab.toml"
+    path.write_text(f"[design]\n{design}\nsample_time = 0.008\ntau = 0.041\ngear_ratio = 38.4\n"
+                    f'[part_a]\nrun_file = "{DATA / run_a}"\narm_mm = 445\n'
+                    f'[part_b]\nrun_file = "{DATA / "B_VIRTUAL.M"}"\nstep_file = "{DATA / step_b}"\narm_mm = 335\n',
+                    encoding="utf-8")
+    return Lab.load(path)
+
+
+def test_paths_are_shown_from_the_project_folder(tmp_path, monkeypatch):
+    project = tmp_path / "project"
+    (project / "book").mkdir(parents=True)
+    (project / "_toc.yml").write_text("root: x\n", encoding="utf-8")
+    monkeypatch.chdir(project / "book")  # a chapter runs in book/
+    assert display.path(project / "data" / "lab.toml") == "data/lab.toml"
+    assert display.path(tmp_path / "elsewhere.toml") == str((tmp_path / "elsewhere.toml").resolve())
+    monkeypatch.chdir(tmp_path)  # no project folder above: absolute
+    assert display.path(project / "data" / "lab.toml") == str((project / "data" / "lab.toml").resolve())
+
+
+def test_the_rigs_scales_come_from_labkit_units():
+    s = display.scales()
+    assert (str(s.counts_per_rev), str(s.pwm_full), str(s.volts_full), str(s.pwm_limit)) == (
+        "8192 counts/rev", "128 PWM units", "24 V", "126 PWM units")
+    assert (str(s.step_pwm), str(s.step_volts), str(s.report_volts), str(s.rig_factor)) == (
+        "127 PWM units", "23.81 V", "24 V", "2")
+    assert str(s.drive_gap) == "0.79 %"  # 24/23.8125 = 1.00787
+
+
+def test_files_table_and_origin_of_the_shipped_lab(shipped):
+    t = display.files_table(shipped)
+    assert [r[0] for r in t.rows] == ["design step test", "Part A run", "Part B run", "Part B step test"]
+    assert t.rows[0][1:] == ("data/ROT445.M", "step test", "720", "2", "yes")
+    assert display.data_origin(shipped).startswith("Every file this lab names is one of the virtual rig's")
+
+
+def test_origin_names_the_virtual_the_other_and_the_missing_files(tmp_path):
+    (tmp_path / "ROT445.M").write_text((DATA / "ROT445.M").read_text(encoding="utf-8").replace("18", "19", 1),
+                                       encoding="utf-8")
+    lab = _write_lab(tmp_path, f'step_file = "{tmp_path / "ROT445.M"}"', run_a="A_NOT_YET.M")
+    text = display.data_origin(lab)
+    assert text == ("Of the files this lab names, the Part B run and the Part B step test are the virtual rig's "
+                    "shipped files (the model's output, not measurements); the design step test is not. "
+                    "The Part A run is not recorded yet.")
+    row = next(r for r in display.files_table(lab).rows if r[0] == "Part A run")
+    assert row[2:] == ("not recorded yet", "–", "–", "–")
+
+
+def test_fit_table_marks_the_used_plant(shipped, tmp_path):
+    rows = display.fit_table(shipped).rows
+    assert [r[0] for r in rows] == ["graphical reading (used)", "least squares"]
+    q = shipped.fits["lsq"]
+    assert rows[1][2] == display.number(q.A_stderr, "A_stderr").bare and rows[1][4] == f"{1e3 * q.B_stderr:.1f}"
+    given = _write_lab(tmp_path, f'A = 11667\nB = 0.143\nstep_file = "{DATA / "ROT445.M"}"')
+    assert [r[0] for r in display.fit_table(given).rows] == ["given in the lab file (used)", "graphical reading",
+                                                            "least squares"]
+
+
+def test_plant_comparison_bands_follow_the_ratios(shipped):
+    g, q = shipped.fits["graphical"], shipped.fits["lsq"]
+    rA = abs(q.A_counts_per_s_per_V - g.A_counts_per_s_per_V) / q.A_stderr
+    rB = abs(q.B_s - g.B_s) / q.B_stderr
+    text = display.plant_comparison(shipped)
+    band = {0: "agree within one standard error", 1: "differ by one to two standard errors",
+            2: "differ by more than two standard errors"}
+    for name, r in (("A", rA), ("B", rB)):
+        words = band[min(int(r), 2)]
+        assert f"{words} in {name}" in text or f"{words} in both A and B" in text
+    assert f"{display.number(rA, 'ratio')} and {display.number(rB, 'ratio')} standard errors" in text
+
+
+def test_plant_comparison_without_a_step_test_says_there_is_nothing_to_fit(tmp_path):
+    lab = _write_lab(tmp_path, "A = 11667\nB = 0.143")
+    assert "nothing to fit" in display.plant_comparison(lab)
+    assert display.misfit(lab, 0.05).startswith("Without a step test the model cannot be set against")
+    assert display.plant_choice_summary(lab) == "With one plant only there is no other design to compare."
+    assert display.step_test(lab).endswith("no logged curve to read them from.")
+
+
+def test_plant_choice_summary_sets_c0_against_the_run_tests_tolerance(shipped):
+    designs = plant_choices(shipped)
+    change = designs["lsq"].inner.c0 / designs["graphical"].inner.c0 - 1.0
+    text = display.plant_choice_summary(shipped)
+    assert display.number(100 * change, "rel_change").bare in text
+    assert ("is within" in text) == (abs(change) <= TOLERANCE)
+    faster = Lab.load(DEFAULT_LAB, step_file=DATA / "ROT335.M", T=0.005, tau=0.03, fit="lsq")
+    change = plant_choices(faster)["graphical"].inner.c0 / faster.inner.c0 - 1.0
+    assert abs(change) > TOLERANCE  # the 335 mm arm's two readings differ in B by 2 %
+    assert "is more than" in display.plant_choice_summary(faster)
+
+
+def test_plant_choice_table_has_a_column_per_plant(shipped):
+    t = display.plant_choice_table(shipped)
+    assert t.header == ("quantity", "graphical reading (used)", "least squares", "change, least squares (%)")
+    K = next(r for r in t.rows if r[0] == "K (1/s)")
+    assert K[1] == display.values(shipped).K.bare and "×" in K[3]  # K hardly moves: a power of ten, never 0.0000
+
+
+def test_zoh_terms_are_the_plants_numbers(shipped):
+    p = shipped.plant
+    tex = display.zoh_terms(shipped).latex
+    x = p.T_s / p.B_s
+    assert display.number(x, "x").latex in tex and display.values(shipped).z1.latex in tex
+    P = x - 1 + math.exp(-x)  # fine at this x: the cancellation costs 3 of 16 digits
+    assert display.number(P, "pq").latex in tex and display.number(1 - math.exp(-x) - x * math.exp(-x), "pq").latex in tex
+
+
+def test_zoh_agreement_words_the_gap():
+    assert display.zoh_agreement(zoh_check(velocity_plant(11667.0, 0.143, 0.008))).endswith("rounding error in the "
+                                                                                              "last digits of the arithmetic.")
+    short = display.zoh_agreement(zoh_check(velocity_plant(11600.0, 0.145, 1e-5)))
+    assert "c2d's numerical route loses digits" in short
+
+
+def test_step_test_sentence_says_when_the_file_is_the_virtual_rigs(shipped, real_data_dir):
+    assert "It is one of the virtual rig's shipped files" in display.step_test(shipped)
+    real = Lab.load(DEFAULT_LAB, step_file=real_data_dir / "ROT445.M")
+    assert display.step_test(real) == "This lab's step test is ROT445.M, 720 rows sampled every 2 ms."
+
+
+def test_misfit_names_the_early_share(shipped):
+    from labkit.fit import fit_curve
+
+    share = fit_curve(shipped.step, shipped.fit).share_before(0.05)
+    text = display.misfit(shipped, 0.05)
+    assert display.number(100 * share, "percent").bare in text
+    assert text.startswith("Most of the misfit") == (share > 0.5)

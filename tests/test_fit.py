@@ -261,3 +261,42 @@ def test_time_going_backwards_is_refused():
     df.loc[3, "time_s"] = 0.0
     with pytest.raises(LabkitError, match="time_s must increase"):
         fit_step(df, "lsq")
+
+
+# --- chapters 0-2: the models beside the logged speed
+from labkit.fit import fit_curve, model_curve  # noqa: E402
+
+
+@pytest.mark.parametrize("method", ["graphical", "lsq"])
+def test_fit_curve_is_what_the_fit_measured(method):
+    """The curve a chapter plots has the RMS that fit_step reports for its own residuals."""
+    step = course_step(11000.0, 0.12, whole_counts=True, phase=0.3)
+    f = fit_step(step, method=method)
+    c = fit_curve(step, f)
+    assert c.rms_counts_per_s == pytest.approx(f.residual_rms_counts_per_s, rel=1e-12)
+    assert c.t0_s == f.t0_s and c.t_s[-1] == pytest.approx(f.t_end_s)
+
+
+def test_the_logged_model_of_an_ideal_step_test_is_exact():
+    """A step test logged from the exact integral of the first-order speed is the logged model, row for row."""
+    A, B = 11667.0, 0.143
+    c = model_curve(course_step(A, B), A, B, logged=True)
+    assert np.max(np.abs(c.residual_counts_per_s)) < 1e-6 * 24.0 * A
+    instant = model_curve(course_step(A, B), A, B, logged=False)  # the speed at the row: it leads the log
+    assert np.all(instant.residual_counts_per_s[1:] <= 1e-6)
+    assert instant.rms_counts_per_s > 100.0
+
+
+@settings(deadline=None, max_examples=40)
+@given(st.floats(0.002, 0.5), st.floats(0.05, 0.3))
+def test_share_before_is_a_fraction_that_grows_with_the_window(early, B):
+    c = fit_curve(course_step(11000.0, B, whole_counts=True), fit_step(course_step(11000.0, B, whole_counts=True)))
+    s1, s2 = c.share_before(early), c.share_before(2 * early)
+    assert 0.0 <= s1 <= s2 <= 1.0
+
+
+def test_model_curve_refuses_what_is_not_a_step_test():
+    with pytest.raises(LabkitError, match="not a step test"):
+        model_curve(pd.DataFrame({"time_s": [0.0, 0.002]}), 1.0, 0.1, logged=True)
+    with pytest.raises(LabkitError, match="B="):
+        model_curve(course_step(1000.0, 0.1), 1000.0, -0.1, logged=True)

@@ -158,3 +158,43 @@ def test_refuses_a_pole_or_zero_that_is_one_in_floating_point(B):
 def test_refuses_a_gain_that_overflows():
     with pytest.raises(LabkitError, match=r"A=1e\+300, B=1e-300, T=1e\+300: the gain overflows"):
         velocity_plant(1e300, 1e-300, 1e300)
+
+
+# --- chapters 0-2: the closed form against c2d, and Gv's step against the mean speed
+from labkit.fit import first_order_logged_speed  # noqa: E402
+from labkit.plant import velocity_step, zoh_check  # noqa: E402
+from labkit.units import RAD_PER_COUNT  # noqa: E402
+
+
+def test_c2d_agrees_with_the_closed_form_and_the_report(report_plant, report):
+    check = zoh_check(report_plant)
+    assert check.largest_gap < 1e-12
+    num = np.asarray(check.c2d.num_array[0, 0], dtype=float)
+    assert agrees_to(num[0], report["Gp_z_gain"], 4)
+    assert agrees_to(-np.roots(num)[0].real, report["z1"], 5)
+    assert agrees_to(min(np.roots(np.asarray(check.c2d.den_array[0, 0], dtype=float)).real), report["a"], 5)
+
+
+def test_c2d_loses_digits_for_a_short_sample_where_the_closed_form_does_not():
+    """For x = T/B ≪ 1 the ZOH zero is −(1 − x/3 + x²/18 …): the closed form keeps that, c2d does not."""
+    B, T = 0.145, 1e-5
+    p = velocity_plant(11600.0, B, T)
+    x = T / B
+    assert abs(p.z1 - (1.0 - x / 3.0 + x * x / 18.0)) < x**3
+    assert zoh_check(p).largest_gap > 1e-9
+
+
+def test_velocity_step_samples_are_the_mean_speed_over_each_sample(report_plant):
+    step = velocity_step(report_plant)
+    assert step.largest_gap_rad_per_s < 1e-12
+    A, B, T = report_plant.A_counts_per_s_per_V, report_plant.B_s, report_plant.T_s
+    # first sample by hand: the angle after T over T, with the angle Kv·(t + B(e^(−t/B) − 1))
+    assert step.gv_rad_per_s[1] == pytest.approx(A * RAD_PER_COUNT * (T + B * math.expm1(-T / B)) / T, rel=1e-12)
+    np.testing.assert_allclose(step.mean_rad_per_s, first_order_logged_speed(step.t_s, A, B, T, 1.0) * RAD_PER_COUNT)
+    assert step.t_s[-1] == pytest.approx(5 * B, abs=T) and step.t_fine_s[-1] == step.t_s[-1]
+    assert np.all(step.gv_rad_per_s[1:] < report_plant.Kv_rad_per_s_per_V * -np.expm1(-step.t_s[1:] / B))
+
+
+def test_velocity_step_refuses_a_negative_span(report_plant):
+    with pytest.raises(LabkitError, match="seconds"):
+        velocity_step(report_plant, -1.0)
