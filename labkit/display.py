@@ -25,6 +25,7 @@ import io
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
+from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
@@ -51,6 +52,21 @@ __all__ = [
     "together",
     "transfer_function",
     "values",
+    # chapters 0-2
+    "Scales",
+    "data_origin",
+    "files_table",
+    "fit_table",
+    "misfit",
+    "path",
+    "plant_choice_summary",
+    "plant_choice_table",
+    "plant_comparison",
+    "plant_source",
+    "scales",
+    "step_test",
+    "zoh_agreement",
+    "zoh_terms",
 ]
 
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
@@ -844,10 +860,8 @@ def _and(items: Sequence[str]) -> str:
     return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
 
-def _project_folder() -> Any:
+def _project_folder() -> Path | None:
     """The book's project folder: the nearest folder at or above the working one that holds _toc.yml."""
-    from pathlib import Path
-
     here = Path.cwd().resolve()
     return next((f for f in (here, *here.parents) if (f / "_toc.yml").is_file()), None)
 
@@ -867,8 +881,6 @@ def path(p: Any) -> Text:
     Text
         ``data/lab.toml``, or ``/tmp/lab.toml`` for a file elsewhere.
     """
-    from pathlib import Path
-
     full = Path(p).expanduser().resolve()
     root = _project_folder()
     if root is not None and full.is_relative_to(root):
@@ -1000,10 +1012,10 @@ def data_origin(lab: Any) -> Text:
     return Text(out.strip())
 
 
-_PLANT_NAMES = {"graphical": "graphical reading", "lsq": "least squares", "given": "given in the lab file"}
+_PLANT_NAMES = {"graphical": "graphical reading", "lsq": "least squares", "given": "A and B given"}
 #: The same, as the object of "designing with ...".
 _PLANT_OBJECTS = {"graphical": "the graphical reading", "lsq": "the least-squares fit",
-                  "given": "the A and B given in the lab file"}
+                  "given": "the given A and B"}
 
 
 def plant_source(lab: Any) -> Text:
@@ -1018,7 +1030,7 @@ def plant_source(lab: Any) -> Text:
     Text
     """
     if lab.plant_given:
-        return Text("given directly in the lab file")
+        return Text("given directly, not fitted")
     how = {"graphical": "the graphical reading", "lsq": "least squares"}[lab.fit.method]
     return Text(f"fitted to the step test {lab.config.design.step_file.name} by {how}")
 
@@ -1030,7 +1042,7 @@ def _given_curve(lab: Any) -> Any:
 
 
 def fit_table(lab: Any) -> Table:
-    """A and B of each plant the lab has (both fits of its step test, and A and B given in the lab file).
+    """A and B of each plant the lab has (both fits of its step test, and A and B when given directly).
 
     Parameters
     ----------
@@ -1050,14 +1062,16 @@ def fit_table(lab: Any) -> Table:
         return _PLANT_NAMES[key] + (" (used)" if key == used else "")
 
     for method, f in lab.fits.items():
-        se = (number(f.A_stderr, "A_stderr"), number(f.B_stderr, "B_stderr")) if f.A_stderr is not None else (None, None)
+        se = ((number(f.A_stderr, "A_stderr"), number(f.B_stderr, "B_stderr")) if f.A_stderr is not None
+              else (None, None))
         rows.append((name(method), number(f.A_counts_per_s_per_V, "A"), se[0], number(f.B_s, "B"), se[1],
                      number(f.residual_rms_counts_per_s, "speed")))
     if lab.plant_given:
         curve = _given_curve(lab)
         rms = number(curve.rms_counts_per_s, "speed") if curve is not None else None
         rows.insert(0, (name("given"), number(lab.A, "A"), None, number(lab.B, "B"), None, rms))
-    return table(("plant", "A (counts/s/V)", "± A (counts/s/V)", "B (s)", "± B (ms)", "residual RMS (counts/s)"), rows)
+    header = ("plant", "A (counts/s/V)", "± A (counts/s/V)", "B (s)", "± B (ms)", "residual RMS (counts/s)")
+    return table(header, rows)
 
 
 def _pct(new: float, old: float, kind: str = "change") -> Number:
@@ -1089,13 +1103,13 @@ def plant_comparison(lab: Any) -> Text:
         step test to compare them with; or A and B given and no step test.
     """
     if not lab.fits:
-        return Text("This lab gives A and B in its lab file and names no step test: there is nothing to fit, "
+        return Text("This lab gives A and B directly and names no step test: there is nothing to fit, "
                     "and the design uses the given values as they are.")
     g, q = lab.fits["graphical"], lab.fits["lsq"]
     out = []
     if lab.plant_given:
         out.append(
-            f"The lab file gives A = {number(lab.A, 'A')} and B = {number(lab.B, 'B')}. Against the step test's "
+            f"This lab gives A = {number(lab.A, 'A')} and B = {number(lab.B, 'B')} directly. Against the step test's "
             f"graphical reading that is {_pct(lab.A, g.A_counts_per_s_per_V)} in A and {_pct(lab.B, g.B_s)} in B; "
             f"against its least-squares fit {_pct(lab.A, q.A_counts_per_s_per_V)} and {_pct(lab.B, q.B_s)}, or "
             f"{number(abs(lab.A - q.A_counts_per_s_per_V) / q.A_stderr, 'ratio')} and "
@@ -1204,14 +1218,13 @@ def plant_choice_summary(lab: Any) -> Text:
         (within if abs(c0) <= TOLERANCE else beyond).append(other)
     tol = number(100.0 * TOLERANCE, "percent")
     test = f"the {tol} by which the run test of chapter 6 lets a run's law differ in gain from a design"
+    one = len(names) == 2
+    that, be, it = ("That change", "is", "it") if one else ("Both changes", "are", "either")
     if not beyond:
-        verdict = (f"{'That change' if len(within) == 1 else 'Both changes'} of c0 {'is' if len(within) == 1 else 'are'}"
-                   f" within {test}: by its gain, a run made with {'it' if len(within) == 1 else 'either'} could hardly be "
-                   "told from one made with the design.")
+        verdict = (f"{that} of c0 {be} within {test}: by its gain, a run made with {it} could hardly be told "
+                   "from one made with the design.")
     elif not within:
-        verdict = (f"{'That change' if len(beyond) == 1 else 'Both changes'} of c0 {'is' if len(beyond) == 1 else 'are'}"
-                   f" more than {test}: a run made with {'it' if len(beyond) == 1 else 'either'} would not pass as made "
-                   "with the design.")
+        verdict = f"{that} of c0 {be} more than {test}: a run made with {it} would not pass as made with the design."
     else:
         verdict = (f"The change with {_PLANT_OBJECTS[within[0]]} is within {test}, the change with "
                    f"{_PLANT_OBJECTS[beyond[0]]} more than that: a run could tell the second from the design, "
@@ -1238,7 +1251,8 @@ def zoh_terms(lab: Any) -> Equation:
     T, B = (number(y, sig=4, trim=True).latex for y in (p.T_s, p.B_s))
     lines = [
         f"x = T/B = {T}/{B} = {number(x, 'x').latex}, \\qquad a = e^{{-x}} = {v.a.latex}",
-        f"p = x - 1 + e^{{-x}} = {number(pp, 'pq').latex}, \\qquad q = 1 - e^{{-x}} - x\\,e^{{-x}} = {number(qq, 'pq').latex}",
+        (f"p = x - 1 + e^{{-x}} = {number(pp, 'pq').latex}, \\qquad "
+         f"q = 1 - e^{{-x}} - x\\,e^{{-x}} = {number(qq, 'pq').latex}"),
         f"z_1 = q/p = {v.z1.latex}, \\qquad g = K_v\\,p/x = {v.g.latex}",
     ]
     return together(*(Equation(line) for line in lines))
@@ -1256,14 +1270,14 @@ def step_test(lab: Any) -> Text:
     Text
     """
     if lab.step is None:
-        return Text("This lab gives A and B in its lab file and names no step test, so there is no logged curve "
+        return Text("This lab gives A and B directly and names no step test, so there is no logged curve "
                     "to read them from.")
     out = (f"This lab's step test is {lab.config.design.step_file.name}, {len(lab.step.data)} rows sampled every "
            f"{number(lab.step.sample_time_s, 'T')}.")
     if lab.virtual_step:
         out += " It is one of the virtual rig's shipped files: the model's output, not a measurement."
     if lab.plant_given:
-        out += (" The lab file gives A and B directly, so the step test is read here only to compare them with "
+        out += (" This lab gives A and B directly, so the step test is read here only to compare them with "
                 "what it shows.")
     return Text(out)
 
@@ -1280,7 +1294,8 @@ def zoh_agreement(check: Any) -> Text:
     Text
     """
     gap = check.largest_gap
-    said = f"Its zero and poles differ from the closed form's, and its gain relatively, by at most {number(gap, 'tiny')}"
+    said = ("Its zero and poles differ from the closed form's, and its gain relatively, by at most "
+            f"{number(gap, 'tiny')}")
     if gap < 1e-9:
         return Text(said + ": rounding error in the last digits of the arithmetic.")
     shown = 0.5 * 10.0 ** -_POLE.decimals

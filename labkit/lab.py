@@ -36,7 +36,7 @@ from labkit.io import LabFile, read_run, read_step_test
 from labkit.law import RigController
 from labkit.plant import VelocityPlant, velocity_plant
 
-__all__ = ["Lab", "Part", "RigInputs"]
+__all__ = ["Lab", "NamedFile", "Part", "RigInputs", "lab_files", "plant_choices"]
 
 #: The values of the design that :meth:`Lab.load` can change in code, and their lab.toml keys.
 _CHANGES = {"T": "sample_time", "tau": "tau", "gear_ratio": "gear_ratio", "fit": "fit", "A": "A", "B": "B",

@@ -270,7 +270,7 @@ def step_test_fits(step, fits, given=None):
     fits : mapping of str to labkit.fit.StepFit
         The fits of ``step`` by method (may be empty).
     given : (float, float), optional
-        A (counts/s/V) and B (s) given in the lab file.
+        A (counts/s/V) and B (s) when the lab gives them directly.
 
     Returns
     -------
@@ -425,7 +425,8 @@ def pole_zero_maps(plant):
     c1 = 0.5 * (1.0 + plant.a)
     w2 = max(1.6 * (1.0 - plant.z1), 0.01)
     c2 = -0.5 * (1.0 + plant.z1)
-    zooms = [(fig.add_subplot(grid[0, 1]), c1, w1, "near z = 1"), (fig.add_subplot(grid[1, 1]), c2, w2, "near z = −1")]
+    zooms = [(fig.add_subplot(grid[0, 1]), c1, w1, "near z = 1"),
+             (fig.add_subplot(grid[1, 1]), c2, w2, "near z = −1")]
     for ax in [main] + [z[0] for z in zooms]:
         theta = np.linspace(0.0, 2.0 * np.pi, 4001)
         ax.plot(np.cos(theta), np.sin(theta), color=COLORS["setpoint"], lw=1.0, ls=":", label="unit circle"

@@ -214,7 +214,7 @@ def test_fit_table_marks_the_used_plant(shipped, tmp_path):
     q = shipped.fits["lsq"]
     assert rows[1][2] == display.number(q.A_stderr, "A_stderr").bare and rows[1][4] == f"{1e3 * q.B_stderr:.1f}"
     given = _write_lab(tmp_path, f'A = 11667\nB = 0.143\nstep_file = "{DATA / "ROT445.M"}"')
-    assert [r[0] for r in display.fit_table(given).rows] == ["given in the lab file (used)", "graphical reading",
+    assert [r[0] for r in display.fit_table(given).rows] == ["A and B given (used)", "graphical reading",
                                                             "least squares"]
 
 
@@ -264,12 +264,13 @@ def test_zoh_terms_are_the_plants_numbers(shipped):
     x = p.T_s / p.B_s
     assert display.number(x, "x").latex in tex and display.values(shipped).z1.latex in tex
     P = x - 1 + math.exp(-x)  # fine at this x: the cancellation costs 3 of 16 digits
-    assert display.number(P, "pq").latex in tex and display.number(1 - math.exp(-x) - x * math.exp(-x), "pq").latex in tex
+    Q = 1 - math.exp(-x) - x * math.exp(-x)
+    assert display.number(P, "pq").latex in tex and display.number(Q, "pq").latex in tex
 
 
 def test_zoh_agreement_words_the_gap():
-    assert display.zoh_agreement(zoh_check(velocity_plant(11667.0, 0.143, 0.008))).endswith("rounding error in the "
-                                                                                              "last digits of the arithmetic.")
+    usual = display.zoh_agreement(zoh_check(velocity_plant(11667.0, 0.143, 0.008)))
+    assert usual.endswith("rounding error in the last digits of the arithmetic.")
     short = display.zoh_agreement(zoh_check(velocity_plant(11600.0, 0.145, 1e-5)))
     assert "c2d's numerical route loses digits" in short
 
