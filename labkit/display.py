@@ -30,6 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from labkit.units import PWM_LIMIT
+
 __all__ = [
     "FORMATS",
     "Equation",
@@ -51,6 +53,24 @@ __all__ = [
     "together",
     "transfer_function",
     "values",
+    # chapter 7
+    "arm_plant",
+    "arm_plant_text",
+    "arm_table",
+    "arm_text",
+    "clip_table",
+    "controller_equation",
+    "controller_used",
+    "overshoot",
+    "pole_table",
+    "replay_gap",
+    "run_source",
+    "sweep_text",
+    "verdict",
+    "Note",
+    "report_plant_note",
+    "rise_against_linear",
+    "arm_range",
 ]
 
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
@@ -825,3 +845,502 @@ def figure(fig: Any, dpi: float | None = None) -> Figure:
     fig.savefig(buf, format="png", dpi=dpi or fig.dpi, metadata={"Software": None})
     plt.close(fig)
     return Figure(buf.getvalue())
+
+
+# --- chapter 7: Part B, the same controller on another arm
+
+
+def verdict(v: Any) -> Text:
+    """The verdict on a run (:class:`labkit.verdict.Verdict`) as the book says it: the answer, then its reasons.
+
+    Parameters
+    ----------
+    v : labkit.verdict.Verdict
+
+    Returns
+    -------
+    Text
+        "The run was made with this design." or "The run was not made with this design.",
+        followed by the verdict's reasons.
+    """
+    head = "The run was made with this design." if v.made_with_design else "The run was not made with this design."
+    return Text(" ".join((head, *v.reasons)))
+
+
+def controller_used(part: Any) -> Text:
+    """Which controller a Part's simulations run: the design's, or the one estimated from the run.
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+
+    Returns
+    -------
+    Text
+    """
+    if part.made_with_design:
+        return Text("The simulations of this chapter therefore run this design's controller.")
+    return Text("The simulations of this chapter therefore run the controller estimated from the run itself "
+                "(what the rig ran), not this design's.")
+
+
+def run_source(part: Any) -> Text:
+    """Where a Part's run comes from: one of the workbook's virtual-rig files, or a measurement.
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+
+    Returns
+    -------
+    Text
+    """
+    name = part.config.run_file.name
+    if part.virtual_run:
+        return Text(f"{name} is one of the files shipped with the workbook: the virtual rig made it, with the "
+                    "report's controller, so the \u201cexperiment\u201d of this chapter is the model's output, "
+                    "not a measurement.")
+    return Text(f"{name} is not one of the workbook's virtual-rig files: it is taken to be a measurement on the rig.")
+
+
+def replay_gap(part: Any) -> Text:
+    """How far the virtual rig and the linear model are from a Part's run, worded for a virtual or a real run.
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+
+    Returns
+    -------
+    Text
+    """
+    gs = part.gap_shares
+    full, lin = number(gs.full_rms_counts, "counts"), number(gs.linear_rms_counts, "counts")
+    if part.virtual_run:
+        return Text(f"The virtual rig follows the run to {full} RMS, but the run is the virtual rig's own output, "
+                    "so this compares the model with itself (other encoder phases, the controller estimated "
+                    f"from the file): it says nothing about a real rig. The linear model is {lin} RMS away.")
+    return Text(f"The virtual rig follows the run to {full} RMS; the linear model is {lin} RMS away.")
+
+
+def arm_plant(part: Any, design: bool = False) -> Equation:
+    """A Part's velocity plant at the run's sample time: its arm's (``G_{v,B}``) or the design's (``G_v``).
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+    design : bool
+        The design plant instead of the arm's own.
+
+    Returns
+    -------
+    Equation
+    """
+    plant = part.design_plant if design else part.plant
+    lhs = "G_v(z)" if design else f"G_{{v,{part.name}}}(z)"
+    return Equation(tf_latex(plant.Gv_z, lhs=lhs, form="zpk", gain=FORMATS["g"]))
+
+
+def arm_plant_text(part: Any) -> Text:
+    """Where a Part's plant comes from: its own step test, the design's, or none.
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+
+    Returns
+    -------
+    Text
+    """
+    arm = number(part.arm_mm, "arm")
+    if not part.own_step:
+        return Text(f"This lab names no step test for Part {part.name}'s arm ({arm}), so that arm has no plant of its "
+                    "own here: the linear simulations below use the design plant for it, and only the run and the "
+                    "virtual rig see the other arm.")
+    lab = part.lab
+    method = "graphical" if lab.plant_given else lab.config.design.fit
+    f = part.fit
+    same = lab.config.design.step_file is not None and part.config.step_file == lab.config.design.step_file
+    text = (f"The step test {part.config.step_file.name} of the {arm} arm, fitted as in chapter 1 ({method} fit), "
+            f"gives A = {number(f.A_counts_per_s_per_V, 'A')} and B = {number(f.B_s, 'B')}.")
+    if same:
+        text += " It is the design's own step test, so this arm's plant is the design plant."
+    return Text(text)
+
+
+def controller_equation(controller: Any, T_s: float) -> Equation:
+    """The controller a Part's simulations run, factored: ``G_c(z) = c0 z (z − zc)/((z − 1)(z + a2))``.
+
+    Parameters
+    ----------
+    controller : labkit.law.RigController
+    T_s : float
+        Its sample time, s.
+
+    Returns
+    -------
+    Equation
+    """
+    import control
+
+    c = controller
+    tf = control.tf([c.c0, c.c1, 0.0], [1.0, -c.a1, -c.a2], T_s)
+    return Equation(tf_latex(tf, lhs="G_c(z)", form="zpk", gain=FORMATS["c0"]))
+
+
+def _roots_text(roots: Sequence[complex], f: Format = _POLE) -> str:
+    """``0.95116 ± 0.01792j, 0.76503, 0`` (a pair once, a repeated real root with "(twice)")."""
+    out: list[str] = []
+    last: complex | None = None
+    for r in roots:
+        if r.imag < 0:
+            continue
+        if r.imag > 0:
+            out.append(f"{format_text(r.real, f)} ± {format_text(r.imag, f)}j")
+        elif last is not None and last.imag == 0 and abs(last - r) <= 1e-6:
+            out[-1] = out[-1].removesuffix(" (twice)") + " (twice)"
+        else:
+            out.append("0" if abs(r) <= 1e-9 else format_text(r.real, f))
+        last = r
+    return ", ".join(out) if out else "none"
+
+
+def pole_table(part: Any) -> Table:
+    """The linear position loop's poles and zeros, with the Part's controller, on the design plant and on the arm's.
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+
+    Returns
+    -------
+    Table
+        Also the time constant of the envelope and the damping ratio of the slowest complex
+        pair (– when all poles are real).
+    """
+    rows = []
+    for name, lp in (("design plant", part.design_plant_poles), (f"Part {part.name}'s arm", part.poles)):
+        pair = next((p for p in lp.poles if p.imag > 0), None)
+        tau = None if pair is None else number(lp.time_constant_s(pair), "cl_tau")
+        zeta = None if pair is None else number(lp.damping_ratio(pair), "ratio")
+        rows.append((name, _roots_text(lp.poles), _roots_text(lp.zeros), tau, zeta))
+    return table(("plant", "closed-loop poles", "closed-loop zeros", "complex pair: time constant (ms)",
+                  "complex pair: damping ratio"), rows)
+
+
+#: An overshoot smaller than this, in output counts, is "none": the encoder cannot show it.
+_OVERSHOOT_COUNTS = 0.5
+
+
+def overshoot(measures: Sequence[Any]) -> Text:
+    """The largest overshoot of a signal's steps, as a phrase: ``overshoots by up to 0.22 % (6.8 counts)``.
+
+    Parameters
+    ----------
+    measures : sequence of labkit.metrics.StepMetrics
+
+    Returns
+    -------
+    Text
+        "does not overshoot by as much as half a count" when no step overshoots by that much.
+    """
+    from labkit.metrics import overshoot_counts
+
+    counts = [overshoot_counts(m) for m in measures]
+    i = int(np.argmax(counts))
+    if counts[i] < _OVERSHOOT_COUNTS:
+        return Text("does not overshoot by as much as half a count")
+    return Text(f"overshoots by up to {number(measures[i].overshoot_pct, 'percent')} "
+                f"({number(counts[i], 'counts')}, step {_step_name(measures[i])})")
+
+
+def _step_name(m: Any) -> str:
+    return f"{m.setpoint_from_counts:.0f} → {m.setpoint_to_counts:.0f}"
+
+
+def _paired(a: Sequence[Any], b: Sequence[Any]) -> list[tuple[Any, Any, int, int]]:
+    """Steps of two runs that are the same step (same time and set points), with their indices."""
+    key = {(round(m.t_step_s, 9), m.setpoint_from_counts, m.setpoint_to_counts): i for i, m in enumerate(a)}
+    out = []
+    for j, m in enumerate(b):
+        i = key.get((round(m.t_step_s, 9), m.setpoint_from_counts, m.setpoint_to_counts))
+        if i is not None:
+            out.append((a[i], m, i, j))
+    return out
+
+
+def _ms(x: float | None) -> Number | None:
+    return None if x is None else number(x, "time_ms")
+
+
+def arm_table(part: Any) -> Table:
+    """Step by step, the other Part's run against this one: time at the drive limit and rise time.
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+        Part B (compared with Part A), or the reverse.
+
+    Returns
+    -------
+    Table
+        One row per step the two runs share (same time and set points).
+    """
+    o = part.other
+    names = (o.name, part.name)
+    header = ("step (counts)", *(f"at the limit, Part {n} (ms)" for n in names),
+              *(f"rise time, Part {n} (ms)" for n in names))
+    rows = [(_step_name(ma), _ms(o.limit_s[i]), _ms(part.limit_s[j]), _ms(ma.rise_time_s), _ms(mb.rise_time_s))
+            for ma, mb, i, j in _paired(o.steps.experiment, part.steps.experiment)]
+    return table(header, rows)
+
+
+def _faster(a: Any, b: Any) -> bool | None:
+    """Whether b rises faster than a (None when either has no rise time)."""
+    if a.rise_time_s is None or b.rise_time_s is None:
+        return None
+    return b.rise_time_s < a.rise_time_s
+
+
+def _how_many(k: int, n: int) -> str:
+    return "every step" if k == n else ("no step" if k == 0 else f"{k} of the {n} steps")
+
+
+def arm_text(part: Any) -> Text:
+    """What the two runs and the models say about which arm is faster, step by step, and why.
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+        Part B (compared with Part A), or the reverse.
+
+    Returns
+    -------
+    Text
+    """
+    o, n = part.other, part.name
+    lin, lin_d = part.steps.linear[0].rise_time_s, part.steps.linear_design_plant[0].rise_time_s
+    out = []
+    if lin is not None and lin_d is not None:
+        word = "slower" if lin > lin_d else ("faster" if lin < lin_d else "as fast")
+        out.append(f"In the linear model, with the controller of this chapter, Part {n}'s plant rises in "
+                   f"{number(lin, 'time_ms')} and the design plant in {number(lin_d, 'time_ms')} on every step "
+                   f"(a linear loop's rise time does not depend on the step's size): there Part {n}'s arm is {word}.")
+    pairs = [(ma, mb, i, j) for ma, mb, i, j in _paired(o.steps.experiment, part.steps.experiment)
+             if _faster(ma, mb) is not None]
+    if not pairs:
+        out.append(f"The runs of Part {o.name} and Part {n} share no step that both complete, so they cannot be "
+                   "compared step by step.")
+        return Text(" ".join(out))
+    fast = [p for p in pairs if _faster(p[0], p[1])]
+    slow = [p for p in pairs if not _faster(p[0], p[1])]
+    arms = f"the {number(part.arm_mm, 'arm')} arm against the {number(o.arm_mm, 'arm')} one"
+    out.append(f"On the rig, Part {n}'s run ({arms}) rises faster than Part {o.name}'s on "
+               f"{_how_many(len(fast), len(pairs))}.")
+    if fast and slow:
+        lo_fast = min(part.limit_s[j] for *_, j in fast)
+        hi_slow = max(part.limit_s[j] for *_, j in slow)
+        if lo_fast > hi_slow:
+            out.append(f"Those are the steps on which its drive sits longest at the ±{PWM_LIMIT} limit: at least "
+                       f"{number(lo_fast, 'time_ms')}, against at most {number(hi_slow, 'time_ms')} on the others.")
+        else:
+            out.append(f"Those are not simply the steps on which its drive sits longest at the ±{PWM_LIMIT} limit.")
+    out.append(_clip_text(part))
+    return Text(" ".join(out))
+
+
+def _clip_text(part: Any) -> str:
+    """What the virtual rig shows on both arms with and without the clip (:attr:`labkit.lab.Part.clip_check`)."""
+    from labkit.rig import FULL
+
+    c = part.clip_check
+    if part.arm_mm == part.other.arm_mm:
+        return "The two Parts' arms have the same length, so the virtual rig cannot tell them apart."
+    counts = []
+    for sw in c.switches:
+        pairs = [p for p in _paired(c.measures(part.other.arm_mm, switches=sw), c.measures(part.arm_mm, switches=sw))
+                 if _faster(p[0], p[1]) is not None]
+        counts.append((sum(1 for p in pairs if _faster(p[0], p[1])), len(pairs)))
+    (k_on, n_on), (k_off, n_off) = counts if c.switches[0] == FULL else counts[::-1]
+    text = (f"The virtual rig with the same controller and set points puts Part {part.name}'s arm ahead on "
+            f"{_how_many(k_on, n_on)} with the ±{PWM_LIMIT} clip, and on {_how_many(k_off, n_off)} without it.")
+    if k_off == 0 < k_on:
+        text += f" So in the model it is the clip that makes Part {part.name}'s arm the faster one."
+    return text
+
+
+def clip_table(part: Any) -> Table:
+    """Rise times of the virtual rig on both Parts' arms, with and without the ±126 clip, step by step.
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+
+    Returns
+    -------
+    Table
+    """
+    from labkit.rig import FULL
+
+    c = part.clip_check
+    arms = (part.other.arm_mm, part.arm_mm)
+    cols = [(sw, a) for sw in sorted(c.switches, key=lambda s: s != FULL) for a in arms]
+    header = ("step (counts)", *(f"{number(a, 'arm')}, {'with' if sw == FULL else 'without'} clip (ms)"
+                                 for sw, a in cols))
+    measures = [c.measures(a, switches=sw) for sw, a in cols]
+    return table(header, [(_step_name(ms[0]), *(_ms(m.rise_time_s) for m in ms)) for ms in zip(*measures)])
+
+
+def sweep_text(sweep: Any, arm_mm: float) -> Text:
+    """What the robustness sweep shows (:class:`labkit.rig.Sweep`), every claim computed from it.
+
+    Parameters
+    ----------
+    sweep : labkit.rig.Sweep
+    arm_mm : float
+        The arm of the run it started from, mm.
+
+    Returns
+    -------
+    Text
+    """
+    from labkit.metrics import overshoot_counts
+    from labkit.rig import FULL
+
+    s = sweep
+    i = s.switches.index(FULL)
+    os_, st, err = s.overshoot_counts[i], s.settling_s[i], s.final_error_counts[i]
+    n = os_.size
+
+    def where(j: int, k: int) -> str:
+        play = s.play_factors[j]
+        return f"{number(s.arms_mm[k], 'arm')} arm, " + (
+            "no gear play" if play == 0 else f"{number(play, 'gear')} × the calibrated play")
+
+    unsettled = int(np.count_nonzero(np.isnan(st)))
+    if unsettled:
+        j, k = (int(x) for x in np.argwhere(np.isnan(st))[0])
+        text = (f"{unsettled} of the {n} runs do not settle within the ±2 % band by the end of some step "
+                f"(the first: {where(j, k)}): over this range the controller does not always bring the arm to rest.")
+    else:
+        j, k = np.unravel_index(int(np.nanargmax(st)), st.shape)
+        text = (f"Every one of the {n} runs settles within the ±2 % band at every step, the slowest in "
+                f"{number(st[j, k], 'time_ms')} ({where(j, k)}), and ends every step within "
+                f"{number(np.max(err), 'counts')} of its set point.")
+    j, k = np.unravel_index(int(np.argmax(os_)), os_.shape)
+    if os_[j, k] < _OVERSHOOT_COUNTS:
+        text += " No run overshoots by as much as half a count."
+    else:
+        m = max(s.steps[i][j][k], key=overshoot_counts)
+        text += (f" The largest overshoot is {number(os_[j, k], 'counts')}, {number(m.overshoot_pct, 'percent')} "
+                 f"of the step {_step_name(m)} ({where(j, k)}).")
+    if s.play_factors.count(1.0):
+        j = s.play_factors.index(1.0)
+        lo, hi = st[j, 0], st[j, -1]
+        if not (np.isnan(lo) or np.isnan(hi)):
+            text += (f" With the calibrated play, the longest settling time goes from {number(lo, 'time_ms')} on the "
+                     f"{number(s.arms_mm[0], 'arm')} arm to {number(hi, 'time_ms')} on the "
+                     f"{number(s.arms_mm[-1], 'arm')} arm.")
+    return Text(text)
+
+
+@dataclass(frozen=True)
+class Note:
+    """A titled admonition, shown as MyST Markdown in both renderers (the output of a code cell).
+
+    Attributes
+    ----------
+    title : str
+    body : str
+        MyST Markdown; math between ``$`` signs.
+    """
+
+    title: str
+    body: str
+
+    def _repr_markdown_(self) -> str:
+        return f"```{{admonition}} {self.title}\n{self.body}\n```"
+
+    def __repr__(self) -> str:
+        return self._repr_markdown_()
+
+
+def report_plant_note(part: Any) -> Note | None:
+    """The note on the report's printed Part B plant, when the Part is on the report's Part B arm (else None).
+
+    The report prints g(z + z1)/(z(z − a)) for the 335 mm arm at T = 8 ms; a zero-order
+    hold ties the zero to the pole (:func:`labkit.plant.zoh_check`), and the printed
+    zero is not the one its pole implies.
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+
+    Returns
+    -------
+    Note or None
+    """
+    from labkit.plant import REPORT_PART_B_PLANT as R, zoh_check
+
+    if part.arm_mm != R["arm_mm"]:
+        return None
+    c = zoh_check(R["g"], R["z1"], R["a"], R["T_s"])
+    printed = f"G_{{v,B}}(z) = \\frac{{{R['g']}\\,(z + {R['z1']:.4f})}}{{z\\,(z - {R['a']})}}"
+    body = (f"For the {number(R['arm_mm'], 'arm')} arm at $T$ = {number(R['T_s'], 'T')} the report prints\n\n"
+            f"$$ {printed} $$\n\n"
+            "A zero-order hold does not give this pair. Its pole and its zero both follow from $T/B$: a pole at "
+            f"{R['a']} means $B$ = {number(c.B_s, 'B')}, and a ZOH plant with that $B$ has its zero at "
+            f"$-${number(c.z1_zoh, 'z1')}, not at $-${R['z1']:.4f}.")
+    if part.own_step:
+        body += (f" The fit of this lab's step test of the arm gives $B$ = {number(part.fit.B_s, 'B')}; the plant "
+                 "above is computed from it, so its zero and its pole belong together.")
+    return Note("The report's Part B plant", body)
+
+
+def rise_against_linear(part: Any) -> Text:
+    """How the run's rise times compare with the linear model's on the Part's arm, over every step both complete.
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+
+    Returns
+    -------
+    Text
+    """
+    pairs = [(e, m) for e, m, *_ in _paired(part.steps.experiment, part.steps.linear)
+             if e.rise_time_s is not None and m.rise_time_s is not None]
+    if not pairs:
+        return Text("The run and the linear model share no step that both complete.")
+    slower = sum(1 for e, m in pairs if e.rise_time_s > m.rise_time_s)
+
+    def span(times: list[float]) -> str:
+        lo, hi = number(min(times), "time_ms"), number(max(times), "time_ms")
+        return str(lo) if lo.bare == hi.bare else f"{lo.bare}–{hi}"
+
+    how = ("more slowly than" if slower == len(pairs) else "faster than" if slower == 0
+           else f"more slowly on {slower} of the {len(pairs)} steps than")
+    where = "on every step" if slower in (0, len(pairs)) else "and faster on the others"
+    return Text(f"The run rises {how} the linear model on Part {part.name}'s plant {where}: in "
+                f"{span([e.rise_time_s for e, _ in pairs])}, against {span([m.rise_time_s for _, m in pairs])}.")
+
+
+def arm_range(part: Any) -> Text:
+    """Whether a Part's arm is within the lengths the virtual rig was calibrated on.
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+
+    Returns
+    -------
+    Text
+    """
+    from labkit.rig import ARM_RANGE_MM
+
+    lo, hi = (number(a, "arm") for a in ARM_RANGE_MM)
+    arm = number(part.arm_mm, "arm")
+    if ARM_RANGE_MM[0] <= part.arm_mm <= ARM_RANGE_MM[1]:
+        return Text(f"Part {part.name}'s arm, {arm}, is within the {lo.bare}–{hi} the virtual rig was calibrated on.")
+    return Text(f"Part {part.name}'s arm, {arm}, is outside the {lo.bare}–{hi} the virtual rig was calibrated on: "
+                "there the model extrapolates, and its results are less certain.")

@@ -36,7 +36,7 @@ from labkit.io import LabFile, read_run, read_step_test
 from labkit.law import RigController
 from labkit.plant import VelocityPlant, velocity_plant
 
-__all__ = ["Lab", "Part", "RigInputs"]
+__all__ = ["Lab", "Part", "RigInputs", "StepSignals"]
 
 #: The values of the design that :meth:`Lab.load` can change in code, and their lab.toml keys.
 _CHANGES = {"T": "sample_time", "tau": "tau", "gear_ratio": "gear_ratio", "fit": "fit", "A": "A", "B": "B",
@@ -412,3 +412,94 @@ class Part:
     def virtual(self):
         """The virtual rig's output position for this run with :attr:`controller`, output counts."""
         return self.gap_shares.full_output_counts
+
+    # --- chapter 7: the loop on this arm, the drive at its limit, other arms and play
+
+    @property
+    def other(self) -> Part:
+        """The lab's other Part (Part A for Part B, and the reverse)."""
+        return self.lab.part_a if self.name == "B" else self.lab.part_b
+
+    @cached_property
+    def poles(self):
+        """The linear position loop of :attr:`controller` on :attr:`plant` (:class:`labkit.sim.LoopPoles`)."""
+        from labkit.sim import loop_poles
+
+        c = self.controller
+        return loop_poles(c, c.two_K, self.lab.gear_ratio, self.plant)
+
+    @cached_property
+    def design_plant_poles(self):
+        """The same loop on :attr:`design_plant` (what the design expected)."""
+        if self.plant is self.design_plant:
+            return self.poles
+        from labkit.sim import loop_poles
+
+        c = self.controller
+        return loop_poles(c, c.two_K, self.lab.gear_ratio, self.design_plant)
+
+    @cached_property
+    def steps(self) -> StepSignals:
+        """The step measures of the run and of the simulations beside it (:class:`StepSignals`)."""
+        from labkit.metrics import segment_metrics
+
+        d = self.run.data
+        t, sp = d["time_s"].to_numpy(), d["setpoint_counts"].to_numpy()
+        return StepSignals(*(segment_metrics(t, sp, y) for y in (
+            d["output_counts"].to_numpy(), self.linear.output_counts, self.linear_design_plant.output_counts,
+            self.virtual)))
+
+    @cached_property
+    def limit_s(self) -> tuple[float, ...]:
+        """Time the run's drive sits at the ±126 limit in each set-point step, s (pairs with :attr:`steps`)."""
+        from labkit.metrics import limit_time_s
+
+        d = self.run.data
+        return limit_time_s(d["time_s"], d["setpoint_counts"], d["pwm"])
+
+    @cached_property
+    def robustness(self):
+        """The virtual rig with :attr:`controller` over arm lengths and gear play (:class:`labkit.rig.Sweep`).
+
+        Arms: :data:`labkit.rig.ROBUSTNESS_ARMS_MM` and this run's own; play:
+        :data:`labkit.rig.ROBUSTNESS_PLAY`; the slip phase of :attr:`gap_shares`.
+        """
+        from labkit.rig import ROBUSTNESS_PLAY, robustness_arms, sweep
+
+        return sweep(self.run, self.arm_mm, self.controller, robustness_arms(self.arm_mm), play_factors=ROBUSTNESS_PLAY,
+                     slip_phase_counts=self.gap_shares.slip_phase_counts, warn=False)
+
+    @cached_property
+    def clip_check(self):
+        """The virtual rig on the other Part's arm and this one, with and without the ±126 clip.
+
+        A :class:`labkit.rig.Sweep` with switches ``(FULL, FULL without saturation)`` and
+        arms ``(other arm, this arm)``: this run's set points, controller and slip phase.
+        """
+        from labkit.rig import FULL, sweep
+
+        no_clip = dataclasses.replace(FULL, saturation=False)
+        return sweep(self.run, self.arm_mm, self.controller, (self.other.arm_mm, self.arm_mm), switches=(FULL, no_clip),
+                     slip_phase_counts=self.gap_shares.slip_phase_counts, warn=False)
+
+
+@dataclass(frozen=True)
+class StepSignals:
+    """A Part's step measures (:class:`labkit.metrics.StepMetrics`, one per set-point step) per signal.
+
+    Attributes
+    ----------
+    experiment : tuple of StepMetrics
+        The logged run.
+    linear : tuple of StepMetrics
+        The linear simulation on the Part's arm's plant.
+    linear_design_plant : tuple of StepMetrics
+        The linear simulation on the design plant.
+    virtual : tuple of StepMetrics
+        The virtual rig.
+    """
+
+    experiment: tuple
+    linear: tuple
+    linear_design_plant: tuple
+    virtual: tuple

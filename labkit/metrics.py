@@ -23,9 +23,10 @@ from typing import Any
 
 import numpy as np
 
-from labkit.errors import LabkitError, finite
+from labkit.errors import LabkitError, finite, positive
+from labkit.units import PWM_LIMIT
 
-__all__ = ["StepMetrics", "first_crossing", "segment_metrics", "step_metrics"]
+__all__ = ["StepMetrics", "first_crossing", "limit_time_s", "overshoot_counts", "segment_metrics", "step_metrics"]
 
 #: Settling band, fraction of the step.
 SETTLING_BAND = 0.02
@@ -208,10 +209,69 @@ def segment_metrics(time_s: Any, setpoint: Any, output: Any, initial: float = 0.
         raise LabkitError(f"time_s, setpoint and output differ in length ({t.size}, {r.size}, {y.size})")
     if t.size < 2:
         raise LabkitError("need at least 2 samples")
-    before = np.concatenate([[float(finite("initial", initial))], r[:-1]])
-    starts = np.flatnonzero(r != before)
+    starts, before = _step_starts(r, initial)
     result = []
     for j, i in enumerate(starts):
         t_end = float(t[starts[j + 1]]) if j + 1 < starts.size else None
         result.append(step_metrics(t, y, float(before[i]), float(r[i]), float(t[i]), t_end))
     return tuple(result)
+
+
+def _step_starts(r: np.ndarray, initial: float) -> tuple[np.ndarray, np.ndarray]:
+    """Samples where the set point changes (a step starts), and the set point before each sample."""
+    before = np.concatenate([[float(finite("initial", initial))], r[:-1]])
+    return np.flatnonzero(r != before), before
+
+
+# --- chapter 7: overshoot in counts, and how long the drive sits at its limit in each step
+
+
+def overshoot_counts(m: StepMetrics) -> float:
+    """A step's overshoot in the output's units (counts): its overshoot % of the step's size.
+
+    Parameters
+    ----------
+    m : StepMetrics
+
+    Returns
+    -------
+    float
+    """
+    return m.overshoot_pct / 100.0 * abs(m.setpoint_to_counts - m.setpoint_from_counts)
+
+
+def limit_time_s(time_s: Any, setpoint: Any, pwm: Any, limit: float = PWM_LIMIT, initial: float = 0.0) -> tuple[float, ...]:
+    """Time the drive sits at its limit in each set-point step, s.
+
+    The steps and their windows are those of :func:`segment_metrics` (same set point,
+    same ``initial``), so the result pairs with its measures step for step.
+
+    Parameters
+    ----------
+    time_s : array-like
+        Sample times, s (evenly spaced).
+    setpoint : array-like
+        Set point per sample, counts.
+    pwm : array-like
+        Logged drive per sample, PWM units.
+    limit : float
+        The clip level, PWM units (default the rig software's ±126).
+    initial : float, optional
+        Set point before the first sample, counts.
+
+    Returns
+    -------
+    tuple of float
+        One per step: samples with ``|pwm| >= limit`` in the step's window, times the sample time.
+    """
+    t = _as_1d("time_s", time_s)
+    r = _as_1d("setpoint", setpoint)
+    p = _as_1d("pwm", pwm)
+    if not (t.size == r.size == p.size):
+        raise LabkitError(f"time_s, setpoint and pwm differ in length ({t.size}, {r.size}, {p.size})")
+    if t.size < 2:
+        raise LabkitError("need at least 2 samples")
+    dt = float(t[1] - t[0])
+    starts = _step_starts(r, initial)[0].tolist() + [t.size]
+    at_limit = np.abs(p) >= positive("limit", limit)
+    return tuple(float(np.count_nonzero(at_limit[i:j])) * dt for i, j in zip(starts[:-1], starts[1:]))

@@ -25,13 +25,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import control
 
 from labkit.errors import LabkitError, positive
 from labkit.units import RAD_PER_COUNT
 
-__all__ = ["VelocityPlant", "motor_plant", "velocity_plant"]
+__all__ = ["REPORT_PART_B_PLANT", "VelocityPlant", "ZohCheck", "motor_plant", "velocity_plant", "zoh_check"]
 
 #: Below this x = T/B the ZOH terms come from their series (see the module docstring).
 _SERIES_BELOW = 0.5
@@ -186,3 +187,80 @@ def velocity_plant(A: float, B: float, T: float) -> VelocityPlant:
         Gp_z=control.tf([gT, gT * z1], [1.0, -(1.0 + a), a], T),
         Gv_z=control.tf([gv, gv * z1], [1.0, -a, 0.0], T),
     )
+
+
+# --- chapter 7: a printed velocity plant checked against the zero-order hold
+
+
+@dataclass(frozen=True)
+class ZohCheck:
+    """What a zero-order hold makes of a printed velocity plant's pole.
+
+    A ZOH velocity plant g(z + z1)/(z(z − a)) has its pole and its zero from the same
+    x = T/B: the pole fixes the zero. This compares a printed zero with that one.
+
+    Attributes
+    ----------
+    a, z1, g : float
+        The printed pole, zero (at −z1) and gain (rad/s per volt).
+    T_s : float
+        The sample time the plant was printed for, s.
+    B_s : float
+        The time constant the printed pole implies, −T/ln a, s.
+    z1_zoh : float
+        Where a ZOH plant with that pole has its zero (at −z1_zoh).
+    Kv_rad_per_s_per_V : float
+        The Kv = A·2π/8192 that the printed gain implies with that pole, rad/s per volt.
+    A_counts_per_s_per_V : float
+        The same as a speed gain A, counts/s per volt.
+    """
+
+    a: float
+    z1: float
+    g: float
+    T_s: float
+    B_s: float
+    z1_zoh: float
+    Kv_rad_per_s_per_V: float
+    A_counts_per_s_per_V: float
+
+
+def zoh_check(g: float, z1: float, a: float, T_s: float) -> ZohCheck:
+    """Check a printed velocity plant g(z + z1)/(z(z − a)) against the zero-order hold.
+
+    Parameters
+    ----------
+    g : float
+        Printed gain, rad/s per volt.
+    z1 : float
+        Printed zero (the zero sits at −z1).
+    a : float
+        Printed pole, 0 < a < 1.
+    T_s : float
+        Sample time, s.
+
+    Returns
+    -------
+    ZohCheck
+        The B the pole implies, the zero a ZOH plant with that pole has, and the A the
+        gain implies.
+
+    Raises
+    ------
+    LabkitError
+        A pole outside (0, 1), or a gain or sample time that is not positive.
+    """
+    if not (isinstance(a, (int, float)) and 0.0 < a < 1.0):
+        raise LabkitError(f"pole a={a!r}: a ZOH plant of a first-order motor has its pole between 0 and 1")
+    g = positive("g", g)
+    T = positive("sample time T", T_s)
+    x = -math.log(a)
+    z1_zoh, gain = _zoh_zero_and_gain(x)
+    kv = g / gain
+    return ZohCheck(a=float(a), z1=float(z1), g=g, T_s=T, B_s=T / x, z1_zoh=z1_zoh, Kv_rad_per_s_per_V=kv,
+                    A_counts_per_s_per_V=kv / RAD_PER_COUNT)
+
+
+#: The report's Part B plant as printed (its eq. 21), on the 335 mm arm at T = 8 ms:
+#: 0.3375(z + 0.9630)/(z(z − 0.9253)).
+REPORT_PART_B_PLANT = MappingProxyType({"g": 0.3375, "z1": 0.9630, "a": 0.9253, "T_s": 0.008, "arm_mm": 335.0})

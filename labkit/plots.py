@@ -244,3 +244,107 @@ def speed_loop_step(inner, lag_samples: float, seconds: float | None = None):
     axm.step(t, m, where="post", color=COLORS["other"])
     finish(axm, xlabel="time (s)", ylabel="m (V per rad/s)", legend=False)
     return fig
+
+
+# --- chapter 7: Part B, the same controller on another arm
+
+#: Markers and dashes of an ordered family of curves (:func:`family_styles`), in order.
+_FAMILY_MARKERS = ("o", "s", "^", "D", "v", "P")
+_FAMILY_DASHES = ("-", "--", "-.", ":", (0, (5, 1, 1, 1)), (0, (1, 1)))
+
+
+def family_styles(n: int) -> list[dict]:
+    """Styles for ``n`` curves of one ordered family (e.g. more and more gear play).
+
+    Each has its own colour (from dark to light along one colour map, so the order shows),
+    marker and dash, so that the curves can be told apart in colour and in grey.
+
+    Parameters
+    ----------
+    n : int
+        Curves, 1 to 6.
+
+    Returns
+    -------
+    list of dict
+        ``ax.plot`` keyword arguments (color, marker, linestyle).
+    """
+    if not 1 <= n <= len(_FAMILY_MARKERS):
+        raise ValueError(f"family_styles: 1 to {len(_FAMILY_MARKERS)} curves, got {n}")
+    cmap = plt.get_cmap("viridis")
+    shades = np.linspace(0.0, 0.8, n) if n > 1 else [0.0]
+    return [{"color": cmap(float(s)), "marker": m, "linestyle": d, "ms": 6}
+            for s, m, d in zip(shades, _FAMILY_MARKERS, _FAMILY_DASHES)]
+
+
+def arm_overlay(part):
+    """Chapter 7: a Part's run beside the linear models on its arm's plant and on the design plant, and the virtual rig.
+
+    Top: the whole run. Bottom: its first set-point step, up to one and a half times the
+    run's settling time there (or the whole step if it never settles).
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    d = part.run.data
+    t, sp = d["time_s"].to_numpy(), d["setpoint_counts"].to_numpy()
+    curves = [
+        (sp, "setpoint", "set point", {}),
+        (d["output_counts"].to_numpy(), "experiment", f"run ({part.config.run_file.name})", {}),
+        (part.linear.output_counts, "linear", f"linear, Part {part.name}'s plant", {}),
+        (part.linear_design_plant.output_counts, "other", "linear, design plant", {"linewidth": 1.0}),
+        (part.virtual, "rig", "virtual rig", {}),
+    ]
+    fig, (ax, az) = figure(2, 1, tall=True)
+    first = part.steps.experiment[0]
+    end = part.steps.experiment[1].t_step_s if len(part.steps.experiment) > 1 else t[-1]
+    if first.settling_time_s is not None:
+        end = min(end, first.t_step_s + 1.5 * first.settling_time_s)
+    zoom = (t >= first.t_step_s) & (t <= end)
+    for y, kind, label, extra in curves:
+        plot_signal(ax, t, y, kind, label, **extra)
+        plot_signal(az, t[zoom], np.asarray(y)[zoom], kind, label, **extra)
+    finish(ax, xlabel="time (s)", ylabel="output position (counts)", ncol=2)
+    finish(az, xlabel="time (s)", ylabel="output position (counts)", legend=False)
+    return fig
+
+
+def robustness_sweep(sweep, arm_mm: float):
+    """Chapter 7: the robustness sweep's largest overshoot and longest settling time against arm length.
+
+    One curve per amount of gear play (:func:`family_styles`); a vertical line marks the
+    run's own arm. A run that never settles leaves a gap in the lower panel.
+
+    Parameters
+    ----------
+    sweep : labkit.rig.Sweep
+    arm_mm : float
+        The run's arm, mm.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from labkit.rig import FULL
+
+    i = sweep.switches.index(FULL)
+    fig, (ax, az) = figure(2, 1, tall=True, sharex=True)
+    arms = np.asarray(sweep.arms_mm)
+    n = len(sweep.play_factors)
+    # overshoots are whole counts, often equal: spread the markers sideways so that each stays visible
+    spread = 0.012 * (arms[-1] - arms[0] if arms.size > 1 else 100.0) * (np.arange(n) - (n - 1) / 2.0)
+    for j, (k, style) in enumerate(zip(sweep.play_factors, family_styles(n))):
+        label = f"{k:g} × calibrated play"
+        ax.plot(arms + spread[j], sweep.overshoot_counts[i, j], label=label, **style)
+        az.plot(arms, 1e3 * sweep.settling_s[i, j], **style)
+    for a in (ax, az):
+        a.axvline(arm_mm, **style_of("setpoint"), label="the run's arm" if a is ax else None)
+    ax.set_ylim(bottom=-0.1)
+    finish(ax, ylabel="largest overshoot (counts)", ncol=3)
+    finish(az, xlabel="arm length (mm)", ylabel="longest settling (ms)", legend=False)
+    return fig

@@ -35,7 +35,7 @@ import pandas as pd
 from labkit.errors import LabkitError, positive
 from labkit.units import RAD_PER_COUNT
 
-__all__ = ["LinearSim", "loop_transfer_functions", "simulate_linear"]
+__all__ = ["LinearSim", "LoopPoles", "loop_poles", "loop_transfer_functions", "simulate_linear"]
 
 
 
@@ -235,3 +235,61 @@ def simulate_linear(
         gear_ratio=float(gear_ratio),
         closed_loop=tfs["output"],
     )
+
+
+# --- chapter 7: the poles of the position loop with a controller on another plant
+
+#: Imaginary parts below this (relative to the magnitude) are rounding: the pole is real.
+_REAL_TOL = 1e-6
+
+
+def _tidy(roots: Any) -> tuple[complex, ...]:
+    """Roots largest magnitude first, upper pole of a pair first; rounding-level imaginary parts dropped."""
+    out = [complex(r.real, 0.0) if abs(r.imag) <= _REAL_TOL * max(abs(r), 1.0) else complex(r) for r in roots]
+    return tuple(sorted(out, key=lambda r: (-round(abs(r), 12), -r.imag)))
+
+
+@dataclass(frozen=True)
+class LoopPoles:
+    """Poles and zeros of the linear position loop (set point → output), common factors cancelled.
+
+    Attributes
+    ----------
+    poles : tuple of complex
+        Closed-loop poles, largest magnitude first (the upper pole of a pair first).
+    zeros : tuple of complex
+        Closed-loop zeros, in the same order. A pole next to a zero (a dipole) hardly
+        shows in the response.
+    T_s : float
+        Sample time, s.
+    """
+
+    poles: tuple[complex, ...]
+    zeros: tuple[complex, ...]
+    T_s: float
+
+    def time_constant_s(self, pole: complex) -> float:
+        """The time constant of a pole's envelope, −T/ln|z|, s."""
+        return -self.T_s / math.log(abs(pole))
+
+    def damping_ratio(self, pole: complex) -> float:
+        """A pole's damping ratio read in the s-plane (s = ln z / T); 1 for a real pole."""
+        s = np.log(complex(pole)) / self.T_s
+        return 1.0 if pole.imag == 0.0 else float(-s.real / abs(s))
+
+
+def loop_poles(inner: Any, two_K: float, gear_ratio: float, plant: Any = None) -> LoopPoles:
+    """Poles and zeros of the linear position loop (:func:`loop_transfer_functions`), common factors cancelled.
+
+    Parameters
+    ----------
+    inner, two_K, gear_ratio, plant
+        As for :func:`loop_transfer_functions`.
+
+    Returns
+    -------
+    LoopPoles
+    """
+    tf = loop_transfer_functions(inner, two_K, gear_ratio, plant)["output"]
+    reduced = control.minreal(tf, tol=1e-9, verbose=False)
+    return LoopPoles(_tidy(control.poles(reduced)), _tidy(control.zeros(reduced)), float(tf.dt))

@@ -9,6 +9,7 @@ between the report's linear simulation and the experiment. Its parts:
 * :mod:`labkit.rig.simulate` — :class:`Switches`, step tests and closed-loop runs, one or a batch;
 * :mod:`labkit.rig.replay` — a logged run on the model: slip phase, :func:`replay`,
   :func:`gap_shares`, step-test fidelity;
+* :mod:`labkit.rig.sweep` — a run's controller over other arms, gear play or switches (:func:`sweep`);
 * :mod:`labkit.rig.data` — the shipped data (:func:`make_data`), the course's profile,
   the report's controller;
 * :mod:`labkit.rig.calibrate` — the fit of the parameters to the course's files.
@@ -49,6 +50,7 @@ from labkit.rig.simulate import (
     simulate_step_test,
     simulate_step_tests_batch,
 )
+from labkit.rig.sweep import ROBUSTNESS_ARMS_MM, ROBUSTNESS_PLAY, Sweep, robustness_arms, sweep
 
 __all__ = [
     "ARM_RANGE_MM",
@@ -82,4 +84,9 @@ __all__ = [
     "simulate_step_test",
     "simulate_step_tests_batch",
     "step_fidelity",
+    "ROBUSTNESS_ARMS_MM",
+    "ROBUSTNESS_PLAY",
+    "Sweep",
+    "robustness_arms",
+    "sweep",
 ]
