@@ -958,13 +958,13 @@ def arm_plant_text(part: Any) -> Text:
                     "own here: the linear simulations below use the design plant for it, and only the run and the "
                     "virtual rig see the other arm.")
     lab = part.lab
-    method = "graphical" if lab.plant_given else lab.config.design.fit
+    method = {"graphical": "graphical", "lsq": "least-squares"}["graphical" if lab.plant_given else lab.config.design.fit]
     f = part.fit
-    same = lab.config.design.step_file is not None and part.config.step_file == lab.config.design.step_file
-    text = (f"The step test {part.config.step_file.name} of the {arm} arm, fitted as in chapter 1 ({method} fit), "
+    same = (f.A_counts_per_s_per_V, f.B_s) == (lab.A, lab.B)
+    text = (f"The step test {part.config.step_file.name} of the {arm} arm, fitted by the {method} method, "
             f"gives A = {number(f.A_counts_per_s_per_V, 'A')} and B = {number(f.B_s, 'B')}.")
     if same:
-        text += " It is the design's own step test, so this arm's plant is the design plant."
+        text += " That is the design's own fit, so this arm's plant is the design plant."
     return Text(text)
 
 
@@ -1221,18 +1221,19 @@ def sweep_text(sweep: Any, arm_mm: float) -> Text:
     if unsettled:
         j, k = (int(x) for x in np.argwhere(np.isnan(st))[0])
         text = (f"{unsettled} of the {n} runs do not settle within the ±2 % band by the end of some step "
-                f"(the first: {where(j, k)}): over this range the controller does not always bring the arm to rest.")
+                f"(the first: {where(j, k)}).")
     else:
         j, k = np.unravel_index(int(np.nanargmax(st)), st.shape)
         text = (f"Every one of the {n} runs settles within the ±2 % band at every step, the slowest in "
                 f"{number(st[j, k], 'time_ms')} ({where(j, k)}), and ends every step within "
                 f"{number(np.max(err), 'counts')} of its set point.")
     j, k = np.unravel_index(int(np.argmax(os_)), os_.shape)
+    worst = number(os_[j, k], "counts")
     if os_[j, k] < _OVERSHOOT_COUNTS:
         text += " No run overshoots by as much as half a count."
     else:
         m = max(s.steps[i][j][k], key=overshoot_counts)
-        text += (f" The largest overshoot is {number(os_[j, k], 'counts')}, {number(m.overshoot_pct, 'percent')} "
+        text += (f" The largest overshoot is {worst}, {number(m.overshoot_pct, 'percent')} "
                  f"of the step {_step_name(m)} ({where(j, k)}).")
     if s.play_factors.count(1.0):
         j = s.play_factors.index(1.0)
@@ -1241,6 +1242,15 @@ def sweep_text(sweep: Any, arm_mm: float) -> Text:
             text += (f" With the calibrated play, the longest settling time goes from {number(lo, 'time_ms')} on the "
                      f"{number(s.arms_mm[0], 'arm')} arm to {number(hi, 'time_ms')} on the "
                      f"{number(s.arms_mm[-1], 'arm')} arm.")
+    span = f"the {number(s.arms_mm[0], 'arm').bare}–{number(s.arms_mm[-1], 'arm')} arms"
+    if unsettled:
+        text += (f" So in the model the controller does not bring every one of {span} to rest within the band "
+                 "with every amount of play.")
+    else:
+        text += (f" So in the model the controller brings every one of {span} to rest within the band, with "
+                 f"any of these amounts of play, " + ("without overshooting by as much as half a count."
+                                                      if os_[j, k] < _OVERSHOOT_COUNTS else
+                                                      f"overshooting by {worst} at most."))
     return Text(text)
 
 

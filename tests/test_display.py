@@ -141,3 +141,171 @@ def test_figure_is_one_png_and_closes_the_figure():
 
 def test_text_shows_without_quotes():
     assert repr(display.Text("The run was made with this design.")) == "The run was made with this design."
+
+
+# ---------------------------------------------------------------- chapter 7: Part B
+from dataclasses import replace  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from labkit import Lab, rig  # noqa: E402
+from labkit.lab import Part  # noqa: E402
+from labkit.metrics import overshoot_counts  # noqa: E402
+
+_ROOT = Path(__file__).resolve().parents[1]
+_DATA = _ROOT / "data"
+
+
+def _lab(tmp_path_factory, design: str, part_b: str, name: str) -> Lab:
+    path = tmp_path_factory.mktemp(name) / "lab.toml"
+    path.write_text(f"""[design]
+{design}
+sample_time = 0.008
+tau = 0.041
+gear_ratio = 38.4
+[part_a]
+run_file = "{_DATA}/A_VIRTUAL.M"
+arm_mm = 445
+[part_b]
+run_file = "{_DATA}/B_VIRTUAL.M"
+{part_b}
+""", encoding="utf-8")
+    return Lab.load(path)
+
+
+@pytest.fixture(scope="module")
+def shipped_b():
+    return Lab.load().part_b
+
+
+@pytest.fixture(scope="module")
+def given_b(tmp_path_factory):
+    """The report's plant given as A and B: B_VIRTUAL.M was made with exactly that design."""
+    return _lab(tmp_path_factory, "A = 11667\nB = 0.143", f'step_file = "{_DATA}/ROT335.M"\narm_mm = 335', "given").part_b
+
+
+@pytest.fixture(scope="module")
+def short_b(tmp_path_factory):
+    """Part B on the 225 mm arm's step test, least-squares fits."""
+    return _lab(tmp_path_factory, f'step_file = "{_DATA}/ROT445.M"\nfit = "lsq"',
+                f'step_file = "{_DATA}/ROT225.M"\narm_mm = 225', "short").part_b
+
+
+def test_verdict_is_worded_as_the_book_says_it(shipped_b, given_b):
+    no, yes = display.verdict(shipped_b.verdict), display.verdict(given_b.verdict)
+    assert no.startswith("The run was not made with this design. ") and "more than the 1.5 %" in no
+    assert yes.startswith("The run was made with this design. ") and "within the 1.5 %" in yes
+    assert all(r in no for r in shipped_b.verdict.reasons)
+    assert "estimated from the run" in display.controller_used(shipped_b)
+    assert display.controller_used(given_b) == "The simulations of this chapter therefore run this design's controller."
+
+
+def test_a_shipped_run_is_called_the_models_output(shipped_b, tmp_path):
+    assert "the virtual rig made it" in display.run_source(shipped_b)
+    assert "compares the model with itself" in display.replay_gap(shipped_b)
+    assert display.number(shipped_b.gap_shares.full_rms_counts, "counts").bare in display.replay_gap(shipped_b)
+    edited = tmp_path / "B_EDITED.M"
+    data = bytearray((_DATA / "B_VIRTUAL.M").read_bytes())
+    data[-10] = ord("9") if data[-10] != ord("9") else ord("8")
+    edited.write_bytes(bytes(data))
+    part = Part(shipped_b.lab, "B", replace(shipped_b.config, run_file=edited))
+    assert display.run_source(part) == "B_EDITED.M is not one of the workbook's virtual-rig files: it is taken to be a measurement on the rig."
+    assert "compares the model with itself" not in display.replay_gap(part)
+
+
+def test_arm_plant_shows_the_arms_own_numbers(shipped_b, short_b):
+    tex = display.arm_plant(shipped_b).latex
+    p = shipped_b.plant
+    assert tex.startswith("G_{v,B}(z) = ")
+    for x, kind in ((p.gv, "g"), (p.z1, "z1"), (p.a, "a")):
+        assert display.number(x, kind).latex in tex
+    assert display.arm_plant(shipped_b, design=True).latex.startswith("G_v(z) = ")
+    assert display.number(shipped_b.design_plant.a, "a").latex in display.arm_plant(shipped_b, design=True).latex
+    assert "least-squares method" in display.arm_plant_text(short_b)
+    assert "design's own fit" not in display.arm_plant_text(short_b)
+
+
+def test_the_report_plant_note_only_on_the_reports_arm(shipped_b, short_b):
+    note = display.report_plant_note(shipped_b)
+    assert note is not None and note.title == "The report's Part B plant"
+    # the zero a ZOH plant with the printed pole 0.9253 has (about 0.974; rig-facts), computed, not typed
+    assert "0.97445" in note.body and "0.9630" in note.body and "0.1030 s" in note.body
+    assert note._repr_markdown_().startswith("```{admonition} The report's Part B plant\n")
+    assert display.report_plant_note(short_b) is None
+
+
+def test_overshoot_is_never_a_zero_percentage():
+    def m(pct, size=512.0):
+        return StepMetrics(0.1, 0.2, pct, 0.0, 0.0, 0.0, size)
+
+    assert display.overshoot([m(0.0), m(0.05)]) == "does not overshoot by as much as half a count"  # 0.26 counts
+    text = display.overshoot([m(0.0), m(0.22, 3072.0), m(0.3)])
+    assert text == "overshoots by up to 0.22 % (6.8 counts, step 0 → 3072)"
+    assert not re.search(r"\b0\.0 %", text)
+
+
+def test_arm_text_agrees_with_its_table(shipped_b):
+    t = display.arm_table(shipped_b)
+    faster = sum(float(row[4]) < float(row[3]) for row in t.rows)
+    text = display.arm_text(shipped_b)
+    assert f"rises faster than Part A's on {faster} of the {len(t.rows)} steps" in text
+    limits_b = [float(row[2]) for row in t.rows]
+    fast_rows = [float(row[2]) for row in t.rows if float(row[4]) < float(row[3])]
+    slow_rows = [float(row[2]) for row in t.rows if float(row[4]) >= float(row[3])]
+    assert min(fast_rows) > max(slow_rows) and "Those are the steps on which its drive sits longest" in text
+    assert len(limits_b) == 5
+    # the virtual rig: ahead with the clip on some steps, on none without it
+    assert "on no step without it" in text and "it is the clip that makes Part B's arm the faster one" in text
+
+
+def test_clip_table_pairs_both_arms_with_and_without_the_clip(shipped_b):
+    t = display.clip_table(shipped_b)
+    assert t.header == ("step (counts)", "445 mm, with clip (ms)", "335 mm, with clip (ms)",
+                        "445 mm, without clip (ms)", "335 mm, without clip (ms)")
+    c = shipped_b.clip_check
+    no_clip = c.switches[1]
+    assert t.rows[0][4] == display.number(c.measures(335, switches=no_clip)[0].rise_time_s, "time_ms").bare
+
+
+def test_rise_against_linear_says_what_the_step_table_shows(shipped_b):
+    text = display.rise_against_linear(shipped_b)
+    exp = [m.rise_time_s for m in shipped_b.steps.experiment]
+    lin = [m.rise_time_s for m in shipped_b.steps.linear]
+    assert all(e > m for e, m in zip(exp, lin))
+    assert text.startswith("The run rises more slowly than the linear model on Part B's plant on every step")
+    assert display.number(max(exp), "time_ms").bare in text
+
+
+def test_pole_table_rows(given_b, shipped_b):
+    t = display.pole_table(given_b)
+    assert t.rows[0][1].endswith("(twice)") and t.rows[0][3:] == ("–", "–")  # the breakaway double pole
+    assert "±" in display.pole_table(shipped_b).rows[1][1]
+
+
+def _sweep(settle, over):
+    """A two-member Sweep from given step measures (settling s or None, overshoot %)."""
+    arms = tuple((StepMetrics(0.3, s, o, 1.0, 0.0, 0.0, 1000.0),) for s, o in zip(settle, over))
+    n = len(settle)
+    return rig.Sweep(tuple(float(225 + 100 * k) for k in range(n)), (1.0,), (rig.FULL,), 0.02, 0.0, 0.008,
+                     np.zeros(3), np.zeros(3), np.zeros((3, 1, 1, n)), ((arms,),))
+
+
+def test_sweep_text_follows_the_numbers():
+    ok = display.sweep_text(_sweep((0.8, 0.9), (0.0, 0.0)), 225)
+    assert ok.startswith("Every one of the 2 runs settles") and "No run overshoots by as much as half a count" in ok
+    assert "brings every one of the 225–325 mm arms to rest" in ok
+    bad = display.sweep_text(_sweep((0.8, None), (0.0, 1.2)), 225)
+    assert bad.startswith("1 of the 2 runs do not settle") and "does not bring every one" in bad
+    assert "The largest overshoot is 12 counts, 1.2 % of the step 0 → 1000 (325 mm arm, 1 × the calibrated play)" in bad
+
+
+def test_sweep_text_of_the_shipped_lab(shipped_b):
+    s = shipped_b.robustness
+    text = display.sweep_text(s, shipped_b.arm_mm)
+    worst = np.max(s.overshoot_counts[0])
+    assert f"Every one of the {s.n_runs} runs" in text
+    assert f"overshooting by {display.number(worst, 'counts')} at most" in text
+    assert worst == max(overshoot_counts(m) for row in s.steps[0] for ms in row for m in ms)
+
+
+def test_arm_range(shipped_b):
+    assert display.arm_range(shipped_b) == "Part B's arm, 335 mm, is within the 225–445 mm the virtual rig was calibrated on."

@@ -167,3 +167,42 @@ def test_bad_initial():
     t = np.arange(10.0)
     with pytest.raises(LabkitError, match="initial=nan: expected a finite number"):
         segment_metrics(t, t, t, initial=math.nan)
+
+
+# --- chapter 7: overshoot in counts, the drive at its limit per step
+from labkit.metrics import limit_time_s, overshoot_counts  # noqa: E402
+
+
+def test_overshoot_counts_is_the_percentage_of_the_step():
+    t = np.arange(0.0, 1.0, 0.01)
+    y = np.where(t < 0.5, 0.0, 530.0)  # 30 counts beyond a step of 500: 6 % over
+    (m,) = segment_metrics(t, np.where(t < 0.5, 0.0, 500.0), y)
+    assert overshoot_counts(m) == pytest.approx(30.0)
+    (m,) = segment_metrics(t, np.where(t < 0.5, 0.0, -500.0), -y)
+    assert overshoot_counts(m) == pytest.approx(30.0)
+
+
+def test_limit_time_counts_the_samples_at_the_limit_in_each_step():
+    T = 0.008
+    t = np.arange(12) * T
+    sp = np.array([3072.0] * 5 + [1024.0] * 4 + [1024.0] * 3)
+    pwm = np.array([126, 126, -126, 80, 0, -126, -127, 125, 0, 126, 0, 0], dtype=float)
+    assert limit_time_s(t, sp, pwm) == pytest.approx((3 * T, 3 * T))  # 125 is below the limit, -127 beyond it
+    assert len(limit_time_s(t, sp, pwm)) == len(segment_metrics(t, sp, pwm))
+    assert limit_time_s(t, sp, pwm, initial=3072.0) == pytest.approx((3 * T,))  # the first step is then no step
+    assert limit_time_s(t, sp, pwm, limit=80) == pytest.approx((4 * T, 4 * T))
+
+
+@settings(deadline=None, max_examples=50)
+@given(st.lists(st.integers(-128, 128), min_size=20, max_size=200), st.integers(1, 5))
+def test_limit_times_add_up_to_the_whole_run(pwm, levels):
+    n = len(pwm)
+    sp = np.repeat(np.arange(1, levels + 1) * 100.0, -(-n // levels))[:n]  # steps from 0 at sample 0
+    t = np.arange(n) * 0.008
+    total = sum(limit_time_s(t, sp, pwm))
+    assert total == pytest.approx(0.008 * sum(abs(p) >= 126 for p in pwm))
+
+
+def test_limit_time_refuses_unequal_lengths():
+    with pytest.raises(LabkitError, match=r"time_s, setpoint and pwm differ in length \(3, 3, 2\)"):
+        limit_time_s([0.0, 1.0, 2.0], [1.0, 1.0, 1.0], [0.0, 0.0])

@@ -158,3 +158,42 @@ def test_refuses_a_pole_or_zero_that_is_one_in_floating_point(B):
 def test_refuses_a_gain_that_overflows():
     with pytest.raises(LabkitError, match=r"A=1e\+300, B=1e-300, T=1e\+300: the gain overflows"):
         velocity_plant(1e300, 1e-300, 1e300)
+
+
+# --- chapter 7: a printed plant checked against the zero-order hold
+from labkit.plant import REPORT_PART_B_PLANT, zoh_check  # noqa: E402
+
+
+def test_the_reports_part_b_zero_is_not_the_one_its_pole_implies(report):
+    c = zoh_check(report["partB_gv"], report["partB_z1"], report["partB_a"], report["T"])
+    # rig-facts: a ZOH plant with pole 0.9253 has its zero at about -0.974, not the printed -0.9630
+    assert c.z1_zoh == pytest.approx(0.974, abs=0.001)
+    assert abs(c.z1_zoh - report["partB_z1"]) > 0.01
+    # the pole itself fits the 335 mm arm: the least-squares fit of ROT335.M gives B ≈ 0.1039 s
+    assert c.B_s == pytest.approx(0.1039, rel=0.01)
+    # and the printed gain implies a speed gain close to the report's A
+    assert c.A_counts_per_s_per_V == pytest.approx(report["A"], rel=0.01)
+    assert (REPORT_PART_B_PLANT["g"], REPORT_PART_B_PLANT["z1"], REPORT_PART_B_PLANT["a"]) == (
+        report["partB_gv"], report["partB_z1"], report["partB_a"])
+
+
+@settings(deadline=None, max_examples=60)
+@given(st.floats(5000.0, 20000.0), st.floats(0.02, 0.5), st.floats(0.001, 0.02))
+def test_zoh_check_gives_back_a_zoh_plant_and_agrees_with_c2d(A, B, T):
+    p = velocity_plant(A, B, T)
+    c = zoh_check(p.gv, p.z1, p.a, T)
+    assert c.B_s == pytest.approx(B, rel=1e-9)
+    assert c.A_counts_per_s_per_V == pytest.approx(A, rel=1e-9)
+    zoh_zero = control.zeros(control.c2d(motor_plant(A, B), T, method="zoh"))
+    assert c.z1_zoh == pytest.approx(-float(np.real(zoh_zero[0])), rel=1e-6)
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    ((0.3, 0.97, 1.2, 0.008), r"pole a=1\.2: a ZOH plant of a first-order motor has its pole between 0 and 1"),
+    ((0.3, 0.97, 0.0, 0.008), r"pole a=0\.0"),
+    ((-0.3, 0.97, 0.9, 0.008), r"g='?-0\.3'?"),
+    ((0.3, 0.97, 0.9, 0.0), r"sample time T"),
+])
+def test_zoh_check_refuses_impossible_plants(args, message):
+    with pytest.raises(LabkitError, match=message):
+        zoh_check(*args)

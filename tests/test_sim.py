@@ -165,3 +165,58 @@ def test_a_controller_given_by_its_coefficients_simulates_like_its_design():
     np.testing.assert_allclose(by_coefficients.m_volts, by_design.m_volts, rtol=1e-9, atol=1e-9)
     with pytest.raises(LabkitError, match="needs the plant"):
         simulate_linear(ctl, ctl.two_K, 38.4, sp)
+
+
+# --- chapter 7: the loop's poles with a controller on another plant
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from labkit.sim import LoopPoles, loop_poles  # noqa: E402
+
+
+def _characteristic_roots(ctl, plant, gear):
+    """Roots of gear·(z − 1)·(Dc·Dv + Nc·Nv) + 2K·T·z·Nc·Nv, built by hand (nothing cancelled)."""
+    T = plant.T_s
+    Nc, Dc = np.array([ctl.c0, ctl.c1, 0.0]), np.array([1.0, -ctl.a1, -ctl.a2])
+    Nv, Dv = np.array([plant.gv, plant.gv * plant.z1]), np.array([1.0, -plant.a, 0.0])
+    inner = np.polyadd(np.polymul(Dc, Dv), np.polymul(Nc, Nv))
+    char = np.polyadd(gear * np.polymul([1.0, -1.0], inner), ctl.two_K * T * np.polymul([1.0, 0.0], np.polymul(Nc, Nv)))
+    return np.roots(char)
+
+
+def test_design_loop_poles_are_the_breakaway_double_pole(design):
+    lp = loop_poles(design.controller(), design.controller().two_K, 38.4, design.plant)
+    expected = closed_loop_poles(design.outer, design.outer.K_break)
+    assert len(lp.poles) == 2
+    assert sorted(p.real for p in lp.poles) == pytest.approx(sorted(z.real for z in expected), abs=1e-6)
+    assert all(p.imag == 0.0 for p in lp.poles)  # a rounding-level imaginary part is dropped
+    # the report's breakaway point and its time constant (rig-facts: z = 0.90929, about 84 ms)
+    assert lp.poles[0].real == pytest.approx(0.90929, abs=1e-5)
+    assert lp.time_constant_s(lp.poles[0]) == pytest.approx(0.084, abs=0.001)
+    assert lp.damping_ratio(lp.poles[0]) == 1.0
+
+
+@pytest.mark.parametrize("B_arm", [0.0818, 0.1039, 0.2])  # lsq fits of ROT225 and ROT335, and a heavier arm
+def test_mismatched_loop_poles_are_roots_of_the_characteristic_polynomial(design, B_arm):
+    ctl = design.controller()
+    plant = velocity_plant(11700.0, B_arm, 0.008)
+    lp = loop_poles(ctl, ctl.two_K, 38.4, plant)
+    roots = _characteristic_roots(ctl, plant, 38.4)
+    assert len(lp.poles) == 4  # nothing cancels: the controller's zero misses the plant's pole
+    for p in lp.poles:
+        assert np.min(np.abs(roots - p)) < 1e-6
+    # the fifth root is the origin, cancelled by the controller's zero at z = 0
+    assert np.min(np.abs(roots)) < 1e-9 and all(abs(z) > 1e-9 for z in lp.zeros[:-1])
+    # conjugate pairs come upper pole first; order is by magnitude
+    mags = [abs(p) for p in lp.poles]
+    assert mags == sorted(mags, reverse=True)
+
+
+@settings(deadline=None, max_examples=50)
+@given(st.floats(0.1, 0.99), st.floats(1.0, 60.0), st.floats(0.001, 0.02))
+def test_time_constant_and_damping_ratio_of_a_sampled_pole(zeta, wn, T):
+    s = complex(-zeta * wn, wn * math.sqrt(1.0 - zeta**2))
+    z = complex(np.exp(s * T))
+    poles = LoopPoles((z, z.conjugate()), (), T)
+    assert poles.damping_ratio(z) == pytest.approx(zeta, rel=1e-9)
+    assert poles.time_constant_s(z) == pytest.approx(1.0 / (zeta * wn), rel=1e-9)
