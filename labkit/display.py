@@ -895,11 +895,18 @@ def run_source(part: Any) -> Text:
     -------
     Text
     """
+    from labkit.rig import shipped_run_arm_mm
+
     name = part.config.run_file.name
-    if part.virtual_run:
-        return Text(f"{name} is one of the files shipped with the workbook: the virtual rig made it, with the "
-                    "report's controller, so the \u201cexperiment\u201d of this chapter is the model's output, "
-                    "not a measurement.")
+    made_on = shipped_run_arm_mm(part.config.existing_run_file())
+    if made_on is not None:
+        text = (f"{name} is one of the files shipped with the workbook: the virtual rig made it, with the "
+                f"report's controller on the {number(made_on, 'arm')} arm, so the \u201cexperiment\u201d of this "
+                "chapter is the model's output, not a measurement.")
+        if made_on != part.arm_mm:
+            text += (f" This lab says the run was made on the {number(part.arm_mm, 'arm')} arm: the simulations "
+                     "below run on that arm, not on the one that made the file.")
+        return Text(text)
     return Text(f"{name} is not one of the workbook's virtual-rig files: it is taken to be a measurement on the rig.")
 
 
@@ -914,9 +921,16 @@ def replay_gap(part: Any) -> Text:
     -------
     Text
     """
+    from labkit.rig import shipped_run_arm_mm
+
     gs = part.gap_shares
     full, lin = number(gs.full_rms_counts, "counts"), number(gs.linear_rms_counts, "counts")
-    if part.virtual_run:
+    made_on = shipped_run_arm_mm(part.config.existing_run_file())
+    if made_on is not None and made_on != part.arm_mm:
+        return Text(f"The virtual rig on the {number(part.arm_mm, 'arm')} arm is {full} RMS away from the run, "
+                    f"which the same model made on the {number(made_on, 'arm')} arm: that gap is what the arm "
+                    f"length alone changes in the model. The linear model is {lin} RMS away.")
+    if made_on is not None:
         return Text(f"The virtual rig follows the run to {full} RMS, but the run is the virtual rig's own output, "
                     "so this compares the model with itself (other encoder phases, the controller estimated "
                     f"from the file): it says nothing about a real rig. The linear model is {lin} RMS away.")
@@ -1096,14 +1110,21 @@ def arm_table(part: Any) -> Table:
 
 
 def _faster(a: Any, b: Any) -> bool | None:
-    """Whether b rises faster than a (None when either has no rise time)."""
+    """Whether b rises faster than a, at the digits the book shows (None: a tie, or a rise time missing)."""
     if a.rise_time_s is None or b.rise_time_s is None:
         return None
-    return b.rise_time_s < a.rise_time_s
+    ta, tb = (float(number(m.rise_time_s, "time_ms").bare) for m in (a, b))
+    return None if ta == tb else tb < ta
 
 
 def _how_many(k: int, n: int) -> str:
     return "every step" if k == n else ("no step" if k == 0 else f"{k} of the {n} steps")
+
+
+def _ties(pairs: Sequence[Any]) -> str:
+    """`` (and as fast, to the digits shown, on 1)`` for the steps whose rise times show the same, else ``""``."""
+    n = sum(1 for a, b, *_ in pairs if a.rise_time_s is not None and b.rise_time_s is not None and _faster(a, b) is None)
+    return f" (and as fast, to the digits shown, on {n})" if n else ""
 
 
 def arm_text(part: Any) -> Text:
@@ -1121,30 +1142,41 @@ def arm_text(part: Any) -> Text:
     o, n = part.other, part.name
     lin, lin_d = part.steps.linear[0].rise_time_s, part.steps.linear_design_plant[0].rise_time_s
     out = []
-    if lin is not None and lin_d is not None:
+    same = (part.plant.a, part.plant.gv) == (part.design_plant.a, part.design_plant.gv)
+    if same and lin is not None:
+        out.append(f"In the linear model Part {n}'s plant is the design plant, so the model cannot tell the arms "
+                   f"apart: its loop rises in {number(lin, 'time_ms')} on every step.")
+    elif lin is not None and lin_d is not None:
         word = "slower" if lin > lin_d else ("faster" if lin < lin_d else "as fast")
-        out.append(f"In the linear model, with the controller of this chapter, Part {n}'s plant rises in "
-                   f"{number(lin, 'time_ms')} and the design plant in {number(lin_d, 'time_ms')} on every step "
-                   f"(a linear loop's rise time does not depend on the step's size): there Part {n}'s arm is {word}.")
-    pairs = [(ma, mb, i, j) for ma, mb, i, j in _paired(o.steps.experiment, part.steps.experiment)
-             if _faster(ma, mb) is not None]
+        out.append(f"In the linear model, with the controller of this chapter, the loop rises in "
+                   f"{number(lin, 'time_ms')} on Part {n}'s plant and in {number(lin_d, 'time_ms')} on the design "
+                   f"plant, on every step (a linear loop's rise time does not depend on the step's size): there "
+                   f"Part {n}'s arm is {word}.")
+    pairs = [p for p in _paired(o.steps.experiment, part.steps.experiment)
+             if p[0].rise_time_s is not None and p[1].rise_time_s is not None]
     if not pairs:
         out.append(f"The runs of Part {o.name} and Part {n} share no step that both complete, so they cannot be "
                    "compared step by step.")
         return Text(" ".join(out))
-    fast = [p for p in pairs if _faster(p[0], p[1])]
-    slow = [p for p in pairs if not _faster(p[0], p[1])]
+    fast = [p for p in pairs if _faster(p[0], p[1]) is True]
+    slow = [p for p in pairs if _faster(p[0], p[1]) is False]
     arms = f"the {number(part.arm_mm, 'arm')} arm against the {number(o.arm_mm, 'arm')} one"
     out.append(f"On the rig, Part {n}'s run ({arms}) rises faster than Part {o.name}'s on "
-               f"{_how_many(len(fast), len(pairs))}.")
+               f"{_how_many(len(fast), len(pairs))}{_ties(pairs)}.")
     if fast and slow:
-        lo_fast = min(part.limit_s[j] for *_, j in fast)
-        hi_slow = max(part.limit_s[j] for *_, j in slow)
-        if lo_fast > hi_slow:
+        at_fast = [part.limit_s[j] for *_, j in fast]
+        at_slow = [part.limit_s[j] for *_, j in slow]
+        if min(at_fast) > max(at_slow):
             out.append(f"Those are the steps on which its drive sits longest at the ±{PWM_LIMIT} limit: at least "
-                       f"{number(lo_fast, 'time_ms')}, against at most {number(hi_slow, 'time_ms')} on the others.")
+                       f"{number(min(at_fast), 'time_ms')}, against at most {number(max(at_slow), 'time_ms')} on the "
+                       "others.")
+        elif max(at_fast) < min(at_slow):
+            out.append(f"Those are the steps on which its drive sits least at the ±{PWM_LIMIT} limit: at most "
+                       f"{number(max(at_fast), 'time_ms')}, against at least {number(min(at_slow), 'time_ms')} on the "
+                       "others.")
         else:
-            out.append(f"Those are not simply the steps on which its drive sits longest at the ±{PWM_LIMIT} limit.")
+            out.append(f"Those are not simply the steps on which its drive sits longest, or least, at the "
+                       f"±{PWM_LIMIT} limit.")
     out.append(_clip_text(part))
     return Text(" ".join(out))
 
@@ -1159,13 +1191,16 @@ def _clip_text(part: Any) -> str:
     counts = []
     for sw in c.switches:
         pairs = [p for p in _paired(c.measures(part.other.arm_mm, switches=sw), c.measures(part.arm_mm, switches=sw))
-                 if _faster(p[0], p[1]) is not None]
-        counts.append((sum(1 for p in pairs if _faster(p[0], p[1])), len(pairs)))
-    (k_on, n_on), (k_off, n_off) = counts if c.switches[0] == FULL else counts[::-1]
+                 if p[0].rise_time_s is not None and p[1].rise_time_s is not None]
+        counts.append((sum(1 for p in pairs if _faster(p[0], p[1]) is True), len(pairs), _ties(pairs)))
+    (k_on, n_on, t_on), (k_off, n_off, t_off) = counts if c.switches[0] == FULL else counts[::-1]
     text = (f"The virtual rig with the same controller and set points puts Part {part.name}'s arm ahead on "
-            f"{_how_many(k_on, n_on)} with the ±{PWM_LIMIT} clip, and on {_how_many(k_off, n_off)} without it.")
+            f"{_how_many(k_on, n_on)}{t_on} with the ±{PWM_LIMIT} clip, and on {_how_many(k_off, n_off)}{t_off} "
+            "without it.")
     if k_off == 0 < k_on:
-        text += f" So in the model it is the clip that makes Part {part.name}'s arm the faster one."
+        text += f" So in the model it is the clip that puts Part {part.name}'s arm ahead on those steps."
+    elif k_on < k_off == n_off:
+        text += f" So in the model it is the clip that puts Part {part.name}'s arm behind on the other steps."
     return text
 
 
@@ -1229,7 +1264,8 @@ def sweep_text(sweep: Any, arm_mm: float) -> Text:
                 f"{number(np.max(err), 'counts')} of its set point.")
     j, k = np.unravel_index(int(np.argmax(os_)), os_.shape)
     worst = number(os_[j, k], "counts")
-    if os_[j, k] < _OVERSHOOT_COUNTS:
+    overshoots = bool(os_[j, k] >= _OVERSHOOT_COUNTS)
+    if not overshoots:
         text += " No run overshoots by as much as half a count."
     else:
         m = max(s.steps[i][j][k], key=overshoot_counts)
@@ -1248,9 +1284,8 @@ def sweep_text(sweep: Any, arm_mm: float) -> Text:
                  "with every amount of play.")
     else:
         text += (f" So in the model the controller brings every one of {span} to rest within the band, with "
-                 f"any of these amounts of play, " + ("without overshooting by as much as half a count."
-                                                      if os_[j, k] < _OVERSHOOT_COUNTS else
-                                                      f"overshooting by {worst} at most."))
+                 "any of these amounts of play, " + (f"overshooting by {worst} at most." if overshoots else
+                                                     "without overshooting by as much as half a count."))
     return Text(text)
 
 
@@ -1322,15 +1357,15 @@ def rise_against_linear(part: Any) -> Text:
              if e.rise_time_s is not None and m.rise_time_s is not None]
     if not pairs:
         return Text("The run and the linear model share no step that both complete.")
-    slower = sum(1 for e, m in pairs if e.rise_time_s > m.rise_time_s)
+    slower = sum(1 for e, m in pairs if _faster(e, m) is True)  # the linear model ahead: the run slower
+    faster = sum(1 for e, m in pairs if _faster(e, m) is False)
 
     def span(times: list[float]) -> str:
         lo, hi = number(min(times), "time_ms"), number(max(times), "time_ms")
         return str(lo) if lo.bare == hi.bare else f"{lo.bare}–{hi}"
 
-    how = ("more slowly than" if slower == len(pairs) else "faster than" if slower == 0
-           else f"more slowly on {slower} of the {len(pairs)} steps than")
-    where = "on every step" if slower in (0, len(pairs)) else "and faster on the others"
+    how = ("faster than" if faster == len(pairs) else "more slowly than")
+    where = "on every step" if len(pairs) in (slower, faster) else f"on {_how_many(slower, len(pairs))}"
     return Text(f"The run rises {how} the linear model on Part {part.name}'s plant {where}: in "
                 f"{span([e.rise_time_s for e, _ in pairs])}, against {span([m.rise_time_s for _, m in pairs])}.")
 

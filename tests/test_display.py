@@ -246,6 +246,7 @@ def test_overshoot_is_never_a_zero_percentage():
 def test_arm_text_agrees_with_its_table(shipped_b):
     t = display.arm_table(shipped_b)
     faster = sum(float(row[4]) < float(row[3]) for row in t.rows)
+    assert all(float(row[4]) != float(row[3]) for row in t.rows)  # no tie here
     text = display.arm_text(shipped_b)
     assert f"rises faster than Part A's on {faster} of the {len(t.rows)} steps" in text
     limits_b = [float(row[2]) for row in t.rows]
@@ -254,7 +255,7 @@ def test_arm_text_agrees_with_its_table(shipped_b):
     assert min(fast_rows) > max(slow_rows) and "Those are the steps on which its drive sits longest" in text
     assert len(limits_b) == 5
     # the virtual rig: ahead with the clip on some steps, on none without it
-    assert "on no step without it" in text and "it is the clip that makes Part B's arm the faster one" in text
+    assert "on no step without it" in text and "it is the clip that puts Part B's arm ahead on those steps" in text
 
 
 def test_clip_table_pairs_both_arms_with_and_without_the_clip(shipped_b):
@@ -309,3 +310,72 @@ def test_sweep_text_of_the_shipped_lab(shipped_b):
 
 def test_arm_range(shipped_b):
     assert display.arm_range(shipped_b) == "Part B's arm, 335 mm, is within the 225–445 mm the virtual rig was calibrated on."
+
+
+@settings(deadline=None, max_examples=60)
+@given(st.lists(st.floats(0.0, 3.0), min_size=4, max_size=4))
+def test_the_sweeps_conclusion_names_the_overshoot_it_reported(over):
+    """Regression: the conclusion used to read the overshoot of another member (calibrated play, last arm)."""
+    grid = tuple(tuple((StepMetrics(0.3, 0.8, o, 0.0, 0.0, 0.0, 100.0),) for o in over[2 * j:2 * j + 2])
+                 for j in range(2))
+    s = rig.Sweep((225.0, 445.0), (0.0, 1.0), (rig.FULL,), 0.02, 0.0, 0.008, np.zeros(3), np.zeros(3),
+                  np.zeros((3, 1, 2, 2)), (grid,))
+    text = display.sweep_text(s, 335.0)
+    worst = max(over)  # % of a 100-count step: counts
+    if worst >= 0.5:
+        assert f"overshooting by {display.number(worst, 'counts')} at most." in text
+        assert "without overshooting" not in text
+    else:
+        assert text.endswith("without overshooting by as much as half a count.")
+
+
+def test_a_shipped_run_on_another_arm_than_the_lab_says(tmp_path_factory):
+    b = _lab(tmp_path_factory, f'step_file = "{_DATA}/ROT445.M"', f'step_file = "{_DATA}/ROT225.M"\narm_mm = 225', "other").part_b
+    assert "the report's controller on the 335 mm arm" in display.run_source(b)
+    assert "This lab says the run was made on the 225 mm arm" in display.run_source(b)
+    gap = display.replay_gap(b)
+    assert "compares the model with itself" not in gap and "which the same model made on the 335 mm arm" in gap
+
+
+def test_the_linear_model_cannot_tell_arms_with_one_plant(tmp_path_factory):
+    b = _lab(tmp_path_factory, f'step_file = "{_DATA}/ROT335.M"', f'step_file = "{_DATA}/ROT335.M"\narm_mm = 335', "same").part_b
+    text = display.arm_text(b)
+    assert text.startswith("In the linear model Part B's plant is the design plant, so the model cannot tell the arms apart")
+    assert "That is the design's own fit" in display.arm_plant_text(b)
+
+
+def test_arm_text_when_part_b_is_the_longer_arm(tmp_path_factory):
+    """The shipped runs the other way round: Part B on the 445 mm arm, Part A on the 335 mm one."""
+    path = tmp_path_factory.mktemp("swapped") / "lab.toml"
+    path.write_text(f"""[design]
+step_file = "{_DATA}/ROT335.M"
+sample_time = 0.005
+tau = 0.030
+gear_ratio = 38.4
+fit = "lsq"
+[part_a]
+run_file = "{_DATA}/B_VIRTUAL.M"
+arm_mm = 335
+[part_b]
+run_file = "{_DATA}/A_VIRTUAL.M"
+step_file = "{_DATA}/ROT445.M"
+arm_mm = 445
+""", encoding="utf-8")
+    b = Lab.load(path).part_b
+    t = display.arm_table(b)
+    text = display.arm_text(b)
+    fast = [float(r[2]) for r in t.rows if float(r[4]) < float(r[3])]
+    slow = [float(r[2]) for r in t.rows if float(r[4]) >= float(r[3])]
+    assert max(fast) < min(slow)  # the heavier arm is ahead only where its drive is least at the limit
+    assert f"on {len(fast)} of the 5 steps" in text and "Those are the steps on which its drive sits least" in text
+    assert "there Part B's arm is faster" in text  # its plant is close to the one the run's controller was made for
+    assert "it is the clip that puts Part B's arm behind on the other steps" in text
+
+
+def test_equal_rise_times_as_shown_are_a_tie_not_a_win():
+    def m(rise):
+        return StepMetrics(rise, 0.5, 0.0, 0.0, 0.0, 0.0, 512.0)
+
+    a, b = m(0.36024), m(0.35991)  # both show as 360 ms
+    assert display._faster(a, b) is None and display._faster(m(0.3605), m(0.3594)) is True
+    assert display._ties([(a, b, 0, 0), (m(0.5), m(0.4), 1, 1)]) == " (and as fast, to the digits shown, on 1)"

@@ -523,3 +523,24 @@ def test_is_virtual_tells_the_shipped_files_from_others(tmp_path):
     edited.write_bytes(bytes(data))
     assert not is_virtual(edited)
     assert not is_virtual(ROOT / "data" / "lab.toml") and not is_virtual(tmp_path / "missing.M")
+
+
+# --- chapter 7: which shipped file a file is, and the arm of a shipped run
+
+
+def test_shipped_file_names_the_file_and_its_arm(tmp_path):
+    from labkit.rig import SHIPPED_RUN_ARMS_MM, shipped_file, shipped_run_arm_mm
+
+    for name in rig.SHIPPED_FILES:
+        copy = tmp_path / f"copy_of_{name}"
+        copy.write_bytes((ROOT / "data" / name).read_bytes())
+        assert shipped_file(copy) == name
+    assert shipped_run_arm_mm(ROOT / "data" / "A_VIRTUAL.M") == 445.0
+    assert shipped_run_arm_mm(ROOT / "data" / "B_VIRTUAL.M") == 335.0
+    assert shipped_run_arm_mm(ROOT / "data" / "ROT335.M") is None  # a step test, not a run
+    assert shipped_file(ROOT / "data" / "lab.toml") is None and shipped_file(tmp_path / "missing.M") is None
+    # make_data makes each run on the arm the table gives: its replay on that arm is closest
+    run = read_run(ROOT / "data" / "B_VIRTUAL.M")
+    ctl = rig.report_controller()
+    near = {arm: rig.replay(run, arm, ctl).rms_counts for arm in (225, 335, 445)}
+    assert min(near, key=near.get) == SHIPPED_RUN_ARMS_MM["B_VIRTUAL.M"]
