@@ -931,9 +931,11 @@ def replay_gap(part: Any) -> Text:
                     f"which the same model made on the {number(made_on, 'arm')} arm: that gap is what the arm "
                     f"length alone changes in the model. The linear model is {lin} RMS away.")
     if made_on is not None:
+        differ = "other encoder phases, the slip phase estimated from the file" + (
+            "" if part.made_with_design else ", the controller estimated from it")
         return Text(f"The virtual rig follows the run to {full} RMS, but the run is the virtual rig's own output, "
-                    "so this compares the model with itself (other encoder phases, the controller estimated "
-                    f"from the file): it says nothing about a real rig. The linear model is {lin} RMS away.")
+                    f"so this compares the model with itself ({differ}): it says nothing about a real rig. The "
+                    f"linear model is {lin} RMS away.")
     return Text(f"The virtual rig follows the run to {full} RMS; the linear model is {lin} RMS away.")
 
 
@@ -955,6 +957,10 @@ def arm_plant(part: Any, design: bool = False) -> Equation:
     return Equation(tf_latex(plant.Gv_z, lhs=lhs, form="zpk", gain=FORMATS["g"]))
 
 
+#: The step fits' methods in words.
+_FIT_NAMES = MappingProxyType({"graphical": "graphical", "lsq": "least-squares"})
+
+
 def arm_plant_text(part: Any) -> Text:
     """Where a Part's plant comes from: its own step test, the design's, or none.
 
@@ -972,7 +978,7 @@ def arm_plant_text(part: Any) -> Text:
                     "own here: the linear simulations below use the design plant for it, and only the run and the "
                     "virtual rig see the other arm.")
     lab = part.lab
-    method = {"graphical": "graphical", "lsq": "least-squares"}["graphical" if lab.plant_given else lab.config.design.fit]
+    method = _FIT_NAMES["graphical" if lab.plant_given else lab.config.design.fit]  # as labkit.lab.Part.fit fits
     f = part.fit
     same = (f.A_counts_per_s_per_V, f.B_s) == (lab.A, lab.B)
     text = (f"The step test {part.config.step_file.name} of the {arm} arm, fitted by the {method} method, "
@@ -1147,7 +1153,8 @@ def arm_text(part: Any) -> Text:
         out.append(f"In the linear model Part {n}'s plant is the design plant, so the model cannot tell the arms "
                    f"apart: its loop rises in {number(lin, 'time_ms')} on every step.")
     elif lin is not None and lin_d is not None:
-        word = "slower" if lin > lin_d else ("faster" if lin < lin_d else "as fast")
+        ahead = _faster(part.steps.linear_design_plant[0], part.steps.linear[0])
+        word = {True: "faster", False: "slower", None: "as fast, to the digits shown"}[ahead]
         out.append(f"In the linear model, with the controller of this chapter, the loop rises in "
                    f"{number(lin, 'time_ms')} on Part {n}'s plant and in {number(lin_d, 'time_ms')} on the design "
                    f"plant, on every step (a linear loop's rise time does not depend on the step's size): there "
@@ -1226,14 +1233,12 @@ def clip_table(part: Any) -> Table:
     return table(header, [(_step_name(ms[0]), *(_ms(m.rise_time_s) for m in ms)) for ms in zip(*measures)])
 
 
-def sweep_text(sweep: Any, arm_mm: float) -> Text:
+def sweep_text(sweep: Any) -> Text:
     """What the robustness sweep shows (:class:`labkit.rig.Sweep`), every claim computed from it.
 
     Parameters
     ----------
     sweep : labkit.rig.Sweep
-    arm_mm : float
-        The arm of the run it started from, mm.
 
     Returns
     -------

@@ -291,17 +291,17 @@ def _sweep(settle, over):
 
 
 def test_sweep_text_follows_the_numbers():
-    ok = display.sweep_text(_sweep((0.8, 0.9), (0.0, 0.0)), 225)
+    ok = display.sweep_text(_sweep((0.8, 0.9), (0.0, 0.0)))
     assert ok.startswith("Every one of the 2 runs settles") and "No run overshoots by as much as half a count" in ok
     assert "brings every one of the 225–325 mm arms to rest" in ok
-    bad = display.sweep_text(_sweep((0.8, None), (0.0, 1.2)), 225)
+    bad = display.sweep_text(_sweep((0.8, None), (0.0, 1.2)))
     assert bad.startswith("1 of the 2 runs do not settle") and "does not bring every one" in bad
     assert "The largest overshoot is 12 counts, 1.2 % of the step 0 → 1000 (325 mm arm, 1 × the calibrated play)" in bad
 
 
 def test_sweep_text_of_the_shipped_lab(shipped_b):
     s = shipped_b.robustness
-    text = display.sweep_text(s, shipped_b.arm_mm)
+    text = display.sweep_text(s)
     worst = np.max(s.overshoot_counts[0])
     assert f"Every one of the {s.n_runs} runs" in text
     assert f"overshooting by {display.number(worst, 'counts')} at most" in text
@@ -320,7 +320,7 @@ def test_the_sweeps_conclusion_names_the_overshoot_it_reported(over):
                  for j in range(2))
     s = rig.Sweep((225.0, 445.0), (0.0, 1.0), (rig.FULL,), 0.02, 0.0, 0.008, np.zeros(3), np.zeros(3),
                   np.zeros((3, 1, 2, 2)), (grid,))
-    text = display.sweep_text(s, 335.0)
+    text = display.sweep_text(s)
     worst = max(over)  # % of a 100-count step: counts
     if worst >= 0.5:
         assert f"overshooting by {display.number(worst, 'counts')} at most." in text
