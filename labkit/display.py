@@ -1335,9 +1335,10 @@ def report_plant_note(part: Any) -> Note | None:
     if part.arm_mm != R["arm_mm"]:
         return None
     c = zoh_check(R["g"], R["z1"], R["a"], R["T_s"])
-    printed = f"G_{{v,B}}(z) = \\frac{{{R['g']}\\,(z + {R['z1']:.4f})}}{{z\\,(z - {R['a']})}}"
-    body = (f"For the {number(R['arm_mm'], 'arm')} arm at $T$ = {number(R['T_s'], 'T')} the report prints\n\n"
-            f"$$ {printed} $$\n\n"
+    printed = f"G_{{v,B}}(z) = \\dfrac{{{R['g']}\\,(z + {R['z1']:.4f})}}{{z\\,(z - {R['a']})}}"
+    # inline math: display math in a cell's output would be numbered in JupyterLab but not in the book
+    body = (f"For the {number(R['arm_mm'], 'arm')} arm at $T$ = {number(R['T_s'], 'T')} the report prints "
+            f"${printed}$. "
             "A zero-order hold does not give this pair. Its pole and its zero both follow from $T/B$: a pole at "
             f"{R['a']} means $B$ = {number(c.B_s, 'B')}, and a ZOH plant with that $B$ has its zero at "
             f"$-${number(c.z1_zoh, 'z1')}, not at $-${R['z1']:.4f}.")
