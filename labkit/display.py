@@ -775,8 +775,11 @@ def step_table(signals: Mapping[str, Sequence[Any]], steps: int | None = None) -
     -------
     Table
         Times in ms to 3 significant figures (– where the window does not reach the
-        measure), overshoot in % to 2 significant figures, final error in whole counts.
+        measure), overshoot in % to 2 significant figures (0 when it is under half a
+        count), final error in whole counts.
     """
+    from labkit.metrics import overshoot_counts
+
     by_time: dict[float, dict[str, Any]] = {}
     for name, measures in signals.items():
         for m in measures:
@@ -797,8 +800,9 @@ def step_table(signals: Mapping[str, Sequence[Any]], steps: int | None = None) -
             if m is None:
                 rows.append((step, name, "–", "–", "–", "–"))
                 continue
-            rows.append((step, name, t(m.rise_time_s), t(m.settling_time_s),
-                         number(m.overshoot_pct / 100.0, "percent", scale=100.0).bare,
+            # an overshoot the encoder cannot show (under half a count: a linear model's rounding) is none
+            shown = "0" if overshoot_counts(m) < _OVERSHOOT_COUNTS else number(m.overshoot_pct, "percent").bare
+            rows.append((step, name, t(m.rise_time_s), t(m.settling_time_s), shown,
                          f"{int(round(m.steady_state_error_counts)) + 0:d}"))
     return table(STEP_TABLE_HEADER, rows)
 

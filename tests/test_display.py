@@ -379,3 +379,10 @@ def test_equal_rise_times_as_shown_are_a_tie_not_a_win():
     a, b = m(0.36024), m(0.35991)  # both show as 360 ms
     assert display._faster(a, b) is None and display._faster(m(0.3605), m(0.3594)) is True
     assert display._ties([(a, b, 0, 0), (m(0.5), m(0.4), 1, 1)]) == " (and as fast, to the digits shown, on 1)"
+
+
+def test_step_table_writes_an_invisible_overshoot_as_zero():
+    """A linear model at the breakaway gain overshoots by rounding alone (1.9 × 10⁻¹¹ %): that is no overshoot."""
+    rows = display.step_table({"linear": [StepMetrics(0.28, 0.49, 1.89e-11, 0.0, 0.0, 0.0, 3072.0)],
+                               "run": [StepMetrics(0.52, 0.87, 0.049, 1.0, 0.0, 0.0, 3072.0)]}).rows
+    assert rows[0][4] == "0" and rows[1][4] == "0.049"
