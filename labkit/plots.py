@@ -15,6 +15,7 @@ from collections.abc import Iterable
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib import transforms
 
 #: Colour of each kind of signal, the same in every figure of the book.
 COLORS = {
@@ -318,7 +319,8 @@ def robustness_sweep(sweep, arm_mm: float):
     """Chapter 7: the robustness sweep's largest overshoot and longest settling time against arm length.
 
     One curve per amount of gear play (:func:`family_styles`); a vertical line marks the
-    run's own arm. A run that never settles leaves a gap in the lower panel.
+    run's own arm. A run that does not settle at some step has no settling time: it is
+    marked by a cross in its curve's colour along the top of the lower panel.
 
     Parameters
     ----------
@@ -338,13 +340,23 @@ def robustness_sweep(sweep, arm_mm: float):
     n = len(sweep.play_factors)
     # overshoots are whole counts, often equal: spread the markers sideways so that each stays visible
     spread = 0.012 * (arms[-1] - arms[0] if arms.size > 1 else 100.0) * (np.arange(n) - (n - 1) / 2.0)
+    top = transforms.blended_transform_factory(az.transData, az.transAxes)
     for j, (k, style) in enumerate(zip(sweep.play_factors, family_styles(n))):
         label = f"{k:g} × calibrated play"
         ax.plot(arms + spread[j], sweep.overshoot_counts[i, j], label=label, **style)
-        az.plot(arms, 1e3 * sweep.settling_s[i, j], **style)
+        settle = 1e3 * sweep.settling_s[i, j]
+        az.plot(arms, settle, **style)
+        never = np.isnan(settle)
+        if never.any():
+            az.plot(arms[never] + spread[j], np.full(never.sum(), 0.96), transform=top, marker="x", ms=9, mew=2,
+                    linestyle="none", color=style["color"])
+    if np.isnan(sweep.settling_s[i]).any():
+        az.plot([], [], marker="x", ms=9, mew=2, linestyle="none", color="black", label="does not settle")
+        lo, hi = az.get_ylim()
+        az.set_ylim(lo, hi + 0.15 * (hi - lo))  # a strip above the data for the crosses
     for a in (ax, az):
         a.axvline(arm_mm, **style_of("setpoint"), label="the run's arm" if a is ax else None)
     ax.set_ylim(bottom=-0.1)
     finish(ax, ylabel="largest overshoot (counts)", ncol=3)
-    finish(az, xlabel="arm length (mm)", ylabel="longest settling (ms)", legend=False)
+    finish(az, xlabel="arm length (mm)", ylabel="longest settling (ms)")
     return fig

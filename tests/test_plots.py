@@ -67,3 +67,27 @@ def test_arm_overlay_shows_the_run_and_the_three_models(part_b):
     assert zoom.get_lines()[1].get_xdata()[-1] <= first.t_step_s + 1.5 * first.settling_time_s + 1e-9
     assert _legend_above(fig, top)
     plt.close(fig)
+
+
+def test_robustness_sweep_marks_runs_that_never_settle(part_b):
+    """A run without a settling time is a cross on the lower panel, not a silent gap."""
+    from dataclasses import replace
+
+    from labkit.metrics import StepMetrics
+
+    s = part_b.robustness
+    steps = [list(row) for row in s.steps[0]]
+    m = steps[2][1][0]
+    steps[2][1] = (StepMetrics(m.rise_time_s, None, m.overshoot_pct, m.steady_state_error_counts, m.t_step_s,
+                               m.setpoint_from_counts, m.setpoint_to_counts), *steps[2][1][1:])
+    broken = replace(s, steps=(tuple(tuple(r) for r in steps),))
+    fig = plots.robustness_sweep(broken, part_b.arm_mm)
+    bottom = fig.axes[1]
+    crosses = [ln for ln in bottom.get_lines() if ln.get_marker() == "x" and len(ln.get_xdata())]
+    assert len(crosses) == 1 and len(crosses[0].get_xdata()) == 1
+    assert crosses[0].get_color() == plots.family_styles(len(s.play_factors))[2]["color"]
+    assert "does not settle" in [t.get_text() for t in bottom.get_legend().get_texts()]
+    plt.close(fig)
+    fig = plots.robustness_sweep(s, part_b.arm_mm)  # every run settles: no cross, no such legend entry
+    assert fig.axes[1].get_legend() is None
+    plt.close(fig)
