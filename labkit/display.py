@@ -1345,7 +1345,7 @@ def report_plant_note(part: Any) -> Note | None:
             f"${printed}$. "
             "A zero-order hold does not give this pair. Its pole and its zero both follow from $T/B$: a pole at "
             f"{R['a']} means $B$ = {number(c.B_s, 'B')}, and a ZOH plant with that $B$ has its zero at "
-            f"$-${number(c.z1_zoh, 'z1')}, not at $-${R['z1']:.4f}.")
+            f"$-{number(c.z1_zoh, 'z1').latex}$, not at $-{R['z1']:.4f}$.")
     if part.own_step:
         body += (f" The fit of this lab's step test of the arm gives $B$ = {number(part.fit.B_s, 'B')}; the plant "
                  "above is computed from it, so its zero and its pole belong together.")
