@@ -825,3 +825,468 @@ def figure(fig: Any, dpi: float | None = None) -> Figure:
     fig.savefig(buf, format="png", dpi=dpi or fig.dpi, metadata={"Software": None})
     plt.close(fig)
     return Figure(buf.getvalue())
+
+
+# --- chapters 8-9: the reproduction audit, and your own lab
+
+
+def printed_format(printed: Any, unit: str = "") -> Format:
+    """The format that writes a number with the digits the report printed it with.
+
+    The audit compares digit by digit, so its numbers are written to the printed digits:
+    the same decimals, or, for magnitudes below 10⁻³, the same significant figures as a
+    power of ten (the report's 0.00003728 is written 3.728 × 10⁻⁵).
+
+    Parameters
+    ----------
+    printed : labkit.report.Printed
+    unit : str
+        Unit written after the number in text.
+
+    Returns
+    -------
+    Format
+    """
+    if 0.0 < abs(printed.value) < 1e-3:
+        return Format(sig=printed.significant, small=1e-3, small_sig=printed.significant, unit=unit)
+    return Format(sig=None, decimals=printed.decimals, unit=unit)
+
+
+#: How the audit names each number in its tables (Markdown, with math), and its unit.
+AUDIT_LABELS: Mapping[str, tuple[str, str]] = MappingProxyType({
+    "A": ("$A$", "counts/s/V"), "B": ("$B$", "s"), "Kv": ("$K_v$", "rad/s/V"),
+    "gpz": ("$g\\,T$, gain of $G_p(z)$", "rad/V"), "z1": ("$z_1$", ""), "a": ("$a$", ""),
+    "g": ("$g$, gain of $G_v(z)$", "rad/s/V"), "s": ("pole $-1/\\tau$", "1/s"), "zp": ("$z_p$", ""),
+    "b0": ("$b_0$", ""), "c0": ("$c_0$", "V per rad/s"), "c1": ("$c_1$", "V per rad/s"), "a1": ("$a_1$", ""),
+    "a2": ("$a_2$", ""), "zp_eq18": ("$z_p$ again", ""), "k": ("$k$, per unit $K$", "s"),
+    "z1_eq19": ("$z_1$ again", ""), "K": ("$K$", "1/s"), "kK": ("$k\\,K$", ""),
+})
+
+#: The book's format kind of each audited number (for a lab's own values).
+_AUDIT_KINDS = MappingProxyType({
+    "A": "A", "B": "B", "Kv": "Kv", "gpz": "gpz", "z1": "z1", "a": "a", "g": "g", "zp": "zp", "b0": "b0",
+    "c0": "c0", "c1": "c1", "a1": "a1", "a2": "a2", "zp_eq18": "zp", "k": "k", "z1_eq19": "z1", "K": "K",
+})
+
+#: The audit table's word for each cause of a difference (labkit.report.CAUSES says it in full).
+_CAUSE_WORDS = MappingProxyType({"slip": "no: a slip", "kv": "no: eq. 4's Kv", "rounding": "no: rounding",
+                                 "click": "no: mouse click", "typing": "no: typing slip"})
+
+
+def _label(key: str) -> str:
+    name, unit = AUDIT_LABELS[key]
+    return f"{name} ({unit})" if unit else name
+
+
+def _lab_cell(key: str, x: float, printed: Any) -> Number:
+    kind = _AUDIT_KINDS.get(key)
+    return number(x, kind) if kind else Number(x, printed_format(printed))
+
+
+def audit_table(audit: Any, comparison: Any = None) -> Table:
+    """The report's printed numbers beside the chain on the report's inputs (and a lab's own).
+
+    The chain's numbers are written to the printed digits, so that "agrees" can be read off
+    digit by digit. The lab's columns (its numbers in the book's formats, and how far the
+    printed number is from them) appear only when ``comparison.same``.
+
+    Parameters
+    ----------
+    audit : labkit.report.Audit
+    comparison : labkit.report.LabComparison, optional
+
+    Returns
+    -------
+    Table
+    """
+    from labkit.report import PRINTED
+
+    with_lab = comparison is not None and comparison.same
+    header = ["quantity", "in the report", "printed", "on the report's inputs", "agrees?"]
+    if with_lab:
+        header += ["this lab", "this lab vs printed (%)"]
+    rows = []
+    inputs = [(PRINTED[k], PRINTED[k].value, "input") for k in ("A", "B")]
+    found = [(f.printed, f.chain, "yes" if f.agrees else _CAUSE_WORDS[f.cause]) for f in audit.findings]
+    for p, chain, word in inputs + found:
+        fmt = printed_format(p)
+        row = [_label(p.key), p.where, Number(p.value, fmt), Number(chain, fmt), word]
+        if with_lab:
+            ours = comparison.numbers[p.key]
+            row += [_lab_cell(p.key, ours, p), number((ours - p.value) / abs(p.value), "change", scale=100.0)]
+        rows.append(row)
+    return table(header, rows)
+
+
+def routes_table(audit: Any) -> Table:
+    """The differing numbers worked out from the report's own printed numbers, as it must have.
+
+    Parameters
+    ----------
+    audit : labkit.report.Audit
+
+    Returns
+    -------
+    Table
+        One row per finding with a route; the route's value is written to the printed digits
+        and to two more, so that its rounding can be seen.
+    """
+    from labkit.report import ROUTES
+
+    rows = []
+    for f in audit.differing:
+        if f.route is None:
+            continue
+        fmt = printed_format(f.printed)
+        more = replace(fmt, small_sig=fmt.small_sig + 2, sig=fmt.sig + 2) if fmt.sig else replace(
+            fmt, decimals=fmt.decimals + 2)
+        rows.append([_label(f.key), Number(f.printed.value, fmt), Number(f.route, more), Number(f.route, fmt),
+                     ROUTES[f.key]])
+    return table(["quantity", "printed", "worked out", "to the printed digits", "how"], rows)
+
+
+@dataclass(frozen=True)
+class AuditValues:
+    """The audit's numbers for the prose of chapter 8, each a :class:`Number`.
+
+    Attributes
+    ----------
+    A, A_plot, B, T, tau, gear, arm, arm_b : Number
+        The report's inputs as printed (A of eq. 3 and of eq. 2), T and τ in ms.
+    n_design, n_agree, n_differ : Number
+        Printed design numbers, and how many the chain reproduces to every digit or not.
+    largest_difference : Number
+        The largest relative difference of a differing number, %.
+    coefficient_change : Number
+        The largest relative difference of a1, a2, c0, c1 from the chain, %.
+    tolerance : Number
+        How far a run's controller may be from a design's and still count as made with it
+        (:data:`labkit.verdict.TOLERANCE`), %.
+    Kv, Kv_chain, Kv_change : Number
+        Eq. 4's Kv, A·2π/8192 with eq. 3's A, and how far apart (%, a magnitude).
+    A_low, A_high : Number
+        The range of A that gives the printed Kv.
+    zp, zp_eq18, b0 : Number
+        As printed.
+    k, k_chain, k_route, k_without_2 : Number
+        The printed k, the chain's, 2·b0·T/gear with the printed b0 (unrounded), and b0·T/gear.
+    K, K_break, K_change, z_break : Number
+        The printed K, the closed-form breakaway gain, how far apart (%), the breakaway point.
+    pole_high, pole_low, pole_gap : Number
+        The closed-loop poles at the printed K, and their distance.
+    two_K, double_re, double_im, overshoot : Number
+        2K, the closed-loop poles re ± j·im when 2K is typed as K, and the overshoot then (%).
+    B_low, B_high, c0_low, c0_high, c0_spread, K_spread : Number
+        The B range the printed B stands for, c0 at its ends, and the half-spreads of c0 and K (%).
+    drive_volts, A_volts, A_volts_change, c0_volts_change : Number
+        The +127 drive in volts, the A it gives, and the changes of A and c0 (%).
+    b_a, b_z1, b_B_pole, b_z1_pole, b_pole_zero, b_B_zero : Number
+        The Part B pole and zero as printed, the B the pole means and the zero that goes
+        with it, the pole that goes with the printed zero and its B.
+    """
+
+    A: Number
+    A_plot: Number
+    B: Number
+    T: Number
+    tau: Number
+    gear: Number
+    arm: Number
+    arm_b: Number
+    n_design: Number
+    n_agree: Number
+    n_differ: Number
+    largest_difference: Number
+    coefficient_change: Number
+    tolerance: Number
+    Kv: Number
+    Kv_chain: Number
+    Kv_change: Number
+    A_low: Number
+    A_high: Number
+    zp: Number
+    zp_eq18: Number
+    b0: Number
+    k: Number
+    k_chain: Number
+    k_route: Number
+    k_without_2: Number
+    K: Number
+    K_break: Number
+    K_change: Number
+    z_break: Number
+    pole_high: Number
+    pole_low: Number
+    pole_gap: Number
+    two_K: Number
+    double_re: Number
+    double_im: Number
+    overshoot: Number
+    B_low: Number
+    B_high: Number
+    c0_low: Number
+    c0_high: Number
+    c0_spread: Number
+    K_spread: Number
+    drive_volts: Number
+    A_volts: Number
+    A_volts_change: Number
+    c0_volts_change: Number
+    b_a: Number
+    b_z1: Number
+    b_B_pole: Number
+    b_z1_pole: Number
+    b_pole_zero: Number
+    b_B_zero: Number
+
+
+def audit_values(audit: Any, slips: Any) -> AuditValues:
+    """The numbers chapter 8's prose quotes, in the book's formats (printed ones to their digits).
+
+    Parameters
+    ----------
+    audit : labkit.report.Audit
+    slips : labkit.report.Slips
+
+    Returns
+    -------
+    AuditValues
+    """
+    from labkit.report import PRINTED
+    from labkit.verdict import TOLERANCE
+
+    def printed(key: str, unit: str = "") -> Number:
+        return Number(PRINTED[key].value, printed_format(PRINTED[key], unit))
+
+    def pct(x: float) -> Number:
+        return number(x, "percent", scale=100.0)
+
+    def change(x: float) -> Number:
+        return number(x, "change", scale=100.0)
+
+    count = Format(sig=None, decimals=0)
+    s = slips
+    kv, k = audit["Kv"], audit["k"]
+    high, low = sorted((p.real for p in s.printed_K_poles), reverse=True)
+    c0 = audit.design.inner.c0
+    return AuditValues(
+        A=printed("A", "counts/s/V"), A_plot=printed("A_plot", "counts/s/V"), B=printed("B", "s"),
+        T=number(PRINTED["T"].value, "T"), tau=number(PRINTED["tau"].value, "tau"),
+        gear=number(PRINTED["gear"].value, "gear"), arm=number(PRINTED["arm"].value, "arm"),
+        arm_b=number(PRINTED["arm_b"].value, "arm"),
+        n_design=Number(len(audit.findings), count), n_agree=Number(len(audit.agreeing), count),
+        n_differ=Number(len(audit.differing), count),
+        largest_difference=pct(max(abs(f.relative_difference) for f in audit.differing)),
+        coefficient_change=pct(s.largest_coefficient_change), tolerance=pct(TOLERANCE),
+        Kv=printed("Kv", "rad/s/V"), Kv_chain=Number(kv.chain, printed_format(kv.printed, "rad/s/V")),
+        Kv_change=pct(abs(kv.relative_difference)),
+        A_low=number(s.A_for_printed_Kv[0], "A", sig=7), A_high=number(s.A_for_printed_Kv[1], "A", sig=7),
+        zp=printed("zp"), zp_eq18=printed("zp_eq18"), b0=printed("b0"),
+        k=printed("k", "s"), k_chain=Number(k.chain, printed_format(k.printed, "s")),
+        k_route=number(k.route, "k", small_sig=5, unit="s"), k_without_2=number(s.k_without_2, "k", unit="s"),
+        K=printed("K", "1/s"), K_break=number(s.K_break, "K", unit="1/s"), K_change=pct(abs(s.K_change)),
+        z_break=number(s.z_break, "zb"),
+        pole_high=number(high, "zb"), pole_low=number(low, "zb"), pole_gap=number(high - low, sig=2),
+        two_K=number(2.0 * s.K_break, "K"), double_re=number(s.double_K_poles[0].real, "zb"),
+        double_im=number(abs(s.double_K_poles[0].imag), "zb"), overshoot=pct(s.double_K_overshoot),
+        B_low=number(s.B_range_s[0], "B"), B_high=number(s.B_range_s[1], "B"),
+        c0_low=number(s.c0_for_B_range[0], "c0"), c0_high=number(s.c0_for_B_range[1], "c0"),
+        c0_spread=pct(abs(s.c0_for_B_range[1] - s.c0_for_B_range[0]) / 2.0 / c0),
+        K_spread=pct(abs(s.K_for_B_range[1] - s.K_for_B_range[0]) / 2.0 / s.K_break),
+        drive_volts=number(s.drive_volts, "volts", sig=4), A_volts=number(s.A_at_drive_volts, "A"),
+        A_volts_change=change(s.A_at_drive_volts / PRINTED["A"].value - 1.0),
+        c0_volts_change=change(s.c0_at_drive_volts / c0 - 1.0),
+        b_a=printed("b_a"), b_z1=printed("b_z1"), b_B_pole=number(s.b_B_from_pole_s, "time_ms"),
+        b_z1_pole=number(s.b_z1_for_pole, "z1"), b_pole_zero=number(s.b_pole_for_z1, "a"),
+        b_B_zero=number(s.b_B_from_zero_s, "time_ms"),
+    )
+
+
+_DIFFERENCE_KINDS = MappingProxyType({"arm": "arm", "T": "T", "tau": "tau", "gear": "gear"})
+
+
+def _difference_words(d: Any) -> tuple[str, str]:
+    """(this lab's, the report's) value of one differing input, as words."""
+    kind = _DIFFERENCE_KINDS[d.key]
+    theirs = str(number(d.report, kind))
+    if d.key == "arm":
+        return ("an arm its lab file does not tell" if d.lab is None else f"the {number(d.lab, kind)} arm"), theirs
+    name = {"T": "T = ", "tau": "τ = ", "gear": "gear ratio "}[d.key]
+    return f"{name}{number(d.lab, kind)}", theirs
+
+
+def _and(words: Sequence[str]) -> str:
+    return words[0] if len(words) == 1 else ", ".join(words[:-1]) + " and " + words[-1]
+
+
+def comparison_text(comparison: Any, lab: Any) -> Text:
+    """Whether the audit table shows this lab, and what its columns mean, in sentences.
+
+    Parameters
+    ----------
+    comparison : labkit.report.LabComparison
+    lab : labkit.lab.Lab
+        The lab compared (for the name of its step test and its fit).
+
+    Returns
+    -------
+    Text
+    """
+    from labkit.report import INPUTS, PRINTED
+
+    if not comparison.same:
+        ours, theirs = zip(*(_difference_words(d) for d in comparison.differences))
+        return Text(f"This lab is not the report's design: it designs for {_and(ours)}, where the report has "
+                    f"{_and(theirs)}. Its numbers answer other inputs, so the table leaves them out "
+                    "(chapters 2 to 4 show them).")
+    first = (f"This lab is the report's design (the {number(PRINTED['arm'].value, 'arm')} arm, "
+             f"T = {number(INPUTS['T'], 'T')}, τ = {number(INPUTS['tau'], 'tau')}, gear ratio "
+             f"{number(INPUTS['gear_ratio'], 'gear')}), so the last two columns put its numbers beside the printed ones.")
+    if comparison.plant == "given" and comparison.plant_is_reports:
+        rest = ("It gives the report's own A and B, so its numbers repeat the chain on the report's inputs, "
+                "written in the book's formats.")
+    elif comparison.plant == "given":
+        rest = (f"It gives its plant as A = {number(lab.A, 'A')} and B = {number(lab.B, 'B')}: its numbers differ "
+                "from the printed ones through those two values alone.")
+    else:
+        name, method = lab.config.design.step_file.name, lab.fit.method
+        if comparison.plant == "virtual":
+            rest = (f"Its plant is the {method} fit of {name}, a file of the virtual rig shipped with the book, not a "
+                    "measurement: the last columns show how the virtual rig, as calibrated, differs from the report's "
+                    "reading of its own rig, and say nothing about the report's arithmetic.")
+        else:
+            rest = (f"Its plant is the {method} fit of {name}, which is not one of the virtual rig's files; the report "
+                    "read its A and B off a plot of its own step test. The last columns differ from the printed "
+                    "numbers by the two readings, and by the two recordings if they are not the same file.")
+    return Text(f"{first} {rest}")
+
+
+@dataclass(frozen=True)
+class Block:
+    """A block of Markdown (a code listing, a short list), shown as Markdown in both renderers.
+
+    Attributes
+    ----------
+    markdown : str
+    """
+
+    markdown: str
+
+    def _repr_markdown_(self) -> str:
+        return self.markdown
+
+    def __repr__(self) -> str:
+        return self.markdown
+
+
+def listing(text: str, language: str = "") -> Block:
+    """A file's text or commands as a fenced code block.
+
+    Parameters
+    ----------
+    text : str
+    language : str
+        The fence's language (``"toml"``, ``"console"``), for highlighting.
+
+    Returns
+    -------
+    Block
+    """
+    import re
+
+    body = text.rstrip("\n")
+    fence = "`" * max(3, 1 + max((len(run) for run in re.findall(r"`+", body)), default=0))
+    return Block(f"{fence}{language}\n{body}\n{fence}")
+
+
+#: How each design value changed in code is written (its lab.toml key → format kind).
+_KEY_KINDS = MappingProxyType({"sample_time": "T", "tau": "tau", "gear_ratio": "gear", "A": "A", "B": "B"})
+
+
+def _changed_words(key: str, value: Any) -> str:
+    if key in _KEY_KINDS:
+        return f"{key} = {number(value, _KEY_KINDS[key])}"
+    return f"{key} = {getattr(value, 'name', value)}"
+
+
+def lab_file(lab: Any) -> Block:
+    """The lab file a lab was loaded from, as it reads, and the values changed in code.
+
+    Parameters
+    ----------
+    lab : labkit.lab.Lab
+
+    Returns
+    -------
+    Block
+        A TOML listing, followed by a line naming what ``Lab.load(...)`` or
+        ``with_values(...)`` changed (nothing when the file is used as it is).
+    """
+    from labkit.lab import changed_in_code
+
+    if lab.config.path is None:
+        return Block("This lab was given by its values alone (`Lab.from_values`): it has no lab file.")
+    block = listing(lab.config.path.read_text(encoding="utf-8"), "toml").markdown
+    changes = changed_in_code(lab)
+    if changes:
+        words = "; ".join(_changed_words(k, v) for k, v in changes.items())
+        block += f"\n\nChanged in code, not in the file: {words}."
+    return Block(block)
+
+
+#: The command-line option of each design value changed in code.
+_OPTIONS = MappingProxyType({"sample_time": "--sample-time", "tau": "--tau", "gear_ratio": "--gear-ratio",
+                             "fit": "--fit", "A": "--A", "B": "--B"})
+
+
+def commands(lab: Any) -> Block:
+    """The command lines that give this lab's design and check its runs, with its own paths.
+
+    Values changed in code become options, which override the lab file's.
+
+    Parameters
+    ----------
+    lab : labkit.lab.Lab
+
+    Returns
+    -------
+    Block
+        ``labkit design --config ...`` and ``labkit verify-run RUN --config ...`` for each
+        Part, as a listing.
+    """
+    import shlex
+
+    from labkit.lab import changed_in_code
+
+    if lab.config.path is None:
+        from labkit.errors import LabkitError
+
+        raise LabkitError("a lab given by its values alone (Lab.from_values) has no lab file for --config")
+    changes = changed_in_code(lab)
+    options = ["--config", str(lab.config.path)]
+    for key, value in changes.items():
+        if key in _OPTIONS:
+            options += [_OPTIONS[key], format(value, ".10g") if isinstance(value, float) else str(value)]
+    step = changes.get("step_file") if not lab.plant_given else None
+    lines = [["labkit", "design", *([str(step)] if step else []), *options]]
+    for part in (lab.config.part_a, lab.config.part_b):
+        lines.append(["labkit", "verify-run", str(part.run_file), *(["--step-file", str(step)] if step else []),
+                      *options])
+    return listing("\n".join(shlex.join(line) for line in lines), "console")
+
+
+def plant_name(lab_or_part: Any) -> Text:
+    """Where a design's plant (or a Part's arm's) comes from, in words: "the graphical fit of ROT445.M".
+
+    Parameters
+    ----------
+    lab_or_part : labkit.lab.Lab or labkit.lab.Part
+
+    Returns
+    -------
+    Text
+    """
+    fit, step = lab_or_part.fit, lab_or_part.step
+    if fit is None:
+        return Text("A and B as given")
+    return Text(f"the {fit.method} fit of {step.path.name}")

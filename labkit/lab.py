@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
@@ -412,3 +413,83 @@ class Part:
     def virtual(self):
         """The virtual rig's output position for this run with :attr:`controller`, output counts."""
         return self.gap_shares.full_output_counts
+
+
+# --- chapters 8-9: the lab against the report, and the lab file as used
+
+#: A step test's file name that tells its arm, as the course names them (ROT445.M: 445 mm).
+_ARM_IN_NAME = re.compile(r"^ROT(\d+)\.", re.IGNORECASE)
+
+
+def design_arm_mm(lab: Lab) -> float | None:
+    """The arm the design is made for, mm: from the step test's name, else Part A's arm.
+
+    The course names its step tests by the arm (``ROT445.M``); a lab that gives A and B,
+    or names its step test otherwise, designs for the arm of its Part A run.
+
+    Parameters
+    ----------
+    lab : Lab
+
+    Returns
+    -------
+    float or None
+        None when neither tells (a lab given by its values alone, with no Part A).
+    """
+    step = lab.config.design.step_file
+    m = _ARM_IN_NAME.match(step.name) if step is not None else None
+    if m:
+        return float(m.group(1))
+    return lab.config.part_a.arm_mm if lab.config.part_a is not None else None
+
+
+def changed_in_code(lab: Lab) -> dict[str, Any]:
+    """The design values of ``lab`` that differ from its lab file's, by their lab.toml keys.
+
+    ``Lab.load(tau=0.03)`` or ``lab.with_values(...)`` change values in code; this says
+    which, so that a page can show the file and what was changed beside it.
+
+    Parameters
+    ----------
+    lab : Lab
+
+    Returns
+    -------
+    dict
+        lab.toml key (``"tau"``, ``"sample_time"``, ``"A"`` ...) → the value used (s for
+        times, a Path for ``step_file``); empty for a lab given by values alone.
+    """
+    if lab.config.path is None:
+        return {}
+    on_file = load_lab(lab.config.path).design
+    used = lab.config.design
+    keys = {"step_file": "step_file", "sample_time_s": "sample_time", "tau_s": "tau", "gear_ratio": "gear_ratio",
+            "fit": "fit", "A_counts_per_s_per_V": "A", "B_s": "B"}
+    return {key: getattr(used, field) for field, key in keys.items() if getattr(used, field) != getattr(on_file, field)}
+
+
+def design_on(part: Part) -> Lab:
+    """The same design (T, τ, gear ratio) made on this Part's arm instead: on its step test's fit.
+
+    Parameters
+    ----------
+    part : Part
+
+    Returns
+    -------
+    Lab
+        A lab of values alone (no runs).
+
+    Raises
+    ------
+    LabkitError
+        The Part has no step test to fit.
+    """
+    fit = part.fit
+    if fit is None:
+        raise LabkitError(f"Part {part.name} has no step test of its own to design on")
+    lab = part.lab
+    return Lab.from_values(A=fit.A_counts_per_s_per_V, B=fit.B_s, T=lab.T_s, tau=lab.tau_s, gear_ratio=lab.gear_ratio)
+
+
+__all__ += ["changed_in_code", "design_arm_mm", "design_on"]

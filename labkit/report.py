@@ -1,0 +1,599 @@
+"""The published report's numbers, as printed, and what the design chain makes of them.
+
+The report the book regenerates prints its design with four to ten digits. This module
+keeps those numbers exactly as printed (:data:`PRINTED`, as strings, so that the printed
+digits are known) and the report's inputs (:data:`INPUTS`), and audits them:
+
+- :func:`audit` runs the design chain on the report's inputs and says, number by number,
+  whether it gives the printed digits. Where it does not, the finding names the cause and,
+  when there is one, the route from the report's own printed numbers that does give them:
+  the report worked from rounded numbers, carried a slip forward, or read K with a mouse
+  click on the root locus.
+- :func:`slips` works out what each slip of the report amounts to (its Kv, the misprinted
+  pole, the rounded B, the 24 V convention, the unnamed factor 2 of 2K, the Part B plant).
+- :func:`compare_lab` says whether a lab is the report's design (the same arm, sample
+  time, time constant and gear ratio), where its plant comes from, and its numbers.
+
+The report is the same for every lab, so :func:`audit` and :func:`slips` depend on nothing
+but this module; only :func:`compare_lab` reads a lab. Nothing is computed at import.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+from functools import lru_cache
+from types import MappingProxyType
+from typing import TYPE_CHECKING, Any
+
+from labkit.errors import LabkitError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from labkit.design import Design
+    from labkit.lab import Lab
+
+__all__ = [
+    "CAUSES",
+    "DESIGN_KEYS",
+    "INPUTS",
+    "PRINTED",
+    "Audit",
+    "Difference",
+    "Finding",
+    "LabComparison",
+    "Printed",
+    "Slips",
+    "audit",
+    "compare_lab",
+    "lab_toml",
+    "report_lab",
+    "slips",
+]
+
+
+@dataclass(frozen=True)
+class Printed:
+    """One number as the report prints it.
+
+    Attributes
+    ----------
+    key : str
+        The book's name for it (``"c0"``).
+    text : str
+        The digits as printed (``"0.36410"``; a minus sign where the report subtracts).
+    where : str
+        Where the report prints it (``"eq. 12"``, ``"section 4"``).
+    """
+
+    key: str
+    text: str
+    where: str
+
+    @property
+    def value(self) -> float:
+        """The printed number."""
+        return float(self.text)
+
+    @property
+    def decimals(self) -> int:
+        """Digits printed after the decimal point."""
+        return len(self.text.split(".")[1]) if "." in self.text else 0
+
+    @property
+    def significant(self) -> int:
+        """Significant figures printed (leading zeros do not count, trailing ones do)."""
+        return len(self.text.lstrip("+-").replace(".", "").lstrip("0"))
+
+    @property
+    def half_step(self) -> float:
+        """Half a unit of the last printed digit: how far a value may be from the printed one and round to it."""
+        return 0.5 * 10.0 ** -self.decimals
+
+    def agrees(self, x: float) -> bool:
+        """True when ``x`` written to the printed digits gives the printed number.
+
+        A value exactly half a digit away counts as agreeing: it rounds to the printed
+        number when halves are rounded away from it (the report rounds 3.7275 up).
+
+        Parameters
+        ----------
+        x : float
+
+        Returns
+        -------
+        bool
+        """
+        return abs(float(x) - self.value) <= self.half_step * (1.0 + 1e-9)
+
+
+def _printed(*rows: tuple[str, str, str]) -> Mapping[str, Printed]:
+    return MappingProxyType({key: Printed(key, text, where) for key, text, where in rows})
+
+
+#: The report's numbers, as printed, by the book's name for each.
+PRINTED: Mapping[str, Printed] = _printed(
+    # the plant, read off the step test's plot, and the lab's assigned values
+    ("A_plot", "11670", "eq. 2"),
+    ("A", "11667", "eq. 3"),
+    ("B", "0.143", "eq. 2"),
+    ("T", "0.008", "section 4"),
+    ("tau", "0.041", "section 4"),
+    ("gear", "38.4", "section 5"),
+    ("arm", "445", "section 6"),
+    ("arm_b", "335", "section 7"),
+    # the discrete plant
+    ("Kv", "8.9482", "eq. 4"),
+    ("gpz", "0.0019655702", "eq. 5"),
+    ("z1", "0.98153", "eq. 5"),
+    ("a", "0.94559", "eq. 5"),
+    ("g", "0.24570", "eq. 6"),
+    # the speed loop
+    ("s", "-24.39024", "section 4"),
+    ("zp", "0.82273", "section 4"),
+    ("b0", "0.08946", "eq. 9"),
+    ("c0", "0.36410", "eq. 12"),
+    ("c1", "-0.34429", "eq. 12"),
+    ("a1", "0.91219", "eq. 12"),
+    ("a2", "0.08781", "eq. 12"),
+    ("zp_eq18", "0.822273", "eq. 18"),
+    # the position loop
+    ("k", "0.00003728", "eq. 19"),
+    ("z1_eq19", "0.9815", "eq. 19"),
+    ("K", "111.39", "section 4"),
+    ("kK", "0.00415262", "eq. 20"),
+    # the Part B plant: g (z + z1)/(z (z - a))
+    ("b_g", "0.3375", "eq. 21"),
+    ("b_z1", "0.9630", "eq. 21"),
+    ("b_a", "0.9253", "eq. 21"),
+)
+
+#: The report's inputs to the design chain (A in counts/s per volt, B, T and tau in s).
+INPUTS: Mapping[str, float] = MappingProxyType({
+    "A": PRINTED["A"].value, "B": PRINTED["B"].value, "T": PRINTED["T"].value,
+    "tau": PRINTED["tau"].value, "gear_ratio": PRINTED["gear"].value,
+})
+
+#: The printed design numbers the audit checks, in the order of the report's derivation.
+DESIGN_KEYS = ("Kv", "gpz", "z1", "a", "g", "s", "zp", "b0", "c0", "c1", "a1", "a2", "zp_eq18", "k", "z1_eq19",
+               "K", "kK")
+
+#: Why a printed number differs from the chain on the report's inputs, in plain words.
+CAUSES: Mapping[str, str] = MappingProxyType({
+    "slip": "does not follow from the report's own A",
+    "kv": "worked on from eq. 4's Kv",
+    "rounding": "worked from rounded numbers",
+    "click": "read off the root locus with a mouse click",
+    "typing": "a typing slip",
+})
+
+# The cause of each design number that the chain does not reproduce (a test checks that
+# these are exactly the numbers that differ, and that each route gives the printed digits).
+_CAUSE_OF = MappingProxyType({"Kv": "slip", "gpz": "kv", "c0": "kv", "c1": "kv", "k": "rounding", "kK": "rounding",
+                              "K": "click", "zp_eq18": "typing"})
+
+#: How the report got each differing number from its own printed numbers, in plain words.
+ROUTES: Mapping[str, str] = MappingProxyType({
+    "gpz": "the zero-order hold of eq. 4's Kv",
+    "c0": "the chain with eq. 4's Kv",
+    "c1": "the chain with eq. 4's Kv",
+    "k": "2·b0·T/gear with the printed b0, the half rounded up",
+    "kK": "the printed k times the printed K",
+})
+
+
+def report_lab(**changes: float) -> Lab:
+    """The report's design as a lab of values alone, optionally with inputs changed.
+
+    Parameters
+    ----------
+    **changes
+        ``A``, ``B``, ``T``, ``tau`` or ``gear_ratio`` to use instead of the report's.
+
+    Returns
+    -------
+    labkit.lab.Lab
+    """
+    from labkit.lab import Lab
+
+    unknown = sorted(set(changes) - set(INPUTS))
+    if unknown:
+        raise LabkitError(f"report_lab: unknown input {unknown[0]!r}; expected one of {', '.join(INPUTS)}")
+    return Lab.from_values(**{**INPUTS, **changes})
+
+
+def _design_numbers(design: Design) -> dict[str, float]:
+    """The design's value of each printed design number (same names as :data:`PRINTED`)."""
+    p, i, o = design.plant, design.inner, design.outer
+    return {
+        "A": p.A_counts_per_s_per_V, "B": p.B_s, "Kv": p.Kv_rad_per_s_per_V, "gpz": p.gp_z_gain, "z1": p.z1, "a": p.a,
+        "g": p.gv, "s": -1.0 / i.tau_s, "zp": i.zp, "b0": i.b0, "c0": i.c0, "c1": i.c1, "a1": i.a1, "a2": i.a2,
+        "zp_eq18": i.zp, "k": o.k_outer, "z1_eq19": p.z1, "K": o.K_break, "kK": o.k_outer * o.K_break,
+    }
+
+
+def _A_for_printed_Kv() -> float:
+    """The A (counts/s/V) whose Kv = A·2π/8192 is the printed Kv exactly."""
+    from labkit.units import RAD_PER_COUNT
+
+    return PRINTED["Kv"].value / RAD_PER_COUNT
+
+
+def _routes() -> dict[str, float]:
+    """Each differing number worked out from the report's printed numbers, as the report must have."""
+    p = {key: q.value for key, q in PRINTED.items()}
+    with_kv = _design_numbers(report_lab(A=_A_for_printed_Kv()).design)
+    return {
+        "gpz": with_kv["gpz"], "c0": with_kv["c0"], "c1": with_kv["c1"],
+        "k": 2.0 * p["b0"] * p["T"] / p["gear"],
+        "kK": p["k"] * p["K"],
+    }
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One printed design number against the chain on the report's inputs.
+
+    Attributes
+    ----------
+    printed : Printed
+        The number as the report prints it.
+    chain : float
+        The design chain's value on the report's inputs (same unit as the printed number).
+    agrees : bool
+        True when ``chain`` written to the printed digits gives the printed number.
+    cause : str
+        Empty when it agrees; else a key of :data:`CAUSES`.
+    route : float or None
+        The number worked out from the report's own printed numbers the way the report
+        must have (:data:`ROUTES` says how); it gives the printed digits. None when no
+        such route exists (a slip, a click, a typing slip).
+    """
+
+    printed: Printed
+    chain: float
+    agrees: bool
+    cause: str
+    route: float | None
+
+    @property
+    def key(self) -> str:
+        """The number's name (a key of :data:`PRINTED`)."""
+        return self.printed.key
+
+    @property
+    def relative_difference(self) -> float:
+        """(printed − chain)/|chain|, fraction."""
+        return (self.printed.value - self.chain) / abs(self.chain)
+
+
+@dataclass(frozen=True)
+class Audit:
+    """The report's printed design, number by number, against the chain on its inputs.
+
+    Attributes
+    ----------
+    design : labkit.design.Design
+        The chain on :data:`INPUTS`.
+    findings : tuple of Finding
+        One per key of :data:`DESIGN_KEYS`, in that order.
+    """
+
+    design: Design
+    findings: tuple[Finding, ...]
+
+    def __getitem__(self, key: str) -> Finding:
+        for f in self.findings:
+            if f.key == key:
+                return f
+        raise KeyError(key)
+
+    @property
+    def agreeing(self) -> tuple[Finding, ...]:
+        """The findings whose printed digits the chain reproduces."""
+        return tuple(f for f in self.findings if f.agrees)
+
+    @property
+    def differing(self) -> tuple[Finding, ...]:
+        """The findings it does not."""
+        return tuple(f for f in self.findings if not f.agrees)
+
+
+@lru_cache(maxsize=1)
+def audit() -> Audit:
+    """Run the chain on the report's inputs and hold each printed design number against it.
+
+    Returns
+    -------
+    Audit
+        The same object on every call (the report does not change).
+    """
+    design = report_lab().design
+    chain = _design_numbers(design)
+    routes = _routes()
+    findings = []
+    for key in DESIGN_KEYS:
+        p = PRINTED[key]
+        agrees = p.agrees(chain[key])
+        cause = "" if agrees else _CAUSE_OF.get(key, "unexplained")
+        findings.append(Finding(printed=p, chain=chain[key], agrees=agrees, cause=cause,
+                                route=None if agrees else routes.get(key)))
+    return Audit(design=design, findings=tuple(findings))
+
+
+@dataclass(frozen=True)
+class Slips:
+    """What each slip of the report amounts to, worked out on the report's inputs.
+
+    Attributes
+    ----------
+    Kv_chain : float
+        A·2π/8192 with eq. 3's A, rad/s/V (the report prints another Kv in eq. 4).
+    A_for_printed_Kv : tuple of float
+        The range of A (counts/s/V) whose Kv rounds to the printed one.
+    B_range_s : tuple of float
+        The values of B (s) that the printed B stands for (half a last digit either side).
+    c0_for_B_range : tuple of float
+        c0 (V per rad/s) at the two ends of that range.
+    K_for_B_range : tuple of float
+        K (1/s) at the two ends.
+    drive_volts : float
+        What the +127 drive of a step test is at 24/128 V per unit, V.
+    A_at_drive_volts : float
+        The report's A had it divided by those volts instead of 24 V, counts/s/V.
+    c0_at_drive_volts : float
+        c0 (V per rad/s) with that A.
+    K_at_drive_volts : float
+        K (1/s) with that A (the same K: K does not depend on A).
+    k_without_2 : float
+        b0·T/gear: the position loop's gain per unit K without the rig's factor 2.
+    double_K_poles : tuple of complex
+        The closed position loop's poles when 2K is typed where K was meant.
+    double_K_overshoot : float
+        The overshoot of the arm's step response then, fraction.
+    K_break : float
+        The closed-form gain at the breakaway point, 1/s.
+    z_break : float
+        The breakaway point.
+    printed_K_poles : tuple of complex
+        The closed position loop's poles at the printed K.
+    b_B_from_pole_s : float
+        The B (s) that the Part B pole means for a zero-order hold at T.
+    b_z1_for_pole : float
+        The hold's zero −z1 that goes with that pole: z1.
+    b_pole_for_z1 : float
+        The pole that goes with the printed Part B zero.
+    b_B_from_zero_s : float
+        The B (s) that the printed Part B zero means.
+    largest_coefficient_change : float
+        The largest |printed/chain − 1| over a1, a2, c0 and c1, fraction.
+    K_change : float
+        printed K/K_break − 1, fraction.
+    """
+
+    Kv_chain: float
+    A_for_printed_Kv: tuple[float, float]
+    B_range_s: tuple[float, float]
+    c0_for_B_range: tuple[float, float]
+    K_for_B_range: tuple[float, float]
+    drive_volts: float
+    A_at_drive_volts: float
+    c0_at_drive_volts: float
+    K_at_drive_volts: float
+    k_without_2: float
+    double_K_poles: tuple[complex, complex]
+    double_K_overshoot: float
+    K_break: float
+    z_break: float
+    printed_K_poles: tuple[complex, complex]
+    b_B_from_pole_s: float
+    b_z1_for_pole: float
+    b_pole_for_z1: float
+    b_B_from_zero_s: float
+    largest_coefficient_change: float
+    K_change: float
+
+
+def _zoh_x_for_zero(z1: float) -> float:
+    """The x = T/B whose zero-order hold puts the zero at −z1 (z1 falls from 1 as x grows)."""
+    from scipy.optimize import brentq
+
+    from labkit.plant import velocity_plant
+
+    return brentq(lambda x: velocity_plant(1.0, 1.0, x).z1 - z1, 1e-6, 50.0, xtol=1e-15, rtol=1e-15)
+
+
+def _step_overshoot(outer: Any, K: float) -> float:
+    """The overshoot (fraction) of the closed position loop's step response at gain K."""
+    import control
+    import numpy as np
+
+    T = outer.inner.plant.T_s
+    n = int(math.ceil(60.0 * outer.closed_loop_tau_s / T))
+    closed = control.feedback(K * outer.G, 1)
+    y = np.asarray(control.forced_response(closed, T=np.arange(n) * T, U=np.ones(n)).outputs, dtype=float)
+    return max(float(y.max()) - 1.0, 0.0)
+
+
+@lru_cache(maxsize=1)
+def slips() -> Slips:
+    """What each of the report's slips amounts to.
+
+    Returns
+    -------
+    Slips
+        The same object on every call.
+    """
+    from labkit.design import closed_loop_poles
+    from labkit.plant import velocity_plant
+    from labkit.units import RAD_PER_COUNT, REPORT_DRIVE_VOLTS, STEP_DRIVE_VOLTS
+
+    base = audit()
+    design = base.design
+    o = design.outer
+    p = {key: q.value for key, q in PRINTED.items()}
+    kv = PRINTED["Kv"]
+    B = PRINTED["B"]
+    B_range = (B.value - B.half_step, B.value + B.half_step)
+    ends = [report_lab(B=b).design for b in B_range]
+    A_true = p["A"] * REPORT_DRIVE_VOLTS / STEP_DRIVE_VOLTS
+    at_volts = report_lab(A=A_true).design
+    T = p["T"]
+    x_zero = _zoh_x_for_zero(p["b_z1"])
+    B_pole = -T / math.log(p["b_a"])
+    chain = _design_numbers(design)
+    return Slips(
+        Kv_chain=design.plant.Kv_rad_per_s_per_V,
+        A_for_printed_Kv=((kv.value - kv.half_step) / RAD_PER_COUNT, (kv.value + kv.half_step) / RAD_PER_COUNT),
+        B_range_s=B_range,
+        c0_for_B_range=tuple(d.inner.c0 for d in ends),
+        K_for_B_range=tuple(d.outer.K_break for d in ends),
+        drive_volts=STEP_DRIVE_VOLTS,
+        A_at_drive_volts=A_true,
+        c0_at_drive_volts=at_volts.inner.c0,
+        K_at_drive_volts=at_volts.outer.K_break,
+        k_without_2=o.k_outer / 2.0,
+        double_K_poles=closed_loop_poles(o, 2.0 * o.K_break),
+        double_K_overshoot=_step_overshoot(o, 2.0 * o.K_break),
+        K_break=o.K_break,
+        z_break=o.z_break,
+        printed_K_poles=closed_loop_poles(o, p["K"]),
+        b_B_from_pole_s=B_pole,
+        b_z1_for_pole=velocity_plant(1.0, B_pole, T).z1,
+        b_pole_for_z1=math.exp(-x_zero),
+        b_B_from_zero_s=T / x_zero,
+        largest_coefficient_change=max(abs(p[k] / chain[k] - 1.0) for k in ("a1", "a2", "c0", "c1")),
+        K_change=p["K"] / o.K_break - 1.0,
+    )
+
+
+# ----------------------------------------------------------------------------- a lab against the report
+
+
+@dataclass(frozen=True)
+class Difference:
+    """One input in which a lab's design differs from the report's.
+
+    Attributes
+    ----------
+    key : str
+        ``"arm"`` (mm), ``"T"``, ``"tau"`` (s) or ``"gear"``.
+    lab : float or None
+        The lab's value (None: not known, e.g. no arm can be told).
+    report : float
+        The report's.
+    """
+
+    key: str
+    lab: float | None
+    report: float
+
+
+@dataclass(frozen=True)
+class LabComparison:
+    """How a lab stands to the report's design.
+
+    Attributes
+    ----------
+    same : bool
+        True when the lab designs for the report's arm, sample time, time constant and
+        gear ratio: only then are its numbers comparable with the printed ones.
+    differences : tuple of Difference
+        The inputs in which it differs (empty when ``same``).
+    plant : str
+        Where the lab's A and B come from: ``"given"`` (in its lab file or in code),
+        ``"virtual"`` (a fit of one of the virtual rig's shipped step tests) or
+        ``"file"`` (a fit of another step test, a measurement if it came from a rig).
+    plant_is_reports : bool
+        True when the lab gives the report's own A and B.
+    numbers : Mapping[str, float]
+        The lab's value of each printed design number, and of ``A`` and ``B``; empty
+        when the lab is not the report's design.
+    """
+
+    same: bool
+    differences: tuple[Difference, ...]
+    plant: str
+    plant_is_reports: bool
+    numbers: Mapping[str, float]
+
+
+def compare_lab(lab: Lab) -> LabComparison:
+    """Is ``lab`` the report's design, and what are its numbers beside the printed ones?
+
+    The lab is the report's design when its design arm (:func:`labkit.lab.design_arm_mm`),
+    sample time, time constant and gear ratio are the report's (445 mm, 8 ms, 41 ms, 38.4).
+    Its A and B may differ: they are what the comparison is about.
+
+    Parameters
+    ----------
+    lab : labkit.lab.Lab
+
+    Returns
+    -------
+    LabComparison
+    """
+    from labkit.lab import design_arm_mm
+
+    arm = design_arm_mm(lab)
+    checks = (("arm", arm, PRINTED["arm"].value), ("T", lab.T_s, INPUTS["T"]), ("tau", lab.tau_s, INPUTS["tau"]),
+              ("gear", lab.gear_ratio, INPUTS["gear_ratio"]))
+    differences = tuple(Difference(key, ours, theirs) for key, ours, theirs in checks
+                        if ours is None or not math.isclose(ours, theirs, rel_tol=1e-9))
+    plant = "given" if lab.plant_given else ("virtual" if lab.virtual_step else "file")
+    same = not differences
+    return LabComparison(
+        same=same,
+        differences=differences,
+        plant=plant,
+        plant_is_reports=lab.plant_given and (lab.A, lab.B) == (INPUTS["A"], INPUTS["B"]),
+        numbers=MappingProxyType(_design_numbers(lab.design) if same else {}),
+    )
+
+
+# ----------------------------------------------------------------------------- the report's lab file
+
+
+_TOML = """\
+# The report's design, with its plant given as the numbers it read off its plot.
+[design]
+A = {A}  # counts/s per volt
+B = {B}  # s
+sample_time = {T}  # s
+tau = {tau}  # s
+gear_ratio = {gear_ratio}
+
+[part_a]
+run_file = "{run_a}"
+arm_mm = {arm}
+
+[part_b]
+run_file = "{run_b}"
+step_file = "{step_b}"
+arm_mm = {arm_b}
+"""
+
+
+def lab_toml(run_a: str = "A_YOURS.M", run_b: str = "B_YOURS.M", step_b: str = "ROT335.M") -> str:
+    """A lab file for the report's design, its plant given as A and B.
+
+    Parameters
+    ----------
+    run_a, run_b : str
+        The Part A and Part B runs it names (they need not exist yet).
+    step_b : str
+        The step test of the Part B arm (it must exist when the file is read).
+
+    Returns
+    -------
+    str
+        The text of the lab file.
+    """
+    for name, value in (("run_a", run_a), ("run_b", run_b), ("step_b", step_b)):
+        if not value or re.search(r'["\\\n]', value):
+            raise LabkitError(f"lab_toml: {name}={value!r}: expected a file name without quotes or backslashes")
+    printed = {key: PRINTED[key].text for key in ("A", "B", "T", "tau", "gear", "arm", "arm_b")}
+    return _TOML.format(A=printed["A"], B=printed["B"], T=printed["T"], tau=printed["tau"],
+                        gear_ratio=printed["gear"], arm=printed["arm"], arm_b=printed["arm_b"],
+                        run_a=run_a, run_b=run_b, step_b=step_b)
