@@ -854,12 +854,11 @@ def printed_format(printed: Any, unit: str = "") -> Format:
 
 #: How the audit names each number in its tables (Markdown, with math), and its unit.
 AUDIT_LABELS: Mapping[str, tuple[str, str]] = MappingProxyType({
-    "A": ("$A$", "counts/s/V"), "B": ("$B$", "s"), "Kv": ("$K_v$", "rad/s/V"),
-    "gpz": ("$g\\,T$, gain of $G_p(z)$", "rad/V"), "z1": ("$z_1$", ""), "a": ("$a$", ""),
-    "g": ("$g$, gain of $G_v(z)$", "rad/s/V"), "s": ("pole $-1/\\tau$", "1/s"), "zp": ("$z_p$", ""),
+    "A": ("$A$", "counts/s/V"), "B": ("$B$", "s"), "Kv": ("$K_v$", "rad/s/V"), "gpz": ("$g\\,T$", "rad/V"),
+    "z1": ("$z_1$", ""), "a": ("$a$", ""), "g": ("$g$", "rad/s/V"), "s": ("$-1/\\tau$", "1/s"), "zp": ("$z_p$", ""),
     "b0": ("$b_0$", ""), "c0": ("$c_0$", "V per rad/s"), "c1": ("$c_1$", "V per rad/s"), "a1": ("$a_1$", ""),
-    "a2": ("$a_2$", ""), "zp_eq18": ("$z_p$ again", ""), "k": ("$k$, per unit $K$", "s"),
-    "z1_eq19": ("$z_1$ again", ""), "K": ("$K$", "1/s"), "kK": ("$k\\,K$", ""),
+    "a2": ("$a_2$", ""), "zp_eq18": ("$z_p$", ""), "k": ("$k$", "s"), "z1_eq19": ("$z_1$", ""), "K": ("$K$", "1/s"),
+    "kK": ("$k\\,K$", ""),
 })
 
 #: The book's format kind of each audited number (for a lab's own values).
@@ -869,8 +868,8 @@ _AUDIT_KINDS = MappingProxyType({
 })
 
 #: The audit table's word for each cause of a difference (labkit.report.CAUSES says it in full).
-_CAUSE_WORDS = MappingProxyType({"slip": "no: a slip", "kv": "no: eq. 4's Kv", "rounding": "no: rounding",
-                                 "click": "no: mouse click", "typing": "no: typing slip"})
+_CAUSE_WORDS = MappingProxyType({"slip": "no: slip", "kv": "no: Kv", "rounding": "no: rounding", "click": "no: click",
+                                 "typing": "no: typing"})
 
 
 def _label(key: str) -> str:
@@ -902,18 +901,20 @@ def audit_table(audit: Any, comparison: Any = None) -> Table:
     from labkit.report import PRINTED
 
     with_lab = comparison is not None and comparison.same
-    header = ["quantity", "in the report", "printed", "on the report's inputs", "agrees?"]
+    header = ["quantity", "where", "printed", "chain", "agrees?"]
     if with_lab:
-        header += ["this lab", "this lab vs printed (%)"]
+        header += ["this lab", "vs printed (%)"]
     rows = []
     inputs = [(PRINTED[k], PRINTED[k].value, "input") for k in ("A", "B")]
     found = [(f.printed, f.chain, "yes" if f.agrees else _CAUSE_WORDS[f.cause]) for f in audit.findings]
     for p, chain, word in inputs + found:
         fmt = printed_format(p)
-        row = [_label(p.key), p.where, Number(p.value, fmt), Number(chain, fmt), word]
+        row = [_label(p.key), p.where.replace("section ", "§ "), Number(p.value, fmt), Number(chain, fmt), word]
         if with_lab:
             ours = comparison.numbers[p.key]
-            row += [_lab_cell(p.key, ours, p), number((ours - p.value) / abs(p.value), "change", scale=100.0)]
+            # below 10⁻³ % a change is written as a power of ten, like any small magnitude
+            row += [_lab_cell(p.key, ours, p), number((ours - p.value) / abs(p.value), "change", scale=100.0,
+                                                        small=1e-3, small_sig=2)]
         rows.append(row)
     return table(header, rows)
 
@@ -1234,6 +1235,9 @@ def lab_file(lab: Any) -> Block:
     return Block(block)
 
 
+#: Command lines longer than this are continued on the next line (with a backslash).
+_LINE = 78
+
 #: The command-line option of each design value changed in code.
 _OPTIONS = MappingProxyType({"sample_time": "--sample-time", "tau": "--tau", "gear_ratio": "--gear-ratio",
                              "fit": "--fit", "A": "--A", "B": "--B"})
@@ -1263,16 +1267,22 @@ def commands(lab: Any) -> Block:
 
         raise LabkitError("a lab given by its values alone (Lab.from_values) has no lab file for --config")
     changes = changed_in_code(lab)
-    options = ["--config", str(lab.config.path)]
+    options = [("--config", str(lab.config.path))]
     for key, value in changes.items():
         if key in _OPTIONS:
-            options += [_OPTIONS[key], format(value, ".10g") if isinstance(value, float) else str(value)]
+            options.append((_OPTIONS[key], format(value, ".10g") if isinstance(value, float) else str(value)))
     step = changes.get("step_file") if not lab.plant_given else None
-    lines = [["labkit", "design", *([str(step)] if step else []), *options]]
+    lines = [(["labkit", "design", *([str(step)] if step else [])], options)]
     for part in (lab.config.part_a, lab.config.part_b):
-        lines.append(["labkit", "verify-run", str(part.run_file), *(["--step-file", str(step)] if step else []),
-                      *options])
-    return listing("\n".join(shlex.join(line) for line in lines), "console")
+        lines.append((["labkit", "verify-run", str(part.run_file)],
+                      ([("--step-file", str(step))] if step else []) + options))
+
+    def command(words: list[str], pairs: list[tuple[str, str]]) -> str:
+        pieces = [shlex.join(words)] + [shlex.join(pair) for pair in pairs]
+        one = " ".join(pieces)
+        return one if len(one) <= _LINE else " \\\n    ".join(pieces)
+
+    return listing("\n".join(command(words, pairs) for words, pairs in lines), "console")
 
 
 def plant_name(lab_or_part: Any) -> Text:

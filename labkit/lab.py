@@ -487,7 +487,7 @@ def design_on(part: Part) -> Lab:
     """
     fit = part.fit
     if fit is None:
-        raise LabkitError(f"Part {part.name} has no step test of its own to design on")
+        raise LabkitError(f"Part {part.name} has no step test to design on (the lab gives A and B and names none)")
     lab = part.lab
     return Lab.from_values(A=fit.A_counts_per_s_per_V, B=fit.B_s, T=lab.T_s, tau=lab.tau_s, gear_ratio=lab.gear_ratio)
 

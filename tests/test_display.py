@@ -141,3 +141,128 @@ def test_figure_is_one_png_and_closes_the_figure():
 
 def test_text_shows_without_quotes():
     assert repr(display.Text("The run was made with this design.")) == "The run was made with this design."
+
+
+# --- chapters 8-9: the reproduction audit, and your own lab
+from importlib import resources as _resources  # noqa: E402
+from pathlib import Path as _Path  # noqa: E402
+
+from labkit import Lab as _Lab  # noqa: E402
+from labkit import report as _report  # noqa: E402
+from labkit.errors import LabkitError  # noqa: E402
+
+_SHIPPED = _Path(str(_resources.files("labkit.shipped")))
+_NEGATIVE_ZERO = re.compile(r"(?<![\d.])-0(?:\.0+)?(?![\d.])")
+
+
+def _lab_toml(tmp_path, design: str, part_a_arm: int = 445):
+    path = tmp_path / "lab.toml"
+    path.write_text(f"[design]\n{design}\n\n[part_a]\nrun_file = \"{_SHIPPED}/A_VIRTUAL.M\"\narm_mm = {part_a_arm}\n\n"
+                    f"[part_b]\nrun_file = \"{_SHIPPED}/B_VIRTUAL.M\"\nstep_file = \"{_SHIPPED}/ROT335.M\"\n"
+                    "arm_mm = 335\n", encoding="utf-8")
+    return path
+
+
+_STUDENT = f'step_file = "{_SHIPPED}/ROT335.M"\nsample_time = 0.005\ntau = 0.030\ngear_ratio = 38.4\nfit = "lsq"'
+_GIVEN = "A = 11667\nB = 0.143\nsample_time = 0.008\ntau = 0.041\ngear_ratio = 38.4"
+
+
+def test_printed_numbers_are_written_with_their_printed_digits():
+    for p in _report.PRINTED.values():
+        text = display.Number(p.value, display.printed_format(p)).bare
+        if abs(p.value) >= 1e-3:
+            assert text == p.text, p.key
+        else:  # 0.00003728 is written 3.728 × 10⁻⁵: the same significant figures
+            digits = text.split(" × ")[0].replace(".", "")
+            assert digits == p.text.replace("0.", "").lstrip("0"), p.key
+    assert str(display.Number(3.72747e-5, display.printed_format(_report.PRINTED["k"]))) == "3.727 × 10⁻⁵"
+
+
+def test_audit_table_shows_this_labs_columns_only_for_the_reports_design(tmp_path):
+    audit = _report.audit()
+    shipped = display.audit_table(audit, _report.compare_lab(_Lab.load()))
+    other = display.audit_table(audit, _report.compare_lab(_Lab.load(_lab_toml(tmp_path, _STUDENT, 335))))
+    assert len(shipped.header) == 7 and other.header == display.audit_table(audit).header and len(other.header) == 5
+    rows = {r[0]: r for r in other.rows}
+    for f in audit.findings:
+        row = rows[display._label(f.key)] if f.key not in ("zp_eq18", "z1_eq19") else None
+        if row is not None and f.key not in ("zp", "z1"):
+            assert (row[4] == "yes") == f.agrees, f.key
+    for t in (shipped, other):
+        cells = " ".join(" ".join(r) for r in t.rows)
+        assert not re.search(r"0\.0000\d", cells), "a small number written out in decimals"
+        assert not _NEGATIVE_ZERO.search(cells)
+    assert [r[4] for r in other.rows].count("yes") == len(audit.agreeing)
+
+
+def test_routes_table_gives_back_the_printed_digits():
+    audit = _report.audit()
+    t = display.routes_table(audit)
+    assert len(t.rows) == sum(f.route is not None for f in audit.differing)
+    for row in t.rows:
+        assert row[1] == row[3]  # printed == the route written to the printed digits
+
+
+def test_audit_values_are_magnitudes_where_the_text_says_how_far():
+    r = display.audit_values(_report.audit(), _report.slips())
+    for name in ("K_change", "Kv_change", "c0_spread", "K_spread", "coefficient_change", "largest_difference"):
+        assert not getattr(r, name).bare.startswith(("-", "+")), name
+    assert (r.n_agree.value + r.n_differ.value, r.n_design.bare) == (r.n_design.value, "17")
+    assert str(r.k) == "3.728 × 10⁻⁵ s" and str(r.K_break) == "111.40 1/s" and str(r.zp_eq18) == "0.822273"
+    assert r.A_low.bare < str(int(280000 / 24 * 100) / 100) < r.A_high.bare
+    for value in vars(r).values():
+        assert not _NEGATIVE_ZERO.search(value.bare)
+
+
+def test_comparison_text_says_where_this_labs_numbers_come_from(tmp_path):
+    shipped = display.comparison_text(_report.compare_lab(_Lab.load()), _Lab.load())
+    assert "virtual rig" in shipped and "not a measurement" in shipped and "ROT445.M" in shipped
+    given = _Lab.load(_lab_toml(tmp_path, _GIVEN))
+    assert "repeat the chain on the report's inputs" in display.comparison_text(_report.compare_lab(given), given)
+    other_AB = given.with_values(A=12000.0, B=0.15)
+    text = display.comparison_text(_report.compare_lab(other_AB), other_AB)
+    assert "A = 12000 counts/s/V" in text and "B = 0.1500 s" in text
+    student = _Lab.load(_lab_toml(tmp_path, _STUDENT, 335))
+    text = display.comparison_text(_report.compare_lab(student), student)
+    assert text.startswith("This lab is not the report's design") and "virtual" not in text
+    assert "the 335 mm arm, T = 5 ms and τ = 30 ms" in text and "445 mm, 8 ms and 41 ms" in text
+
+
+def test_lab_file_shows_the_file_and_what_the_code_changed():
+    lab = _Lab.load()
+    shown = display.lab_file(lab)._repr_markdown_()
+    assert lab.config.path.read_text(encoding="utf-8").rstrip() in shown and "Changed in code" not in shown
+    changed = display.lab_file(_Lab.load(tau=0.03, fit="lsq"))._repr_markdown_()
+    assert changed.endswith("Changed in code, not in the file: tau = 30 ms; fit = lsq.")
+    assert "no lab file" in display.lab_file(_report.report_lab())._repr_markdown_()
+
+
+@pytest.mark.parametrize("changes", [{}, {"tau": 0.03}, {"A": 11667.0, "B": 0.143}])
+def test_the_commands_shown_run_and_carry_the_changes(changes, capsys):
+    import shlex
+
+    from labkit.cli import main
+
+    lab = _Lab.load(**changes)
+    text = display.commands(lab)._repr_markdown_()
+    lines = text.split("\n", 1)[1].rsplit("\n", 1)[0].replace(" \\\n    ", " ").splitlines()
+    assert [shlex.split(line)[1] for line in lines] == ["design", "verify-run", "verify-run"]
+    assert main(shlex.split(lines[0])[1:]) == 0
+    out = capsys.readouterr().out
+    assert f"K = {display.values(lab).K.bare}" in out
+    assert main(shlex.split(lines[1])[1:]) == 0
+    assert "made with this design" in capsys.readouterr().out
+    with pytest.raises(LabkitError, match="no lab file"):
+        display.commands(_report.report_lab())
+
+
+def test_listing_fences_are_longer_than_any_run_of_backticks():
+    shown = display.listing("a ```` b", "toml")._repr_markdown_()
+    assert shown.startswith("`````toml\n") and shown.endswith("\n`````")
+
+
+def test_plant_name_says_fit_and_file_or_given():
+    lab = _Lab.load()
+    assert display.plant_name(lab) == "the graphical fit of ROT445.M"
+    assert display.plant_name(lab.part_b) == "the graphical fit of ROT335.M"
+    assert display.plant_name(lab.with_values(A=11667.0, B=0.143)) == "A and B as given"
