@@ -882,41 +882,57 @@ def _lab_cell(key: str, x: float, printed: Any) -> Number:
     return number(x, kind) if kind else Number(x, printed_format(printed))
 
 
-def audit_table(audit: Any, comparison: Any = None) -> Table:
-    """The report's printed numbers beside the chain on the report's inputs (and a lab's own).
+def audit_table(audit: Any) -> Table:
+    """The report's printed numbers beside the chain run on the report's inputs.
 
-    The chain's numbers are written to the printed digits, so that "agrees" can be read off
-    digit by digit. The lab's columns (its numbers in the book's formats, and how far the
-    printed number is from them) appear only when ``comparison.same``.
+    Both are written to the printed digits, so that "agrees" can be read off digit by digit.
 
     Parameters
     ----------
     audit : labkit.report.Audit
-    comparison : labkit.report.LabComparison, optional
 
     Returns
     -------
     Table
+        Columns: quantity (with unit), where the report prints it, printed, chain, agrees?
+        (yes, input, or "no:" and the cause).
     """
     from labkit.report import PRINTED
 
-    with_lab = comparison is not None and comparison.same
-    header = ["quantity", "where", "printed", "chain", "agrees?"]
-    if with_lab:
-        header += ["this lab", "vs printed (%)"]
     rows = []
     inputs = [(PRINTED[k], PRINTED[k].value, "input") for k in ("A", "B")]
     found = [(f.printed, f.chain, "yes" if f.agrees else _CAUSE_WORDS[f.cause]) for f in audit.findings]
     for p, chain, word in inputs + found:
         fmt = printed_format(p)
-        row = [_label(p.key), p.where.replace("section ", "§ "), Number(p.value, fmt), Number(chain, fmt), word]
-        if with_lab:
-            ours = comparison.numbers[p.key]
-            # below 10⁻³ % a change is written as a power of ten, like any small magnitude
-            row += [_lab_cell(p.key, ours, p), number((ours - p.value) / abs(p.value), "change", scale=100.0,
-                                                        small=1e-3, small_sig=2)]
-        rows.append(row)
-    return table(header, rows)
+        rows.append([_label(p.key), p.where.replace("section ", "§ "), Number(p.value, fmt), Number(chain, fmt), word])
+    return table(["quantity", "where", "printed", "chain", "agrees?"], rows)
+
+
+def lab_audit_table(audit: Any, comparison: Any) -> Table | None:
+    """A lab's own numbers beside the printed ones, when the lab is the report's design.
+
+    Parameters
+    ----------
+    audit : labkit.report.Audit
+    comparison : labkit.report.LabComparison
+
+    Returns
+    -------
+    Table or None
+        Columns: quantity, printed, this lab (in the book's formats), this lab vs printed (%);
+        None (nothing to show) when the lab is not the report's design.
+    """
+    if not comparison.same:
+        return None
+    from labkit.report import PRINTED
+
+    rows = []
+    for p in [PRINTED["A"], PRINTED["B"]] + [f.printed for f in audit.findings]:
+        ours = comparison.numbers[p.key]
+        # below 10⁻³ % a change is written as a power of ten, like any small magnitude
+        change = number((ours - p.value) / abs(p.value), "change", scale=100.0, small=1e-3, small_sig=2)
+        rows.append([_label(p.key), Number(p.value, printed_format(p)), _lab_cell(p.key, ours, p), change])
+    return table(["quantity", "printed", "this lab", "this lab vs printed (%)"], rows)
 
 
 def routes_table(audit: Any) -> Table:
@@ -1138,27 +1154,25 @@ def comparison_text(comparison: Any, lab: Any) -> Text:
     if not comparison.same:
         ours, theirs = zip(*(_difference_words(d) for d in comparison.differences))
         return Text(f"This lab is not the report's design: it designs for {_and(ours)}, where the report has "
-                    f"{_and(theirs)}. Its numbers answer other inputs, so the table leaves them out "
-                    "(chapters 2 to 4 show them).")
+                    f"{_and(theirs)}. Its numbers answer other inputs, so they are not compared with the printed "
+                    "ones.")
     first = (f"This lab is the report's design (the {number(PRINTED['arm'].value, 'arm')} arm, "
              f"T = {number(INPUTS['T'], 'T')}, τ = {number(INPUTS['tau'], 'tau')}, gear ratio "
-             f"{number(INPUTS['gear_ratio'], 'gear')}), so the last two columns put its numbers beside the printed ones.")
+             f"{number(INPUTS['gear_ratio'], 'gear')}), so the table below puts its numbers beside the printed ones.")
     if comparison.plant == "given" and comparison.plant_is_reports:
         rest = ("It gives the report's own A and B, so its numbers repeat the chain on the report's inputs, "
                 "written in the book's formats.")
     elif comparison.plant == "given":
         rest = (f"It gives its plant as A = {number(lab.A, 'A')} and B = {number(lab.B, 'B')}: its numbers differ "
                 "from the printed ones through those two values alone.")
+    elif comparison.plant == "virtual":
+        rest = (f"Its plant is {plant_name(lab)}, a file of the virtual rig shipped with the book, not a "
+                "measurement: the differences show how the virtual rig, as calibrated, differs from the report's "
+                "reading of its own rig, and say nothing about the report's arithmetic.")
     else:
-        name, method = lab.config.design.step_file.name, lab.fit.method
-        if comparison.plant == "virtual":
-            rest = (f"Its plant is the {method} fit of {name}, a file of the virtual rig shipped with the book, not a "
-                    "measurement: the last columns show how the virtual rig, as calibrated, differs from the report's "
-                    "reading of its own rig, and say nothing about the report's arithmetic.")
-        else:
-            rest = (f"Its plant is the {method} fit of {name}, which is not one of the virtual rig's files; the report "
-                    "read its A and B off a plot of its own step test. The last columns differ from the printed "
-                    "numbers by the two readings, and by the two recordings if they are not the same file.")
+        rest = (f"Its plant is {plant_name(lab)}, which is not one of the virtual rig's files, while the report "
+                "read its A and B off a plot of its step test: the differences are those between the two readings "
+                "(and between the two recordings, if the files differ).")
     return Text(f"{first} {rest}")
 
 

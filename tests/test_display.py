@@ -178,21 +178,25 @@ def test_printed_numbers_are_written_with_their_printed_digits():
     assert str(display.Number(3.72747e-5, display.printed_format(_report.PRINTED["k"]))) == "3.727 × 10⁻⁵"
 
 
-def test_audit_table_shows_this_labs_columns_only_for_the_reports_design(tmp_path):
+def test_audit_table_and_this_labs_table_only_for_the_reports_design(tmp_path):
     audit = _report.audit()
-    shipped = display.audit_table(audit, _report.compare_lab(_Lab.load()))
-    other = display.audit_table(audit, _report.compare_lab(_Lab.load(_lab_toml(tmp_path, _STUDENT, 335))))
-    assert len(shipped.header) == 7 and other.header == display.audit_table(audit).header and len(other.header) == 5
-    rows = {r[0]: r for r in other.rows}
-    for f in audit.findings:
-        row = rows[display._label(f.key)] if f.key not in ("zp_eq18", "z1_eq19") else None
-        if row is not None and f.key not in ("zp", "z1"):
-            assert (row[4] == "yes") == f.agrees, f.key
-    for t in (shipped, other):
+    table = display.audit_table(audit)
+    shipped = display.lab_audit_table(audit, _report.compare_lab(_Lab.load()))
+    student = _report.compare_lab(_Lab.load(_lab_toml(tmp_path, _STUDENT, 335)))
+    assert display.lab_audit_table(audit, student) is None
+    assert len(table.header) == 5 and len(shipped.header) == 4 and len(shipped.rows) == len(table.rows)
+    assert [r[4] == "yes" for r in table.rows[2:]] == [f.agrees for f in audit.findings]
+    assert [r[4] for r in table.rows].count("yes") == len(audit.agreeing)
+    assert all(r[4].startswith("no: ") for r, f in zip(table.rows[2:], audit.findings) if not f.agrees)
+    assert [r[1] for r in shipped.rows] == [r[2] for r in table.rows]  # the same printed numbers
+    for t in (table, shipped):
         cells = " ".join(" ".join(r) for r in t.rows)
         assert not re.search(r"0\.0000\d", cells), "a small number written out in decimals"
         assert not _NEGATIVE_ZERO.search(cells)
-    assert [r[4] for r in other.rows].count("yes") == len(audit.agreeing)
+    given = _report.compare_lab(_Lab.load(_lab_toml(tmp_path, _GIVEN)))
+    repeat = display.lab_audit_table(audit, given)
+    k_row = next(r for r in repeat.rows if r[0] == display._label("k"))
+    assert k_row[2] == "3.727 × 10⁻⁵"  # the chain's k in the book's format, not 0.0000372747
 
 
 def test_routes_table_gives_back_the_printed_digits():
