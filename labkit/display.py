@@ -868,8 +868,17 @@ _AUDIT_KINDS = MappingProxyType({
 })
 
 #: The audit table's word for each cause of a difference (labkit.report.CAUSES says it in full).
-_CAUSE_WORDS = MappingProxyType({"slip": "no: slip", "kv": "no: Kv", "rounding": "no: rounding", "click": "no: click",
-                                 "typing": "no: typing"})
+_CAUSE_WORDS = MappingProxyType({"slip": "no: slip", "kv": "no: $K_v$", "rounding": "no: rounding",
+                                 "click": "no: click", "typing": "no: typing"})
+
+#: How the report got each differing number from its own printed numbers (the audit's routes).
+_ROUTE_WORDS = MappingProxyType({
+    "gpz": "the zero-order hold with eq. 4's $K_v$",
+    "c0": "the chain with eq. 4's $K_v$",
+    "c1": "the chain with eq. 4's $K_v$",
+    "k": "$2\\,b_0\\,T/N$ with the printed $b_0$, the half rounded up",
+    "kK": "the printed $k$ times the printed $K$",
+})
 
 
 def _label(key: str) -> str:
@@ -919,15 +928,17 @@ def lab_audit_table(audit: Any, comparison: Any) -> Table | None:
     Returns
     -------
     Table or None
-        Columns: quantity, printed, this lab (in the book's formats), this lab vs printed (%);
-        None (nothing to show) when the lab is not the report's design.
+        Columns: quantity, printed, this lab (in the book's formats), this lab vs printed (%),
+        for the inputs A and B and each printed design number (once: not the repeats of eqs. 18
+        and 19); None (nothing to show) when the lab is not the report's design.
     """
     if not comparison.same:
         return None
     from labkit.report import PRINTED
 
     rows = []
-    for p in [PRINTED["A"], PRINTED["B"]] + [f.printed for f in audit.findings]:
+    repeats = ("zp_eq18", "z1_eq19")  # the same numbers printed again: nothing more to compare
+    for p in [PRINTED["A"], PRINTED["B"]] + [f.printed for f in audit.findings if f.key not in repeats]:
         ours = comparison.numbers[p.key]
         # below 10⁻³ % a change is written as a power of ten, like any small magnitude
         change = number((ours - p.value) / abs(p.value), "change", scale=100.0, small=1e-3, small_sig=2)
@@ -948,8 +959,6 @@ def routes_table(audit: Any) -> Table:
         One row per finding with a route; the route's value is written to the printed digits
         and to two more, so that its rounding can be seen.
     """
-    from labkit.report import ROUTES
-
     rows = []
     for f in audit.differing:
         if f.route is None:
@@ -958,7 +967,7 @@ def routes_table(audit: Any) -> Table:
         more = replace(fmt, small_sig=fmt.small_sig + 2, sig=fmt.sig + 2) if fmt.sig else replace(
             fmt, decimals=fmt.decimals + 2)
         rows.append([_label(f.key), Number(f.printed.value, fmt), Number(f.route, more), Number(f.route, fmt),
-                     ROUTES[f.key]])
+                     _ROUTE_WORDS[f.key]])
     return table(["quantity", "printed", "worked out", "to the printed digits", "how"], rows)
 
 

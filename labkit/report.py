@@ -29,6 +29,7 @@ from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
 from labkit.errors import LabkitError
+from labkit.units import RAD_PER_COUNT, REPORT_DRIVE_VOLTS, RIG_GAIN_FACTOR, STEP_DRIVE_VOLTS
 
 if TYPE_CHECKING:  # pragma: no cover
     from labkit.design import Design
@@ -173,16 +174,6 @@ CAUSES: Mapping[str, str] = MappingProxyType({
 _CAUSE_OF = MappingProxyType({"Kv": "slip", "gpz": "kv", "c0": "kv", "c1": "kv", "k": "rounding", "kK": "rounding",
                               "K": "click", "zp_eq18": "typing"})
 
-#: How the report got each differing number from its own printed numbers, in plain words.
-ROUTES: Mapping[str, str] = MappingProxyType({
-    "gpz": "the zero-order hold of eq. 4's Kv",
-    "c0": "the chain with eq. 4's Kv",
-    "c1": "the chain with eq. 4's Kv",
-    "k": "2·b0·T/gear with the printed b0, the half rounded up",
-    "kK": "the printed k times the printed K",
-})
-
-
 def report_lab(**changes: float) -> Lab:
     """The report's design as a lab of values alone, optionally with inputs changed.
 
@@ -215,8 +206,6 @@ def _design_numbers(design: Design) -> dict[str, float]:
 
 def _A_for_printed_Kv() -> float:
     """The A (counts/s/V) whose Kv = A·2π/8192 is the printed Kv exactly."""
-    from labkit.units import RAD_PER_COUNT
-
     return PRINTED["Kv"].value / RAD_PER_COUNT
 
 
@@ -247,8 +236,10 @@ class Finding:
         Empty when it agrees; else a key of :data:`CAUSES`.
     route : float or None
         The number worked out from the report's own printed numbers the way the report
-        must have (:data:`ROUTES` says how); it gives the printed digits. None when no
-        such route exists (a slip, a click, a typing slip).
+        must have: the gain of Gp(z), c0 and c1 by the chain with eq. 4's Kv, k as
+        2·b0·T/gear with the printed b0, k·K as the product of the printed k and K. It
+        gives the printed digits. None when no such route exists (a slip, a click, a
+        typing slip).
     """
 
     printed: Printed
@@ -427,10 +418,8 @@ def slips() -> Slips:
     """
     from labkit.design import closed_loop_poles
     from labkit.plant import velocity_plant
-    from labkit.units import RAD_PER_COUNT, REPORT_DRIVE_VOLTS, STEP_DRIVE_VOLTS
 
-    base = audit()
-    design = base.design
+    design = audit().design
     o = design.outer
     p = {key: q.value for key, q in PRINTED.items()}
     kv = PRINTED["Kv"]
@@ -453,7 +442,7 @@ def slips() -> Slips:
         A_at_drive_volts=A_true,
         c0_at_drive_volts=at_volts.inner.c0,
         K_at_drive_volts=at_volts.outer.K_break,
-        k_without_2=o.k_outer / 2.0,
+        k_without_2=o.k_outer / RIG_GAIN_FACTOR,
         double_K_poles=closed_loop_poles(o, 2.0 * o.K_break),
         double_K_overshoot=_step_overshoot(o, 2.0 * o.K_break),
         K_break=o.K_break,

@@ -184,11 +184,13 @@ def test_audit_table_and_this_labs_table_only_for_the_reports_design(tmp_path):
     shipped = display.lab_audit_table(audit, _report.compare_lab(_Lab.load()))
     student = _report.compare_lab(_Lab.load(_lab_toml(tmp_path, _STUDENT, 335)))
     assert display.lab_audit_table(audit, student) is None
-    assert len(table.header) == 5 and len(shipped.header) == 4 and len(shipped.rows) == len(table.rows)
+    assert len(table.header) == 5 and len(shipped.header) == 4 and len(shipped.rows) == len(table.rows) - 2
     assert [r[4] == "yes" for r in table.rows[2:]] == [f.agrees for f in audit.findings]
     assert [r[4] for r in table.rows].count("yes") == len(audit.agreeing)
     assert all(r[4].startswith("no: ") for r, f in zip(table.rows[2:], audit.findings) if not f.agrees)
-    assert [r[1] for r in shipped.rows] == [r[2] for r in table.rows]  # the same printed numbers
+    once = [r[2] for r, key in zip(table.rows, ["A", "B", *(f.key for f in audit.findings)])
+            if key not in ("zp_eq18", "z1_eq19")]
+    assert [r[1] for r in shipped.rows] == once  # the same printed numbers, each once
     for t in (table, shipped):
         cells = " ".join(" ".join(r) for r in t.rows)
         assert not re.search(r"0\.0000\d", cells), "a small number written out in decimals"

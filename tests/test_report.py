@@ -26,7 +26,7 @@ from hypothesis import strategies as st
 from labkit import Lab, report
 from labkit.config import load_lab
 from labkit.errors import LabkitError
-from labkit.report import CAUSES, DESIGN_KEYS, INPUTS, PRINTED, ROUTES, Printed
+from labkit.report import CAUSES, DESIGN_KEYS, INPUTS, PRINTED, Printed
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = Path(str(resources.files("labkit.shipped")))
@@ -148,7 +148,7 @@ def test_every_difference_has_a_cause_and_every_route_gives_the_printed_digits(a
         assert f.cause in CAUSES, f"{f.key}: {f.cause}"
         if f.route is not None:
             assert f.printed.agrees(f.route) and not f.printed.agrees(f.chain), f.key
-    assert {f.key for f in audit.differing if f.route is not None} == set(ROUTES)
+    assert {f.key for f in audit.differing if f.route is not None} == {"gpz", "c0", "c1", "k", "kK"}
     assert all(f.cause == "" and f.route is None for f in audit.agreeing)
 
 
