@@ -1146,13 +1146,13 @@ def _and(words: Sequence[str]) -> str:
 
 
 def comparison_text(comparison: Any, lab: Any) -> Text:
-    """Whether the audit table shows this lab, and what its columns mean, in sentences.
+    """Whether a lab is the report's design and, if so, what its numbers beside the printed ones show.
 
     Parameters
     ----------
     comparison : labkit.report.LabComparison
     lab : labkit.lab.Lab
-        The lab compared (for the name of its step test and its fit).
+        The lab compared (for its plant: A and B given, or the fit of which step test).
 
     Returns
     -------
@@ -1323,3 +1323,7 @@ def plant_name(lab_or_part: Any) -> Text:
     if fit is None:
         return Text("A and B as given")
     return Text(f"the {fit.method} fit of {step.path.name}")
+
+
+__all__ += ["AUDIT_LABELS", "AuditValues", "Block", "audit_table", "audit_values", "commands", "comparison_text",
+            "lab_audit_table", "lab_file", "listing", "plant_name", "printed_format", "routes_table"]

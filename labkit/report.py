@@ -174,6 +174,7 @@ CAUSES: Mapping[str, str] = MappingProxyType({
 _CAUSE_OF = MappingProxyType({"Kv": "slip", "gpz": "kv", "c0": "kv", "c1": "kv", "k": "rounding", "kK": "rounding",
                               "K": "click", "zp_eq18": "typing"})
 
+
 def report_lab(**changes: float) -> Lab:
     """The report's design as a lab of values alone, optionally with inputs changed.
 
@@ -215,7 +216,7 @@ def _routes() -> dict[str, float]:
     with_kv = _design_numbers(report_lab(A=_A_for_printed_Kv()).design)
     return {
         "gpz": with_kv["gpz"], "c0": with_kv["c0"], "c1": with_kv["c1"],
-        "k": 2.0 * p["b0"] * p["T"] / p["gear"],
+        "k": RIG_GAIN_FACTOR * p["b0"] * p["T"] / p["gear"],
         "kK": p["k"] * p["K"],
     }
 
@@ -233,7 +234,8 @@ class Finding:
     agrees : bool
         True when ``chain`` written to the printed digits gives the printed number.
     cause : str
-        Empty when it agrees; else a key of :data:`CAUSES`.
+        Empty when it agrees; else a key of :data:`CAUSES` (``"unexplained"`` for a
+        difference the module knows no cause of; the tests keep there being none).
     route : float or None
         The number worked out from the report's own printed numbers the way the report
         must have: the gain of Gp(z), c0 and c1 by the chain with eq. 4's Kv, k as
