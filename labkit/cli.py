@@ -9,7 +9,7 @@ Commands::
     labkit --version
     labkit rig make-data --out DIR [--params FILE]
     labkit rig replay RUNFILE --arm MM [--controller a1,a2,c0,c1,2K] [--params FILE] [--json]
-    labkit rig calibrate [--data DIR] [--out FILE] [--runs A|A,B] [--evolve N] [--quick]
+    labkit rig calibrate [--data DIR] [--out FILE] [--runs A|A,B] [--evolve N | --quick | --params FILE]
 
 ``python -m labkit.rig ...`` is the same as ``labkit rig ...``.
 
@@ -110,7 +110,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="folder of the course's files (default $LABKIT_REAL_DATA)")
     p.add_argument("--out", metavar="FILE", default=None,
                    help="parameter file to write (default: print it on stdout, write nothing)")
-    p.add_argument("--runs", default="A", help="closed-loop runs to fit: A (default; B_MORRIS.M held out) or A,B")
+    p.add_argument("--runs", default="A",
+                   help="closed-loop runs to fit (with --params: that were fitted): A (default; B_MORRIS.M held out)"
+                        " or A,B")
+    p.add_argument("--params", metavar="FILE", default=None,
+                   help="fit nothing: keep this file's parameters and measure their figures again")
     p.add_argument("--evolve", type=int, default=None, metavar="N", help="generations of the second stage (0: none)")
     p.add_argument("--quick", action="store_true", help="fewer iterations (a smoke test)")
     return parser
@@ -400,25 +404,35 @@ def _cmd_rig(args: argparse.Namespace) -> None:
 
 def _cmd_calibrate(args: argparse.Namespace) -> None:
     from labkit.io import atomic_write
-    from labkit.rig.calibrate import DE_ITERATIONS, calibrate, params_file_text
+    from labkit.rig import load_params
+    from labkit.rig.calibrate import DE_ITERATIONS, calibrate
+    from labkit.rig.fidelity import measure_fidelity, params_file_text
 
     runs = tuple(r.strip().upper() for r in args.runs.split(",") if r.strip())
     if not runs or not set(runs) <= {"A", "B"}:
         raise LabkitError(f"--runs expects A or A,B, got {args.runs!r}")
+    if args.params is not None and (args.quick or args.evolve is not None):
+        raise LabkitError("--params keeps the file's parameters and fits nothing: --quick and --evolve are for a fit")
     evolve = DE_ITERATIONS if args.evolve is None else args.evolve
     if evolve < 0:
         raise LabkitError(f"--evolve expects a whole number >= 0, got {evolve}")
     data = args.data or os.environ.get("LABKIT_REAL_DATA")
     if not data:
         raise LabkitError("--data: give the folder of the course's measured files (or set LABKIT_REAL_DATA)")
-    params, summary = calibrate(data, quick=args.quick, runs=runs, de_iterations=evolve, verbose=False)
-    text = params_file_text(params, summary, runs)
+    if args.params is None:
+        params, _ = calibrate(data, quick=args.quick, runs=runs, de_iterations=evolve, verbose=False)
+    else:
+        params = load_params(args.params)
+    fid = measure_fidelity(params, data, runs)
+    text = params_file_text(params, fid)
     if args.out is None:
         sys.stdout.write(text)
         return
     atomic_write(args.out, text.encode("utf-8"))
-    for k, v in summary.items():
-        print(f"{k} = {v:.4g}")
+    for r in fid.runs.values():
+        print(f"{r.file}: replay {r.replay_rms_counts:.2f} counts RMS, linear model {r.linear_rms_counts:.1f},"
+              f" saturation alone closes {100 * r.share['saturation']:.1f} % of its gap"
+              f" ({'fitted' if r.fitted else 'held out'})")
     print(f"wrote {args.out}")
 
 

@@ -6,7 +6,6 @@ was held out, so its figures are a validation, not a fit.
 
 from __future__ import annotations
 
-import re
 import tomllib
 from dataclasses import replace
 
@@ -18,6 +17,7 @@ from labkit.cli import main
 from labkit.errors import LabkitError
 from labkit.io import read_run, read_step_test
 from labkit.rig.calibrate import FIT_NAMES, ROBUST_JITTER, load_measurements
+from labkit.rig.fidelity import measure_fidelity
 
 pytestmark = pytest.mark.realdata
 
@@ -121,11 +121,8 @@ def test_replay_of_the_runs_is_no_worse_than_noise(real_data_dir, params, replay
 
 
 def _runs_held_out_of_the_calibration() -> list[str]:
-    """The runs ("A", "B") that data/rig_params.toml's header says the calibration did not fit."""
-    head = rig.DEFAULT_PARAMS_PATH.read_text(encoding="utf-8")
-    m = re.search(r"; ([\w., ]+) held out for validation", head)
-    files = m.group(1).split(", ") if m else []
-    return [name for name in ("A", "B") if f"{name}_MORRIS.M" in files]
+    """The runs ("A", "B") that data/rig_params.toml's [fidelity] table says the calibration did not fit."""
+    return [name for name in ("A", "B") if not rig.fidelity().runs[f"{name}_MORRIS.M"].fitted]
 
 
 def test_runs_not_used_in_calibration_replay_within_10_counts(replays):
@@ -189,3 +186,39 @@ def test_a_ragged_stack_of_step_tests_is_named(real_data_dir, tmp_path, capsys):
     assert main(["rig", "calibrate", "--quick", "--data", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "ROT335.M" in err[0] and "Traceback" not in err[0]
+
+
+# ----------------------------------------------------------------------------- the figures the book quotes
+
+
+def test_the_shipped_figures_are_what_the_calibration_measures(real_data_dir):
+    """Every figure of data/rig_params.toml's [fidelity] table, recomputed from the course's files."""
+    shipped = rig.fidelity()
+    measured = measure_fidelity(rig.load_params(), real_data_dir, fitted_runs=("A",))
+    close = {"rel": 6e-4}  # the file keeps 4 significant figures
+    for name, s in shipped.step_tests.items():
+        m = measured.step_tests[name]
+        assert (s.drive_pct, s.whole_pct, s.first_50ms_pct) == pytest.approx(
+            (m.drive_pct, m.whole_pct, m.first_50ms_pct), **close), name
+    for name, r in shipped.runs.items():
+        m = measured.runs[name]
+        assert r.fitted == m.fitted
+        assert (r.replay_rms_counts, r.pwm_within_2, r.linear_rms_counts, r.full_rms_counts) == pytest.approx(
+            (m.replay_rms_counts, m.pwm_within_2, m.linear_rms_counts, m.full_rms_counts), **close), name
+        for table in ("alone_rms_counts", "share", "without_rms_counts"):
+            assert dict(getattr(r, table)) == pytest.approx(dict(getattr(m, table)), **close), (name, table)
+    # and they are the figures of the replay and of gap_shares themselves (not of a copy of them)
+    a = shipped.runs["A_MORRIS.M"]
+    run = read_run(real_data_dir / "A_MORRIS.M")
+    assert a.replay_rms_counts == pytest.approx(rig.replay(run, 445).rms_counts, **close)
+    assert a.share["saturation"] == pytest.approx(
+        rig.gap_shares(run, 445, rig.report_controller()).share["saturation"], **close)
+
+
+def test_the_calibration_command_writes_the_shipped_file_again_byte_for_byte(real_data_dir, tmp_path, capsys):
+    """The shipped file is the command's output, not an edited one: measuring again gives it back."""
+    out = tmp_path / "rig_params.toml"
+    assert main(["rig", "calibrate", "--data", str(real_data_dir), "--params", str(rig.DEFAULT_PARAMS_PATH),
+                 "--out", str(out)]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == f"wrote {out}"
+    assert out.read_bytes() == rig.DEFAULT_PARAMS_PATH.read_bytes()

@@ -11,12 +11,15 @@ between the report's linear simulation and the experiment. Its parts:
   :func:`gap_shares`, step-test fidelity;
 * :mod:`labkit.rig.data` — the shipped data (:func:`make_data`), the course's profile,
   the report's controller;
-* :mod:`labkit.rig.calibrate` — the fit of the parameters to the course's files.
+* :mod:`labkit.rig.calibrate` — the fit of the parameters to the course's files;
+* :mod:`labkit.rig.fidelity` — what the parameters reach on those files, written into the
+  parameter file by the calibration and read back by :func:`fidelity`.
 
 ``python -m labkit.rig ...`` is the command line's ``labkit rig ...``.
 """
 
 from labkit.rig.data import REPORT_DESIGN, SHIPPED_FILES, course_profile, is_virtual, make_data, report_controller
+from labkit.rig.fidelity import Fidelity, RunFigures, StepTestFigures, fidelity
 from labkit.rig.params import (
     ARM_RANGE_MM,
     DEFAULT_PARAMS_PATH,
@@ -57,17 +60,21 @@ __all__ = [
     "IDEAL",
     "REPORT_DESIGN",
     "BatchRuns",
+    "Fidelity",
     "GapShares",
     "Replay",
+    "RunFigures",
     "RigParams",
     "RigWarning",
     "RunSim",
     "StepFidelity",
     "StepSim",
+    "StepTestFigures",
     "Switches",
     "arm_inertia_kg_m2",
     "course_profile",
     "estimate_slip_phase",
+    "fidelity",
     "gap_shares",
     "load_params",
     "is_virtual",

@@ -2,7 +2,9 @@
 
 ``labkit rig calibrate --data DIR [--out FILE] [--quick]`` refits the rig's
 parameters (the shipped ones are data/rig_params.toml); it writes only the file
-``--out`` names, and without it prints the parameter file. What is fitted:
+``--out`` names, and without it prints the parameter file. The file also holds the
+figures the parameters reach on the course's files (:mod:`labkit.rig.fidelity`).
+What is fitted:
 
 * the three step tests ROT225/335/445.M (motor speed over the whole file, the first
   50 ms weighted up, so the backlash transient and the coast-down after the drive
@@ -36,8 +38,8 @@ from scipy.optimize import least_squares
 from labkit.errors import LabkitError
 from labkit.identify import identify_run
 from labkit.io import read_run, read_step_test
-from labkit.rig.params import RigParams, params_text
-from labkit.rig.replay import estimate_slip_phase, step_fidelity
+from labkit.rig.params import RigParams
+from labkit.rig.replay import estimate_slip_phase
 from labkit.rig.simulate import (
     FULL,
     RUN_T_S,
@@ -52,9 +54,7 @@ __all__ = [
     "FIT_NAMES",
     "Measurements",
     "calibrate",
-    "fidelity_summary",
     "load_measurements",
-    "params_file_text",
 ]
 
 ARMS = (225, 335, 445)
@@ -332,7 +332,8 @@ def calibrate(
     Returns
     -------
     (RigParams, dict)
-        The fitted parameters and a summary (cost, seconds, fidelity figures).
+        The fitted parameters and a summary of the fit (``cost``, ``seconds``, ``nfev``);
+        :func:`labkit.rig.fidelity.measure_fidelity` gives their figures.
     """
     meas = load_measurements(data_dir, runs)
     if start is None:
@@ -365,7 +366,6 @@ def calibrate(
     a_meas = meas if meas.runs and meas.runs[0].name == "A_MORRIS.M" else load_measurements(data_dir, ("A",))
     fitted = replace(fitted, encoder_slip_phase_counts=_scan_phases(fitted, a_meas)[0])
     summary = {"cost": float(res.cost), "seconds": time.perf_counter() - t0, "nfev": int(res.nfev)}
-    summary.update(fidelity_summary(fitted, load_measurements(data_dir, ("A", "B"))))
     return fitted, summary
 
 
@@ -447,72 +447,3 @@ def _evolve(start: RigParams, meas: Measurements, phases: tuple[float, ...], ite
         polish=False, tol=0.0, disp=verbose,
     )
     return replace(start, **{n: float(v) for n, v in zip(names, res.x)})
-
-
-def fidelity_summary(params: RigParams, meas: Measurements) -> dict[str, float]:
-    """The issue's fidelity figures of ``params`` on the calibration data.
-
-    Parameters
-    ----------
-    params : RigParams
-    meas : Measurements
-
-    Returns
-    -------
-    dict
-        ``ROT<arm>_drive_pct``, ``_whole_pct``, ``_first50_pct`` and for each run
-        ``A_rms_counts``, ``A_pwm_within_2`` (full model, quantised, slip phase
-        estimated from the run as :func:`labkit.rig.replay` does).
-    """
-    out: dict[str, float] = {}
-    counts = simulate_step_tests_batch([params] * 3, list(ARMS), switches=FULL, dt_s=STEP_DT_S, warn=False)
-    speed = np.diff(counts, axis=0, prepend=np.zeros((1, 3))) / STEP_T_S
-    for i, a in enumerate(ARMS):
-        f = step_fidelity(meas.t_step_s, meas.step_speed[:, i], speed[:, i])
-        out[f"ROT{a}_drive_pct"] = f.drive_pct
-        out[f"ROT{a}_whole_pct"] = f.whole_pct
-        out[f"ROT{a}_first50_pct"] = f.first_50ms_pct
-    for run, phase in zip(meas.runs, _scan_phases(params, meas)):
-        b = simulate_runs_batch(
-            params, run.arm_mm, run.setpoint, run.controller, dt_s=RUN_DT_S, warn=False, slip_phase_counts=phase
-        )
-        key = run.name[0]
-        out[f"{key}_rms_counts"] = float(np.sqrt(np.mean((b.output_counts[:, 0] - run.output) ** 2)))
-        out[f"{key}_pwm_within_2"] = float(np.mean(np.abs(b.pwm[:, 0] - run.pwm) <= 2))
-    return out
-
-
-HEADER = """\
-Parameters of the virtual rig (labkit.rig), fitted to the course's measured files.
-Refit (about 20 s on one core; it starts from the defaults of labkit.rig.RigParams,
-so it gives these parameters again, to about eight digits, and the same figures):
-    labkit rig calibrate --data ../shared/rig-data --out data/rig_params.toml
-@FITTED@
-armature_resistance_ohm is assumed (it only sets the scale of torques and inertias)."""
-
-
-def params_file_text(params: RigParams, summary: dict[str, float], runs: tuple[str, ...] = ("A",)) -> str:
-    """The parameter file of a calibration: the refit command and the fit's figures as header.
-
-    Parameters
-    ----------
-    params : RigParams
-    summary : dict
-        :func:`calibrate`'s summary; its figures are listed in the header (``seconds``,
-        ``nfev`` and ``cost`` are left out, so the text does not depend on the machine's speed).
-    runs : tuple of str
-        The closed-loop runs that were fitted.
-
-    Returns
-    -------
-    str
-        TOML text, read back by :func:`labkit.rig.load_params`.
-    """
-    fitted = " and ".join(RUN_FILES[r][0] for r in runs)
-    held = [RUN_FILES[r][0] for r in RUN_FILES if r not in runs]
-    note = f"Fitted on ROT225/335/445.M and {fitted}" + (f"; {', '.join(held)} held out for validation." if held else ".")
-    lines = [HEADER.replace("@FITTED@", note), "Fit figures (full model, quantised; the fidelity tests check the same):"]
-    for k, v in summary.items():
-        if k not in ("seconds", "nfev", "cost"):
-            lines.append(f"    {k} = {v:.4g}")
-    return params_text(params, "\n".join(lines))
