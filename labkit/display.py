@@ -825,3 +825,357 @@ def figure(fig: Any, dpi: float | None = None) -> Figure:
     fig.savefig(buf, format="png", dpi=dpi or fig.dpi, metadata={"Software": None})
     plt.close(fig)
     return Figure(buf.getvalue())
+
+
+# ----------------------------------------------------------------------------- chapter 6: Part A
+
+
+class Markdown(str):
+    """A few sentences or a list in MyST Markdown, shown rendered (a cell's output) in both renderers."""
+
+    __slots__ = ()
+
+    def _repr_markdown_(self) -> str:
+        return str(self)
+
+    def __repr__(self) -> str:
+        return str(self)
+
+
+def _switch_labels() -> Mapping[str, str]:
+    from labkit.units import PWM_LIMIT
+
+    return MappingProxyType({
+        "saturation": f"saturation at ±{PWM_LIMIT} PWM", "backlash": "gear backlash", "compliance": "shaft compliance",
+        "friction": "friction", "quantisation": "whole counts and PWM", "delay": "computation delay",
+        "coefficient_rounding": "coefficient rounding", "encoder_slip": "encoder count loss",
+    })
+
+
+#: What each switch of the virtual rig (:meth:`labkit.rig.Switches.names`) is called on the pages.
+SWITCH_LABELS: Mapping[str, str] = _switch_labels()
+
+#: A share of the gap, in % with one decimal and its sign (the shares can be negative).
+SHARE = Format(sig=None, decimals=1, unit="%", scale=100.0, small=0.0, sign=True)
+
+
+def _name(part: Any) -> str:
+    return part.config.run_file.name
+
+
+def verdict(part: Any) -> Markdown:
+    """Whether a Part's run was made with the design, the verdict's reasons, and which controller follows.
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+
+    Returns
+    -------
+    Markdown
+        "The run was made with this design." or "The run was not made with this design.",
+        the reasons as a list, and a sentence naming the controller the comparisons use
+        (:attr:`labkit.lab.Part.controller`) with its c0 and 2K.
+    """
+    v = part.verdict
+    head = "The run was made with this design." if v.made_with_design else "The run was not made with this design."
+    c = part.controller
+    c0, two_K = number(c.c0, "c0"), number(c.two_K, "K")
+    if v.made_with_design:
+        then = (f"The comparisons below therefore run the design's own controller ($c_0$ = {c0} V per rad/s, "
+                f"$2K$ = {two_K} 1/s).")
+    else:
+        then = ("The comparisons below therefore run the controller identified from the run itself "
+                f"($c_0$ = {c0} V per rad/s, $2K$ = {two_K} 1/s), so that the simulations run the law "
+                "that made the run, not the design's.")
+    reasons = "\n".join(f"- {r}" for r in v.reasons)
+    return Markdown(f"**{head}**\n\n{reasons}\n\n{then}")
+
+
+def run_origin(part: Any) -> Text:
+    """Whether a Part's run is a measurement or one of the virtual rig's shipped files (and then how it was made).
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+
+    Returns
+    -------
+    Text
+    """
+    if not part.virtual_run:
+        return Text("It is not one of the virtual rig's shipped files, so the chapter treats it as a measurement.")
+    from labkit.rig import REPORT_DESIGN
+
+    d = REPORT_DESIGN
+    return Text("It is one of the files the virtual rig wrote for this book: the model's output, not a measurement. "
+                f"The virtual rig ran it with the controller of the report's design (A = {number(d['A'], 'A')}, "
+                f"B = {number(d['B'], 'B')}, T = {number(d['T'], 'T')}, τ = {number(d['tau'], 'tau')}).")
+
+
+def arm_note(part: Any) -> Text:
+    """A sentence for an arm outside the lengths the virtual rig was calibrated on (empty inside them).
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+
+    Returns
+    -------
+    Text
+    """
+    from labkit.rig import ARM_RANGE_MM
+
+    lo, hi = ARM_RANGE_MM
+    if lo <= part.arm_mm <= hi:
+        return Text("")
+    return Text(f"The arm of this run, {number(part.arm_mm, 'arm')}, lies outside the {number(lo, 'arm').bare}–"
+                f"{number(hi, 'arm')} the virtual rig was calibrated on: what the virtual rig says about this run is "
+                "an extrapolation.")
+
+
+def _ratio_range(ratios: Sequence[float]) -> str:
+    lo, hi = number(min(ratios), "ratio"), number(max(ratios), "ratio")
+    return f"{lo} times" if lo.bare == hi.bare else f"{lo} to {hi} times"
+
+
+def compare_steps(run: Sequence[Any], linear: Sequence[Any], model: Sequence[Any]) -> Text:
+    """What the step-measures table shows, in sentences that hold for every step of it.
+
+    Parameters
+    ----------
+    run, linear, model : sequences of labkit.metrics.StepMetrics
+        The step measures of the run, the linear simulation and the virtual rig
+        (:func:`labkit.metrics.segment_metrics` of the same set points).
+
+    Returns
+    -------
+    Text
+        The run's largest final error and overshoot, how its rise times compare with the
+        linear simulation's on each step, and how far the virtual rig's are from the run's.
+    """
+    if not run:
+        return Text("The run's set point never changes, so there is no step to measure.")
+    worst = max(abs(round(m.steady_state_error_counts)) for m in run)
+    out = ["The run ends every level exactly on its set point." if worst == 0 else
+           f"The run ends every level within {worst} count{'' if worst == 1 else 's'} of its set point."]
+    peak = max(m.overshoot_pct for m in run)
+    out.append("It never overshoots." if peak == 0.0 else f"It overshoots by at most {number(peak, 'percent')} of a step.")
+    lin = {round(m.t_step_s, 9): m for m in linear}
+    pairs = [(m.rise_time_s, lin[k].rise_time_s) for m in run
+             if (k := round(m.t_step_s, 9)) in lin and m.rise_time_s is not None and lin[k].rise_time_s is not None]
+    ratios = [a / b for a, b in pairs if b > 0]
+    missing = len(run) - len(ratios)
+    if ratios:
+        slower = sum(r > 1.005 for r in ratios)
+        faster = sum(r < 0.995 for r in ratios)
+        n = len(ratios)
+        every = "every step" if missing == 0 else f"every step where both have one ({n} of {len(run)})"
+        if slower == n:
+            s = f"On {every} the run rises more slowly than the linear simulation"
+        elif faster == n:
+            s = f"On {every} the run rises faster than the linear simulation"
+        else:
+            same = n - slower - faster
+            s = (f"The run rises more slowly than the linear simulation on {slower} of the {n} steps "
+                 f"where both have a rise time, faster on {faster}" + (f" and as fast on {same}" if same else ""))
+        out.append(f"{s}: its rise time is {_ratio_range(ratios)} the simulation's.")
+    else:
+        out.append("On no step do both the run and the linear simulation reach 90 % of the step, so their rise "
+                   "times cannot be compared.")
+    rig = {round(m.t_step_s, 9): m for m in model}
+    gaps = [abs(rig[k].rise_time_s / m.rise_time_s - 1.0) for m in run
+            if (k := round(m.t_step_s, 9)) in rig and m.rise_time_s and rig[k].rise_time_s is not None]
+    if gaps:
+        out.append(f"The virtual rig's rise times are within {number(max(gaps), 'percent', scale=100.0)} of the "
+                   f"run's on {'every step' if len(gaps) == len(run) else f'the {len(gaps)} steps both have'}.")
+    return Text(" ".join(out))
+
+
+def gap_usable(gs: Any) -> bool:
+    """True when the full model is closer to the run than the linear one, so that the shares mean something.
+
+    Parameters
+    ----------
+    gs : labkit.rig.GapShares
+
+    Returns
+    -------
+    bool
+    """
+    values = [gs.linear_rms_counts, gs.full_rms_counts, *gs.share.values()]
+    return gs.linear_rms_counts > gs.full_rms_counts and all(math.isfinite(x) for x in values)
+
+
+def gap_order(gs: Any) -> list[str]:
+    """The switches of a :class:`labkit.rig.GapShares`, largest share first.
+
+    When the shares mean nothing (the full model no closer to the run than the linear
+    one), the switch closest to the run alone comes first.
+
+    Parameters
+    ----------
+    gs : labkit.rig.GapShares
+
+    Returns
+    -------
+    list of str
+    """
+    if gap_usable(gs):
+        return sorted(gs.names, key=lambda n: -gs.share[n])
+    return sorted(gs.names, key=lambda n: gs.alone_rms_counts[n])
+
+
+def gap_table(gs: Any) -> Table:
+    """Each non-ideality of the virtual rig switched on alone: its distance to the run and its share of the gap.
+
+    Parameters
+    ----------
+    gs : labkit.rig.GapShares
+
+    Returns
+    -------
+    Table
+        One row for the linear model (all off), one per non-ideality (largest share first)
+        and one for the full model (all on): output RMS to the run, share of the gap in %
+        (signed; "–" for every row when the full model is no closer than the linear one),
+        and the full model's RMS with only that one off.
+    """
+    usable = gap_usable(gs)
+
+    def share(x: float) -> Number | None:
+        return Number(x, SHARE) if usable else None
+
+    rows = [("none: the linear model", number(gs.linear_rms_counts, "counts"), share(0.0), None)]
+    rows += [(SWITCH_LABELS.get(n, n), number(gs.alone_rms_counts[n], "counts"), share(gs.share[n]),
+              number(gs.without_rms_counts[n], "counts")) for n in gap_order(gs)]
+    rows.append(("all: the full model", number(gs.full_rms_counts, "counts"), share(1.0), None))
+    return table(("switched on", "RMS to the run (counts)", "share of the gap (%)", "all on but this one (counts)"),
+                 rows)
+
+
+def _capital(text: str) -> str:
+    return text[:1].upper() + text[1:]
+
+
+def gap_summary(gs: Any) -> Text:
+    """What the gap-share table says, in sentences computed from it (they hold for any run).
+
+    Parameters
+    ----------
+    gs : labkit.rig.GapShares
+
+    Returns
+    -------
+    Text
+        The largest share, the largest of the others, and the non-idealities the full
+        model needs most (its RMS with each left out).
+    """
+    lin, full = number(gs.linear_rms_counts, "counts"), number(gs.full_rms_counts, "counts")
+    if not gap_usable(gs):
+        return Text(f"On this run the full model is no closer to the run than the linear model ({full} against "
+                    f"{lin} RMS), so the shares of the table say nothing about it.")
+    order = gap_order(gs)
+    top, others = order[0], order[1:]
+    label = SWITCH_LABELS.get(top, top)
+    if gs.share[top] <= 0.0:
+        out = ["No non-ideality closes any of the gap on its own: each alone moves the model further from the run."]
+    else:
+        more = ", more than all of them together" if gs.share[top] > 1.0 else ""
+        out = [f"{_capital(label)} alone closes {Number(gs.share[top], SHARE).magnitude} of the gap{more}."]
+        if others:
+            big = max(others, key=lambda n: abs(gs.share[n]))
+            out.append(f"No other non-ideality alone moves the model by more than "
+                       f"{Number(gs.share[big], SHARE).magnitude} of the gap (the largest of them: "
+                       f"{SWITCH_LABELS.get(big, big)}).")
+    needed = sorted(gs.names, key=lambda n: -gs.without_rms_counts[n])[:3]
+    listed = [f"{SWITCH_LABELS.get(n, n)} ({number(gs.without_rms_counts[n], 'counts')} without it)" for n in needed]
+    out.append(f"Switched off one at a time in the full model, those whose absence costs most are "
+               f"{', '.join(listed[:-1])} and {listed[-1]}, against {full} with everything on.")
+    return Text(" ".join(out))
+
+
+def _real_run_words(real: Any) -> str:
+    return f"the course's measured run {real.file} ({number(real.arm_mm, 'arm')} arm)"
+
+
+def replay_note(part: Any, real: Any) -> Text:
+    """How to read the virtual rig's distance to a Part's run: a measurement, or the model against itself.
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+    real : labkit.rig.RunFigures
+        The calibration's figures of a measured run (:func:`labkit.rig.fidelity`), quoted
+        when the Part's run is the virtual rig's own output.
+
+    Returns
+    -------
+    Text
+    """
+    if not part.virtual_run:
+        return Text("Both distances are to a measured run: the virtual rig's is how well the model follows the real "
+                    "rig here.")
+    return Text("Since the run is itself the virtual rig's output, the virtual rig's distance to it compares the "
+                "model with itself: it only shows how much the details of a replay (the encoders' sub-count "
+                "phases, where the lost encoder counts fall, the controller) move the model. How close the model "
+                f"comes to the real rig was measured by its calibration: it replays {_real_run_words(real)} to "
+                f"{number(real.replay_rms_counts, 'counts')} RMS.")
+
+
+def gap_note(part: Any, real: Any) -> Text:
+    """For a Part whose run is the virtual rig's output: the same gap shares on a measured run (else empty).
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+    real : labkit.rig.RunFigures
+        The calibration's figures of a measured run (:func:`labkit.rig.fidelity`).
+
+    Returns
+    -------
+    Text
+    """
+    if not part.virtual_run:
+        return Text("")
+    top = max(real.share, key=real.share.get)
+    return Text(f"Here too the run is the model's own output. On {_real_run_words(real)}, with the report's "
+                f"design, the calibration found the linear model {number(real.linear_rms_counts, 'counts')} RMS "
+                f"away and the full model {number(real.full_rms_counts, 'counts')}; there "
+                f"{SWITCH_LABELS.get(top, top)} alone closes {Number(real.share[top], SHARE).magnitude} of the "
+                "gap.")
+
+
+def drive_limit_note(part: Any) -> Text:
+    """The drive the linear simulation asks for against the rig's clip, and what that means for the run.
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+
+    Returns
+    -------
+    Text
+        The linear controller's largest drive, the clip, the share of the run's samples at
+        the clip, and, when saturation has the largest share of the gap, why.
+    """
+    from labkit.units import PWM_LIMIT, VOLT_LIMIT
+
+    peak, limit = number(part.linear_peak_volts, "volts"), number(VOLT_LIMIT, "volts")
+    at_clip = number(100.0 * part.saturated_fraction, "percent")
+    if part.linear_peak_volts <= VOLT_LIMIT:
+        return Text(f"On this run the linear controller never asks for more than the rig can give: at most {peak}, "
+                    f"against the {limit} of the ±{PWM_LIMIT} PWM clip.")
+    out = (f"After a set-point step the linear controller asks for up to {peak}, where the rig clips its drive at "
+           f"±{PWM_LIMIT} PWM units, {limit}; {at_clip} of the run's samples sit at the clip.")
+    gs = part.gap_shares
+    if gap_usable(gs) and gap_order(gs)[0] == "saturation":
+        out += (" While the drive is clipped the motor can only accelerate as fast as the limit allows, and the run "
+                "falls behind a linear model that gets every volt it asks for: that is the saturation share.")
+    else:
+        out += " On this run, though, the clip is not what separates the model from the run most."
+    return Text(out)
+
+
+__all__ += ["SHARE", "SWITCH_LABELS", "Markdown", "arm_note", "compare_steps", "gap_note", "gap_order", "gap_summary",
+            "gap_table", "gap_usable", "drive_limit_note", "replay_note", "run_origin", "verdict"]

@@ -412,3 +412,56 @@ class Part:
     def virtual(self):
         """The virtual rig's output position for this run with :attr:`controller`, output counts."""
         return self.gap_shares.full_output_counts
+
+    # --- chapter 6: Part A (the run beside the design; shared with chapter 7)
+
+    @cached_property
+    def design_pwm(self):
+        """The PWM the design's law gives on the run's logged error and speed, whole units per sample."""
+        from labkit.law import replay_law
+
+        return replay_law(self.run, self.lab.controller)
+
+    @cached_property
+    def saturated_fraction(self) -> float:
+        """Fraction of the run's samples whose logged drive sits at the rig's ±126 PWM clip."""
+        import numpy as np
+
+        from labkit.units import PWM_LIMIT
+
+        return float(np.mean(np.abs(self.run.data["pwm"].to_numpy(dtype=float)) >= PWM_LIMIT))
+
+    @cached_property
+    def linear_peak_volts(self) -> float:
+        """The largest drive the linear simulation asks for, V (it has no clip: the rig gives at most ±23.625 V)."""
+        import numpy as np
+
+        return float(np.max(np.abs(self.linear.m_volts)))
+
+    @cached_property
+    def simulation_rms_counts(self) -> float:
+        """RMS of the linear simulation (:attr:`linear`) minus the logged output position, output counts."""
+        import numpy as np
+
+        logged = self.run.data["output_counts"].to_numpy(dtype=float)
+        return float(np.sqrt(np.mean((self.linear.output_counts - logged) ** 2)))
+
+    def step_measures(self, output_counts=None):
+        """Rise time, settling time, overshoot and final error of each set-point step of the run.
+
+        Parameters
+        ----------
+        output_counts : array-like, optional
+            An output position per sample of the run, output counts (a simulation's);
+            default the run's logged output.
+
+        Returns
+        -------
+        tuple of labkit.metrics.StepMetrics
+            One per set-point change, keyed by its time (:func:`labkit.metrics.segment_metrics`).
+        """
+        from labkit.metrics import segment_metrics
+
+        d = self.run.data
+        y = d["output_counts"] if output_counts is None else output_counts
+        return segment_metrics(d["time_s"], d["setpoint_counts"], y)

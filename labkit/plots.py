@@ -244,3 +244,126 @@ def speed_loop_step(inner, lag_samples: float, seconds: float | None = None):
     axm.step(t, m, where="post", color=COLORS["other"])
     finish(axm, xlabel="time (s)", ylabel="m (V per rad/s)", legend=False)
     return fig
+
+
+# ----------------------------------------------------------------------------- chapter 6: Part A
+
+
+def _run_signals(part):
+    d = part.run.data
+    return (d["time_s"].to_numpy(dtype=float), d["setpoint_counts"].to_numpy(dtype=float),
+            d["output_counts"].to_numpy(dtype=float))
+
+
+def verdict_evidence(part):
+    """Chapters 6 and 7: what the verdict fits, for the design's law on a Part's run.
+
+    On each unsaturated sample, the residual r(k) (logged PWM minus what the design's law
+    gives from the log's own past outputs) against the design's increment u(k) (top) and
+    against its position-error part w(k) (bottom), each with the other fitted correction
+    taken out. A law stronger or weaker by a fraction x leaves r = x·u: the fitted line,
+    and the band of slopes the test accepts (:data:`labkit.verdict.TOLERANCE`).
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from labkit import display
+    from labkit.verdict import TOLERANCE, evidence
+
+    ev = evidence(part.run, part.lab.controller)
+    u, w, r, kept = ev.increment_pwm, ev.position_pwm, ev.residual_pwm, ev.kept
+    x, y = ev.gain_error, ev.two_K_error
+    fitted = np.isfinite(x) and np.isfinite(y)
+    fig, axes = figure(2, 1, tall=True)
+    panels = ((u, r - y * w if fitted else r, x, "gain of the law", "increment u(k) (PWM units)"),
+              (w, r - x * u if fitted else r, y, "2K", "its position part w(k) (PWM units)"))
+    tol = display.number(100.0 * TOLERANCE, "percent")
+    for ax, (z, rest, slope, what, xlabel) in zip(axes, panels):
+        ax.plot(z[kept], rest[kept], ".", ms=3, color=COLORS["linear"], label="samples")
+        if np.any(~kept):
+            ax.plot(z[~kept], rest[~kept], "x", ms=4, color=COLORS["setpoint"], label="left out")
+        if fitted:
+            line = np.array([z.min(), z.max()])
+            ax.fill_between(line, -TOLERANCE * line, TOLERANCE * line, color=COLORS["setpoint"], alpha=0.25,
+                            linewidth=0, label=f"slopes the test accepts (±{tol})")
+            change = display.number(100.0 * slope, "change")
+            ax.plot(line, slope * line, **style_of("design"), label=f"fitted: {what} {change}")
+        finish(ax, xlabel=xlabel, ylabel="residual (PWM)", ncol=2)
+    return fig
+
+
+def part_overlay(part):
+    """Chapters 6 and 7: the run, the linear simulation and the virtual rig, whole and around the first step.
+
+    Top: the whole run. Bottom: from the first set-point change to the next one (the
+    whole run if there is one change), where the rise of each signal can be told apart.
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    t, sp, y = _run_signals(part)
+    steps = part.step_measures()
+    t0 = steps[0].t_step_s if steps else t[0]
+    t1 = steps[1].t_step_s if len(steps) > 1 else t[-1]
+    fig, (ax, axz) = figure(2, 1, tall=True, gridspec_kw={"height_ratios": [1, 1]})
+    for a, sel in ((ax, slice(None)), (axz, (t >= t0) & (t < t1))):
+        plot_signal(a, t[sel], sp[sel], "setpoint", "set point")
+        plot_signal(a, t[sel], y[sel], "experiment", f"run ({part.config.run_file.name})")
+        plot_signal(a, t[sel], part.linear.output_counts[sel], "linear", "linear simulation")
+        plot_signal(a, t[sel], part.virtual[sel], "rig", "virtual rig")
+    finish(ax, ylabel="output (counts)", ncol=2)
+    finish(axz, xlabel="time (s)", ylabel="output (counts)", legend=False)
+    return fig
+
+
+def gap_share_bars(gs):
+    """Chapters 6 and 7: the share of the linear model's gap that each non-ideality closes alone.
+
+    Bars in the order of :func:`labkit.display.gap_order`, each labelled with its share;
+    bars that move the model further from the run (negative shares) are grey. A dotted
+    line marks the whole gap (100 %). When the full model is no closer to the run than the
+    linear one, the shares mean nothing and the axes say so instead of drawing them.
+
+    Parameters
+    ----------
+    gs : labkit.rig.GapShares
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from labkit import display
+
+    order = display.gap_order(gs)
+    fig, ax = figure()
+    y = np.arange(len(order))
+    ax.set_yticks(y, [display.SWITCH_LABELS.get(n, n) for n in order])
+    ax.invert_yaxis()
+    ax.grid(axis="y", visible=False)
+    if not display.gap_usable(gs):
+        ax.text(0.5, 0.5, "no gap to share: the full model is\nno closer to the run than the linear one",
+                transform=ax.transAxes, ha="center", va="center")
+        finish(ax, xlabel="share of the gap closed alone (%)", legend=False)
+        return fig
+    shares = np.array([100.0 * gs.share[n] for n in order])
+    ax.barh(y, shares, color=[COLORS["rig"] if s > 0 else COLORS["setpoint"] for s in shares])
+    ax.axvline(0.0, color="black", linewidth=0.6)
+    ax.axvline(100.0, **style_of("setpoint"), linewidth=1.0)
+    lo, hi = min(0.0, shares.min()), max(100.0, shares.max())
+    pad = 0.18 * (hi - lo)
+    ax.set_xlim(lo - (pad if lo < 0 else 0.0), hi + pad)
+    for yi, n, s in zip(y, order, shares):
+        text = display.Number(gs.share[n], display.SHARE).bare
+        ax.text(s + (0.01 if s >= 0 else -0.01) * (hi - lo), yi, text, va="center", ha="left" if s >= 0 else "right")
+    finish(ax, xlabel="share of the gap closed alone (%)", legend=False)
+    return fig

@@ -62,7 +62,7 @@ from labkit.law import RigController, run_arrays
 from labkit.errors import LabkitError, positive
 from labkit.units import PWM_LIMIT, PWM_PER_VOLT, RAD_PER_COUNT
 
-__all__ = ["TOLERANCE", "Verdict", "judge_run"]
+__all__ = ["TOLERANCE", "Evidence", "Verdict", "evidence", "judge_run"]
 
 #: Largest relative difference of the law's gain and of 2K that still counts as "this design".
 TOLERANCE = 0.015
@@ -153,6 +153,74 @@ def _fit(r: np.ndarray, X: np.ndarray, bound: float) -> tuple[np.ndarray, np.nda
     return coef, keep
 
 
+@dataclass(frozen=True)
+class Evidence:
+    """What the verdict's fit sees: on each unsaturated sample, the design's increment and what the log leaves over.
+
+    Attributes
+    ----------
+    T_s : float
+        The run's sample time, s.
+    increment_pwm : numpy.ndarray
+        u(k): what the design's law adds in sample k, PWM units (see the module docstring).
+    position_pwm : numpy.ndarray
+        w(k): the part of u(k) that comes from the position error, PWM units.
+    residual_pwm : numpy.ndarray
+        r(k): the logged PWM minus what the design's law gives with the log's two past
+        outputs, PWM units. A run made with the design leaves only rounding, within ±1.
+    kept : numpy.ndarray of bool
+        The samples the fitted law explains within the rounding bound (the fit's set).
+    gain_error, two_K_error : float
+        The fitted corrections x and y, fractions (r ≈ x·u + y·w on the kept samples);
+        NaN when the run cannot tell them apart (it does not move, or u and w are not
+        independent).
+    """
+
+    T_s: float
+    increment_pwm: np.ndarray
+    position_pwm: np.ndarray
+    residual_pwm: np.ndarray
+    kept: np.ndarray
+    gain_error: float
+    two_K_error: float
+
+
+def evidence(run: Any, controller: RigController) -> Evidence:
+    """The residuals and increments of a run under a design's law, and the fitted corrections.
+
+    Parameters
+    ----------
+    run : LabFile or pandas.DataFrame
+        A closed-loop run (see :func:`labkit.io.read_run`).
+    controller : RigController
+        The design's controller.
+
+    Returns
+    -------
+    Evidence
+        The arrays :func:`judge_run` fits, read-only, and its fitted x and y.
+
+    Raises
+    ------
+    LabkitError
+        Not a run, a malformed run, or not a controller.
+    """
+    if not isinstance(controller, RigController):
+        raise LabkitError(f"controller: expected a RigController, got {type(controller).__name__}")
+    _, T, err, spd, p = run_arrays(run)
+    c = controller
+    r, X = _pinned(c, err, spd, p)
+    x = y = math.nan
+    keep = np.zeros(r.size, dtype=bool)
+    if r.size >= 2 and np.any(X) and np.linalg.matrix_rank(X) == 2:
+        coef, keep = _fit(r, X, 0.5 * (1.0 + abs(c.a1) + abs(c.a2)))
+        x, y = (float(v) for v in coef)
+    arrays = [np.array(a) for a in (X[:, 0], X[:, 1], r, keep)]
+    for a in arrays:
+        a.setflags(write=False)
+    return Evidence(T, *arrays, x, y)
+
+
 def judge_run(run: Any, controller: RigController, *, sample_time_s: float) -> Verdict:
     """Decide whether a logged run was made with a design's controller.
 
@@ -176,10 +244,9 @@ def judge_run(run: Any, controller: RigController, *, sample_time_s: float) -> V
     LabkitError
         Not a run, a malformed run, not a controller, or an impossible sample time.
     """
-    if not isinstance(controller, RigController):
-        raise LabkitError(f"controller: expected a RigController, got {type(controller).__name__}")
     design_T = positive("sample_time_s", sample_time_s)
-    _, run_T, err, spd, p = run_arrays(run)
+    ev = evidence(run, controller)
+    run_T = ev.T_s
     reasons = []
 
     same_T = math.isclose(run_T, design_T, rel_tol=_SAME_T)
@@ -189,8 +256,7 @@ def judge_run(run: Any, controller: RigController, *, sample_time_s: float) -> V
         reasons.append(f"The run's sample time is {_ms(run_T)}, the design's {_ms(design_T)}.")
 
     c = controller
-    r, X = _pinned(c, err, spd, p)
-    bound = 0.5 * (1.0 + abs(c.a1) + abs(c.a2))
+    r, X = ev.residual_pwm, np.column_stack([ev.increment_pwm, ev.position_pwm])
     rounding_sd = math.sqrt((1.0 + c.a1**2 + c.a2**2) / 12.0)  # three independent roundings
     x = y = math.nan
     se_x = se_y = math.inf
@@ -206,9 +272,9 @@ def judge_run(run: Any, controller: RigController, *, sample_time_s: float) -> V
             "zero), so it cannot tell one controller from another."
         )
     else:
-        coef, keep = _fit(r, X, bound)
+        keep = ev.kept
         n_used = int(np.count_nonzero(keep))
-        x, y = (float(v) for v in coef)
+        x, y = ev.gain_error, ev.two_K_error
         gram = X[keep].T @ X[keep]
         if np.linalg.matrix_rank(gram) == 2:
             se_x, se_y = (float(v) for v in rounding_sd * np.sqrt(np.diag(np.linalg.inv(gram))))
