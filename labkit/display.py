@@ -731,6 +731,27 @@ def table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> Table:
     return Table(head, tuple(body))
 
 
+#: Overshoots smaller than this, output counts, are a simulation's rounding noise and are shown as 0
+#: (the encoders resolve one count).
+OVERSHOOT_NOISE_COUNTS = 1e-3
+
+
+def step_overshoot(m: Any) -> Number:
+    """A step's overshoot in %, as the book shows it: 0 when it is below :data:`OVERSHOOT_NOISE_COUNTS`.
+
+    Parameters
+    ----------
+    m : labkit.metrics.StepMetrics
+
+    Returns
+    -------
+    Number
+    """
+    step = abs(m.setpoint_to_counts - m.setpoint_from_counts)
+    noise = m.overshoot_pct / 100.0 * step < OVERSHOOT_NOISE_COUNTS
+    return number(0.0 if noise else m.overshoot_pct, "percent")
+
+
 #: Columns of :func:`step_table`.
 STEP_TABLE_HEADER = ("step (counts)", "signal", "rise time (ms)", "settling time (ms)", "overshoot (%)",
                      "final error (counts)")
@@ -755,7 +776,8 @@ def step_table(signals: Mapping[str, Sequence[Any]], steps: int | None = None) -
     -------
     Table
         Times in ms to 3 significant figures (– where the window does not reach the
-        measure), overshoot in % to 2 significant figures, final error in whole counts.
+        measure), overshoot in % to 2 significant figures (:func:`step_overshoot`), final error in
+        whole counts.
     """
     by_time: dict[float, dict[str, Any]] = {}
     for name, measures in signals.items():
@@ -778,7 +800,7 @@ def step_table(signals: Mapping[str, Sequence[Any]], steps: int | None = None) -
                 rows.append((step, name, "–", "–", "–", "–"))
                 continue
             rows.append((step, name, t(m.rise_time_s), t(m.settling_time_s),
-                         number(m.overshoot_pct / 100.0, "percent", scale=100.0).bare,
+                         step_overshoot(m).bare,
                          f"{int(round(m.steady_state_error_counts)) + 0:d}"))
     return table(STEP_TABLE_HEADER, rows)
 
@@ -863,7 +885,7 @@ def _name(part: Any) -> str:
     return part.config.run_file.name
 
 
-def verdict(part: Any) -> Markdown:
+def verdict_note(part: Any) -> Markdown:
     """Whether a Part's run was made with the design, the verdict's reasons, and which controller follows.
 
     Parameters
@@ -892,25 +914,39 @@ def verdict(part: Any) -> Markdown:
     return Markdown(f"**{head}**\n\n{reasons}\n\n{then}")
 
 
-def run_origin(part: Any) -> Text:
-    """Whether a Part's run is a measurement or one of the virtual rig's shipped files (and then how it was made).
+def run_origin(part: Any, fid: Any) -> Text:
+    """Whether a Part's run is a measurement or one of the virtual rig's shipped files, and where it comes from.
 
     Parameters
     ----------
     part : labkit.lab.Part
+    fid : labkit.rig.Fidelity
+        The calibration's figures (:func:`labkit.rig.fidelity`): a run the calibration
+        measured is named as such.
 
     Returns
     -------
     Text
     """
     if not part.virtual_run:
-        return Text("It is not one of the virtual rig's shipped files, so the chapter treats it as a measurement.")
-    from labkit.rig import REPORT_DESIGN
+        known = fid.find(part.config.run_file)
+        if known is None:
+            return Text("It is not one of the virtual rig's shipped files, so the chapter treats it as a measurement.")
+        role = "one the virtual rig was calibrated on" if getattr(known, "fitted", True) else \
+            "one the calibration of the virtual rig held out to check it"
+        return Text(f"It is the course's measured {known.file}, {role}.")
+    from labkit.rig import REPORT_DESIGN, shipped_run_arm_mm
 
     d = REPORT_DESIGN
-    return Text("It is one of the files the virtual rig wrote for this book: the model's output, not a measurement. "
-                f"The virtual rig ran it with the controller of the report's design (A = {number(d['A'], 'A')}, "
-                f"B = {number(d['B'], 'B')}, T = {number(d['T'], 'T')}, τ = {number(d['tau'], 'tau')}).")
+    made_on = shipped_run_arm_mm(part.config.run_file)
+    text = ("It is one of the files the virtual rig wrote for this book: the model's output, not a measurement. "
+            f"The virtual rig made it on the {number(made_on, 'arm')} arm with the controller of the report's design "
+            f"(A = {number(d['A'], 'A')}, B = {number(d['B'], 'B')}, T = {number(d['T'], 'T')}, "
+            f"τ = {number(d['tau'], 'tau')}).")
+    if made_on != part.arm_mm:
+        text += (f" This lab says the run was made on the {number(part.arm_mm, 'arm')} arm: the virtual rig below runs "
+                 "on that arm, not on the one that made the file.")
+    return Text(text)
 
 
 def arm_note(part: Any) -> Text:
@@ -959,26 +995,27 @@ def compare_steps(run: Sequence[Any], linear: Sequence[Any], model: Sequence[Any
     worst = max(abs(round(m.steady_state_error_counts)) for m in run)
     out = ["The run ends every level exactly on its set point." if worst == 0 else
            f"The run ends every level within {worst} count{'' if worst == 1 else 's'} of its set point."]
-    peak = max(m.overshoot_pct for m in run)
-    out.append("It never overshoots." if peak == 0.0 else f"It overshoots by at most {number(peak, 'percent')} of a step.")
+    peak = max((step_overshoot(m) for m in run), key=lambda n: n.value)
+    out.append("It never overshoots." if peak.value == 0.0 else f"It overshoots by at most {peak} of a step.")
     lin = {round(m.t_step_s, 9): m for m in linear}
     pairs = [(m.rise_time_s, lin[k].rise_time_s) for m in run
              if (k := round(m.t_step_s, 9)) in lin and m.rise_time_s is not None and lin[k].rise_time_s is not None]
     ratios = [a / b for a, b in pairs if b > 0]
     missing = len(run) - len(ratios)
     if ratios:
-        slower = sum(r > 1.005 for r in ratios)
-        faster = sum(r < 0.995 for r in ratios)
         n = len(ratios)
-        every = "every step" if missing == 0 else f"every step where both have one ({n} of {len(run)})"
-        if slower == n:
-            s = f"On {every} the run rises more slowly than the linear simulation"
-        elif faster == n:
-            s = f"On {every} the run rises faster than the linear simulation"
+        kinds = [(sum(r > 1.005 for r in ratios), "more slowly"), (sum(r < 0.995 for r in ratios), "faster"),
+                 (sum(0.995 <= r <= 1.005 for r in ratios), "as fast")]
+        uniform = next((words for count, words in kinds if count == n), None)
+        if uniform is not None:
+            every = "every step" if missing == 0 else f"every step where both have a rise time ({n} of {len(run)})"
+            than = "than" if uniform != "as fast" else "as"
+            s = f"On {every} the run rises {uniform} {than} the linear simulation"
         else:
-            same = n - slower - faster
-            s = (f"The run rises more slowly than the linear simulation on {slower} of the {n} steps "
-                 f"where both have a rise time, faster on {faster}" + (f" and as fast on {same}" if same else ""))
+            where = "" if missing == 0 else " where both have a rise time"
+            said = [f"{words} on {count}" for count, words in kinds if count]
+            s = (f"Of the {n} steps{where}, the run rises {said[0].replace(' on ', ' than the linear simulation on ', 1)}"
+                 + "".join(f", {x}" for x in said[1:-1]) + f" and {said[-1]}")
         out.append(f"{s}: its rise time is {_ratio_range(ratios)} the simulation's.")
     else:
         out.append("On no step do both the run and the linear simulation reach 90 % of the step, so their rise "
@@ -987,8 +1024,12 @@ def compare_steps(run: Sequence[Any], linear: Sequence[Any], model: Sequence[Any
     gaps = [abs(rig[k].rise_time_s / m.rise_time_s - 1.0) for m in run
             if (k := round(m.t_step_s, 9)) in rig and m.rise_time_s and rig[k].rise_time_s is not None]
     if gaps:
-        out.append(f"The virtual rig's rise times are within {number(max(gaps), 'percent', scale=100.0)} of the "
-                   f"run's on {'every step' if len(gaps) == len(run) else f'the {len(gaps)} steps both have'}.")
+        where = "every step" if len(gaps) == len(run) else f"the {len(gaps)} steps where both have a rise time"
+        if max(gaps) == 0.0:
+            out.append(f"The virtual rig's rise times equal the run's on {where}.")
+        else:
+            out.append(f"The virtual rig's rise times are within {number(max(gaps), 'percent', scale=100.0)} of the "
+                       f"run's on {where}.")
     return Text(" ".join(out))
 
 
@@ -1089,7 +1130,8 @@ def gap_summary(gs: Any) -> Text:
                        f"{Number(gs.share[big], SHARE).magnitude} of the gap (the largest of them: "
                        f"{SWITCH_LABELS.get(big, big)}).")
     needed = sorted(gs.names, key=lambda n: -gs.without_rms_counts[n])[:3]
-    listed = [f"{SWITCH_LABELS.get(n, n)} ({number(gs.without_rms_counts[n], 'counts')} without it)" for n in needed]
+    listed = [f"{SWITCH_LABELS.get(n, n)} ({number(gs.without_rms_counts[n], 'counts')}"
+              + (" without it)" if i == 0 else ")") for i, n in enumerate(needed)]
     out.append(f"Switched off one at a time in the full model, those whose absence costs most are "
                f"{', '.join(listed[:-1])} and {listed[-1]}, against {full} with everything on.")
     return Text(" ".join(out))
@@ -1099,38 +1141,56 @@ def _real_run_words(real: Any) -> str:
     return f"the course's measured run {real.file} ({number(real.arm_mm, 'arm')} arm)"
 
 
-def replay_note(part: Any, real: Any) -> Text:
+def replay_note(part: Any, fid: Any, reference: str) -> Text:
     """How to read the virtual rig's distance to a Part's run: a measurement, or the model against itself.
 
     Parameters
     ----------
     part : labkit.lab.Part
-    real : labkit.rig.RunFigures
-        The calibration's figures of a measured run (:func:`labkit.rig.fidelity`), quoted
-        when the Part's run is the virtual rig's own output.
+    fid : labkit.rig.Fidelity
+        The calibration's figures (:func:`labkit.rig.fidelity`).
+    reference : str
+        The measured run whose figures are quoted when the Part's run is the virtual
+        rig's own output (``"A_MORRIS.M"`` for Part A).
 
     Returns
     -------
     Text
     """
     if not part.virtual_run:
-        return Text("Both distances are to a measured run: the virtual rig's is how well the model follows the real "
-                    "rig here.")
-    return Text("Since the run is itself the virtual rig's output, the virtual rig's distance to it compares the "
-                "model with itself: it only shows how much the details of a replay (the encoders' sub-count "
-                "phases, where the lost encoder counts fall, the controller) move the model. How close the model "
-                f"comes to the real rig was measured by its calibration: it replays {_real_run_words(real)} to "
-                f"{number(real.replay_rms_counts, 'counts')} RMS.")
+        out = "Both distances are to a measured run: the virtual rig's says how well the model follows the real rig."
+        known = fid.find(part.config.run_file)
+        if getattr(known, "fitted", None) is True:
+            out += " The calibration fitted the virtual rig to this very run, so that figure is a fit, not a prediction."
+        elif getattr(known, "fitted", None) is False:
+            out += " The calibration held this run out, so that figure is a prediction."
+        return Text(out)
+    from labkit.rig import shipped_run_arm_mm
+
+    real = fid.runs[reference]
+    made_on = shipped_run_arm_mm(part.config.run_file)
+    if made_on != part.arm_mm:
+        out = (f"The run is the virtual rig's own output on the {number(made_on, 'arm')} arm, and the virtual rig here "
+               f"runs on the {number(part.arm_mm, 'arm')} arm: its distance to the run is what the arm length alone "
+               "changes in the model, not a check of the model.")
+    else:
+        out = ("Since the run is itself the virtual rig's output, the virtual rig's distance to it compares the model "
+               "with itself: it only shows how much the details of a replay (the encoders' sub-count phases, where "
+               "the lost encoder counts fall, the controller) move the model.")
+    return Text(f"{out} How close the model comes to the real rig was measured by its calibration: it replays "
+                f"{_real_run_words(real)} to {number(real.replay_rms_counts, 'counts')} RMS.")
 
 
-def gap_note(part: Any, real: Any) -> Text:
+def gap_note(part: Any, fid: Any, reference: str) -> Text:
     """For a Part whose run is the virtual rig's output: the same gap shares on a measured run (else empty).
 
     Parameters
     ----------
     part : labkit.lab.Part
-    real : labkit.rig.RunFigures
-        The calibration's figures of a measured run (:func:`labkit.rig.fidelity`).
+    fid : labkit.rig.Fidelity
+        The calibration's figures (:func:`labkit.rig.fidelity`).
+    reference : str
+        The measured run whose figures are quoted (``"A_MORRIS.M"`` for Part A).
 
     Returns
     -------
@@ -1138,6 +1198,7 @@ def gap_note(part: Any, real: Any) -> Text:
     """
     if not part.virtual_run:
         return Text("")
+    real = fid.runs[reference]
     top = max(real.share, key=real.share.get)
     return Text(f"Here too the run is the model's own output. On {_real_run_words(real)}, with the report's "
                 f"design, the calibration found the linear model {number(real.linear_rms_counts, 'counts')} RMS "
@@ -1177,5 +1238,5 @@ def drive_limit_note(part: Any) -> Text:
     return Text(out)
 
 
-__all__ += ["SHARE", "SWITCH_LABELS", "Markdown", "arm_note", "compare_steps", "gap_note", "gap_order", "gap_summary",
-            "gap_table", "gap_usable", "drive_limit_note", "replay_note", "run_origin", "verdict"]
+__all__ += ["OVERSHOOT_NOISE_COUNTS", "step_overshoot", "SHARE", "SWITCH_LABELS", "Markdown", "arm_note", "compare_steps", "gap_note", "gap_order", "gap_summary",
+            "gap_table", "gap_usable", "drive_limit_note", "replay_note", "run_origin", "verdict_note"]

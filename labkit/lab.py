@@ -416,13 +416,6 @@ class Part:
     # --- chapter 6: Part A (the run beside the design; shared with chapter 7)
 
     @cached_property
-    def design_pwm(self):
-        """The PWM the design's law gives on the run's logged error and speed, whole units per sample."""
-        from labkit.law import replay_law
-
-        return replay_law(self.run, self.lab.controller)
-
-    @cached_property
     def saturated_fraction(self) -> float:
         """Fraction of the run's samples whose logged drive sits at the rig's ±126 PWM clip."""
         import numpy as np

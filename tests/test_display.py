@@ -141,3 +141,150 @@ def test_figure_is_one_png_and_closes_the_figure():
 
 def test_text_shows_without_quotes():
     assert repr(display.Text("The run was made with this design.")) == "The run was made with this design."
+
+
+# ---------------------------------------------------------------- chapter 6: Part A
+from labkit.rig import GapShares, Switches  # noqa: E402
+
+SWITCHES = Switches.names()
+
+
+def _gaps(linear, full, alone, without=None) -> GapShares:
+    """A GapShares with these RMS figures; the shares follow from them as gap_shares computes them."""
+    alone = dict(zip(SWITCHES, alone))
+    gap = linear - full
+    share = {n: (linear - a) / gap if gap != 0 else float("nan") for n, a in alone.items()}
+    without = dict(zip(SWITCHES, without or [full + i for i in range(len(SWITCHES))]))
+    return GapShares(SWITCHES, linear, full, alone, share, without, np.zeros(3), 0.0)
+
+
+def _steps(rises, errors=None, overshoots=None, t0=0.0):
+    n = len(rises)
+    errors = errors or [0.0] * n
+    overshoots = overshoots or [0.0] * n
+    return [StepMetrics(rise_time_s=r, settling_time_s=None, overshoot_pct=o, steady_state_error_counts=e,
+                        t_step_s=t0 + 3.2 * i, setpoint_from_counts=0.0 if i % 2 else 2048.0,
+                        setpoint_to_counts=2048.0 if i % 2 else 0.0)
+            for i, (r, e, o) in enumerate(zip(rises, errors, overshoots))]
+
+
+def test_a_simulations_noise_overshoot_is_shown_as_zero():
+    # the linear simulation's 1.9e-11 % (a 6e-13-count overshoot) was shown as "1.890 × 10⁻¹¹"
+    noise, one_count = _steps([0.3, 0.3], overshoots=[1.89e-11, 100.0 / 2048.0])
+    assert display.step_overshoot(noise).bare == "0.0"
+    assert display.step_overshoot(one_count).bare == "0.049"
+    rows = display.step_table({"linear simulation": [noise]}).rows
+    assert rows[0][4] == "0.0"
+
+
+@settings(deadline=None, max_examples=200)
+@given(st.lists(st.tuples(st.floats(0.05, 2.0), st.floats(0.05, 2.0) | st.none(), st.integers(-3, 3),
+                          st.sampled_from([0.0, 100.0 / 2048.0, 0.5])), min_size=1, max_size=6))
+def test_the_step_sentences_say_what_the_table_shows(rows):
+    run = _steps([r[0] for r in rows], errors=[float(r[2]) for r in rows], overshoots=[r[3] for r in rows])
+    lin = _steps([r[1] for r in rows])
+    text = display.compare_steps(run, lin, run)
+    ratios = [a / b for a, b, *_ in rows if b is not None]
+    worst = max(abs(r[2]) for r in rows)
+    if worst == 0:
+        assert "exactly on its set point" in text
+    else:
+        assert f"within {worst} count{'s' if worst > 1 else ''} of its set point" in text
+    assert ("never overshoots" in text) == all(r[3] == 0.0 for r in rows)
+    assert "0.0 %" not in text and " -0" not in text and "within 0 " not in text
+    slower_everywhere = bool(ratios) and all(r > 1.005 for r in ratios)
+    assert ("the run rises more slowly than the linear simulation:" in text) == slower_everywhere
+    if ratios:
+        lo, hi = display.number(min(ratios), "ratio"), display.number(max(ratios), "ratio")
+        assert (f"{lo} to {hi} times" in text) or (lo.bare == hi.bare and f"{lo} times" in text)
+    rise = text.split(". ")[2] if ratios else ""
+    assert ("where both have a rise time" in rise) == (bool(ratios) and len(ratios) < len(rows))
+    assert " on 0" not in text
+    assert "The virtual rig's rise times equal the run's on every step." in text  # the model given here is the run
+
+
+def test_gap_table_signs_and_order():
+    gs = _gaps(276.0, 4.6, [20.0, 279.4, 276.8, 273.3, 275.9, 275.9, 275.8, 279.9])
+    t = display.gap_table(gs)
+    assert t.rows[0][0] == "none: the linear model" and t.rows[-1][:3] == ("all: the full model", "4.6", "+100.0")
+    labels = [r[0] for r in t.rows[1:-1]]
+    assert labels[0] == display.SWITCH_LABELS["saturation"] and labels[-1] == display.SWITCH_LABELS["encoder_slip"]
+    shares = [float(r[2]) for r in t.rows[1:-1]]
+    assert shares == sorted(shares, reverse=True) and min(shares) < 0
+    assert not any(r[2] in ("-0.0", "+0.0") for r in t.rows)
+    text = display.gap_summary(gs)
+    assert text.startswith("Saturation at ±126 PWM alone closes 94.3 % of the gap.")
+    assert "more than 1.4 % of the gap (the largest of them: encoder count loss)" in text
+
+
+def test_gap_sentences_for_shares_past_the_whole_gap_and_for_no_gap():
+    over = _gaps(243.3, 59.2, [41.6, 247.0, 244.6, 240.6, 243.3, 243.4, 243.3, 247.5])
+    assert "more than all of them together" in display.gap_summary(over)
+    none = _gaps(10.0, 12.0, [11.0] * 8)
+    assert all(r[2] == "–" for r in display.gap_table(none).rows)
+    assert "no closer to the run than the linear model (12 counts against 10 counts RMS)" in display.gap_summary(none)
+
+
+@pytest.fixture(scope="module")
+def shipped_lab():
+    from labkit import Lab
+
+    return Lab.load()
+
+
+def test_the_verdict_is_worded_exactly_and_names_the_controller_used(shipped_lab):
+    from labkit import Lab
+
+    text = display.verdict_note(shipped_lab.part_a)  # the book's fit: c0 2.3 % above the report's, which made the run
+    assert text.startswith("**The run was not made with this design.**\n\n- ")
+    ident = shipped_lab.part_a.identification
+    assert f"identified from the run itself ($c_0$ = {display.number(ident.c0, 'c0')} V per rad/s" in text
+    report = Lab.load(A=11667, B=0.143)
+    made = display.verdict_note(report.part_a)
+    assert made.startswith("**The run was made with this design.**")
+    assert f"design's own controller ($c_0$ = {display.number(report.controller.c0, 'c0')}" in made
+    assert all(f"- {r}" in made for r in report.part_a.verdict.reasons)
+
+
+def test_the_shipped_run_is_called_the_models_output_and_a_copy_edited_a_measurement(shipped_lab, tmp_path):
+    from labkit import Lab, rig
+
+    fid = rig.fidelity()
+    part = shipped_lab.part_a
+    assert "the model's output, not a measurement" in display.run_origin(part, fid)
+    note = display.replay_note(part, fid, "A_MORRIS.M")
+    real = fid.runs["A_MORRIS.M"]
+    assert "compares the model with itself" in note and f"to {display.number(real.replay_rms_counts, 'counts')} RMS" in note
+    assert f"{display.SWITCH_LABELS['saturation']} alone closes {display.Number(real.share['saturation'], display.SHARE).magnitude}" in display.gap_note(part, fid, "A_MORRIS.M")
+    data = bytearray(part.config.run_file.read_bytes())
+    i = data.rindex(b" 0 ")  # one drive of 0 PWM at rest becomes 0 too, written differently: bytes differ
+    data[i:i + 3] = b" -0"
+    (tmp_path / "A_EDITED.M").write_bytes(bytes(data))
+    lab_toml = shipped_lab.config.path.read_text(encoding="utf-8").replace('"A_VIRTUAL.M"', f'"{tmp_path / "A_EDITED.M"}"')
+    (tmp_path / "lab.toml").write_text(lab_toml.replace('"ROT', f'"{shipped_lab.config.path.parent}/ROT')
+                                       .replace('"B_VIRTUAL', f'"{shipped_lab.config.path.parent}/B_VIRTUAL'))
+    edited = Lab.load(tmp_path / "lab.toml").part_a
+    assert "treats it as a measurement" in display.run_origin(edited, fid)
+    assert "Both distances are to a measured run" in display.replay_note(edited, fid, "A_MORRIS.M")
+    assert display.gap_note(edited, fid, "A_MORRIS.M") == ""
+
+
+def test_an_arm_outside_the_calibrated_lengths_is_said_on_the_page(shipped_lab):
+    import dataclasses
+
+    part = shipped_lab.part_a
+    assert display.arm_note(part) == ""
+    longer = dataclasses.replace(part, config=dataclasses.replace(part.config, arm_mm=500.0))
+    assert display.arm_note(longer).startswith("The arm of this run, 500 mm, lies outside the 225–445 mm")
+
+
+def test_the_drive_limit_note_quotes_the_linear_controllers_first_drive(shipped_lab):
+    from labkit.units import RAD_PER_COUNT, VOLT_LIMIT
+
+    part = shipped_lab.part_a
+    c = part.controller
+    first = c.c0 * RAD_PER_COUNT * c.two_K * 3072.0  # m(0) = c0·e(0): the 3072-count step from rest
+    assert part.linear_peak_volts == pytest.approx(first, rel=1e-9)
+    text = display.drive_limit_note(part)
+    assert f"asks for up to {display.number(first, 'volts')}" in text and display.number(VOLT_LIMIT, "volts").bare in text
+    assert "that is the saturation share" in text

@@ -79,10 +79,11 @@ def fidelities(draw):
     def switches():
         return MappingProxyType({n: draw(finite) for n in NAMES})
 
-    steps = {f"ROT{a}.M": StepTestFigures(f"ROT{a}.M", float(a), *(draw(finite) for _ in range(3)))
+    digest = st.text("0123456789abcdef", min_size=64, max_size=64)
+    steps = {f"ROT{a}.M": StepTestFigures(f"ROT{a}.M", draw(digest), float(a), *(draw(finite) for _ in range(3)))
              for a in (225, 335, 445)}
-    runs = {name: RunFigures(name, arm, draw(st.booleans()), *(draw(finite) for _ in range(4)), switches(),
-                             switches(), switches())
+    runs = {name: RunFigures(name, draw(digest), arm, draw(st.booleans()), *(draw(finite) for _ in range(4)),
+                             switches(), switches(), switches())
             for name, arm in (("A_MORRIS.M", 445.0), ("B_MORRIS.M", 335.0))}
     return Fidelity(MappingProxyType(steps), MappingProxyType(runs))
 
@@ -102,11 +103,12 @@ def test_the_file_reads_back_what_was_written_rounded(tmp_path_factory, fid):
     assert back.path == path
     for name, s in fid.step_tests.items():
         b = back.step_tests[name]
+        assert b.sha256 == s.sha256
         assert (b.drive_pct, b.whole_pct, b.first_50ms_pct) == tuple(
             _rounded(x) for x in (s.drive_pct, s.whole_pct, s.first_50ms_pct))
     for name, r in fid.runs.items():
         b = back.runs[name]
-        assert b.fitted is r.fitted and b.arm_mm == r.arm_mm
+        assert b.fitted is r.fitted and b.arm_mm == r.arm_mm and b.sha256 == r.sha256
         assert b.replay_rms_counts == _rounded(r.replay_rms_counts)
         for table in ("alone_rms_counts", "share", "without_rms_counts"):
             assert dict(getattr(b, table)) == {n: _rounded(v) for n, v in getattr(r, table).items()}
@@ -142,6 +144,7 @@ def test_a_parameter_file_without_the_table_is_named(tmp_path):
         (r"^fitted = true$", "fitted = 1", r"fitted = true or false"),
         (r"^backlash = (.*)$", r"play = \1", r"alone_rms_counts: expected one figure for each of saturation"),
         (r"^drive_pct = .*$", "drive_pct = nan", r"ROT225\.M: expected a number drive_pct"),
+        (r'^sha256 = "([0-9a-f]{60})[0-9a-f]{4}"$', r'sha256 = "\1"', r"ROT225\.M: expected sha256 = "),
     ],
 )
 def test_a_malformed_figure_is_named(tmp_path, pattern, replacement, message):
@@ -159,3 +162,18 @@ def test_keeping_the_parameters_and_fitting_at_once_is_refused(capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--params" in err[0] and "--quick" in err[0]
 
+
+
+def test_find_tells_a_measured_file_by_its_bytes_wherever_it_lies(shipped, tmp_path):
+    """Fidelity.find: a file whose bytes the calibration measured is found; any other file is not."""
+    mine = tmp_path / "A_MINE.M"
+    mine.write_bytes(b"A_MINE = [ 0 0 0 0 0 0 0 ];\n")
+    assert shipped.find(mine) is None and shipped.find(tmp_path / "missing.M") is None
+    assert shipped.find(ROOT / "data" / "A_VIRTUAL.M") is None  # the model's output is not a measurement
+    import hashlib
+
+    named = dataclasses.replace(shipped.runs["B_MORRIS.M"], sha256=hashlib.sha256(mine.read_bytes()).hexdigest())
+    fid = dataclasses.replace(shipped, runs=MappingProxyType({**shipped.runs, "B_MORRIS.M": named}))
+    copy = tmp_path / "elsewhere.M"
+    copy.write_bytes(mine.read_bytes())
+    assert fid.find(copy) is named

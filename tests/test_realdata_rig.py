@@ -198,11 +198,13 @@ def test_the_shipped_figures_are_what_the_calibration_measures(real_data_dir):
     close = {"rel": 6e-4}  # the file keeps 4 significant figures
     for name, s in shipped.step_tests.items():
         m = measured.step_tests[name]
+        assert s.sha256 == m.sha256 and shipped.find(real_data_dir / name) == s
         assert (s.drive_pct, s.whole_pct, s.first_50ms_pct) == pytest.approx(
             (m.drive_pct, m.whole_pct, m.first_50ms_pct), **close), name
     for name, r in shipped.runs.items():
         m = measured.runs[name]
-        assert r.fitted == m.fitted
+        assert r.fitted == m.fitted and r.sha256 == m.sha256
+        assert shipped.find(real_data_dir / name) == r
         assert (r.replay_rms_counts, r.pwm_within_2, r.linear_rms_counts, r.full_rms_counts) == pytest.approx(
             (m.replay_rms_counts, m.pwm_within_2, m.linear_rms_counts, m.full_rms_counts), **close), name
         for table in ("alone_rms_counts", "share", "without_rms_counts"):

@@ -218,3 +218,38 @@ def test_real_runs_were_not_made_with_other_designs(real_runs, report_design, bo
                    scaled(report_design, two_K=0.05), scaled(report_design, two_K=-0.05),
                    dataclasses.replace(report_design, two_K=report_design.K)):
         assert not judge_run(real_runs[name], design, sample_time_s=T).made_with_design, design
+
+
+# ----------------------------------------------------------------------------- the evidence (chapter 6's figure)
+
+
+def test_evidence_is_the_residual_of_the_rigs_law_written_out(virtual_runs, report_design) -> None:
+    """r(k) = p(k) − a1·p(k−1) − a2·p(k−2) − g·(c0·e(k) + c1·e(k−1)), with e from the log (rig-facts)."""
+    from labkit.verdict import evidence
+
+    run, c = virtual_runs["A"], report_design
+    ev = evidence(run, c)
+    d = run.data
+    p = d["pwm"].to_numpy(float)
+    e = RAD_PER_COUNT * (c.two_K * d["error_counts"].to_numpy(float) - d["motor_speed_counts_per_s"].to_numpy(float))
+    k = np.array([i for i in range(2, p.size) if abs(p[i]) < 126])
+    u = PWM_PER_VOLT * (c.c0 * e[k] + c.c1 * e[k - 1])
+    assert ev.increment_pwm == pytest.approx(u, abs=1e-9)
+    assert ev.residual_pwm == pytest.approx(p[k] - c.a1 * p[k - 1] - c.a2 * p[k - 2] - u, abs=1e-9)
+    # made with this design: every kept residual is rounding, and the fit is the verdict's
+    assert np.all(np.abs(ev.residual_pwm[ev.kept]) <= 1.0 + 1e-9)
+    v = judge_run(run, c, sample_time_s=T)
+    assert (ev.gain_error, ev.two_K_error) == (v.gain_error, v.two_K_error)
+    assert np.count_nonzero(ev.kept) == v.n_used
+    with pytest.raises(ValueError):
+        ev.residual_pwm[0] = 0.0  # read-only
+
+
+def test_evidence_of_a_run_at_rest_has_no_fit(report_design) -> None:
+    from labkit.verdict import evidence
+
+    n = 50
+    still = pd.DataFrame({"time_s": np.arange(n) * T, "setpoint_counts": 0.0, "motor_counts": 0.0,
+                          "output_counts": 0.0, "error_counts": 0.0, "motor_speed_counts_per_s": 0.0, "pwm": 0.0})
+    ev = evidence(still, report_design)
+    assert math.isnan(ev.gain_error) and math.isnan(ev.two_K_error) and not ev.kept.any()

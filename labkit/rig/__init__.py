@@ -18,7 +18,17 @@ between the report's linear simulation and the experiment. Its parts:
 ``python -m labkit.rig ...`` is the command line's ``labkit rig ...``.
 """
 
-from labkit.rig.data import REPORT_DESIGN, SHIPPED_FILES, course_profile, is_virtual, make_data, report_controller
+from labkit.rig.data import (
+    REPORT_DESIGN,
+    SHIPPED_FILES,
+    SHIPPED_RUN_ARMS_MM,
+    course_profile,
+    is_virtual,
+    make_data,
+    report_controller,
+    shipped_file,
+    shipped_run_arm_mm,
+)
 from labkit.rig.fidelity import Fidelity, RunFigures, StepTestFigures, fidelity
 from labkit.rig.params import (
     ARM_RANGE_MM,
@@ -89,4 +99,7 @@ __all__ = [
     "simulate_step_test",
     "simulate_step_tests_batch",
     "step_fidelity",
+    "SHIPPED_RUN_ARMS_MM",
+    "shipped_file",
+    "shipped_run_arm_mm",
 ]

@@ -7,6 +7,7 @@ in ``data/`` (the course's own measured files may not be redistributed).
 from __future__ import annotations
 
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 
@@ -22,6 +23,8 @@ PROFILE_LEVELS = (3072, 1024, 2048, 2560, 0)
 PROFILE_HOLD = 400
 #: The report's design (A = 11667, B = 0.143, T = 8 ms, tau = 41 ms, gear 38.4).
 REPORT_DESIGN = dict(A=11667.0, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4)
+#: The shipped closed-loop runs and the arm the virtual rig made each on, mm.
+SHIPPED_RUN_ARMS_MM = MappingProxyType({"A_VIRTUAL.M": 445.0, "B_VIRTUAL.M": 335.0})
 #: Seed of the encoders' sub-count phases in the shipped files.
 DATA_SEED = 20240607
 
@@ -92,7 +95,7 @@ def make_data(out_dir: str | Path, params: RigParams | None = None) -> list[Path
         written.append(path)
     sp = course_profile()
     ctl = report_controller()
-    for name, arm in (("A_VIRTUAL.M", 445), ("B_VIRTUAL.M", 335)):
+    for name, arm in SHIPPED_RUN_ARMS_MM.items():
         sim = simulate_run(p, arm, sp, ctl, seed=int(rng.integers(0, 2**31 - 1)))
         path = out / name
         write_run(path, sim.frame())
@@ -129,15 +132,47 @@ def is_virtual(path: str | Path) -> bool:
     -------
     bool
     """
+    return shipped_file(path) is not None
+
+
+# --- chapter 7: which shipped file a file is, and the arm of a shipped run
+
+
+def shipped_file(path: str | Path) -> str | None:
+    """The name of the shipped virtual-rig file that ``path`` holds byte for byte, or None.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    str or None
+        One of :data:`SHIPPED_FILES` (a copy elsewhere counts), or None for any other file.
+    """
     from importlib import resources
 
     p = Path(path)
     if not p.is_file():
-        return False
+        return None
     size = p.stat().st_size
     shipped = resources.files("labkit.shipped")
     for name in SHIPPED_FILES:
         ref = shipped / name
         if ref.is_file() and len(ref.read_bytes()) == size and ref.read_bytes() == p.read_bytes():
-            return True
-    return False
+            return name
+    return None
+
+
+def shipped_run_arm_mm(path: str | Path) -> float | None:
+    """The arm the virtual rig made a shipped run on, mm; None when ``path`` is not a shipped run.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    float or None
+    """
+    return SHIPPED_RUN_ARMS_MM.get(shipped_file(path) or "")

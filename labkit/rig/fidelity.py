@@ -24,6 +24,7 @@ move in later digits between machines, and the file must not.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import tomllib
 from collections.abc import Mapping
@@ -65,6 +66,8 @@ class StepTestFigures:
     ----------
     file : str
         The measured file (``"ROT445.M"``).
+    sha256 : str
+        The SHA-256 of the file's bytes (it tells the file again wherever it lies).
     arm_mm : float
         Its arm length, mm.
     drive_pct, whole_pct, first_50ms_pct : float
@@ -73,6 +76,7 @@ class StepTestFigures:
     """
 
     file: str
+    sha256: str
     arm_mm: float
     drive_pct: float
     whole_pct: float
@@ -87,6 +91,8 @@ class RunFigures:
     ----------
     file : str
         The measured file (``"A_MORRIS.M"``).
+    sha256 : str
+        The SHA-256 of the file's bytes.
     arm_mm : float
         Its arm length, mm.
     fitted : bool
@@ -112,6 +118,7 @@ class RunFigures:
     """
 
     file: str
+    sha256: str
     arm_mm: float
     fitted: bool
     replay_rms_counts: float
@@ -140,6 +147,27 @@ class Fidelity:
     step_tests: Mapping[str, StepTestFigures]
     runs: Mapping[str, RunFigures]
     path: Path | None = None
+
+    def find(self, path: str | Path) -> StepTestFigures | RunFigures | None:
+        """The figures of the measured file whose bytes ``path`` holds (wherever it lies), else None.
+
+        Parameters
+        ----------
+        path : str or Path
+
+        Returns
+        -------
+        StepTestFigures, RunFigures or None
+        """
+        p = Path(path)
+        if not p.is_file():
+            return None
+        digest = _sha256(p)
+        return next((f for f in (*self.step_tests.values(), *self.runs.values()) if f.sha256 == digest), None)
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def measure_fidelity(params: RigParams, data_dir: str | Path, fitted_runs: tuple[str, ...] = ("A",)) -> Fidelity:
@@ -173,14 +201,15 @@ def measure_fidelity(params: RigParams, data_dir: str | Path, fitted_runs: tuple
     for i, arm in enumerate(ARMS):
         f = step_fidelity(meas.t_step_s, meas.step_speed[:, i], speed[:, i])
         name = f"ROT{arm}.M"
-        steps[name] = StepTestFigures(name, float(arm), f.drive_pct, f.whole_pct, f.first_50ms_pct)
+        steps[name] = StepTestFigures(name, _sha256(Path(data_dir) / name), float(arm), f.drive_pct, f.whole_pct,
+                                      f.first_50ms_pct)
     runs = {}
     for key, (name, arm) in RUN_FILES.items():
         run = read_run(Path(data_dir) / name)
         r = replay(run, arm, params=params)
         g = gap_shares(run, arm, report_controller(), params=params)
         runs[name] = RunFigures(
-            file=name, arm_mm=float(arm), fitted=key in fitted_runs, replay_rms_counts=r.rms_counts,
+            file=name, sha256=_sha256(Path(data_dir) / name), arm_mm=float(arm), fitted=key in fitted_runs, replay_rms_counts=r.rms_counts,
             pwm_within_2=r.pwm_match_within_2, linear_rms_counts=g.linear_rms_counts,
             full_rms_counts=g.full_rms_counts, alone_rms_counts=g.alone_rms_counts, share=g.share,
             without_rms_counts=g.without_rms_counts,
@@ -203,7 +232,8 @@ What the parameters above reach on the course's measured files, measured by the 
 (labkit.rig.fidelity() reads this table; @SIG@ significant figures). Step tests: motor-speed RMS
 of model minus measurement, % of the final speed. Runs: output RMS in output counts; the
 replay runs the controller identified from the run, the gap shares the report's design;
-pwm_within_2 and share are fractions (share: of the gap between linear and full model)."""
+pwm_within_2 and share are fractions (share: of the gap between linear and full model);
+sha256 tells each measured file again (labkit.rig.Fidelity.find), it holds none of its data."""
 
 
 def fidelity_text(fid: Fidelity) -> str:
@@ -221,12 +251,12 @@ def fidelity_text(fid: Fidelity) -> str:
     lines = [f"# {line}" for line in _NOTE.replace("@SIG@", str(SIGNIFICANT_FIGURES)).splitlines()]
     lines += ["[fidelity]", f"significant_figures = {SIGNIFICANT_FIGURES}"]
     for s in fid.step_tests.values():
-        lines += ["", f'[fidelity.step_tests."{s.file}"]', f"arm_mm = {_rounded(s.arm_mm)}",
+        lines += ["", f'[fidelity.step_tests."{s.file}"]', f'sha256 = "{s.sha256}"', f"arm_mm = {_rounded(s.arm_mm)}",
                   f"drive_pct = {_rounded(s.drive_pct)}", f"whole_pct = {_rounded(s.whole_pct)}",
                   f"first_50ms_pct = {_rounded(s.first_50ms_pct)}"]
     for r in fid.runs.values():
         head = f'fidelity.runs."{r.file}"'
-        lines += ["", f"[{head}]", f"arm_mm = {_rounded(r.arm_mm)}", f"fitted = {'true' if r.fitted else 'false'}",
+        lines += ["", f"[{head}]", f'sha256 = "{r.sha256}"', f"arm_mm = {_rounded(r.arm_mm)}", f"fitted = {'true' if r.fitted else 'false'}",
                   f"replay_rms_counts = {_rounded(r.replay_rms_counts)}", f"pwm_within_2 = {_rounded(r.pwm_within_2)}",
                   f"linear_rms_counts = {_rounded(r.linear_rms_counts)}",
                   f"full_rms_counts = {_rounded(r.full_rms_counts)}"]
@@ -285,6 +315,13 @@ def _figure(table: Mapping[str, Any], key: str, where: str) -> float:
     return float(value)
 
 
+def _digest(table: Mapping[str, Any], where: str) -> str:
+    value = table.get("sha256")
+    if not (isinstance(value, str) and len(value) == 64 and all(c in "0123456789abcdef" for c in value)):
+        raise LabkitError(f"{where}: expected sha256 = \"<64 hex digits>\", got {value!r}")
+    return value
+
+
 def _switch_figures(table: Mapping[str, Any], key: str, where: str) -> Mapping[str, float]:
     t = _table(table, key, where)
     names = Switches.names()
@@ -326,8 +363,8 @@ def fidelity(path: str | Path | None = None) -> Fidelity:
         where = f"{p}: fidelity.step_tests.{name}"
         if not isinstance(t, dict):
             raise LabkitError(f"{where}: expected a table")
-        steps[name] = StepTestFigures(name, *(_figure(t, k, where) for k in ("arm_mm", "drive_pct", "whole_pct",
-                                                                               "first_50ms_pct")))
+        steps[name] = StepTestFigures(name, _digest(t, where), *(_figure(t, k, where) for k in (
+            "arm_mm", "drive_pct", "whole_pct", "first_50ms_pct")))
     runs = {}
     for name, t in _table(top, "runs", f"{p}: fidelity").items():
         where = f"{p}: fidelity.runs.{name}"
@@ -336,7 +373,7 @@ def fidelity(path: str | Path | None = None) -> Fidelity:
         if not isinstance(t.get("fitted"), bool):
             raise LabkitError(f"{where}: expected fitted = true or false, got {t.get('fitted')!r}")
         runs[name] = RunFigures(
-            name, _figure(t, "arm_mm", where), t["fitted"],
+            name, _digest(t, where), _figure(t, "arm_mm", where), t["fitted"],
             *(_figure(t, k, where) for k in ("replay_rms_counts", "pwm_within_2", "linear_rms_counts",
                                              "full_rms_counts")),
             *(_switch_figures(t, k, where) for k in ("alone_rms_counts", "share", "without_rms_counts")),

@@ -1,0 +1,61 @@
+"""What chapter 6 asks of labkit.lab.Part: step measures, the run's time at the clip, the linear drive, RMS.
+
+Kept apart from tests/test_lab.py, which chapter 7's work adds at the same time.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from labkit import Lab
+from labkit.io import read_run, write_run
+from labkit.units import PWM_LIMIT
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+
+
+@pytest.fixture(scope="module")
+def lab():
+    return Lab.load()
+
+
+def test_the_steps_are_the_profiles_and_every_signal_has_the_same(lab):
+    # INPUT.TXT (data/README.md): 3072, 1024, 2048, 2560, 0 counts, 400 samples of 8 ms each
+    part = lab.part_a
+    steps = part.step_measures()
+    assert [(m.setpoint_from_counts, m.setpoint_to_counts) for m in steps] == [
+        (0, 3072), (3072, 1024), (1024, 2048), (2048, 2560), (2560, 0)]
+    assert [m.t_step_s for m in steps] == pytest.approx([0.0, 3.2, 6.4, 9.6, 12.8])
+    for other in (part.linear.output_counts, part.virtual):
+        assert [m.t_step_s for m in part.step_measures(other)] == [m.t_step_s for m in steps]
+    logged = part.run.data["output_counts"].to_numpy()
+    assert [m.steady_state_error_counts for m in steps] == [m.setpoint_to_counts - logged[i]
+                                                            for m, i in zip(steps, (399, 799, 1199, 1599, 1999))]
+
+
+def test_the_simulations_distance_is_the_linear_simulations_not_the_rigs_linear_model(lab):
+    part = lab.part_a
+    diff = part.linear.output_counts - part.run.data["output_counts"].to_numpy()
+    assert part.simulation_rms_counts == pytest.approx(np.linalg.norm(diff) / np.sqrt(diff.size))
+    # the virtual rig's all-off model has its own constants: another linear model, another distance
+    assert part.simulation_rms_counts != pytest.approx(part.gap_shares.linear_rms_counts, rel=1e-3)
+    assert part.gap_shares.full_rms_counts < part.simulation_rms_counts
+
+
+def test_the_share_of_samples_at_the_clip_counts_the_logged_drive(tmp_path):
+    run = read_run(DATA / "A_VIRTUAL.M").data.copy()
+    pwm = np.zeros(len(run), dtype=int)
+    pwm[[3, 10, 11, 500]] = [PWM_LIMIT, -PWM_LIMIT, PWM_LIMIT, -PWM_LIMIT]
+    pwm[[20, 21]] = [PWM_LIMIT - 1, 1 - PWM_LIMIT]  # one unit short of the clip: not at it
+    run["pwm"] = pwm
+    write_run(tmp_path / "A_CLIP.M", run)
+    toml = (DATA / "lab.toml").read_text(encoding="utf-8")
+    toml = toml.replace('"A_VIRTUAL.M"', f'"{tmp_path / "A_CLIP.M"}"')
+    for name in ("ROT445.M", "ROT335.M", "B_VIRTUAL.M"):
+        toml = toml.replace(f'"{name}"', f'"{DATA / name}"')
+    (tmp_path / "lab.toml").write_text(toml, encoding="utf-8")
+    part = Lab.load(tmp_path / "lab.toml").part_a
+    assert part.saturated_fraction == pytest.approx(4 / len(run))
