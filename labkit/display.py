@@ -1129,11 +1129,20 @@ def gap_summary(gs: Any) -> Text:
             out.append(f"No other non-ideality alone moves the model by more than "
                        f"{Number(gs.share[big], SHARE).magnitude} of the gap (the largest of them: "
                        f"{SWITCH_LABELS.get(big, big)}).")
-    needed = sorted(gs.names, key=lambda n: -gs.without_rms_counts[n])[:3]
-    listed = [f"{SWITCH_LABELS.get(n, n)} ({number(gs.without_rms_counts[n], 'counts')}"
-              + (" without it)" if i == 0 else ")") for i, n in enumerate(needed)]
-    out.append(f"Switched off one at a time in the full model, those whose absence costs most are "
-               f"{', '.join(listed[:-1])} and {listed[-1]}, against {full} with everything on.")
+    shown = {n: number(gs.without_rms_counts[n], "counts") for n in gs.names}
+    worse = sorted((n for n in gs.names if float(shown[n].bare) > float(full.bare)),
+                   key=lambda n: -gs.without_rms_counts[n])[:3]
+    if worse:
+        listed = [f"{SWITCH_LABELS.get(n, n)} ({shown[n]}" + (" without it)" if i == 0 else ")")
+                  for i, n in enumerate(worse)]
+        names = listed[0] if len(listed) == 1 else f"{', '.join(listed[:-1])} and {listed[-1]}"
+        out.append(f"Switched off one at a time in the full model, those whose absence costs most are {names}, "
+                   f"against {full} with everything on.")
+    better = [n for n in gs.names if float(shown[n].bare) < float(full.bare)]
+    if better:
+        listed = [f"{SWITCH_LABELS.get(n, n)} ({shown[n]})" for n in better]
+        names = listed[0] if len(listed) == 1 else f"{', '.join(listed[:-1])} or {listed[-1]}"
+        out.append(f"Without {names}, though, the full model would come closer to this run than it does.")
     return Text(" ".join(out))
 
 

@@ -288,3 +288,15 @@ def test_the_drive_limit_note_quotes_the_linear_controllers_first_drive(shipped_
     text = display.drive_limit_note(part)
     assert f"asks for up to {display.number(first, 'volts')}" in text and display.number(VOLT_LIMIT, "volts").bare in text
     assert "that is the saturation share" in text
+
+
+def test_the_gap_sentences_name_what_the_full_model_would_be_better_without():
+    gs = _gaps(243.3, 59.2, [41.6, 247.0, 244.6, 240.6, 243.3, 243.4, 243.3, 247.5],
+               without=[249.4, 58.7, 59.0, 46.9, 60.1, 59.5, 60.4, 55.8])
+    text = display.gap_summary(gs)
+    assert ("those whose absence costs most are saturation at ±126 PWM (249 counts without it), "
+            "coefficient rounding (60 counts) and whole counts and PWM (60 counts), against 59 counts") in text
+    assert text.endswith("Without friction (47 counts) or encoder count loss (56 counts), "
+                         "though, the full model would come closer to this run than it does.")
+    # 58.7 and 59.0 show as 59, as the full model does: in neither list
+    assert "backlash" not in text.split("No other")[1] and "compliance" not in text.split("No other")[1]
