@@ -30,6 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from labkit.units import PWM_LIMIT
+
 __all__ = [
     "FORMATS",
     "Equation",
@@ -864,25 +866,15 @@ class Markdown(str):
         return str(self)
 
 
-def _switch_labels() -> Mapping[str, str]:
-    from labkit.units import PWM_LIMIT
-
-    return MappingProxyType({
-        "saturation": f"saturation at ±{PWM_LIMIT} PWM", "backlash": "gear backlash", "compliance": "shaft compliance",
-        "friction": "friction", "quantisation": "whole counts and PWM", "delay": "computation delay",
-        "coefficient_rounding": "coefficient rounding", "encoder_slip": "encoder count loss",
-    })
-
-
 #: What each switch of the virtual rig (:meth:`labkit.rig.Switches.names`) is called on the pages.
-SWITCH_LABELS: Mapping[str, str] = _switch_labels()
+SWITCH_LABELS: Mapping[str, str] = MappingProxyType({
+    "saturation": f"saturation at ±{PWM_LIMIT} PWM", "backlash": "gear backlash", "compliance": "shaft compliance",
+    "friction": "friction", "quantisation": "whole counts and PWM", "delay": "computation delay",
+    "coefficient_rounding": "coefficient rounding", "encoder_slip": "encoder count loss",
+})
 
 #: A share of the gap, in % with one decimal and its sign (the shares can be negative).
 SHARE = Format(sig=None, decimals=1, unit="%", scale=100.0, small=0.0, sign=True)
-
-
-def _name(part: Any) -> str:
-    return part.config.run_file.name
 
 
 def verdict_note(part: Any) -> Markdown:
@@ -1014,8 +1006,9 @@ def compare_steps(run: Sequence[Any], linear: Sequence[Any], model: Sequence[Any
         else:
             where = "" if missing == 0 else " where both have a rise time"
             said = [f"{words} on {count}" for count, words in kinds if count]
-            s = (f"Of the {n} steps{where}, the run rises {said[0].replace(' on ', ' than the linear simulation on ', 1)}"
-                 + "".join(f", {x}" for x in said[1:-1]) + f" and {said[-1]}")
+            first = said[0].replace(" on ", " than the linear simulation on ", 1)
+            middle = "".join(f", {x}" for x in said[1:-1])
+            s = f"Of the {n} steps{where}, the run rises {first}{middle} and {said[-1]}"
         out.append(f"{s}: its rise time is {_ratio_range(ratios)} the simulation's.")
     else:
         out.append("On no step do both the run and the linear simulation reach 90 % of the step, so their rise "
@@ -1170,7 +1163,8 @@ def replay_note(part: Any, fid: Any, reference: str) -> Text:
         out = "Both distances are to a measured run: the virtual rig's says how well the model follows the real rig."
         known = fid.find(part.config.run_file)
         if getattr(known, "fitted", None) is True:
-            out += " The calibration fitted the virtual rig to this very run, so that figure is a fit, not a prediction."
+            out += (" The calibration fitted the virtual rig to this very run, so that figure is a fit, not a "
+                    "prediction.")
         elif getattr(known, "fitted", None) is False:
             out += " The calibration held this run out, so that figure is a prediction."
         return Text(out)
@@ -1229,7 +1223,7 @@ def drive_limit_note(part: Any) -> Text:
         The linear controller's largest drive, the clip, the share of the run's samples at
         the clip, and, when saturation has the largest share of the gap, why.
     """
-    from labkit.units import PWM_LIMIT, VOLT_LIMIT
+    from labkit.units import VOLT_LIMIT
 
     peak, limit = number(part.linear_peak_volts, "volts"), number(VOLT_LIMIT, "volts")
     at_clip = number(100.0 * part.saturated_fraction, "percent")
@@ -1247,5 +1241,21 @@ def drive_limit_note(part: Any) -> Text:
     return Text(out)
 
 
-__all__ += ["OVERSHOOT_NOISE_COUNTS", "step_overshoot", "SHARE", "SWITCH_LABELS", "Markdown", "arm_note", "compare_steps", "gap_note", "gap_order", "gap_summary",
-            "gap_table", "gap_usable", "drive_limit_note", "replay_note", "run_origin", "verdict_note"]
+__all__ += [
+    "OVERSHOOT_NOISE_COUNTS",
+    "step_overshoot",
+    "SHARE",
+    "SWITCH_LABELS",
+    "Markdown",
+    "arm_note",
+    "compare_steps",
+    "gap_note",
+    "gap_order",
+    "gap_summary",
+    "gap_table",
+    "gap_usable",
+    "drive_limit_note",
+    "replay_note",
+    "run_origin",
+    "verdict_note",
+]

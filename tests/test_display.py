@@ -254,13 +254,16 @@ def test_the_shipped_run_is_called_the_models_output_and_a_copy_edited_a_measure
     assert "the model's output, not a measurement" in display.run_origin(part, fid)
     note = display.replay_note(part, fid, "A_MORRIS.M")
     real = fid.runs["A_MORRIS.M"]
-    assert "compares the model with itself" in note and f"to {display.number(real.replay_rms_counts, 'counts')} RMS" in note
-    assert f"{display.SWITCH_LABELS['saturation']} alone closes {display.Number(real.share['saturation'], display.SHARE).magnitude}" in display.gap_note(part, fid, "A_MORRIS.M")
+    assert "compares the model with itself" in note
+    assert f"to {display.number(real.replay_rms_counts, 'counts')} RMS" in note
+    share = display.Number(real.share["saturation"], display.SHARE).magnitude
+    assert f"{display.SWITCH_LABELS['saturation']} alone closes {share}" in display.gap_note(part, fid, "A_MORRIS.M")
     data = bytearray(part.config.run_file.read_bytes())
     i = data.rindex(b" 0 ")  # one drive of 0 PWM at rest becomes 0 too, written differently: bytes differ
     data[i:i + 3] = b" -0"
     (tmp_path / "A_EDITED.M").write_bytes(bytes(data))
-    lab_toml = shipped_lab.config.path.read_text(encoding="utf-8").replace('"A_VIRTUAL.M"', f'"{tmp_path / "A_EDITED.M"}"')
+    lab_toml = shipped_lab.config.path.read_text(encoding="utf-8")
+    lab_toml = lab_toml.replace('"A_VIRTUAL.M"', f'"{tmp_path / "A_EDITED.M"}"')
     (tmp_path / "lab.toml").write_text(lab_toml.replace('"ROT', f'"{shipped_lab.config.path.parent}/ROT')
                                        .replace('"B_VIRTUAL', f'"{shipped_lab.config.path.parent}/B_VIRTUAL'))
     edited = Lab.load(tmp_path / "lab.toml").part_a
@@ -286,7 +289,8 @@ def test_the_drive_limit_note_quotes_the_linear_controllers_first_drive(shipped_
     first = c.c0 * RAD_PER_COUNT * c.two_K * 3072.0  # m(0) = c0·e(0): the 3072-count step from rest
     assert part.linear_peak_volts == pytest.approx(first, rel=1e-9)
     text = display.drive_limit_note(part)
-    assert f"asks for up to {display.number(first, 'volts')}" in text and display.number(VOLT_LIMIT, "volts").bare in text
+    assert f"asks for up to {display.number(first, 'volts')}" in text
+    assert display.number(VOLT_LIMIT, "volts").bare in text
     assert "that is the saturation share" in text
 
 

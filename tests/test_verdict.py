@@ -224,7 +224,7 @@ def test_real_runs_were_not_made_with_other_designs(real_runs, report_design, bo
 
 
 def test_evidence_is_the_residual_of_the_rigs_law_written_out(virtual_runs, report_design) -> None:
-    """r(k) = p(k) − a1·p(k−1) − a2·p(k−2) − g·(c0·e(k) + c1·e(k−1)), with e from the log (rig-facts)."""
+    """r(k) = p(k) − a1·p(k−1) − a2·p(k−2) − g·(c0·e(k) + c1·e(k−1)), e from the log (rig-facts)."""
     from labkit.verdict import evidence
 
     run, c = virtual_runs["A"], report_design

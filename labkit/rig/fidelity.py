@@ -209,8 +209,8 @@ def measure_fidelity(params: RigParams, data_dir: str | Path, fitted_runs: tuple
         r = replay(run, arm, params=params)
         g = gap_shares(run, arm, report_controller(), params=params)
         runs[name] = RunFigures(
-            file=name, sha256=_sha256(Path(data_dir) / name), arm_mm=float(arm), fitted=key in fitted_runs, replay_rms_counts=r.rms_counts,
-            pwm_within_2=r.pwm_match_within_2, linear_rms_counts=g.linear_rms_counts,
+            file=name, sha256=_sha256(Path(data_dir) / name), arm_mm=float(arm), fitted=key in fitted_runs,
+            replay_rms_counts=r.rms_counts, pwm_within_2=r.pwm_match_within_2, linear_rms_counts=g.linear_rms_counts,
             full_rms_counts=g.full_rms_counts, alone_rms_counts=g.alone_rms_counts, share=g.share,
             without_rms_counts=g.without_rms_counts,
         )
@@ -256,10 +256,10 @@ def fidelity_text(fid: Fidelity) -> str:
                   f"first_50ms_pct = {_rounded(s.first_50ms_pct)}"]
     for r in fid.runs.values():
         head = f'fidelity.runs."{r.file}"'
-        lines += ["", f"[{head}]", f'sha256 = "{r.sha256}"', f"arm_mm = {_rounded(r.arm_mm)}", f"fitted = {'true' if r.fitted else 'false'}",
-                  f"replay_rms_counts = {_rounded(r.replay_rms_counts)}", f"pwm_within_2 = {_rounded(r.pwm_within_2)}",
-                  f"linear_rms_counts = {_rounded(r.linear_rms_counts)}",
-                  f"full_rms_counts = {_rounded(r.full_rms_counts)}"]
+        lines += ["", f"[{head}]", f'sha256 = "{r.sha256}"', f"arm_mm = {_rounded(r.arm_mm)}",
+                  f"fitted = {'true' if r.fitted else 'false'}"]
+        lines += [f"{k} = {_rounded(getattr(r, k))}"
+                  for k in ("replay_rms_counts", "pwm_within_2", "linear_rms_counts", "full_rms_counts")]
         for table in ("alone_rms_counts", "share", "without_rms_counts"):
             lines += [f"[{head}.{table}]"] + [f"{n} = {_rounded(v)}" for n, v in getattr(r, table).items()]
     return "\n".join(lines) + "\n"
