@@ -496,13 +496,14 @@ def test_installed_package_reads_its_shipped_parameters(tmp_path):
     env = {"PYTHONPATH": str(site), "XDG_CACHE_HOME": str(tmp_path / "cache"), "NUMBA_CACHE_DIR": ""}
     installed = _snapshot(site)
     code = ("import labkit.rig as r; print(r.__file__); print(r.DEFAULT_PARAMS_PATH);"
-            " print(r.load_params() == r.RigParams(**r.load_params().as_dict()))")
+            " print(r.load_params() == r.RigParams(**r.load_params().as_dict()));"
+            " print(r.fidelity().path == r.DEFAULT_PARAMS_PATH and r.fidelity().runs['A_MORRIS.M'].fitted)")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path,
                           env={**os.environ, **env})
     assert proc.returncode == 0, proc.stderr
-    module, params_path, ok = proc.stdout.splitlines()
+    module, params_path, ok, figures = proc.stdout.splitlines()
     assert Path(module).is_relative_to(site) and Path(params_path) == site / "labkit" / "shipped" / "rig_params.toml"
-    assert ok == "True"
+    assert ok == "True" and figures == "True"  # the calibration's figures are package data too
     proc = _run_cli("replay", str(DATA / "A_VIRTUAL.M"), "--arm", "445", "--json", cwd=tmp_path, env=env)
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["rms_counts"] < 10
