@@ -12,7 +12,9 @@ between the report's linear simulation and the experiment. Its parts:
 * :mod:`labkit.rig.sweep` — a run's controller over other arms, gear play or switches (:func:`sweep`);
 * :mod:`labkit.rig.data` — the shipped data (:func:`make_data`), the course's profile,
   the report's controller;
-* :mod:`labkit.rig.calibrate` — the fit of the parameters to the course's files.
+* :mod:`labkit.rig.calibrate` — the fit of the parameters to the course's files;
+* :mod:`labkit.rig.fidelity` — what the parameters reach on those files, written into the
+  parameter file by the calibration and read back by :func:`fidelity`.
 
 ``python -m labkit.rig ...`` is the command line's ``labkit rig ...``.
 """
@@ -28,6 +30,7 @@ from labkit.rig.data import (
     shipped_file,
     shipped_run_arm_mm,
 )
+from labkit.rig.fidelity import Fidelity, RunFigures, StepTestFigures, fidelity
 from labkit.rig.params import (
     ARM_RANGE_MM,
     DEFAULT_PARAMS_PATH,
@@ -69,17 +72,21 @@ __all__ = [
     "IDEAL",
     "REPORT_DESIGN",
     "BatchRuns",
+    "Fidelity",
     "GapShares",
     "Replay",
+    "RunFigures",
     "RigParams",
     "RigWarning",
     "RunSim",
     "StepFidelity",
     "StepSim",
+    "StepTestFigures",
     "Switches",
     "arm_inertia_kg_m2",
     "course_profile",
     "estimate_slip_phase",
+    "fidelity",
     "gap_shares",
     "load_params",
     "is_virtual",
