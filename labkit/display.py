@@ -940,7 +940,8 @@ def twice(x: Number) -> Number:
     if "×" in text:
         mantissa, power = text.split(" × 10")
         doubled = 2 * Decimal(mantissa)
-        fmt = replace(x.format, small_sig=len(doubled.as_tuple().digits))
+        # in the powers-of-ten form again, even if doubling carried it above the format's threshold
+        fmt = replace(x.format, small_sig=len(doubled.as_tuple().digits), small=math.inf)
         return Number(float(doubled.scaleb(int(power))), fmt)
     doubled = 2 * Decimal(text)
     decimals = max(-doubled.as_tuple().exponent, 0)

@@ -153,7 +153,7 @@ def jupyterlab(notebooks: list[Path], workdir: Path, env: dict[str, str] | None 
         sys.executable, "-m", "jupyterlab", "--no-browser", f"--port={port}", "--ip=127.0.0.1",
         "--IdentityProvider.token=", "--ServerApp.password=", "--ServerApp.disable_check_xsrf=True",
         f"--ServerApp.root_dir={workdir}", f"--LabApp.app_settings_dir={settings}",
-        "--LabServerApp.app_settings_dir=" + str(settings),
+        "--LabServerApp.app_settings_dir=" + str(settings), "--LabApp.expose_app_in_browser=True",
     ]
     if os.geteuid() == 0:
         cmd.append("--allow-root")
@@ -205,50 +205,72 @@ _NOTEBOOK_JS = """
 """
 
 
-def run_all(browser: object, url: str, notebooks: list[str], at_once: int = 3,
-            timeout_s: float = 240.0) -> dict[str, dict]:
+#: Open a notebook in the running JupyterLab app and wait until its kernel is up.
+_OPEN_JS = """
+async (path) => {
+  const app = window.jupyterapp;
+  const widget = await app.commands.execute('docmanager:open', {path});
+  await widget.context.ready;
+  await widget.context.sessionContext.ready;
+  await widget.context.sessionContext.session.kernel.info;
+  return true;
+}
+"""
+
+#: Shut the current notebook's kernel down and close it (no dialog: nothing was saved).
+_CLOSE_JS = """
+async () => {
+  const widget = window.jupyterapp.shell.currentWidget;
+  await widget.context.sessionContext.shutdown();
+  widget.dispose();
+}
+"""
+
+
+def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 120.0) -> dict[str, dict]:
     """Open each ``book/<notebook>`` in JupyterLab, Run All Cells, and report what it then shows.
 
-    ``at_once`` notebooks run side by side, each in its own tab and kernel.
+    One JupyterLab page (its app loaded once, exposed to the page as ``window.jupyterapp``)
+    opens the notebooks one after another, each with its own kernel, shut down when done.
+    The menu's Run ▸ Run All Cells is the command ``notebook:run-all-cells``.
 
     Returns
     -------
     dict
         Notebook name → ``text`` (rendered Markdown and outputs, as the reader sees them),
-        ``mjx`` (typeset formulas), ``images`` (output images), ``errors`` (error and stderr
-        outputs, failed ``{eval}``) and ``seconds`` (from opening to the last check).
+        ``formulas`` (typeset formulas), ``images`` (output images), ``errors`` (error and
+        stderr outputs, failed ``{eval}``) and ``seconds`` (from opening to the last look).
     """
     reports: dict[str, dict] = {}
-    queue = list(notebooks)
-    running: dict[str, tuple[object, float, dict | None]] = {}
-    deadline = time.monotonic() + timeout_s
-    while queue or running:
-        while queue and len(running) < at_once:
-            name = queue.pop(0)
-            page = browser.new_page(viewport={"width": 1280, "height": 1600})
-            page.goto(f"{url}/lab/tree/book/{name}?reset", wait_until="domcontentloaded")
-            page.wait_for_selector(".jp-NotebookPanel .jp-Notebook .jp-Cell", timeout=60_000)
-            # the status bar says "Idle" once the notebook's kernel has started
-            page.wait_for_function("() => /\\bIdle\\b/.test((document.querySelector('#jp-main-statusbar') || {}).innerText || '')",
-                                   timeout=60_000)
-            page.click(".lm-MenuBar-itemLabel:text-is('Run')")
-            page.click(".lm-Menu-itemLabel:text-is('Run All Cells')")
-            running[name] = (page, time.monotonic(), None)
-        for name, (page, started, last) in list(running.items()):
-            report = page.evaluate(_NOTEBOOK_JS)
-            # done when nothing runs and every cell ran, or a cell failed (Run All stops there)
-            if report["running"] or (report["unrun"] and not report["errors"]):
+    page = browser.new_page(viewport={"width": 1280, "height": 1600})
+    try:
+        page.goto(f"{url}/lab?reset", wait_until="domcontentloaded")
+        page.wait_for_function("() => window.jupyterapp && window.jupyterapp.commands.hasCommand('docmanager:open')"
+                               " && window.jupyterapp.commands.hasCommand('notebook:run-all-cells')", timeout=60_000)
+        page.evaluate("async () => { await window.jupyterapp.restored; }")
+        for name in notebooks:
+            started = time.monotonic()
+            deadline = started + timeout_s
+            page.evaluate(_OPEN_JS, f"book/{name}")
+            page.evaluate("() => window.jupyterapp.commands.execute('notebook:run-all-cells')")
+            last, alike = None, 0
+            while True:
                 if time.monotonic() > deadline:
                     raise AssertionError(f"{name}: Run All did not finish in {timeout_s:.0f} s")
-                continue
-            # Markdown renders (and MathJax typesets) once the cells above it have run: wait
-            # until two looks a second apart agree.
-            if last is None or last["formulas"] != report["formulas"] or last["text"] != report["text"]:
-                running[name] = (page, started, report)
-                continue
+                page.wait_for_timeout(300)
+                report = page.evaluate(_NOTEBOOK_JS)
+                # not done while a cell runs or waits, unless one failed (Run All stops there)
+                if report["running"] or (report["unrun"] and not report["errors"]):
+                    continue
+                # Markdown renders (and its math is typeset) once the cells above it have run:
+                # done when three looks in a row agree
+                same = last is not None and last["formulas"] == report["formulas"] and last["text"] == report["text"]
+                last, alike = report, (alike + 1 if same else 0)
+                if alike >= 2:
+                    break
             report["seconds"] = time.monotonic() - started
             reports[name] = report
-            page.close()
-            del running[name]
-        time.sleep(1.0)
+            page.evaluate(_CLOSE_JS)
+    finally:
+        page.close()
     return reports

@@ -21,7 +21,7 @@ import pytest
 
 from browser import ROOT, chromium, need, open_page, toc_pages
 
-pytestmark = pytest.mark.book
+pytestmark = [pytest.mark.book, pytest.mark.xdist_group("pages")]
 
 HTML = ROOT / "_build" / "html"
 PAGES = toc_pages()

@@ -97,7 +97,7 @@ def check_chapters(built: Path, config: Path | None, workdir: Path, chapters: li
     numbers = _numbers(config)
     notebooks = [ROOT / "book" / f"{name}.ipynb" for name in chapters]
     with chromium() as browser, jupyterlab(notebooks, workdir, env=env) as url:
-        shown = run_all(browser, url, [f"{name}.ipynb" for name in chapters], at_once=3)
+        shown = run_all(browser, url, [f"{name}.ipynb" for name in chapters])
     problems = []
     seen = set()
     for name in chapters:
