@@ -437,26 +437,35 @@ def short_b(tmp_path_factory):
                 f'step_file = "{_DATA}/ROT225.M"\narm_mm = 225', "short").part_b
 
 
-def test_verdict_is_worded_as_the_book_says_it(shipped_b, given_b):
-    no, yes = display.verdict(shipped_b.verdict), display.verdict(given_b.verdict)
-    assert no.startswith("The run was not made with this design. ") and "more than the 1.5 %" in no
-    assert yes.startswith("The run was made with this design. ") and "within the 1.5 %" in yes
-    assert all(r in no for r in shipped_b.verdict.reasons)
-    assert "estimated from the run" in display.controller_used(shipped_b)
-    assert display.controller_used(given_b) == "The simulations of this chapter therefore run this design's controller."
+def test_the_verdict_note_of_part_b_says_which_controller_the_simulations_run(shipped_b, given_b):
+    no, yes = display.verdict_note(shipped_b), display.verdict_note(given_b)
+    assert no.startswith("**The run was not made with this design.**\n\n- ") and "more than the 1.5 %" in no
+    assert yes.startswith("**The run was made with this design.**\n\n- ") and "within the 1.5 %" in yes
+    assert all(f"- {r}" in no for r in shipped_b.verdict.reasons)
+    assert f"identified from the run itself ($c_0$ = {display.number(shipped_b.controller.c0, 'c0')}" in no
+    assert shipped_b.controller == shipped_b.identification.controller()
+    assert f"design's own controller ($c_0$ = {display.number(given_b.lab.controller.c0, 'c0')}" in yes
+    assert f"$2K$ = {display.number(given_b.lab.controller.two_K, 'K')} 1/s" in yes
 
 
-def test_a_shipped_run_is_called_the_models_output(shipped_b, tmp_path):
-    assert "the virtual rig made it" in display.run_source(shipped_b)
-    assert "compares the model with itself" in display.replay_gap(shipped_b)
-    assert display.number(shipped_b.gap_shares.full_rms_counts, "counts").bare in display.replay_gap(shipped_b)
+def test_a_shipped_part_b_run_is_the_models_output_and_an_edited_copy_a_measurement(shipped_b, tmp_path):
+    fid = rig.fidelity()
+    origin = display.run_origin(shipped_b, fid)
+    assert "the model's output, not a measurement" in origin
+    assert "The virtual rig made it on the 335 mm arm with the controller of the report's design" in origin
+    assert "This lab says" not in origin  # the lab's arm is the one that made the file
+    note = display.replay_note(shipped_b, fid, "B_MORRIS.M")
+    assert "compares the model with itself" in note
+    assert f"to {display.number(fid.runs['B_MORRIS.M'].replay_rms_counts, 'counts')} RMS" in note
     edited = tmp_path / "B_EDITED.M"
     data = bytearray((_DATA / "B_VIRTUAL.M").read_bytes())
     data[-10] = ord("9") if data[-10] != ord("9") else ord("8")
     edited.write_bytes(bytes(data))
     part = Part(shipped_b.lab, "B", replace(shipped_b.config, run_file=edited))
-    assert display.run_source(part) == "B_EDITED.M is not one of the workbook's virtual-rig files: it is taken to be a measurement on the rig."
-    assert "compares the model with itself" not in display.replay_gap(part)
+    assert display.run_origin(part, fid) == ("It is not one of the virtual rig's shipped files, so the chapter treats it "
+                                             "as a measurement.")
+    note = display.replay_note(part, fid, "B_MORRIS.M")
+    assert "compares the model with itself" not in note and note.startswith("Both distances are to a measured run")
 
 
 def test_arm_plant_shows_the_arms_own_numbers(shipped_b, short_b):
@@ -555,8 +564,17 @@ def test_sweep_text_of_the_shipped_lab(shipped_b):
     assert worst == max(overshoot_counts(m) for row in s.steps[0] for ms in row for m in ms)
 
 
-def test_arm_range(shipped_b):
+def test_arm_range_says_whether_the_arm_is_one_the_rig_was_calibrated_on(shipped_b):
+    import dataclasses
+
     assert display.arm_range(shipped_b) == "Part B's arm, 335 mm, is within the 225–445 mm the virtual rig was calibrated on."
+    a = shipped_b.other
+    assert display.arm_range(a) == "Part A's arm, 445 mm, is within the 225–445 mm the virtual rig was calibrated on."
+    for arm in (500.0, 200.0):
+        outside = dataclasses.replace(a, config=dataclasses.replace(a.config, arm_mm=arm))
+        assert display.arm_range(outside) == (
+            f"Part A's arm, {arm:.0f} mm, is outside the 225–445 mm the virtual rig was calibrated on: there the model "
+            "extrapolates, and its results are less certain.")
 
 
 @settings(deadline=None, max_examples=60)
@@ -578,10 +596,14 @@ def test_the_sweeps_conclusion_names_the_overshoot_it_reported(over):
 
 def test_a_shipped_run_on_another_arm_than_the_lab_says(tmp_path_factory):
     b = _lab(tmp_path_factory, f'step_file = "{_DATA}/ROT445.M"', f'step_file = "{_DATA}/ROT225.M"\narm_mm = 225', "other").part_b
-    assert "the report's controller on the 335 mm arm" in display.run_source(b)
-    assert "This lab says the run was made on the 225 mm arm" in display.run_source(b)
-    gap = display.replay_gap(b)
-    assert "compares the model with itself" not in gap and "which the same model made on the 335 mm arm" in gap
+    fid = rig.fidelity()
+    origin = display.run_origin(b, fid)
+    assert "The virtual rig made it on the 335 mm arm with the controller of the report's design" in origin
+    assert "This lab says the run was made on the 225 mm arm: the virtual rig below runs on that arm" in origin
+    note = display.replay_note(b, fid, "B_MORRIS.M")
+    assert "compares the model with itself" not in note
+    assert ("The run is the virtual rig's own output on the 335 mm arm, and the virtual rig here runs on the 225 mm "
+            "arm: its distance to the run is what the arm length alone changes in the model") in note
 
 
 def test_the_linear_model_cannot_tell_arms_with_one_plant(tmp_path_factory):
@@ -624,8 +646,9 @@ def test_equal_rise_times_as_shown_are_a_tie_not_a_win():
         return StepMetrics(rise, 0.5, 0.0, 0.0, 0.0, 0.0, 512.0)
 
     a, b = m(0.36024), m(0.35991)  # both show as 360 ms
-    assert display._faster(a, b) is None and display._faster(m(0.3605), m(0.3594)) is True
-    assert display._ties([(a, b, 0, 0), (m(0.5), m(0.4), 1, 1)]) == " (and as fast, to the digits shown, on 1)"
+    assert display.rises_faster(a, b) is None and display.rises_faster(m(0.3605), m(0.3594)) is True
+    assert display.rises_faster(m(None), b) is None
+    assert display.ties([(a, b, 0, 0), (m(0.5), m(0.4), 1, 1)]) == " (and as fast, to the digits shown, on 1)"
 
 
 def test_step_table_writes_an_invisible_overshoot_as_zero():
@@ -689,7 +712,7 @@ def test_audit_table_and_this_labs_table_only_for_the_reports_design(tmp_path):
         assert not _NEGATIVE_ZERO.search(cells)
     given = _report.compare_lab(_Lab.load(_lab_toml(tmp_path, _GIVEN)))
     repeat = display.lab_audit_table(audit, given)
-    k_row = next(r for r in repeat.rows if r[0] == display._label("k"))
+    k_row = next(r for r in repeat.rows if r[0] == display.audit_label("k"))
     assert k_row[2] == "3.727 × 10⁻⁵"  # the chain's k in the book's format, not 0.0000372747
 
 
@@ -893,15 +916,6 @@ def test_the_shipped_run_is_called_the_models_output_and_a_copy_edited_a_measure
     assert "treats it as a measurement" in display.run_origin(edited, fid)
     assert "Both distances are to a measured run" in display.replay_note(edited, fid, "A_MORRIS.M")
     assert display.gap_note(edited, fid, "A_MORRIS.M") == ""
-
-
-def test_an_arm_outside_the_calibrated_lengths_is_said_on_the_page(shipped_lab):
-    import dataclasses
-
-    part = shipped_lab.part_a
-    assert display.arm_note(part) == ""
-    longer = dataclasses.replace(part, config=dataclasses.replace(part.config, arm_mm=500.0))
-    assert display.arm_note(longer).startswith("The arm of this run, 500 mm, lies outside the 225–445 mm")
 
 
 def test_the_drive_limit_note_quotes_the_linear_controllers_first_drive(shipped_lab):

@@ -1,0 +1,261 @@
+"""How the workbook shows its values: numbers, equations, tables, figures and sentences.
+
+Every chapter is read in two places, the built book (myst-nb) and JupyterLab (with
+jupyterlab-myst), and both must show the same thing. The objects made here show themselves
+the same way in both:
+
+- a :class:`Number` is plain text (``{eval}`v.K``` in a sentence gives ``111.40``), with one
+  format per kind of quantity across the book (:data:`FORMATS`);
+- an :class:`Equation` is LaTeX (the output of a code cell, or ``{eval}`` inline);
+- a :class:`Table` is a Markdown table;
+- a :class:`Figure` is a PNG, rendered once;
+- a :class:`Text` is a sentence, shown without quotes; :class:`Markdown`, :class:`Block` and
+  :class:`Note` are rendered Markdown (lists, listings, admonitions).
+
+Nothing else in labkit knows how a value is shown in a notebook: the rest of the package
+returns plain numbers, dataclasses and python-control transfer functions, and the chapters
+pass them through here. The package's modules:
+
+- :mod:`~labkit.display.numbers`: formats, numbers and sentences;
+- :mod:`~labkit.display.equations`: LaTeX of transfer functions and of the design's equations;
+- :mod:`~labkit.display.tables`: tables, listings and admonitions;
+- :mod:`~labkit.display.figures`: a figure as PNG;
+- :mod:`~labkit.display.steps`: set-point steps measured, paired and tabled;
+- :mod:`~labkit.display.files`: the lab's files, the rig's scales, the lab file and its commands;
+- :mod:`~labkit.display.plant`: the step fits and the zero-order hold (chapters 1-2);
+- :mod:`~labkit.display.loops`: the law, the root locus, the rig's inputs, the drive (chapters 3-5);
+- :mod:`~labkit.display.runs`: a Part's run, its verdict, plant, controller and steps (chapters 6-7);
+- :mod:`~labkit.display.virtual`: the virtual rig beside a run (chapters 6-7);
+- :mod:`~labkit.display.report`: the published report's audit (chapters 7-9).
+
+Everything public is imported here, so a chapter writes ``display.number(...)``. Nothing here
+imports IPython or matplotlib (the command line uses :func:`number` and :func:`values`).
+"""
+
+from labkit.display.numbers import (
+    and_list,
+    Format,
+    format_latex,
+    format_text,
+    FORMATS,
+    Markdown,
+    Number,
+    number,
+    POLE,
+    Text,
+    twice,
+)
+from labkit.display.equations import (
+    design_of,
+    Equation,
+    Equations,
+    equations,
+    factors_latex,
+    LEFT_SIDES,
+    poly_latex,
+    tf_latex,
+    together,
+    transfer_function,
+    Values,
+    values,
+)
+from labkit.display.tables import (
+    Block,
+    listing,
+    Note,
+    Table,
+    table,
+)
+from labkit.display.figures import (
+    Figure,
+    figure,
+)
+from labkit.display.steps import (
+    how_many,
+    overshoot,
+    OVERSHOOT_NOISE_COUNTS,
+    paired_steps,
+    rises_faster,
+    step_label,
+    step_overshoot,
+    step_table,
+    STEP_TABLE_HEADER,
+    ties,
+    time_cell,
+)
+from labkit.display.files import (
+    commands,
+    data_origin,
+    files_table,
+    lab_file,
+    path,
+    Scales,
+    scales,
+)
+from labkit.display.plant import (
+    fit_table,
+    misfit,
+    plant_choice_summary,
+    plant_choice_table,
+    plant_comparison,
+    plant_name,
+    plant_source,
+    step_test,
+    zoh_agreement,
+    zoh_terms,
+)
+from labkit.display.loops import (
+    complex_text,
+    demand_table,
+    law_table,
+    locus_equations,
+    locus_values,
+    LocusEquations,
+    LocusValues,
+    rig_error,
+    rig_inputs_table,
+    saturation_text,
+    setpoint_source,
+)
+from labkit.display.runs import (
+    arm_plant,
+    arm_plant_text,
+    arm_range,
+    arm_table,
+    arm_text,
+    clip_table,
+    compare_steps,
+    controller_equation,
+    drive_limit_note,
+    pole_table,
+    rise_against_linear,
+    run_origin,
+    verdict_note,
+)
+from labkit.display.virtual import (
+    gap_note,
+    gap_order,
+    gap_summary,
+    gap_table,
+    gap_usable,
+    replay_note,
+    SHARE,
+    sweep_text,
+    SWITCH_LABELS,
+)
+from labkit.display.report import (
+    audit_label,
+    AUDIT_LABELS,
+    audit_table,
+    audit_values,
+    AuditValues,
+    comparison_text,
+    lab_audit_table,
+    printed_format,
+    report_plant_note,
+    routes_table,
+)
+
+__all__ = [
+    "and_list",
+    "arm_plant",
+    "arm_plant_text",
+    "arm_range",
+    "arm_table",
+    "arm_text",
+    "audit_label",
+    "AUDIT_LABELS",
+    "audit_table",
+    "audit_values",
+    "AuditValues",
+    "Block",
+    "clip_table",
+    "commands",
+    "compare_steps",
+    "comparison_text",
+    "complex_text",
+    "controller_equation",
+    "data_origin",
+    "demand_table",
+    "design_of",
+    "drive_limit_note",
+    "Equation",
+    "Equations",
+    "equations",
+    "factors_latex",
+    "Figure",
+    "figure",
+    "files_table",
+    "fit_table",
+    "Format",
+    "format_latex",
+    "format_text",
+    "FORMATS",
+    "gap_note",
+    "gap_order",
+    "gap_summary",
+    "gap_table",
+    "gap_usable",
+    "how_many",
+    "lab_audit_table",
+    "lab_file",
+    "law_table",
+    "LEFT_SIDES",
+    "listing",
+    "locus_equations",
+    "locus_values",
+    "LocusEquations",
+    "LocusValues",
+    "Markdown",
+    "misfit",
+    "Note",
+    "Number",
+    "number",
+    "overshoot",
+    "OVERSHOOT_NOISE_COUNTS",
+    "paired_steps",
+    "path",
+    "plant_choice_summary",
+    "plant_choice_table",
+    "plant_comparison",
+    "plant_name",
+    "plant_source",
+    "POLE",
+    "pole_table",
+    "poly_latex",
+    "printed_format",
+    "replay_note",
+    "report_plant_note",
+    "rig_error",
+    "rig_inputs_table",
+    "rise_against_linear",
+    "rises_faster",
+    "routes_table",
+    "run_origin",
+    "saturation_text",
+    "Scales",
+    "scales",
+    "setpoint_source",
+    "SHARE",
+    "step_label",
+    "step_overshoot",
+    "step_table",
+    "STEP_TABLE_HEADER",
+    "step_test",
+    "sweep_text",
+    "SWITCH_LABELS",
+    "Table",
+    "table",
+    "Text",
+    "tf_latex",
+    "ties",
+    "time_cell",
+    "together",
+    "transfer_function",
+    "twice",
+    "Values",
+    "values",
+    "verdict_note",
+    "zoh_agreement",
+    "zoh_terms",
+]

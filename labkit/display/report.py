@@ -1,0 +1,425 @@
+"""The published report: the audit's tables and numbers, a lab against the report (chapters 7-9)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from types import MappingProxyType
+from typing import Any
+
+from labkit.display.numbers import Format, Number, Text, and_list, number
+from labkit.display.plant import plant_name
+from labkit.display.tables import Note, Table, table
+
+__all__ = [
+    "printed_format",
+    "AUDIT_LABELS",
+    "audit_label",
+    "audit_table",
+    "lab_audit_table",
+    "routes_table",
+    "AuditValues",
+    "audit_values",
+    "comparison_text",
+    "report_plant_note",
+]
+
+
+def printed_format(printed: Any, unit: str = "") -> Format:
+    """The format that writes a number with the digits the report printed it with.
+
+    The audit compares digit by digit, so its numbers are written to the printed digits:
+    the same decimals, or, for magnitudes below 10⁻³, the same significant figures as a
+    power of ten (the report's 0.00003728 is written 3.728 × 10⁻⁵).
+
+    Parameters
+    ----------
+    printed : labkit.report.Printed
+    unit : str
+        Unit written after the number in text.
+
+    Returns
+    -------
+    Format
+    """
+    if 0.0 < abs(printed.value) < 1e-3:
+        return Format(sig=printed.significant, small=1e-3, small_sig=printed.significant, unit=unit)
+    return Format(sig=None, decimals=printed.decimals, unit=unit)
+
+
+#: How the audit names each number in its tables (Markdown, with math), and its unit.
+AUDIT_LABELS: Mapping[str, tuple[str, str]] = MappingProxyType({
+    "A": ("$A$", "counts/s/V"), "B": ("$B$", "s"), "Kv": ("$K_v$", "rad/s/V"), "gpz": ("$g\\,T$", "rad/V"),
+    "z1": ("$z_1$", ""), "a": ("$a$", ""), "g": ("$g$", "rad/s/V"), "s": ("$-1/\\tau$", "1/s"), "zp": ("$z_p$", ""),
+    "b0": ("$b_0$", ""), "c0": ("$c_0$", "V per rad/s"), "c1": ("$c_1$", "V per rad/s"), "a1": ("$a_1$", ""),
+    "a2": ("$a_2$", ""), "zp_eq18": ("$z_p$", ""), "k": ("$k$", "s"), "z1_eq19": ("$z_1$", ""), "K": ("$K$", "1/s"),
+    "kK": ("$k\\,K$", ""),
+})
+
+
+#: The book's format kind of each audited number (for a lab's own values).
+_AUDIT_KINDS = MappingProxyType({
+    "A": "A", "B": "B", "Kv": "Kv", "gpz": "gpz", "z1": "z1", "a": "a", "g": "g", "zp": "zp", "b0": "b0",
+    "c0": "c0", "c1": "c1", "a1": "a1", "a2": "a2", "zp_eq18": "zp", "k": "k", "z1_eq19": "z1", "K": "K",
+})
+
+
+#: The audit table's word for each cause of a difference (labkit.report.CAUSES says it in full).
+_CAUSE_WORDS = MappingProxyType({"slip": "no: slip", "kv": "no: $K_v$", "rounding": "no: rounding",
+                                 "click": "no: click", "typing": "no: typing"})
+
+
+#: How the report got each differing number from its own printed numbers (the audit's routes).
+_ROUTE_WORDS = MappingProxyType({
+    "gpz": "the zero-order hold with eq. 4's $K_v$",
+    "c0": "the chain with eq. 4's $K_v$",
+    "c1": "the chain with eq. 4's $K_v$",
+    "k": "$2\\,b_0\\,T/N$ with the printed $b_0$, the half rounded up",
+    "kK": "the printed $k$ times the printed $K$",
+})
+
+
+def audit_label(key: str) -> str:
+    """How the audit's tables name a number: its symbol (Markdown math) and unit, ``$c_0$ (V per rad/s)``.
+
+    Parameters
+    ----------
+    key : str
+        A key of :data:`AUDIT_LABELS`.
+
+    Returns
+    -------
+    str
+    """
+    name, unit = AUDIT_LABELS[key]
+    return f"{name} ({unit})" if unit else name
+
+
+def _lab_cell(key: str, x: float, printed: Any) -> Number:
+    kind = _AUDIT_KINDS.get(key)
+    return number(x, kind) if kind else Number(x, printed_format(printed))
+
+
+def audit_table(audit: Any) -> Table:
+    """The report's printed numbers beside the chain run on the report's inputs.
+
+    Both are written to the printed digits, so that "agrees" can be read off digit by digit.
+
+    Parameters
+    ----------
+    audit : labkit.report.Audit
+
+    Returns
+    -------
+    Table
+        Columns: quantity (with unit), where the report prints it, printed, chain, agrees?
+        (yes, input, or "no:" and the cause).
+    """
+    from labkit.report import PRINTED
+
+    rows = []
+    inputs = [(PRINTED[k], PRINTED[k].value, "input") for k in ("A", "B")]
+    found = [(f.printed, f.chain, "yes" if f.agrees else _CAUSE_WORDS[f.cause]) for f in audit.findings]
+    for p, chain, word in inputs + found:
+        fmt = printed_format(p)
+        rows.append([audit_label(p.key), p.where.replace("section ", "§ "), Number(p.value, fmt), Number(chain, fmt), word])
+    return table(["quantity", "where", "printed", "chain", "agrees?"], rows)
+
+
+def lab_audit_table(audit: Any, comparison: Any) -> Table | None:
+    """A lab's own numbers beside the printed ones, when the lab is the report's design.
+
+    Parameters
+    ----------
+    audit : labkit.report.Audit
+    comparison : labkit.report.LabComparison
+
+    Returns
+    -------
+    Table or None
+        Columns: quantity, printed, this lab (in the book's formats), this lab vs printed (%),
+        for the inputs A and B and each printed design number (once: not the repeats of eqs. 18
+        and 19); None (nothing to show) when the lab is not the report's design.
+    """
+    if not comparison.same:
+        return None
+    from labkit.report import PRINTED
+
+    rows = []
+    repeats = ("zp_eq18", "z1_eq19")  # the same numbers printed again: nothing more to compare
+    for p in [PRINTED["A"], PRINTED["B"]] + [f.printed for f in audit.findings if f.key not in repeats]:
+        ours = comparison.numbers[p.key]
+        # below 10⁻³ % a change is written as a power of ten, like any small magnitude
+        change = number((ours - p.value) / abs(p.value), "change", scale=100.0, small=1e-3, small_sig=2)
+        rows.append([audit_label(p.key), Number(p.value, printed_format(p)), _lab_cell(p.key, ours, p), change])
+    return table(["quantity", "printed", "this lab", "this lab vs printed (%)"], rows)
+
+
+def routes_table(audit: Any) -> Table:
+    """The differing numbers worked out from the report's own printed numbers, as it must have.
+
+    Parameters
+    ----------
+    audit : labkit.report.Audit
+
+    Returns
+    -------
+    Table
+        One row per finding with a route; the route's value is written to the printed digits
+        and to two more, so that its rounding can be seen.
+    """
+    rows = []
+    for f in audit.differing:
+        if f.route is None:
+            continue
+        fmt = printed_format(f.printed)
+        more = replace(fmt, small_sig=fmt.small_sig + 2, sig=fmt.sig + 2) if fmt.sig else replace(
+            fmt, decimals=fmt.decimals + 2)
+        rows.append([audit_label(f.key), Number(f.printed.value, fmt), Number(f.route, more), Number(f.route, fmt),
+                     _ROUTE_WORDS[f.key]])
+    return table(["quantity", "printed", "worked out", "to the printed digits", "how"], rows)
+
+
+@dataclass(frozen=True)
+class AuditValues:
+    """The audit's numbers for the prose of chapter 8, each a :class:`Number`.
+
+    Attributes
+    ----------
+    A, A_plot, B, T, tau, gear, arm, arm_b : Number
+        The report's inputs as printed (A of eq. 3 and of eq. 2), T and τ in ms.
+    n_design, n_agree, n_differ : Number
+        Printed design numbers, and how many the chain reproduces to every digit or not.
+    largest_difference : Number
+        The largest relative difference of a differing number, %.
+    coefficient_change : Number
+        The largest relative difference of a1, a2, c0, c1 from the chain, %.
+    tolerance : Number
+        How far a run's controller may be from a design's and still count as made with it
+        (:data:`labkit.verdict.TOLERANCE`), %.
+    Kv, Kv_chain, Kv_change : Number
+        Eq. 4's Kv, A·2π/8192 with eq. 3's A, and how far apart (%, a magnitude).
+    A_low, A_high : Number
+        The range of A that gives the printed Kv.
+    zp, zp_eq18, b0 : Number
+        As printed.
+    k, k_chain, k_route, k_without_2 : Number
+        The printed k, the chain's, 2·b0·T/gear with the printed b0 (unrounded), and b0·T/gear.
+    K, K_break, K_change, z_break : Number
+        The printed K, the closed-form breakaway gain, how far apart (%), the breakaway point.
+    pole_high, pole_low, pole_gap : Number
+        The closed-loop poles at the printed K, and their distance.
+    two_K, double_re, double_im, overshoot : Number
+        2K, the closed-loop poles re ± j·im when 2K is typed as K, and the overshoot then (%).
+    B_low, B_high, c0_low, c0_high, c0_spread, K_spread : Number
+        The B range the printed B stands for, c0 at its ends, and the half-spreads of c0 and K (%).
+    drive_volts, A_volts, A_volts_change, c0_volts_change : Number
+        The +127 drive in volts, the A it gives, and the changes of A and c0 (%).
+    b_a, b_z1, b_B_pole, b_z1_pole, b_pole_zero, b_B_zero : Number
+        The Part B pole and zero as printed, the B the pole means and the zero that goes
+        with it, the pole that goes with the printed zero and its B.
+    """
+
+    A: Number
+    A_plot: Number
+    B: Number
+    T: Number
+    tau: Number
+    gear: Number
+    arm: Number
+    arm_b: Number
+    n_design: Number
+    n_agree: Number
+    n_differ: Number
+    largest_difference: Number
+    coefficient_change: Number
+    tolerance: Number
+    Kv: Number
+    Kv_chain: Number
+    Kv_change: Number
+    A_low: Number
+    A_high: Number
+    zp: Number
+    zp_eq18: Number
+    b0: Number
+    k: Number
+    k_chain: Number
+    k_route: Number
+    k_without_2: Number
+    K: Number
+    K_break: Number
+    K_change: Number
+    z_break: Number
+    pole_high: Number
+    pole_low: Number
+    pole_gap: Number
+    two_K: Number
+    double_re: Number
+    double_im: Number
+    overshoot: Number
+    B_low: Number
+    B_high: Number
+    c0_low: Number
+    c0_high: Number
+    c0_spread: Number
+    K_spread: Number
+    drive_volts: Number
+    A_volts: Number
+    A_volts_change: Number
+    c0_volts_change: Number
+    b_a: Number
+    b_z1: Number
+    b_B_pole: Number
+    b_z1_pole: Number
+    b_pole_zero: Number
+    b_B_zero: Number
+
+
+def audit_values(audit: Any, slips: Any) -> AuditValues:
+    """The numbers chapter 8's prose quotes, in the book's formats (printed ones to their digits).
+
+    Parameters
+    ----------
+    audit : labkit.report.Audit
+    slips : labkit.report.Slips
+
+    Returns
+    -------
+    AuditValues
+    """
+    from labkit.report import PRINTED
+    from labkit.verdict import TOLERANCE
+
+    def printed(key: str, unit: str = "") -> Number:
+        return Number(PRINTED[key].value, printed_format(PRINTED[key], unit))
+
+    def pct(x: float) -> Number:
+        return number(x, "percent", scale=100.0)
+
+    def change(x: float) -> Number:
+        return number(x, "change", scale=100.0)
+
+    count = Format(sig=None, decimals=0)
+    s = slips
+    kv, k = audit["Kv"], audit["k"]
+    high, low = sorted((p.real for p in s.printed_K_poles), reverse=True)
+    c0 = audit.design.inner.c0
+    return AuditValues(
+        A=printed("A", "counts/s/V"), A_plot=printed("A_plot", "counts/s/V"), B=printed("B", "s"),
+        T=number(PRINTED["T"].value, "T"), tau=number(PRINTED["tau"].value, "tau"),
+        gear=number(PRINTED["gear"].value, "gear"), arm=number(PRINTED["arm"].value, "arm"),
+        arm_b=number(PRINTED["arm_b"].value, "arm"),
+        n_design=Number(len(audit.findings), count), n_agree=Number(len(audit.agreeing), count),
+        n_differ=Number(len(audit.differing), count),
+        largest_difference=pct(max(abs(f.relative_difference) for f in audit.differing)),
+        coefficient_change=pct(s.largest_coefficient_change), tolerance=pct(TOLERANCE),
+        Kv=printed("Kv", "rad/s/V"), Kv_chain=Number(kv.chain, printed_format(kv.printed, "rad/s/V")),
+        Kv_change=pct(abs(kv.relative_difference)),
+        A_low=number(s.A_for_printed_Kv[0], "A", sig=7), A_high=number(s.A_for_printed_Kv[1], "A", sig=7),
+        zp=printed("zp"), zp_eq18=printed("zp_eq18"), b0=printed("b0"),
+        k=printed("k", "s"), k_chain=Number(k.chain, printed_format(k.printed, "s")),
+        k_route=number(k.route, "k", small_sig=5, unit="s"), k_without_2=number(s.k_without_2, "k", unit="s"),
+        K=printed("K", "1/s"), K_break=number(s.K_break, "K", unit="1/s"), K_change=pct(abs(s.K_change)),
+        z_break=number(s.z_break, "zb"),
+        pole_high=number(high, "zb"), pole_low=number(low, "zb"), pole_gap=number(high - low, sig=2),
+        two_K=number(2.0 * s.K_break, "K"), double_re=number(s.double_K_poles[0].real, "zb"),
+        double_im=number(abs(s.double_K_poles[0].imag), "zb"), overshoot=pct(s.double_K_overshoot),
+        B_low=number(s.B_range_s[0], "B"), B_high=number(s.B_range_s[1], "B"),
+        c0_low=number(s.c0_for_B_range[0], "c0"), c0_high=number(s.c0_for_B_range[1], "c0"),
+        c0_spread=pct(abs(s.c0_for_B_range[1] - s.c0_for_B_range[0]) / 2.0 / c0),
+        K_spread=pct(abs(s.K_for_B_range[1] - s.K_for_B_range[0]) / 2.0 / s.K_break),
+        drive_volts=number(s.drive_volts, "volts", sig=4), A_volts=number(s.A_at_drive_volts, "A"),
+        A_volts_change=change(s.A_at_drive_volts / PRINTED["A"].value - 1.0),
+        c0_volts_change=change(s.c0_at_drive_volts / c0 - 1.0),
+        b_a=printed("b_a"), b_z1=printed("b_z1"), b_B_pole=number(s.b_B_from_pole_s, "time_ms"),
+        b_z1_pole=number(s.b_z1_for_pole, "z1"), b_pole_zero=number(s.b_pole_for_z1, "a"),
+        b_B_zero=number(s.b_B_from_zero_s, "time_ms"),
+    )
+
+
+_DIFFERENCE_KINDS = MappingProxyType({"arm": "arm", "T": "T", "tau": "tau", "gear": "gear"})
+
+
+def _difference_words(d: Any) -> tuple[str, str]:
+    """(this lab's, the report's) value of one differing input, as words."""
+    kind = _DIFFERENCE_KINDS[d.key]
+    theirs = str(number(d.report, kind))
+    if d.key == "arm":
+        return ("an arm its lab file does not tell" if d.lab is None else f"the {number(d.lab, kind)} arm"), theirs
+    name = {"T": "T = ", "tau": "τ = ", "gear": "gear ratio "}[d.key]
+    return f"{name}{number(d.lab, kind)}", theirs
+
+
+def comparison_text(comparison: Any, lab: Any) -> Text:
+    """Whether a lab is the report's design and, if so, what its numbers beside the printed ones show.
+
+    Parameters
+    ----------
+    comparison : labkit.report.LabComparison
+    lab : labkit.lab.Lab
+        The lab compared (for its plant: A and B given, or the fit of which step test).
+
+    Returns
+    -------
+    Text
+    """
+    from labkit.report import INPUTS, PRINTED
+
+    if not comparison.same:
+        ours, theirs = zip(*(_difference_words(d) for d in comparison.differences))
+        return Text(f"This lab is not the report's design: it designs for {and_list(ours)}, where the report has "
+                    f"{and_list(theirs)}. Its numbers answer other inputs, so they are not compared with the printed "
+                    "ones.")
+    first = (f"This lab is the report's design (the {number(PRINTED['arm'].value, 'arm')} arm, "
+             f"T = {number(INPUTS['T'], 'T')}, τ = {number(INPUTS['tau'], 'tau')}, gear ratio "
+             f"{number(INPUTS['gear_ratio'], 'gear')}), so the table below puts its numbers beside the printed ones.")
+    if comparison.plant == "given" and comparison.plant_is_reports:
+        rest = ("It gives the report's own A and B, so its numbers repeat the chain on the report's inputs, "
+                "written in the book's formats.")
+    elif comparison.plant == "given":
+        rest = (f"It gives its plant as A = {number(lab.A, 'A')} and B = {number(lab.B, 'B')}: its numbers differ "
+                "from the printed ones through those two values alone.")
+    elif comparison.plant == "virtual":
+        rest = (f"Its plant is {plant_name(lab)}, a file of the virtual rig shipped with the book, not a "
+                "measurement: the differences show how the virtual rig, as calibrated, differs from the report's "
+                "reading of its own rig, and say nothing about the report's arithmetic.")
+    else:
+        rest = (f"Its plant is {plant_name(lab)}, which is not one of the virtual rig's files, while the report "
+                "read its A and B off a plot of its step test: the differences are those between the two readings "
+                "(and between the two recordings, if the files differ).")
+    return Text(f"{first} {rest}")
+
+
+def report_plant_note(part: Any) -> Note | None:
+    """The note on the report's printed Part B plant, when the Part is on the report's Part B arm (else None).
+
+    The report prints g(z + z1)/(z(z − a)) for the 335 mm arm at T = 8 ms; a zero-order
+    hold ties the zero to the pole (:func:`labkit.report.part_b_plant`), and the printed
+    zero is not the one its pole implies.
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+
+    Returns
+    -------
+    Note or None
+    """
+    from labkit.report import PRINTED, part_b_plant
+
+    arm, g, z1, a = PRINTED["arm_b"], PRINTED["b_g"].text, PRINTED["b_z1"].text, PRINTED["b_a"].text
+    if part.arm_mm != arm.value:
+        return None
+    c = part_b_plant()
+    printed = f"G_{{v,B}}(z) = \\dfrac{{{g}\\,(z + {z1})}}{{z\\,(z - {a})}}"
+    # inline math: display math in a cell's output would be numbered in JupyterLab but not in the book
+    body = (f"For the {number(arm.value, 'arm')} arm at $T$ = {number(c.T_s, 'T')} the report prints "
+            f"${printed}$. "
+            "A zero-order hold does not give this pair. Its pole and its zero both follow from $T/B$: a pole at "
+            f"{a} means $B$ = {number(c.B_s, 'B')}, and a ZOH plant with that $B$ has its zero at "
+            f"$-{number(c.z1_zoh, 'z1').latex}$, not at $-{z1}$.")
+    if part.own_step:
+        body += (f" The fit of this lab's step test of the arm gives $B$ = {number(part.fit.B_s, 'B')}; the plant "
+                 "above is computed from it, so its zero and its pole belong together.")
+    return Note("The report's Part B plant", body)
+
