@@ -1,0 +1,327 @@
+"""Figures of the loops: the speed loop's step, the root locus, the block diagram, the drive (chapters 3-5)."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from labkit.plots.style import COLORS, FONT_PT, figure, finish, plot_signal, style_of, unit_circle, use_style
+
+__all__ = [
+    "speed_loop_step",
+    "LOCUS_SIZE",
+    "root_locus",
+    "DIAGRAM_SIZE",
+    "block_diagram",
+    "linear_simulation",
+    "drive_demand",
+]
+
+
+def speed_loop_step(inner, lag_samples: float, seconds: float | None = None):
+    """Chapter 3: the designed speed loop's step response and the drive it asks for.
+
+    Top: the samples of F(z)'s step response, the first-order response with time constant
+    τ, and the same delayed by ``lag_samples`` (on which the samples lie). Bottom: the
+    controller output for a unit step of speed request.
+
+    Parameters
+    ----------
+    inner : labkit.design.InnerDesign
+    lag_samples : float
+        The lag of F(z)'s samples behind the first-order response (:func:`labkit.design.step_lag_samples`).
+    seconds : float, optional
+        Length shown, s (default six time constants).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import control
+
+    T, tau = inner.plant.T_s, inner.tau_s
+    n = int(round((seconds or 6.0 * tau) / T)) + 1
+    t = np.arange(n) * T
+    w = np.asarray(control.forced_response(inner.F, T=t, U=np.ones(n)).outputs, dtype=float).reshape(-1)
+    m = np.asarray(control.forced_response(control.feedback(inner.Gc, inner.plant.Gv_z), T=t, U=np.ones(n)).outputs,
+                   dtype=float).reshape(-1)
+    fine = np.linspace(0.0, t[-1], 400)
+    fig, (ax, axm) = figure(2, 1, tall=True, sharex=True, gridspec_kw={"height_ratios": [3, 2]})
+    plot_signal(ax, fine, -np.expm1(-fine / tau), "setpoint", "first order, τ")
+    delayed = np.where(fine >= lag_samples * T, -np.expm1(-(fine - lag_samples * T) / tau), 0.0)
+    plot_signal(ax, fine, delayed, "fit", "the same, delayed")
+    ax.plot(t, w, "o", ms=4, color=COLORS["linear"], label="F(z), at the samples")
+    finish(ax, ylabel="speed / request", ncol=3)
+    axm.step(t, m, where="post", color=COLORS["other"])
+    finish(axm, xlabel="time (s)", ylabel="m (V per rad/s)", legend=False)
+    return fig
+
+
+
+def _direction(ax, z_from: complex, z_to: complex, color: str) -> None:
+    """An arrowhead on the locus, pointing from ``z_from`` to ``z_to`` (the way K grows)."""
+    ax.annotate("", xy=(z_to.real, z_to.imag), xytext=(z_from.real, z_from.imag),
+                arrowprops={"arrowstyle": "-|>", "color": color, "lw": 0, "mutation_scale": 16})
+
+
+
+def _equal_window(ax, left: float, right: float, half_height: float) -> None:
+    """Set limits that hold the window and scale both axes alike in the axes' own box (no resizing)."""
+    fig = ax.get_figure()
+    box = ax.get_position(original=True)
+    w_in, h_in = box.width * fig.get_figwidth(), box.height * fig.get_figheight()
+    scale = max((right - left) / w_in, 2.0 * half_height / h_in)  # data units per inch
+    centre = (left + right) / 2.0
+    ax.set_xlim(centre - scale * w_in / 2.0, centre + scale * w_in / 2.0)
+    ax.set_ylim(-scale * h_in / 2.0, scale * h_in / 2.0)
+    ax.set_aspect("equal", adjustable="box")
+
+
+
+def _locus_panel(ax, locus, window: tuple[float, float, float], arrows: list[tuple[complex, complex]]) -> None:
+    """One view of the root locus: the unit circle, the locus and its marked points, in the given window."""
+    color = COLORS["linear"]
+    unit_circle(ax)
+    _equal_window(ax, *window)
+    (a, b), (_, zero) = locus.real_axis
+    ax.plot([a, b], [0.0, 0.0], color=color, linewidth=2.2, solid_capstyle="butt", label="root locus")
+    ax.plot([ax.get_xlim()[0], zero], [0.0, 0.0], color=color, linewidth=2.2, solid_capstyle="butt")
+    c = locus.circle()
+    ax.plot(c.real, c.imag, color=color, linewidth=2.2)
+    for z_from, z_to in arrows:
+        _direction(ax, z_from, z_to, color)
+    marks = COLORS["design"]
+    ax.plot(list(locus.poles), [0.0, 0.0], "x", color="black", ms=9, mew=2, linestyle="none", label="open-loop poles")
+    ax.plot([locus.zero], [0.0], "o", mfc="white", mec="black", ms=9, mew=2, linestyle="none", label="open-loop zero")
+    ax.plot([locus.z_break], [0.0], "D", color=marks, ms=8, linestyle="none", label="breakaway point (the design)")
+    ax.plot([locus.z_reentry], [0.0], "s", mfc="white", mec=marks, ms=8, mew=2, linestyle="none",
+            label="re-entry point")
+    zl = locus.z_limit
+    ax.plot([zl.real, zl.real], [zl.imag, -zl.imag], "^", color=COLORS["experiment"], ms=8, linestyle="none",
+            label="stability limit")
+    ax.autoscale(False)
+
+
+
+#: The root-locus figure's size and its margins, inches (a fixed layout, so both panels scale x and y alike).
+LOCUS_SIZE = (6.7, 4.6)
+
+
+
+_LOCUS_MARGINS = {"left": 0.8, "right": 0.3, "bottom": 0.6, "top": 1.05, "gap": 0.85}
+
+
+
+def root_locus(locus):
+    """Chapter 4: the whole root locus of the position loop (left) and its part near z = 1 (right).
+
+    Drawn from the closed forms of :class:`labkit.locus.RootLocus`, not from a sweep over K:
+    the real-axis parts [zp, 1] and (−∞, −z1], the circle about the zero through the
+    breakaway and re-entry points, with arrowheads the way K grows, the unit circle, and
+    the points where the locus leaves it (the stability limit). Both axes of each panel
+    have the same scale, so the circles are round.
+
+    Parameters
+    ----------
+    locus : labkit.locus.RootLocus
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.ticker import MaxNLocator
+
+    (W, H), m = LOCUS_SIZE, _LOCUS_MARGINS
+    fig, (ax, az) = figure(1, 2, figsize=LOCUS_SIZE, layout="none", gridspec_kw={"width_ratios": [1.35, 1.0]})
+    fig.subplots_adjust(left=m["left"] / W, right=1.0 - m["right"] / W, bottom=m["bottom"] / H,
+                        top=1.0 - m["top"] / H, wspace=m["gap"] / ((W - m["left"] - m["right"] - m["gap"]) / 2.0))
+    r, zero, zb, zp, zr = locus.radius, locus.zero, locus.z_break, locus.poles[1], locus.z_reentry
+    whole = [tuple(zero + r * np.exp(1j * np.pi * sign * np.array([0.30, 0.36]))) for sign in (1.0, -1.0)]
+    whole += [(complex(zr - 0.10 * r, 0.0), complex(zr - 0.14 * r, 0.0)),
+              (complex((zr + zero) / 2 - 0.02 * r, 0.0), complex((zr + zero) / 2, 0.0))]
+    _locus_panel(ax, locus, (min(zr, -1.0) - 0.2 * r, 1.0 + 0.12 * r, 1.1 * r), whole)
+    w = 1.0 - zp
+    near = [(complex((zp + zb) / 2 - 0.04 * w, 0.0), complex((zp + zb) / 2, 0.0)),
+            (complex((1.0 + zb) / 2 + 0.04 * w, 0.0), complex((1.0 + zb) / 2, 0.0))]
+    for sign in (1.0, -1.0):
+        theta = sign * 0.35 * w / r
+        near.append((zero + r * np.exp(1j * theta), zero + r * np.exp(1j * theta * 1.15)))
+    _locus_panel(az, locus, (zp - 0.3 * w, 1.0 + 0.3 * w, 0.75 * w), near)
+    az.set_ylabel(None)
+    for a in (ax, az):
+        a.xaxis.set_major_locator(MaxNLocator(4))
+        a.yaxis.set_major_locator(MaxNLocator(5))
+    handles, labels = ax.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 1.0), ncol=2)
+    return fig
+
+
+
+#: The block diagram's size, inches: the page width, two rows.
+DIAGRAM_SIZE = (6.7, 2.45)
+
+
+
+class _Diagram:
+    """A block diagram drawn in inches on one axes (so that lettering and boxes have known sizes)."""
+
+    def __init__(self, size: tuple[float, float]):
+        use_style()
+        self.fig = plt.figure(figsize=size, layout="none")
+        self.ax = self.fig.add_axes((0.0, 0.0, 1.0, 1.0))
+        self.ax.set_xlim(0.0, size[0])
+        self.ax.set_ylim(0.0, size[1])
+        self.ax.set_aspect("equal")
+        self.ax.axis("off")
+
+    def text(self, x: float, y: float, s: str, **kwargs) -> None:
+        self.ax.text(x, y, s, ha=kwargs.pop("ha", "center"), va=kwargs.pop("va", "center"), fontsize=FONT_PT,
+                     **kwargs)
+
+    def box(self, x: float, y: float, w: float, h: float, label: str, dashed: bool = False) -> tuple[float, float]:
+        """A box centred at (x, y) with its label; returns its left and right edges."""
+        from matplotlib.patches import Rectangle
+
+        self.ax.add_patch(Rectangle((x - w / 2, y - h / 2), w, h, fill=False, lw=1.4, ec="black",
+                                    ls="--" if dashed else "-", gid="block"))
+        self.text(x, y, label, gid="block-label")
+        return x - w / 2, x + w / 2
+
+    def summer(self, x: float, y: float, r: float = 0.14) -> None:
+        """A summing junction at (x, y): the feedback enters from below and is subtracted."""
+        from matplotlib.patches import Circle
+
+        self.ax.add_patch(Circle((x, y), r, fill=False, lw=1.4, ec="black"))
+        self.text(x + 0.17, y - 0.25, "−")
+
+    def wire(self, points: list[tuple[float, float]], arrow: bool = True) -> None:
+        """A connection through ``points``, with an arrowhead at the last one."""
+        xs, ys = zip(*points)
+        self.ax.plot(xs[:-1] if arrow else xs, ys[:-1] if arrow else ys, color="black", lw=1.4)
+        if arrow:
+            self.ax.annotate("", xy=points[-1], xytext=points[-2],
+                             arrowprops={"arrowstyle": "-|>", "color": "black", "lw": 1.4, "shrinkA": 0,
+                                         "shrinkB": 0, "mutation_scale": 14})
+
+    def dot(self, x: float, y: float) -> None:
+        self.ax.plot([x], [y], "o", color="black", ms=5)
+
+
+
+def block_diagram():
+    """Chapter 5: the position loop as the rig runs it, on two rows, lettered at the body text's size.
+
+    Top row, left to right: the set point in counts turned into radians, the position error ε,
+    the gain 2K giving the speed request, the speed error e, the controller Gc(z) and the
+    rig's rounding and clipping (dashed: the linear model leaves it out). Bottom row, right to
+    left: the velocity plant Gv(z), the sum of speeds times T giving the motor angle, the
+    gear 1/N giving the output angle y, and y in counts. Both feedbacks are subtracted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        6.7 in wide: at the book's page width every label is 12 pt, the body text's size.
+    """
+    d = _Diagram(DIAGRAM_SIZE)
+    top, bottom, h = 1.75, 0.55, 0.6
+    # top row
+    d.text(0.42, top + 0.42, "set point")
+    d.text(0.42, top + 0.18, "(counts)")
+    in_l, in_r = d.box(1.1, top, 0.6, h, r"$\dfrac{2\pi}{8192}$")
+    d.wire([(0.05, top), (in_l, top)])
+    s1 = 1.82
+    d.wire([(in_r, top), (s1 - 0.14, top)])
+    d.text((in_r + s1 - 0.14) / 2, top + 0.2, "$r$")
+    d.summer(s1, top)
+    k_l, k_r = d.box(2.85, top, 0.55, h, "$2K$")
+    d.wire([(s1 + 0.14, top), (k_l, top)])
+    d.text((s1 + 0.14 + k_l) / 2, top + 0.2, r"$\varepsilon$")
+    s2 = 3.85
+    d.wire([(k_r, top), (s2 - 0.14, top)])
+    d.text((k_r + s2 - 0.14) / 2, top + 0.22, r"$\omega_{\mathrm{ref}}$")
+    d.summer(s2, top)
+    c_l, c_r = d.box(4.75, top, 0.8, h, "$G_c(z)$")
+    d.wire([(s2 + 0.14, top), (c_l, top)])
+    d.text((s2 + 0.14 + c_l) / 2, top + 0.2, "$e$")
+    q_l, q_r = d.box(5.95, top, 1.05, 0.72, "round,\nclip ±126", dashed=True)
+    d.wire([(c_r, top), (q_l, top)])
+    d.text((c_r + q_l) / 2, top + 0.2, "$m$")
+    # down to the bottom row, which runs right to left
+    turn = 6.6
+    g_l, g_r = d.box(5.95, bottom, 0.85, h, "$G_v(z)$")
+    d.wire([(q_r, top), (turn, top), (turn, bottom), (g_r, bottom)])
+    d.dot(s2, bottom)
+    d.wire([(g_l, bottom), (s2, bottom)], arrow=False)
+    d.text((g_l + s2) / 2, bottom + 0.2, r"$\omega$")
+    d.wire([(s2, bottom), (s2, top - 0.14)])
+    i_l, i_r = d.box(3.25, bottom, 0.7, h, r"$\dfrac{Tz}{z-1}$")
+    d.wire([(s2, bottom), (i_r, bottom)])
+    n_l, n_r = d.box(2.35, bottom, 0.5, h, r"$\dfrac{1}{N}$")
+    d.wire([(i_l, bottom), (n_r, bottom)])
+    d.text((i_l + n_r) / 2, bottom + 0.2, r"$\theta$")
+    d.dot(s1, bottom)
+    d.wire([(n_l, bottom), (s1, bottom)], arrow=False)
+    d.text((n_l + s1) / 2, bottom + 0.2, "$y$")
+    d.wire([(s1, bottom), (s1, top - 0.14)])
+    o_l, o_r = d.box(1.1, bottom, 0.6, h, r"$\dfrac{8192}{2\pi}$")
+    d.wire([(s1, bottom), (o_r, bottom)])
+    d.wire([(o_l, bottom), (0.05, bottom)])
+    d.text(0.42, bottom + 0.42, "output")
+    d.text(0.42, bottom + 0.18, "(counts)")
+    return d.fig
+
+
+
+def linear_simulation(sim):
+    """Chapter 5: the set points and the output position of the design's linear simulation.
+
+    Parameters
+    ----------
+    sim : labkit.sim.LinearSim
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig, ax = figure()
+    ax.step(sim.time_s, sim.setpoint_counts, where="post", label="set point", **style_of("setpoint"))
+    plot_signal(ax, sim.time_s, sim.output_counts, "linear", "linear simulation")
+    finish(ax, xlabel="time (s)", ylabel="output position (counts)")
+    return fig
+
+
+
+def drive_demand(demand):
+    """Chapter 5: the drive the linear simulation asks for against the rig's ±126 limit.
+
+    Top: the whole run. Bottom: the set-point step with the largest demand, from its start
+    until the demand has fallen to a tenth of the limit (at least 30 samples).
+
+    Parameters
+    ----------
+    demand : labkit.saturation.Demand
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    t, d, lim = demand.time_s, demand.demand_pwm, demand.limit_pwm
+    T = float(t[1] - t[0])
+    big = demand.largest
+    i0 = int(round(big.t_step_s / T))
+    later = [s.t_step_s for s in demand.steps if s.t_step_s > big.t_step_s]
+    i_end = int(round(later[0] / T)) if later else t.size
+    loud = np.flatnonzero(np.abs(d[i0:i_end]) > 0.1 * lim)
+    n = max(30, int(1.5 * (loud[-1] + 1))) if loud.size else 30
+    i1 = min(i_end, i0 + n)
+    i_start = max(0, i0 - 5)
+    fig, (ax, az) = figure(2, 1, tall=True)
+    for a, sl in ((ax, slice(None)), (az, slice(i_start, i1))):
+        a.step(t[sl], d[sl], where="post", color=COLORS["linear"], label="linear simulation: m·128/24")
+        for level in (lim, -lim):
+            a.axhline(level, color=COLORS["experiment"], linestyle=":", linewidth=1.4,
+                      label=f"the rig's limit, ±{lim}" if level > 0 else None)
+    finish(ax, ylabel="drive (PWM units)")
+    finish(az, xlabel="time (s)", ylabel="drive (PWM units)", legend=False)
+    return fig
+

@@ -1,0 +1,165 @@
+"""labkit.plots.runs: chapters 6 and 7's figures draw what they claim, legends off the data, readable styles."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from matplotlib.colors import to_hex  # noqa: E402
+
+from labkit import Lab, display, plots  # noqa: E402
+from labkit.rig import GapShares, Switches  # noqa: E402
+from labkit.verdict import TOLERANCE, evidence  # noqa: E402
+
+NAMES = Switches.names()
+
+
+@pytest.fixture(scope="module")
+def part_a():
+    return Lab.load().part_a
+
+
+def _legend_above(fig, ax) -> bool:
+    """The legend's box lies above the axes' box, so that it cannot cover a curve."""
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    return ax.get_legend().get_window_extent(r).y0 >= ax.get_window_extent(r).y1 - 1.0
+
+
+def _zoom_ends_at_the_first_step(part, zoom):
+    """The lower panel runs from the first set-point step to 1.5 settling times after it, before the next step."""
+    t = zoom.get_lines()[0].get_xdata()
+    first, second = part.steps.experiment[:2]
+    assert t[0] == pytest.approx(first.t_step_s) and t[-1] < second.t_step_s  # the next step is not in the zoom
+    assert t[-1] <= first.t_step_s + 1.5 * first.settling_time_s + 1e-9
+
+
+def test_the_overlay_of_part_a_keeps_its_legend_off_the_data_and_zooms_on_the_first_step(part_a):
+    fig = plots.run_overlay(part_a)
+    top, zoom = fig.axes
+    assert tuple(fig.get_size_inches()) == plots.FIGSIZE_TALL
+    assert _legend_above(fig, top) and zoom.get_legend() is None
+    labels = [line.get_label() for line in top.get_lines()]
+    assert labels == ["set point", f"run ({part_a.config.run_file.name})", "linear simulation", "virtual rig"]
+    np.testing.assert_array_equal(top.get_lines()[2].get_ydata(), part_a.linear.output_counts)
+    _zoom_ends_at_the_first_step(part_a, zoom)
+    plt.close(fig)
+
+
+def test_the_overlay_of_part_b_shows_the_run_and_the_three_models(part_b):
+    fig = plots.run_overlay(part_b, design_plant=True)
+    top, zoom = fig.axes
+    assert tuple(fig.get_size_inches()) == plots.FIGSIZE_TALL
+    labels = [ln.get_label() for ln in top.get_lines()]
+    assert labels == ["set point", "run (B_VIRTUAL.M)", "linear, Part B's plant", "linear, design plant", "virtual rig"]
+    np.testing.assert_array_equal(top.get_lines()[1].get_ydata(), part_b.run.data["output_counts"].to_numpy())
+    np.testing.assert_array_equal(top.get_lines()[3].get_ydata(), part_b.linear_design_plant.output_counts)
+    _zoom_ends_at_the_first_step(part_b, zoom)
+    assert _legend_above(fig, top) and zoom.get_legend() is None
+    plt.close(fig)
+
+
+def test_the_evidence_draws_the_fitted_slopes_and_the_accepted_band(part_a):
+    ev = evidence(part_a.run, part_a.lab.controller)
+    fig = plots.verdict_evidence(part_a)
+    for ax, slope in zip(fig.axes, (ev.gain_error, ev.two_K_error)):
+        assert _legend_above(fig, ax)
+        fitted = next(line for line in ax.get_lines() if line.get_label().startswith("fitted"))
+        x, y = fitted.get_data()
+        assert (y[1] - y[0]) / (x[1] - x[0]) == pytest.approx(slope)
+        band = ax.collections[0].get_paths()[0].vertices
+        assert np.abs(band[:, 1]).max() == pytest.approx(TOLERANCE * np.abs(x).max())
+    plt.close(fig)
+
+
+def _gaps(linear, full, alone):
+    alone = dict(zip(NAMES, alone))
+    share = {n: (linear - a) / (linear - full) for n, a in alone.items()}
+    return GapShares(NAMES, linear, full, alone, share, {n: full for n in NAMES}, np.zeros(2), 0.0)
+
+
+def test_the_gap_bars_show_negative_shares_grey_and_label_every_bar():
+    gs = _gaps(243.3, 59.2, [41.6, 247.0, 244.6, 240.6, 243.3, 243.4, 243.3, 247.5])  # a share past 100 %
+    fig = plots.gap_share_bars(gs)
+    ax = fig.axes[0]
+    bars = ax.patches
+    order = display.gap_order(gs)
+    assert [t.get_text() for t in ax.get_yticklabels()] == [display.SWITCH_LABELS[n] for n in order]
+    for bar, n in zip(bars, order):
+        assert bar.get_width() == pytest.approx(100 * gs.share[n])
+        grey = to_hex(bar.get_facecolor()) == plots.COLORS["setpoint"]
+        assert grey == (gs.share[n] <= 0)
+    texts = {t.get_text() for t in ax.texts}
+    assert {display.Number(gs.share[n], display.SHARE).bare for n in order} <= texts
+    lo, hi = ax.get_xlim()
+    assert lo < 100 * min(gs.share.values()) and hi > 100 * max(gs.share.values()) > 100
+    plt.close(fig)
+
+
+def test_the_gap_bars_say_so_when_there_is_no_gap_to_share():
+    gs = _gaps(10.0, 12.0, [11.0] * len(NAMES))
+    fig = plots.gap_share_bars(gs)
+    ax = fig.axes[0]
+    assert not ax.patches and any("no gap to share" in t.get_text() for t in ax.texts)
+    plt.close(fig)
+
+
+@pytest.fixture(scope="module")
+def part_b():
+    return Lab.load().part_b
+
+
+@pytest.mark.parametrize("n", [1, 2, 4, 6])
+def test_family_styles_are_all_different(n):
+    styles = plots.family_styles(n)
+    assert len(styles) == n
+    for key in ("color", "marker", "linestyle"):
+        values = [str(s[key]) for s in styles]
+        assert len(set(values)) == n, f"{key} repeats: {values}"
+
+
+def test_family_styles_refuse_too_many():
+    with pytest.raises(ValueError, match="1 to 6 curves, got 7"):
+        plots.family_styles(7)
+
+
+def test_robustness_sweep_plots_every_run(part_b):
+    s = part_b.robustness
+    fig = plots.robustness_sweep(s, part_b.arm_mm)
+    top, bottom = fig.axes
+    curves = [ln for ln in top.get_lines() if ln.get_marker() not in (None, "None", "")]
+    assert len(curves) == len(s.play_factors)
+    assert sum(len(ln.get_xdata()) for ln in curves) == s.n_runs  # every run of the sweep is a point
+    np.testing.assert_allclose(sorted(np.concatenate([ln.get_ydata() for ln in curves])),
+                               sorted(s.overshoot_counts[0].ravel()))
+    assert len({str(ln.get_color()) for ln in curves}) == len(curves)
+    assert _legend_above(fig, top)
+    plt.close(fig)
+
+
+def test_robustness_sweep_marks_runs_that_never_settle(part_b):
+    """A run without a settling time is a cross on the lower panel, not a silent gap."""
+    from dataclasses import replace
+
+    from labkit.metrics import StepMetrics
+
+    s = part_b.robustness
+    steps = [list(row) for row in s.steps[0]]
+    m = steps[2][1][0]
+    steps[2][1] = (StepMetrics(m.rise_time_s, None, m.overshoot_pct, m.steady_state_error_counts, m.t_step_s,
+                               m.setpoint_from_counts, m.setpoint_to_counts), *steps[2][1][1:])
+    broken = replace(s, steps=(tuple(tuple(r) for r in steps),))
+    fig = plots.robustness_sweep(broken, part_b.arm_mm)
+    bottom = fig.axes[1]
+    crosses = [ln for ln in bottom.get_lines() if ln.get_marker() == "x" and len(ln.get_xdata())]
+    assert len(crosses) == 1 and len(crosses[0].get_xdata()) == 1
+    assert crosses[0].get_color() == plots.family_styles(len(s.play_factors))[2]["color"]
+    assert "does not settle" in [t.get_text() for t in bottom.get_legend().get_texts()]
+    plt.close(fig)
+    fig = plots.robustness_sweep(s, part_b.arm_mm)  # every run settles: no cross, no such legend entry
+    assert fig.axes[1].get_legend() is None
+    plt.close(fig)
