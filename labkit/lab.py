@@ -583,26 +583,6 @@ class Part:
         logged = self.run.data["output_counts"].to_numpy(dtype=float)
         return float(np.sqrt(np.mean((self.linear.output_counts - logged) ** 2)))
 
-    def step_measures(self, output_counts=None):
-        """Rise time, settling time, overshoot and final error of each set-point step of the run.
-
-        Parameters
-        ----------
-        output_counts : array-like, optional
-            An output position per sample of the run, output counts (a simulation's);
-            default the run's logged output.
-
-        Returns
-        -------
-        tuple of labkit.metrics.StepMetrics
-            One per set-point change, keyed by its time (:func:`labkit.metrics.segment_metrics`).
-        """
-        from labkit.metrics import segment_metrics
-
-        d = self.run.data
-        y = d["output_counts"] if output_counts is None else output_counts
-        return segment_metrics(d["time_s"], d["setpoint_counts"], y)
-
 
 @dataclass(frozen=True)
 class StepSignals:

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from types import MappingProxyType
 
 import control
 import numpy as np
@@ -34,7 +33,7 @@ from labkit.errors import LabkitError, positive
 from labkit.fit import first_order_logged_speed
 from labkit.units import RAD_PER_COUNT
 
-__all__ = ["REPORT_PART_B_PLANT", "VelocityPlant", "VelocityStep", "ZohCheck", "ZohConsistency", "motor_plant",
+__all__ = ["VelocityPlant", "VelocityStep", "ZohCheck", "ZohConsistency", "motor_plant",
            "velocity_plant", "velocity_step", "zoh_check", "zoh_consistency"]
 
 #: Below this x = T/B the ZOH terms come from their series (see the module docstring).
@@ -373,8 +372,3 @@ def zoh_consistency(g: float, z1: float, a: float, T_s: float) -> ZohConsistency
     kv = g / gain
     return ZohConsistency(a=float(a), z1=float(z1), g=g, T_s=T, B_s=T / x, z1_zoh=z1_zoh, Kv_rad_per_s_per_V=kv,
                     A_counts_per_s_per_V=kv / RAD_PER_COUNT)
-
-
-#: The report's Part B plant as printed (its eq. 21), on the 335 mm arm at T = 8 ms:
-#: 0.3375(z + 0.9630)/(z(z − 0.9253)).
-REPORT_PART_B_PLANT = MappingProxyType({"g": 0.3375, "z1": 0.9630, "a": 0.9253, "T_s": 0.008, "arm_mm": 335.0})

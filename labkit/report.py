@@ -34,6 +34,7 @@ from labkit.units import RAD_PER_COUNT, REPORT_DRIVE_VOLTS, RIG_GAIN_FACTOR, STE
 if TYPE_CHECKING:  # pragma: no cover
     from labkit.design import Design
     from labkit.lab import Lab
+    from labkit.plant import ZohConsistency
 
 __all__ = [
     "CAUSES",
@@ -49,6 +50,7 @@ __all__ = [
     "audit",
     "compare_lab",
     "lab_toml",
+    "part_b_plant",
     "report_lab",
     "slips",
 ]
@@ -388,6 +390,21 @@ class Slips:
     K_change: float
 
 
+@lru_cache(maxsize=1)
+def part_b_plant() -> ZohConsistency:
+    """The report's printed Part B plant (eq. 21) checked against the zero-order hold.
+
+    Returns
+    -------
+    labkit.plant.ZohConsistency
+        The printed g, z1 and a at the report's T, the B its pole means and the zero
+        that goes with that pole (:func:`labkit.plant.zoh_consistency`).
+    """
+    from labkit.plant import zoh_consistency
+
+    return zoh_consistency(PRINTED["b_g"].value, PRINTED["b_z1"].value, PRINTED["b_a"].value, PRINTED["T"].value)
+
+
 def _zoh_x_for_zero(z1: float) -> float:
     """The x = T/B whose zero-order hold puts the zero at −z1 (z1 falls from 1 as x grows)."""
     from scipy.optimize import brentq
@@ -419,7 +436,6 @@ def slips() -> Slips:
         The same object on every call.
     """
     from labkit.design import closed_loop_poles
-    from labkit.plant import velocity_plant
 
     design = audit().design
     o = design.outer
@@ -432,7 +448,7 @@ def slips() -> Slips:
     at_volts = report_lab(A=A_true).design
     T = p["T"]
     x_zero = _zoh_x_for_zero(p["b_z1"])
-    B_pole = -T / math.log(p["b_a"])
+    zoh = part_b_plant()
     chain = _design_numbers(design)
     return Slips(
         Kv_chain=design.plant.Kv_rad_per_s_per_V,
@@ -450,8 +466,8 @@ def slips() -> Slips:
         K_break=o.K_break,
         z_break=o.z_break,
         printed_K_poles=closed_loop_poles(o, p["K"]),
-        b_B_from_pole_s=B_pole,
-        b_z1_for_pole=velocity_plant(1.0, B_pole, T).z1,
+        b_B_from_pole_s=zoh.B_s,
+        b_z1_for_pole=zoh.z1_zoh,
         b_pole_for_z1=math.exp(-x_zero),
         b_B_from_zero_s=T / x_zero,
         largest_coefficient_change=max(abs(p[k] / chain[k] - 1.0) for k in ("a1", "a2", "c0", "c1")),

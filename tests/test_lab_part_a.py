@@ -22,20 +22,6 @@ def lab():
     return Lab.load()
 
 
-def test_the_steps_are_the_profiles_and_every_signal_has_the_same(lab):
-    # INPUT.TXT (data/README.md): 3072, 1024, 2048, 2560, 0 counts, 400 samples of 8 ms each
-    part = lab.part_a
-    steps = part.step_measures()
-    assert [(m.setpoint_from_counts, m.setpoint_to_counts) for m in steps] == [
-        (0, 3072), (3072, 1024), (1024, 2048), (2048, 2560), (2560, 0)]
-    assert [m.t_step_s for m in steps] == pytest.approx([0.0, 3.2, 6.4, 9.6, 12.8])
-    for other in (part.linear.output_counts, part.virtual):
-        assert [m.t_step_s for m in part.step_measures(other)] == [m.t_step_s for m in steps]
-    logged = part.run.data["output_counts"].to_numpy()
-    assert [m.steady_state_error_counts for m in steps] == [m.setpoint_to_counts - logged[i]
-                                                            for m, i in zip(steps, (399, 799, 1199, 1599, 1999))]
-
-
 def test_the_simulations_distance_is_the_linear_simulations_not_the_rigs_linear_model(lab):
     part = lab.part_a
     diff = part.linear.output_counts - part.run.data["output_counts"].to_numpy()

@@ -55,16 +55,27 @@ def test_poles_are_those_of_the_parts_controller_on_each_plant(shipped):
     assert b.poles != b.design_plant_poles  # the 335 mm arm's plant is not the design plant
 
 
-def test_steps_measure_the_run_and_each_simulation(shipped):
-    b = shipped.part_b
-    d = b.run.data
+@pytest.mark.parametrize("name", ["a", "b"])
+def test_steps_measure_the_run_and_each_simulation(shipped, name):
+    p = getattr(shipped, f"part_{name}")
+    d = p.run.data
     t, sp = d["time_s"].to_numpy(), d["setpoint_counts"].to_numpy()
-    assert b.steps.experiment == segment_metrics(t, sp, d["output_counts"].to_numpy())
-    assert b.steps.linear == segment_metrics(t, sp, b.linear.output_counts)
-    assert b.steps.linear_design_plant == segment_metrics(t, sp, b.linear_design_plant.output_counts)
-    assert b.steps.virtual == segment_metrics(t, sp, b.virtual)
-    assert b.limit_s == limit_time_s(t, sp, d["pwm"].to_numpy())
-    assert len(b.limit_s) == len(b.steps.experiment) == 5
+    assert p.steps.experiment == segment_metrics(t, sp, d["output_counts"].to_numpy())
+    assert p.steps.linear == segment_metrics(t, sp, p.linear.output_counts)
+    assert p.steps.linear_design_plant == segment_metrics(t, sp, p.linear_design_plant.output_counts)
+    assert p.steps.virtual == segment_metrics(t, sp, p.virtual)
+    assert p.limit_s == limit_time_s(t, sp, d["pwm"].to_numpy())
+    assert len(p.limit_s) == len(p.steps.experiment) == 5
+    # INPUT.TXT (data/README.md): 3072, 1024, 2048, 2560, 0 counts, 400 samples of 8 ms each; every signal has them
+    steps = p.steps.experiment
+    assert [(m.setpoint_from_counts, m.setpoint_to_counts) for m in steps] == [
+        (0, 3072), (3072, 1024), (1024, 2048), (2048, 2560), (2560, 0)]
+    assert [m.t_step_s for m in steps] == pytest.approx([0.0, 3.2, 6.4, 9.6, 12.8])
+    for other in (p.steps.linear, p.steps.linear_design_plant, p.steps.virtual):
+        assert [m.t_step_s for m in other] == [m.t_step_s for m in steps]
+    logged = d["output_counts"].to_numpy()
+    assert [m.steady_state_error_counts for m in steps] == [m.setpoint_to_counts - logged[i]
+                                                            for m, i in zip(steps, (399, 799, 1199, 1599, 1999))]
 
 
 def test_the_lighter_arm_sits_less_at_the_limit_on_every_step(shipped):

@@ -201,7 +201,7 @@ def test_velocity_step_refuses_a_negative_span(report_plant):
 
 
 # --- chapter 7: a printed plant checked against the zero-order hold
-from labkit.plant import REPORT_PART_B_PLANT, zoh_consistency  # noqa: E402
+from labkit.plant import zoh_consistency  # noqa: E402
 
 
 def test_the_reports_part_b_zero_is_not_the_one_its_pole_implies(report):
@@ -213,8 +213,6 @@ def test_the_reports_part_b_zero_is_not_the_one_its_pole_implies(report):
     assert c.B_s == pytest.approx(0.1039, rel=0.01)
     # and the printed gain implies a speed gain close to the report's A
     assert c.A_counts_per_s_per_V == pytest.approx(report["A"], rel=0.01)
-    assert (REPORT_PART_B_PLANT["g"], REPORT_PART_B_PLANT["z1"], REPORT_PART_B_PLANT["a"]) == (
-        report["partB_gv"], report["partB_z1"], report["partB_a"])
 
 
 @settings(deadline=None, max_examples=60)

@@ -25,6 +25,7 @@ from hypothesis import strategies as st
 
 from labkit import Lab, report
 from labkit.config import load_lab
+from labkit.design import design_chain
 from labkit.errors import LabkitError
 from labkit.report import CAUSES, DESIGN_KEYS, INPUTS, PRINTED, Printed
 
@@ -79,9 +80,10 @@ def test_printed_numbers_agree_with_the_references_typed_apart(report):
 
 
 def test_the_inputs_are_the_printed_ones_and_the_rigs():
-    from labkit.rig import REPORT_DESIGN
+    from labkit.rig import REPORT_DESIGN, report_controller
 
-    assert dict(INPUTS) == REPORT_DESIGN
+    assert REPORT_DESIGN is INPUTS  # the rig's shipped runs were made with the report's design, not a copy of it
+    assert report_controller() == design_chain(**INPUTS).controller()
     assert INPUTS["A"] == float(PRINTED["A"].text) and INPUTS["gear_ratio"] == float(PRINTED["gear"].text)
 
 
@@ -231,10 +233,17 @@ def test_the_printed_K_is_a_click_just_short_of_the_breakaway(slips):
     assert slips.K_break == pytest.approx(111.40, abs=0.005)
 
 
-def test_the_part_b_plant_is_no_single_zero_order_hold(slips):
-    from labkit.plant import velocity_plant
+def test_the_part_b_plant_is_no_single_zero_order_hold(slips, report):
+    from labkit.plant import velocity_plant, zoh_consistency
+    from labkit.report import part_b_plant
 
     T = INPUTS["T"]
+    # the printed plant of eq. 21, and the ZOH check of it that the slips and chapter 7's note both use
+    c = part_b_plant()
+    assert (c.g, c.z1, c.a, c.T_s) == (report["partB_gv"], report["partB_z1"], report["partB_a"], report["T"])
+    assert c == zoh_consistency(report["partB_gv"], report["partB_z1"], report["partB_a"], report["T"])
+    assert (slips.b_B_from_pole_s, slips.b_z1_for_pole) == (c.B_s, c.z1_zoh)
+    assert velocity_plant(1.0, slips.b_B_from_pole_s, T).z1 == pytest.approx(slips.b_z1_for_pole, abs=1e-12)
     assert math.exp(-T / slips.b_B_from_pole_s) == pytest.approx(PRINTED["b_a"].value, rel=1e-12)
     assert slips.b_z1_for_pole == pytest.approx(0.974, abs=0.001)  # the notes: "≈ −0.974"
     assert not PRINTED["b_z1"].agrees(slips.b_z1_for_pole)

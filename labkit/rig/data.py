@@ -15,14 +15,16 @@ from labkit.config import SHIPPED_LAB_TOML
 from labkit.errors import LabkitError
 from labkit.io import atomic_write, write_profile, write_run, write_step_test
 from labkit.law import RigController
+from labkit.report import INPUTS
 from labkit.rig.params import RigParams, load_params
 from labkit.rig.simulate import simulate_run, simulate_step_test
 
 #: The course's set-point profile: these levels, output counts, each held this many samples.
 PROFILE_LEVELS = (3072, 1024, 2048, 2560, 0)
 PROFILE_HOLD = 400
-#: The report's design (A = 11667, B = 0.143, T = 8 ms, tau = 41 ms, gear 38.4).
-REPORT_DESIGN = dict(A=11667.0, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4)
+#: The report's design (A = 11667, B = 0.143, T = 8 ms, tau = 41 ms, gear 38.4): the report's
+#: inputs as printed, :data:`labkit.report.INPUTS`.
+REPORT_DESIGN = INPUTS
 #: The shipped closed-loop runs and the arm the virtual rig made each on, mm.
 SHIPPED_RUN_ARMS_MM = MappingProxyType({"A_VIRTUAL.M": 445.0, "B_VIRTUAL.M": 335.0})
 #: Seed of the encoders' sub-count phases in the shipped files.
