@@ -445,7 +445,10 @@ def test_the_verdict_note_of_part_b_says_which_controller_the_simulations_run(sh
     assert f"identified from the run itself ($c_0$ = {display.number(shipped_b.controller.c0, 'c0')}" in no
     assert shipped_b.controller == shipped_b.identification.controller()
     assert f"design's own controller ($c_0$ = {display.number(given_b.lab.controller.c0, 'c0')}" in yes
-    assert f"$2K$ = {display.number(given_b.lab.controller.two_K, 'K')} 1/s" in yes
+    # K's format carries its unit: written once (it read "221.36 1/s 1/s")
+    assert f"$2K$ = {display.number(given_b.lab.controller.two_K, 'K')})." in yes
+    assert f"$2K$ = {display.number(shipped_b.controller.two_K, 'K')})" in no
+    assert "1/s 1/s" not in no + yes
 
 
 def test_a_shipped_part_b_run_is_the_models_output_and_an_edited_copy_a_measurement(shipped_b, tmp_path):

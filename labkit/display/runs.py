@@ -50,10 +50,10 @@ def verdict_note(part: Any) -> Markdown:
     c0, two_K = number(c.c0, "c0"), number(c.two_K, "K")
     if v.made_with_design:
         then = (f"The comparisons below therefore run the design's own controller ($c_0$ = {c0} V per rad/s, "
-                f"$2K$ = {two_K} 1/s).")
+                f"$2K$ = {two_K}).")
     else:
         then = ("The comparisons below therefore run the controller identified from the run itself "
-                f"($c_0$ = {c0} V per rad/s, $2K$ = {two_K} 1/s), so that the simulations run the law "
+                f"($c_0$ = {c0} V per rad/s, $2K$ = {two_K}), so that the simulations run the law "
                 "that made the run, not the design's.")
     reasons = "\n".join(f"- {r}" for r in v.reasons)
     return Markdown(f"**{head}**\n\n{reasons}\n\n{then}")
