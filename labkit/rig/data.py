@@ -15,7 +15,7 @@ from labkit.config import SHIPPED_LAB_TOML
 from labkit.errors import LabkitError
 from labkit.io import atomic_write, write_profile, write_run, write_step_test
 from labkit.law import RigController
-from labkit.report import INPUTS
+from labkit.printed import INPUTS
 from labkit.rig.params import RigParams, load_params
 from labkit.rig.simulate import simulate_run, simulate_step_test
 
@@ -23,7 +23,7 @@ from labkit.rig.simulate import simulate_run, simulate_step_test
 PROFILE_LEVELS = (3072, 1024, 2048, 2560, 0)
 PROFILE_HOLD = 400
 #: The report's design (A = 11667, B = 0.143, T = 8 ms, tau = 41 ms, gear 38.4): the report's
-#: inputs as printed, :data:`labkit.report.INPUTS`.
+#: inputs as printed, :data:`labkit.printed.INPUTS`.
 REPORT_DESIGN = INPUTS
 #: The shipped closed-loop runs and the arm the virtual rig made each on, mm.
 SHIPPED_RUN_ARMS_MM = MappingProxyType({"A_VIRTUAL.M": 445.0, "B_VIRTUAL.M": 335.0})
