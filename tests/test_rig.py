@@ -504,6 +504,12 @@ def test_installed_package_reads_its_shipped_parameters(tmp_path):
     module, params_path, ok, figures = proc.stdout.splitlines()
     assert Path(module).is_relative_to(site) and Path(params_path) == site / "labkit" / "shipped" / "rig_params.toml"
     assert ok == "True" and figures == "True"  # the calibration's figures are package data too
+    # the book's subpackages are installed too (each must be named in pyproject.toml's packages)
+    code = "import labkit.display.runs as d, labkit.plots.runs as p; print(d.__file__); print(p.__file__)"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path,
+                          env={**os.environ, **env, "MPLBACKEND": "Agg", "MPLCONFIGDIR": str(tmp_path / "mpl")})
+    assert proc.returncode == 0, proc.stderr
+    assert all(Path(f).is_relative_to(site) for f in proc.stdout.splitlines())
     proc = _run_cli("replay", str(DATA / "A_VIRTUAL.M"), "--arm", "445", "--json", cwd=tmp_path, env=env)
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["rms_counts"] < 10
