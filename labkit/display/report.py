@@ -122,7 +122,8 @@ def audit_table(audit: Any) -> Table:
     found = [(f.printed, f.chain, "yes" if f.agrees else _CAUSE_WORDS[f.cause]) for f in audit.findings]
     for p, chain, word in inputs + found:
         fmt = printed_format(p)
-        rows.append([audit_label(p.key), p.where.replace("section ", "§ "), Number(p.value, fmt), Number(chain, fmt), word])
+        rows.append([audit_label(p.key), p.where.replace("section ", "§ "), Number(p.value, fmt), Number(chain, fmt),
+                     word])
     return table(["quantity", "where", "printed", "chain", "agrees?"], rows)
 
 

@@ -333,7 +333,8 @@ def arm_table(part: Any) -> Table:
     names = (o.name, part.name)
     header = ("step (counts)", *(f"at the limit, Part {n} (ms)" for n in names),
               *(f"rise time, Part {n} (ms)" for n in names))
-    rows = [(step_label(ma), time_cell(o.limit_s[i]), time_cell(part.limit_s[j]), time_cell(ma.rise_time_s), time_cell(mb.rise_time_s))
+    rows = [(step_label(ma), time_cell(o.limit_s[i]), time_cell(part.limit_s[j]), time_cell(ma.rise_time_s),
+             time_cell(mb.rise_time_s))
             for ma, mb, i, j in paired_steps(o.steps.experiment, part.steps.experiment)]
     return table(header, rows)
 
@@ -402,7 +403,8 @@ def _clip_text(part: Any) -> str:
         return "The two Parts' arms have the same length, so the virtual rig cannot tell them apart."
     counts = []
     for sw in c.switches:
-        pairs = [p for p in paired_steps(c.measures(part.other.arm_mm, switches=sw), c.measures(part.arm_mm, switches=sw))
+        pairs = [p for p in paired_steps(c.measures(part.other.arm_mm, switches=sw),
+                                         c.measures(part.arm_mm, switches=sw))
                  if p[0].rise_time_s is not None and p[1].rise_time_s is not None]
         counts.append((sum(1 for p in pairs if rises_faster(p[0], p[1]) is True), len(pairs), ties(pairs)))
     (k_on, n_on, t_on), (k_off, n_off, t_off) = counts if c.switches[0] == FULL else counts[::-1]

@@ -1,4 +1,7 @@
-"""Figures of a Part's run: the verdict's evidence, the run beside the models, the gap shares, the sweep (chapters 6-7)."""
+"""Figures of a Part's run: the verdict's evidence, the run beside the models, the gap shares, the sweep.
+
+Chapters 6 and 7.
+"""
 
 from __future__ import annotations
 
