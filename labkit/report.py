@@ -1,8 +1,8 @@
 """The published report's numbers, as printed, and what the design chain makes of them.
 
-The report the book regenerates prints its design with four to ten digits. This module
-keeps those numbers exactly as printed (:data:`PRINTED`, as strings, so that the printed
-digits are known) and the report's inputs (:data:`INPUTS`), and audits them:
+The report the book regenerates prints its design with four to ten digits. Those numbers,
+exactly as printed, and the report's inputs are :data:`PRINTED` and :data:`INPUTS`
+(kept in :mod:`labkit.printed`, which the virtual rig reads too); this module audits them:
 
 - :func:`audit` runs the design chain on the report's inputs and says, number by number,
   whether it gives the printed digits. Where it does not, the finding names the cause and,
@@ -29,11 +29,13 @@ from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
 from labkit.errors import LabkitError
+from labkit.printed import INPUTS, PRINTED, Printed
 from labkit.units import RAD_PER_COUNT, REPORT_DRIVE_VOLTS, RIG_GAIN_FACTOR, STEP_DRIVE_VOLTS
 
 if TYPE_CHECKING:  # pragma: no cover
     from labkit.design import Design
     from labkit.lab import Lab
+    from labkit.plant import ZohConsistency
 
 __all__ = [
     "CAUSES",
@@ -49,112 +51,11 @@ __all__ = [
     "audit",
     "compare_lab",
     "lab_toml",
+    "part_b_plant",
     "report_lab",
     "slips",
 ]
 
-
-@dataclass(frozen=True)
-class Printed:
-    """One number as the report prints it.
-
-    Attributes
-    ----------
-    key : str
-        The book's name for it (``"c0"``).
-    text : str
-        The digits as printed (``"0.36410"``; a minus sign where the report subtracts).
-    where : str
-        Where the report prints it (``"eq. 12"``, ``"section 4"``).
-    """
-
-    key: str
-    text: str
-    where: str
-
-    @property
-    def value(self) -> float:
-        """The printed number."""
-        return float(self.text)
-
-    @property
-    def decimals(self) -> int:
-        """Digits printed after the decimal point."""
-        return len(self.text.split(".")[1]) if "." in self.text else 0
-
-    @property
-    def significant(self) -> int:
-        """Significant figures printed (leading zeros do not count, trailing ones do)."""
-        return len(self.text.lstrip("+-").replace(".", "").lstrip("0"))
-
-    @property
-    def half_step(self) -> float:
-        """Half a unit of the last printed digit: how far a value may be from the printed one and round to it."""
-        return 0.5 * 10.0 ** -self.decimals
-
-    def agrees(self, x: float) -> bool:
-        """True when ``x`` written to the printed digits gives the printed number.
-
-        A value exactly half a digit away counts as agreeing: it rounds to the printed
-        number when halves are rounded away from it (the report rounds 3.7275 up).
-
-        Parameters
-        ----------
-        x : float
-
-        Returns
-        -------
-        bool
-        """
-        return abs(float(x) - self.value) <= self.half_step * (1.0 + 1e-9)
-
-
-def _printed(*rows: tuple[str, str, str]) -> Mapping[str, Printed]:
-    return MappingProxyType({key: Printed(key, text, where) for key, text, where in rows})
-
-
-#: The report's numbers, as printed, by the book's name for each.
-PRINTED: Mapping[str, Printed] = _printed(
-    # the plant, read off the step test's plot, and the lab's assigned values
-    ("A_plot", "11670", "eq. 2"),
-    ("A", "11667", "eq. 3"),
-    ("B", "0.143", "eq. 2"),
-    ("T", "0.008", "section 4"),
-    ("tau", "0.041", "section 4"),
-    ("gear", "38.4", "section 5"),
-    ("arm", "445", "section 6"),
-    ("arm_b", "335", "section 7"),
-    # the discrete plant
-    ("Kv", "8.9482", "eq. 4"),
-    ("gpz", "0.0019655702", "eq. 5"),
-    ("z1", "0.98153", "eq. 5"),
-    ("a", "0.94559", "eq. 5"),
-    ("g", "0.24570", "eq. 6"),
-    # the speed loop
-    ("s", "-24.39024", "section 4"),
-    ("zp", "0.82273", "section 4"),
-    ("b0", "0.08946", "eq. 9"),
-    ("c0", "0.36410", "eq. 12"),
-    ("c1", "-0.34429", "eq. 12"),
-    ("a1", "0.91219", "eq. 12"),
-    ("a2", "0.08781", "eq. 12"),
-    ("zp_eq18", "0.822273", "eq. 18"),
-    # the position loop
-    ("k", "0.00003728", "eq. 19"),
-    ("z1_eq19", "0.9815", "eq. 19"),
-    ("K", "111.39", "section 4"),
-    ("kK", "0.00415262", "eq. 20"),
-    # the Part B plant: g (z + z1)/(z (z - a))
-    ("b_g", "0.3375", "eq. 21"),
-    ("b_z1", "0.9630", "eq. 21"),
-    ("b_a", "0.9253", "eq. 21"),
-)
-
-#: The report's inputs to the design chain (A in counts/s per volt, B, T and tau in s).
-INPUTS: Mapping[str, float] = MappingProxyType({
-    "A": PRINTED["A"].value, "B": PRINTED["B"].value, "T": PRINTED["T"].value,
-    "tau": PRINTED["tau"].value, "gear_ratio": PRINTED["gear"].value,
-})
 
 #: The printed design numbers the audit checks, in the order of the report's derivation.
 DESIGN_KEYS = ("Kv", "gpz", "z1", "a", "g", "s", "zp", "b0", "c0", "c1", "a1", "a2", "zp_eq18", "k", "z1_eq19",
@@ -388,6 +289,21 @@ class Slips:
     K_change: float
 
 
+@lru_cache(maxsize=1)
+def part_b_plant() -> ZohConsistency:
+    """The report's printed Part B plant (eq. 21) checked against the zero-order hold.
+
+    Returns
+    -------
+    labkit.plant.ZohConsistency
+        The printed g, z1 and a at the report's T, the B its pole means and the zero
+        that goes with that pole (:func:`labkit.plant.zoh_consistency`).
+    """
+    from labkit.plant import zoh_consistency
+
+    return zoh_consistency(PRINTED["b_g"].value, PRINTED["b_z1"].value, PRINTED["b_a"].value, PRINTED["T"].value)
+
+
 def _zoh_x_for_zero(z1: float) -> float:
     """The x = T/B whose zero-order hold puts the zero at −z1 (z1 falls from 1 as x grows)."""
     from scipy.optimize import brentq
@@ -419,7 +335,6 @@ def slips() -> Slips:
         The same object on every call.
     """
     from labkit.design import closed_loop_poles
-    from labkit.plant import velocity_plant
 
     design = audit().design
     o = design.outer
@@ -432,7 +347,7 @@ def slips() -> Slips:
     at_volts = report_lab(A=A_true).design
     T = p["T"]
     x_zero = _zoh_x_for_zero(p["b_z1"])
-    B_pole = -T / math.log(p["b_a"])
+    zoh = part_b_plant()
     chain = _design_numbers(design)
     return Slips(
         Kv_chain=design.plant.Kv_rad_per_s_per_V,
@@ -450,8 +365,8 @@ def slips() -> Slips:
         K_break=o.K_break,
         z_break=o.z_break,
         printed_K_poles=closed_loop_poles(o, p["K"]),
-        b_B_from_pole_s=B_pole,
-        b_z1_for_pole=velocity_plant(1.0, B_pole, T).z1,
+        b_B_from_pole_s=zoh.B_s,
+        b_z1_for_pole=zoh.z1_zoh,
         b_pole_for_z1=math.exp(-x_zero),
         b_B_from_zero_s=T / x_zero,
         largest_coefficient_change=max(abs(p[k] / chain[k] - 1.0) for k in ("a1", "a2", "c0", "c1")),
