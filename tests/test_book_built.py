@@ -77,6 +77,23 @@ NEGATIVE_ZERO = re.compile(r"(?<![\w.])-\s?0(?:\.0+)?(?![\d.]*[1-9])(?![\d.])")
 LEADING_ZEROS = re.compile(r"(?<![\w.])0\.0000\d")
 
 
+#: A unit written twice ("111.40 1/s 1/s": a number that carries its unit, followed by the unit again).
+UNIT_TWICE = re.compile(r"(?<![\w/])(1/s|s⁻¹|ms|counts/s/V|counts|mm|V|rad/s|PWM units)\s+(?:1/s|s⁻¹|ms|counts/s/V|mm|V|rad/s)(?![\w/])")
+
+
+@pytest.mark.parametrize(("text", "bad"), [("K = 111.40 1/s 1/s)", True), ("110.68 1/s s⁻¹", True),
+                                            ("41 ms and", False), ("8.9150 rad/s/V", False), ("2 ms ms", True)])
+def test_the_unit_check_finds_a_unit_written_twice(text, bad):
+    assert bool(UNIT_TWICE.search(text)) is bad
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_no_unit_written_twice(built, page):
+    text = prose(page_source(built, page))
+    found = [text[max(0, m.start() - 30):m.end() + 5] for m in UNIT_TWICE.finditer(text)]
+    assert not found, f"{page}: a unit written twice: {found[:3]}"
+
+
 @pytest.mark.parametrize(("text", "bad"), [
     ("c1 = -0.00 %", True), ("a share of -0.0", True), ("- 0.000 counts", True), ("at -0.0001", False),
     ("0.00003728 K", True), ("3.727 × 10⁻⁵", False), ("-0.34429", False), ("z - 0.82273", False),

@@ -195,6 +195,28 @@ def test_numbered_chapters_number_their_equations_in_jupyterlab_as_in_the_book(p
             f"{path.name}: the first cell must start with front matter numbering: enumerator: \"{number}.%s\"")
 
 
+_DOC = re.compile(r"\{doc\}`([^`]*)`")
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_links_to_chapters_say_which_chapter_in_both_renderers(path):
+    """A bare {doc} shows the page's title in the book but its file name in JupyterLab: give the text,
+    and let "chapter N" be the chapter's number in _toc.yml."""
+    numbers = {Path(f).stem: i for i, f in enumerate(toc_files())}
+    for i, md in enumerate(markdown_cells(load(path))):
+        for role in _DOC.findall(md):
+            m = re.fullmatch(r"(.+?)\s*<([^>]+)>", role)
+            assert m, f"{path.name}: cell {i}: {{doc}}`{role}` has no link text; write {{doc}}`chapter N <{role}>`"
+            text, target = m.group(1), m.group(2)
+            assert target in numbers, f"{path.name}: cell {i}: {{doc}} to {target!r}, which is not in _toc.yml"
+            n = re.fullmatch(r"[Cc]hapter (\d+)", text)
+            if n:
+                assert int(n.group(1)) == numbers[target], f"{path.name}: cell {i}: {text!r} links to {target}"
+            else:
+                assert numbers[target] == 0 and text.lower() == "the introduction", (
+                    f"{path.name}: cell {i}: link text {text!r} (expected 'chapter {numbers[target]}')")
+
+
 def test_toc_and_book_folder_agree():
     files = toc_files()
     assert files, "_toc.yml names no chapters"

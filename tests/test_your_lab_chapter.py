@@ -47,7 +47,8 @@ def test_each_exercise_solution_shows_the_numbers_its_question_names():
             symbol = {"zp": "z_p", "z1": "z_1", "c0": "c_0", "c1": "c_1", "K": "K", "cl_tau": "time constant"}[name]
             assert symbol in question, (label, symbol)
             for row in rows[label]:
-                assert f"{{eval}}`{row}.{name}`" in solution, (label, row, name)
+                # a table's cell: the number, or the number without its unit (the column's head has it)
+                assert re.search(rf"\{{eval\}}`{row}\.{name}(\.bare)?`", solution), (label, row, name)
         assert ":class: dropdown" in solution
 
 

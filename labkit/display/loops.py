@@ -116,8 +116,8 @@ def locus_values(lab: Any) -> LocusValues:
         doubled = f"a complex pair, {complex_text(p1)}, whose response oscillates"
     else:
         doubled = f"two real poles, {number(p1.real, 'z').bare} and {number(p2.real, 'z').bare}"
-    return LocusValues(r=number(loc.radius, "z"), zr=number(loc.z_reentry, "z"), K_reentry=number(loc.K_reentry, "K"),
-                       K_limit=number(loc.K_limit, "K"), margin=number(loc.K_limit / loc.K_break, "ratio"),
+    return LocusValues(r=number(loc.radius, "z"), zr=number(loc.z_reentry, "z"), K_reentry=number(loc.K_reentry, "gain"),
+                       K_limit=number(loc.K_limit, "gain"), margin=number(loc.K_limit / loc.K_break, "ratio"),
                        z_limit=complex_text(loc.z_limit), doubled=Text(doubled),
                        slower=number(lab.outer.closed_loop_tau_s / lab.tau_s, "ratio"))
 
@@ -154,8 +154,8 @@ def locus_equations(lab: Any) -> LocusEquations:
     """
     loc, v, lv = lab.locus, values(lab), locus_values(lab)
     zp, z1, k = v.zp.latex, v.z1.latex, v.k.latex
-    pair = number(-math.expm1(-lab.T_s / lab.tau_s) / (loc.k * -loc.zero), "K")
-    minus_one = number(2.0 * (1.0 + loc.poles[1]) / (loc.k * (1.0 + loc.zero)), "K")
+    pair = number(-math.expm1(-lab.T_s / lab.tau_s) / (loc.k * -loc.zero), "gain")
+    minus_one = number(2.0 * (1.0 + loc.poles[1]) / (loc.k * (1.0 + loc.zero)), "gain")
     return LocusEquations(
         r=Equation(f"r = \\sqrt{{(1 + z_1)(z_p + z_1)}} = \\sqrt{{(1 + {z1})({zp} + {z1})}} = {lv.r.latex}"),
         zr=Equation(f"z_r = -z_1 - r = -{z1} - {lv.r.latex} = {lv.zr.latex}"),

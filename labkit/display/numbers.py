@@ -194,9 +194,9 @@ class Number:
         return self.value
 
     @property
-    def bare(self) -> str:
-        """The text without the unit."""
-        return format_text(self.value, self.format, unit=False)
+    def bare(self) -> Text:
+        """The text without the unit (a :class:`Text`: ``{eval}`v.K.bare``` shows it without quotes)."""
+        return Text(format_text(self.value, self.format, unit=False))
 
     @property
     def latex(self) -> str:
@@ -250,7 +250,7 @@ FORMATS: Mapping[str, Format] = MappingProxyType({
     # the lab's inputs
     "T": _MS,
     "tau": _MS,
-    "time_ms": Format(sig=3, unit="ms", scale=1e3),
+    "time_ms": Format(sig=3, unit="ms", scale=1e3, trim=True),
     "gear": Format(sig=4, trim=True),
     "arm": Format(sig=3, unit="mm", trim=True),
     # the speed loop
@@ -265,6 +265,8 @@ FORMATS: Mapping[str, Format] = MappingProxyType({
     # K as the rig takes it (typed with TYPED_GAIN_DECIMALS decimals); tiny gains, which cannot be
     # typed that way (the design warns), in powers of ten
     "K": Format(sig=None, decimals=TYPED_GAIN_DECIMALS, unit="1/s", small=10.0**-TYPED_GAIN_DECIMALS),
+    # a gain that is not typed (where the locus re-enters the axis, the stability limit)
+    "gain": Format(sig=5, unit="1/s"),
     "zb": POLE,
     "cl_tau": Format(sig=3, unit="ms", scale=1e3),
     # everything else
