@@ -8,7 +8,7 @@ import re
 import control
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from labkit import display
@@ -582,6 +582,7 @@ def test_arm_range_says_whether_the_arm_is_one_the_rig_was_calibrated_on(shipped
 
 @settings(deadline=None, max_examples=60)
 @given(st.lists(st.floats(0.0, 3.0), min_size=4, max_size=4))
+@example([0.0, 0.0, 0.0, 0.995])  # a worst case on a rounding edge (found by hypothesis)
 def test_the_sweeps_conclusion_names_the_overshoot_it_reported(over):
     """Regression: the conclusion used to read the overshoot of another member (calibrated play, last arm)."""
     grid = tuple(tuple((StepMetrics(0.3, 0.8, o, 0.0, 0.0, 0.0, 100.0),) for o in over[2 * j:2 * j + 2])
@@ -589,7 +590,8 @@ def test_the_sweeps_conclusion_names_the_overshoot_it_reported(over):
     s = rig.Sweep((225.0, 445.0), (0.0, 1.0), (rig.FULL,), 0.02, 0.0, 0.008, np.zeros(3), np.zeros(3),
                   np.zeros((3, 1, 2, 2)), (grid,))
     text = display.sweep_text(s)
-    worst = max(over)  # % of a 100-count step: counts
+    worst = float(s.overshoot_counts.max())  # the sweep's own figure, counts
+    assert worst == pytest.approx(max(over), rel=1e-12)  # % of a 100-count step is counts
     if worst >= 0.5:
         assert f"overshooting by {display.number(worst, 'counts')} at most." in text
         assert "without overshooting" not in text
