@@ -10,7 +10,6 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.patches import Rectangle  # noqa: E402
 from matplotlib.text import Text  # noqa: E402
 
 from labkit import Lab, plots  # noqa: E402
@@ -128,9 +127,33 @@ def test_diagram_is_page_wide_and_lettered_at_body_size(diagram):
     assert _outside(diagram) == []
 
 
+def _outline(artist) -> np.ndarray:
+    """The points of a drawn outline, pixels (a patch's path or a line's vertices)."""
+    if isinstance(artist, Line2D):
+        return artist.get_transform().transform(artist.get_xydata())
+    return artist.get_transform().transform(artist.get_path().vertices)
+
+
+def _is_rectangle(points: np.ndarray) -> bool:
+    """A closed path of horizontal and vertical steps along one rectangle's edges, through its four corners."""
+    x0, y0 = points.min(axis=0)
+    x1, y1 = points.max(axis=0)
+    if not (x1 - x0 > 1 and y1 - y0 > 1 and np.allclose(points[0], points[-1])):
+        return False
+    steps = np.diff(points, axis=0)
+    if not np.all(np.isclose(steps[:, 0], 0) | np.isclose(steps[:, 1], 0)):
+        return False
+    on_edge = np.isclose(points[:, 0], x0) | np.isclose(points[:, 0], x1) | np.isclose(points[:, 1], y0) \
+        | np.isclose(points[:, 1], y1)
+    corners = all(np.any(np.all(np.isclose(points, c), axis=1)) for c in ((x0, y0), (x0, y1), (x1, y0), (x1, y1)))
+    return bool(on_edge.all() and corners)
+
+
 def test_every_diagram_label_fits_its_box(diagram):
     r = diagram.canvas.get_renderer()
-    boxes = [p.get_window_extent(r) for p in diagram.findobj(Rectangle) if p.get_gid() == "block"]
+    outlines = diagram.findobj(lambda a: a.get_gid() == "block")  # patches or lines, whatever draws them
+    assert all(_is_rectangle(_outline(a)) for a in outlines)  # each box one rectangular outline
+    boxes = [a.get_window_extent(r) for a in outlines]
     labels = [t for t in _texts(diagram) if t.get_gid() == "block-label"]
     assert len(boxes) == len(labels) == 8
     for t in labels:

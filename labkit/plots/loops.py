@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import matplotlib.pyplot as plt
 import numpy as np
 
-from labkit.plots.style import COLORS, FONT_PT, figure, finish, plot_signal, style_of, unit_circle, use_style
+from labkit.plots.style import COLORS, figure, finish, plot_signal, style_of, unit_circle
 
 __all__ = [
     "speed_loop_step",
@@ -162,52 +161,6 @@ DIAGRAM_SIZE = (6.7, 2.45)
 
 
 
-class _Diagram:
-    """A block diagram drawn in inches on one axes (so that lettering and boxes have known sizes)."""
-
-    def __init__(self, size: tuple[float, float]):
-        use_style()
-        self.fig = plt.figure(figsize=size, layout="none")
-        self.ax = self.fig.add_axes((0.0, 0.0, 1.0, 1.0))
-        self.ax.set_xlim(0.0, size[0])
-        self.ax.set_ylim(0.0, size[1])
-        self.ax.set_aspect("equal")
-        self.ax.axis("off")
-
-    def text(self, x: float, y: float, s: str, **kwargs) -> None:
-        self.ax.text(x, y, s, ha=kwargs.pop("ha", "center"), va=kwargs.pop("va", "center"), fontsize=FONT_PT,
-                     **kwargs)
-
-    def box(self, x: float, y: float, w: float, h: float, label: str, dashed: bool = False) -> tuple[float, float]:
-        """A box centred at (x, y) with its label; returns its left and right edges."""
-        from matplotlib.patches import Rectangle
-
-        self.ax.add_patch(Rectangle((x - w / 2, y - h / 2), w, h, fill=False, lw=1.4, ec="black",
-                                    ls="--" if dashed else "-", gid="block"))
-        self.text(x, y, label, gid="block-label")
-        return x - w / 2, x + w / 2
-
-    def summer(self, x: float, y: float, r: float = 0.14) -> None:
-        """A summing junction at (x, y): the feedback enters from below and is subtracted."""
-        from matplotlib.patches import Circle
-
-        self.ax.add_patch(Circle((x, y), r, fill=False, lw=1.4, ec="black"))
-        self.text(x + 0.17, y - 0.25, "−")
-
-    def wire(self, points: list[tuple[float, float]], arrow: bool = True) -> None:
-        """A connection through ``points``, with an arrowhead at the last one."""
-        xs, ys = zip(*points)
-        self.ax.plot(xs[:-1] if arrow else xs, ys[:-1] if arrow else ys, color="black", lw=1.4)
-        if arrow:
-            self.ax.annotate("", xy=points[-1], xytext=points[-2],
-                             arrowprops={"arrowstyle": "-|>", "color": "black", "lw": 1.4, "shrinkA": 0,
-                                         "shrinkB": 0, "mutation_scale": 14})
-
-    def dot(self, x: float, y: float) -> None:
-        self.ax.plot([x], [y], "o", color="black", ms=5)
-
-
-
 def block_diagram():
     """Chapter 5: the position loop as the rig runs it, on two rows, lettered at the body text's size.
 
@@ -217,58 +170,71 @@ def block_diagram():
     left: the velocity plant Gv(z), the sum of speeds times T giving the motor angle, the
     gear 1/N giving the output angle y, and y in counts. Both feedbacks are subtracted.
 
+    Drawn with schemdraw (boxes, summing junctions, arrows and dots) in inches on one axes;
+    each box's outline has the gid ``"block"`` and its label ``"block-label"``.
+
     Returns
     -------
     matplotlib.figure.Figure
         6.7 in wide: at the book's page width every label is 12 pt, the body text's size.
     """
-    d = _Diagram(DIAGRAM_SIZE)
-    top, bottom, h = 1.75, 0.55, 0.6
-    # top row
-    d.text(0.42, top + 0.42, "set point")
-    d.text(0.42, top + 0.18, "(counts)")
-    in_l, in_r = d.box(1.1, top, 0.6, h, r"$\dfrac{2\pi}{8192}$")
-    d.wire([(0.05, top), (in_l, top)])
-    s1 = 1.82
-    d.wire([(in_r, top), (s1 - 0.14, top)])
-    d.text((in_r + s1 - 0.14) / 2, top + 0.2, "$r$")
-    d.summer(s1, top)
-    k_l, k_r = d.box(2.85, top, 0.55, h, "$2K$")
-    d.wire([(s1 + 0.14, top), (k_l, top)])
-    d.text((s1 + 0.14 + k_l) / 2, top + 0.2, r"$\varepsilon$")
-    s2 = 3.85
-    d.wire([(k_r, top), (s2 - 0.14, top)])
-    d.text((k_r + s2 - 0.14) / 2, top + 0.22, r"$\omega_{\mathrm{ref}}$")
-    d.summer(s2, top)
-    c_l, c_r = d.box(4.75, top, 0.8, h, "$G_c(z)$")
-    d.wire([(s2 + 0.14, top), (c_l, top)])
-    d.text((s2 + 0.14 + c_l) / 2, top + 0.2, "$e$")
-    q_l, q_r = d.box(5.95, top, 1.05, 0.72, "round,\nclip ±126", dashed=True)
-    d.wire([(c_r, top), (q_l, top)])
-    d.text((c_r + q_l) / 2, top + 0.2, "$m$")
-    # down to the bottom row, which runs right to left
-    turn = 6.6
-    g_l, g_r = d.box(5.95, bottom, 0.85, h, "$G_v(z)$")
-    d.wire([(q_r, top), (turn, top), (turn, bottom), (g_r, bottom)])
-    d.dot(s2, bottom)
-    d.wire([(g_l, bottom), (s2, bottom)], arrow=False)
-    d.text((g_l + s2) / 2, bottom + 0.2, r"$\omega$")
-    d.wire([(s2, bottom), (s2, top - 0.14)])
-    i_l, i_r = d.box(3.25, bottom, 0.7, h, r"$\dfrac{Tz}{z-1}$")
-    d.wire([(s2, bottom), (i_r, bottom)])
-    n_l, n_r = d.box(2.35, bottom, 0.5, h, r"$\dfrac{1}{N}$")
-    d.wire([(i_l, bottom), (n_r, bottom)])
-    d.text((i_l + n_r) / 2, bottom + 0.2, r"$\theta$")
-    d.dot(s1, bottom)
-    d.wire([(n_l, bottom), (s1, bottom)], arrow=False)
-    d.text((n_l + s1) / 2, bottom + 0.2, "$y$")
-    d.wire([(s1, bottom), (s1, top - 0.14)])
-    o_l, o_r = d.box(1.1, bottom, 0.6, h, r"$\dfrac{8192}{2\pi}$")
-    d.wire([(s1, bottom), (o_r, bottom)])
-    d.wire([(o_l, bottom), (0.05, bottom)])
-    d.text(0.42, bottom + 0.42, "output")
-    d.text(0.42, bottom + 0.18, "(counts)")
-    return d.fig
+    from schemdraw import dsp
+
+    from labkit.plots._schematic import canvas, draw
+
+    fig, ax = canvas(DIAGRAM_SIZE)
+    top, bottom, h, r = 1.75, 0.55, 0.6, 0.14  # the rows' heights, the boxes' height, the summers' radius
+    head = {"arrowwidth": 0.1, "arrowlength": 0.11}  # arrowheads, inches
+    gap = 0.1  # from a wire up to its signal's name, inches
+
+    def box(x, y, w, label, height=h):
+        return dsp.Box(w=w, h=height).anchor("center").at((x, y)).label(label)
+
+    def arrow(start, end, name=None):  # a name sits above the arrowhead's height (schemdraw's bbox)
+        a = dsp.Arrow(**head).at(start).to(end)
+        return a.label(name, ofst=gap - head["arrowwidth"]) if name else a
+
+    def line(start, end, name):
+        return dsp.Line().at(start).to(end).label(name, ofst=gap)
+
+    def summer(x):  # the feedback enters from below and is subtracted
+        return dsp.Circle(radius=r).anchor("center").at((x, top)).label("−", loc="center", ofst=(0.17, -0.25))
+
+    # the blocks: top row left to right, bottom row right to left
+    to_rad = box(1.1, top, 0.6, r"$\dfrac{2\pi}{8192}$")
+    gain = box(2.85, top, 0.55, "$2K$")
+    gc = box(4.75, top, 0.8, "$G_c(z)$")
+    rig = box(5.95, top, 1.05, "round,\nclip ±126", height=0.72).linestyle("--")
+    gv = box(5.95, bottom, 0.85, "$G_v(z)$")
+    integ = box(3.25, bottom, 0.7, r"$\dfrac{Tz}{z-1}$")
+    gear = box(2.35, bottom, 0.5, r"$\dfrac{1}{N}$")
+    to_counts = box(1.1, bottom, 0.6, r"$\dfrac{8192}{2\pi}$")
+    draw(ax, [to_rad, gain, gc, rig, gv, integ, gear, to_counts], gid="block", label_gid="block-label")
+    s1, s2 = summer(1.82), summer(3.85)
+    draw(ax, [s1, s2])
+    y_node, w_node = (s1.S[0], bottom), (s2.S[0], bottom)  # where the feedbacks branch off
+    turn = 6.6  # where the loop goes down to the bottom row
+    draw(ax, [
+        arrow((0.05, top), to_rad.W, "set point\n(counts)"),
+        arrow(to_rad.E, s1.W, "$r$"),
+        arrow(s1.E, gain.W, r"$\varepsilon$"),
+        arrow(gain.E, s2.W, r"$\omega_{\mathrm{ref}}$"),
+        arrow(s2.E, gc.W, "$e$"),
+        arrow(gc.E, rig.W, "$m$"),
+        dsp.Wire("-|").at(rig.E).to((turn, bottom)),
+        arrow((turn, bottom), gv.E),
+        line(gv.W, w_node, r"$\omega$"),
+        dsp.Dot(radius=0.035).at(w_node),
+        arrow(w_node, s2.S),
+        arrow(w_node, integ.E),
+        arrow(integ.W, gear.E, r"$\theta$"),
+        line(gear.W, y_node, "$y$"),
+        dsp.Dot(radius=0.035).at(y_node),
+        arrow(y_node, s1.S),
+        arrow(y_node, to_counts.E),
+        arrow(to_counts.W, (0.05, bottom), "output\n(counts)"),
+    ])
+    return fig
 
 
 

@@ -84,22 +84,8 @@ def step_test_fits(step, fits, given=None):
 
 
 
-def _box(ax, x, y, w, h, lines, color, gid):
-    """A labelled box of the rig schematic; the label is centred and tagged with the box's gid."""
-    import matplotlib.patches as mpatches
-
-    ax.add_patch(mpatches.FancyBboxPatch((x, y), w, h, boxstyle="round,pad=0.04", fc=color, ec="black", lw=1.0,
-                                         gid=gid))
-    ax.text(x + w / 2, y + h / 2, "\n".join(lines), ha="center", va="center", gid=gid, linespacing=1.3)
-
-
-
-def _wire(ax, points, color="black"):
-    """A signal path through ``points`` with an arrow head at the last one."""
-    xs, ys = zip(*points)
-    ax.plot(xs[:-1], ys[:-1], color=color, lw=1.4, solid_capstyle="butt")
-    ax.annotate("", xy=points[-1], xytext=points[-2], arrowprops={"arrowstyle": "-|>", "lw": 1.4, "color": color,
-                                                                  "shrinkA": 0, "shrinkB": 0})
+#: The rig schematic's size, inches: the page width.
+_RIG_SIZE = (FIGSIZE[0], 5.6)
 
 
 
@@ -107,7 +93,9 @@ def rig_schematic(gear, sample_time, counts_per_rev, pwm_full, volts_full):
     """Chapter 0: the rig's parts and the signals between them.
 
     The numbers come in already written (:func:`labkit.display.values` and
-    :func:`labkit.display.scales`), so the figure shows them as the text does.
+    :func:`labkit.display.scales`), so the figure shows them as the text does. Drawn with
+    schemdraw in inches on one axes; each part's box and its label share a gid
+    (``"box-pc"``, ``"box-amp"``, ``"box-motor"``, ``"box-menc"``, ``"box-gear"``, ``"box-oenc"``).
 
     Parameters
     ----------
@@ -125,37 +113,59 @@ def rig_schematic(gear, sample_time, counts_per_rev, pwm_full, volts_full):
     matplotlib.figure.Figure
         Lettering at the book's 12 pt; every label inside its box or clear of the others.
     """
-    import matplotlib.patches as mpatches
+    from schemdraw import dsp, flow
 
-    fig, ax = figure(figsize=(FIGSIZE[0], 5.6))
-    ax.set_xlim(0.0, 10.0)
-    ax.set_ylim(0.0, 8.0)
-    ax.axis("off")
-    # the mechanical column: bench, motor encoder, motor, gearbox, output shaft and its encoder, arm
-    shaft = 7.6
-    ax.add_patch(mpatches.Rectangle((6.0, 0.15), 3.2, 0.18, fc="#555555", ec="black"))
-    ax.text(5.85, 0.24, "bench", ha="right", va="center")
-    _box(ax, 6.3, 0.5, 2.6, 1.0, ["motor encoder", f"{counts_per_rev}"], "#f4e3b2", "box-menc")
-    _box(ax, 6.3, 1.75, 2.6, 1.25, ["DC motor"], "#c9d9ee", "box-motor")
-    _box(ax, 6.3, 3.25, 2.6, 1.0, ["gearbox", f"{gear} : 1"], "#d9d9d9", "box-gear")
-    ax.plot([shaft, shaft], [4.3, 7.05], color="#666666", lw=5, solid_capstyle="butt", zorder=0)
-    _box(ax, 6.3, 4.75, 2.6, 1.0, ["output encoder", f"{counts_per_rev}"], "#f4e3b2", "box-oenc")
-    ax.plot([shaft, 9.7], [7.05, 7.05], color="#888888", lw=7, solid_capstyle="butt")
-    ax.add_patch(mpatches.Circle((9.7, 7.05), 0.16, fc="#555555", ec="black"))
-    ax.text(8.65, 7.35, "arm", ha="center", va="bottom")
-    # the electrical side: the computer and the amplifier
-    _box(ax, 0.5, 5.0, 3.2, 1.9, ["control computer", "runs the law", f"every T = {sample_time}"], "#e2efd9",
-         "box-pc")
-    _box(ax, 0.5, 1.55, 3.2, 1.2, ["PWM amplifier", f"±{pwm_full}", f"= ±{volts_full}"], "#f8d7d7", "box-amp")
-    _wire(ax, [(2.1, 4.96), (2.1, 2.81)])
-    ax.text(2.3, 3.9, "drive command\n(PWM units)", va="center", linespacing=1.3)
-    _wire(ax, [(3.76, 2.15), (6.24, 2.15)])
-    ax.text(5.0, 2.3, "motor voltage", ha="center", va="bottom")
-    _wire(ax, [(6.24, 1.0), (0.2, 1.0), (0.2, 5.95), (0.44, 5.95)], COLORS["linear"])
-    ax.text(3.3, 0.85, "motor counts: speed", ha="center", va="top", color=COLORS["linear"])
-    _wire(ax, [(6.24, 5.25), (3.76, 5.25)], COLORS["experiment"])
-    ax.text(5.0, 5.4, "output counts:\nposition", ha="center", va="bottom", color=COLORS["experiment"],
-            linespacing=1.3)
+    from labkit.plots._schematic import canvas, draw
+
+    fig, ax = canvas(_RIG_SIZE)
+    head = {"arrowwidth": 0.1, "arrowlength": 0.11}  # arrowheads, inches
+
+    def part(x0, x1, y0, y1, lines, color):  # a box from (x0, y0) to (x1, y1), inches
+        return (flow.RoundBox(w=x1 - x0, h=y1 - y0, cornerradius=0.04).anchor("SW").at((x0, y0)).fill(color)
+                .linewidth(1.0).label("\n".join(lines)))
+
+    # the mechanical column, bottom to top: motor encoder, motor, gearbox, output encoder
+    parts = {
+        "box-menc": part(4.2, 5.98, 0.32, 1.06, ["motor encoder", f"{counts_per_rev}"], "#f4e3b2"),
+        "box-motor": part(4.2, 5.98, 1.2, 2.12, ["DC motor"], "#c9d9ee"),
+        "box-gear": part(4.2, 5.98, 2.26, 3.0, ["gearbox", f"{gear} : 1"], "#d9d9d9"),
+        "box-oenc": part(4.2, 5.98, 3.3, 4.04, ["output encoder", f"{counts_per_rev}"], "#f4e3b2"),
+        # the electrical side: the computer and the amplifier
+        "box-pc": part(0.31, 2.5, 3.48, 4.86, ["control computer", "runs the law", f"every T = {sample_time}"],
+                       "#e2efd9"),
+        "box-amp": part(0.31, 2.5, 1.06, 1.96, ["PWM amplifier", f"±{pwm_full}", f"= ±{volts_full}"], "#f8d7d7"),
+    }
+    for gid, box in parts.items():
+        draw(ax, [box], gid=gid, linespacing=1.3)
+    pc, amp, motor = parts["box-pc"], parts["box-amp"], parts["box-motor"]
+    menc, oenc = parts["box-menc"], parts["box-oenc"]
+    # the output shaft runs behind the output encoder up to the arm, on its pivot; the bench below
+    shaft, arm_y, pivot = motor.N[0], 4.94, 6.5
+    shaft_pt, arm_pt = 5.0, 7.0  # their widths, points: they meet in a square corner
+    draw(ax, [
+        dsp.Line(capstyle="butt").at(parts["box-gear"].N).to((shaft, arm_y + arm_pt / 144.0)).color("#666666")
+        .linewidth(shaft_pt).zorder(0),
+        dsp.Line(capstyle="butt").at((shaft - shaft_pt / 144.0, arm_y)).to((pivot, arm_y)).color("#888888")
+        .linewidth(arm_pt).label("arm", ofst=0.2, color="black"),
+        dsp.Circle(radius=0.11).anchor("center").at((pivot, arm_y)).fill("#555555").linewidth(1.0),
+        flow.Box(w=2.14, h=0.13).anchor("W").at((4.02, 0.17)).fill("#555555").linewidth(1.0)
+        .label("bench", loc="left", ofst=0.1),
+    ])
+    # the signals
+    blue, red = COLORS["linear"], COLORS["experiment"]
+    left, up = 0.134, 4.165  # the motor counts' way round to the computer
+    draw(ax, [
+        # schemdraw keeps a "top" label on top; on this arrow, pointing down, "bottom" is its right
+        dsp.Arrow(**head).at((1.41, pc.S[1])).to((1.41, amp.N[1]))
+        .label("drive command\n(PWM units)", loc="bottom", ofst=0.13),
+        dsp.Arrow(**head).at(amp.E).to((motor.W[0], amp.E[1])).label("motor voltage", ofst=0.05),
+        dsp.Line().at(menc.W).to((left, menc.W[1])).color(blue)
+        .label("motor counts: speed", loc="bottom", ofst=0.1, color=blue),
+        dsp.Line().at((left, menc.W[1])).to((left, up)).color(blue),
+        dsp.Arrow(**head).at((left, up)).to((pc.W[0], up)).color(blue),
+        dsp.Arrow(**head).at(oenc.W).to((pc.E[0], oenc.W[1])).color(red)
+        .label("output counts:\nposition", ofst=0.05, color=red),
+    ], linespacing=1.3)
     return fig
 
 
