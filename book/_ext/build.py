@@ -21,6 +21,23 @@ import os
 import sys
 
 
+def _skip_avoidable_waits() -> None:
+    """Two waits of the build that buy nothing for this book (about 5 s of a 20 s build here).
+
+    - jsonschema, which Jupyter Book imports to check ``_config.yml`` and ``_toc.yml``, compiles
+      38 grammars at import (2.6 s, before any chapter runs) when the optional package
+      ``rfc3987_syntax`` is installed (JupyterLab's dependencies bring it); it only serves the
+      "iri" string format, which Jupyter Book's schemas do not use. It is hidden from the build.
+    - Each chapter's kernel is shut down gracefully by default: nbclient asks it to stop and
+      polls until it has (about 0.4 s a chapter, inside the parallel readers). The chapters keep
+      nothing in their kernels, so the kernel is stopped at once.
+    """
+    sys.modules.setdefault("rfc3987_syntax", None)  # `import rfc3987_syntax` now raises ImportError
+    from nbclient import NotebookClient
+
+    NotebookClient.shutdown_kernel.default_value = "immediate"
+
+
 def main(argv: list[str]) -> int:
     """Run ``jupyter-book build`` with ``jobs`` parallel readers; return its exit status."""
     jobs = os.cpu_count() or 1
@@ -31,6 +48,7 @@ def main(argv: list[str]) -> int:
             print("build.py: --jobs expects a whole number", file=sys.stderr)
             return 2
         argv = argv[2:]
+    _skip_avoidable_waits()
     import jupyter_book.sphinx
 
     jupyter_book.sphinx.build_sphinx = functools.partial(jupyter_book.sphinx.build_sphinx, jobs=jobs)
