@@ -30,9 +30,10 @@ lab: $(STAMP)
 	$(VENV)/bin/jupyter lab book/
 
 # The fast suite: every test but those marked `book` (executing notebooks, opening the built book
-# in a browser); no book build. Under 30 s on two cores.
+# in a browser); no book build. Under 30 s on two cores (worksteal: the few slow tests, which start
+# processes, do not end up queued behind each other on one worker).
 check: $(STAMP)
-	$(PY) -m pytest -n 2 -m "not book" tests
+	$(PY) -m pytest -n 2 --dist worksteal -m "not book" tests
 
 # The whole suite: unit, property, real-data and nbmake tests, the checks of the built pages in
 # Chromium and of every chapter in JupyterLab, for the shipped lab and another student's. The
