@@ -4,9 +4,9 @@ The model makes the files in ``data/`` (the course's own measured files may not 
 shipped) and measures, switch by switch, how much each non-ideality adds to the gap
 between the report's linear simulation and the experiment. Its parts:
 
-* :mod:`labkit.rig.params` — :class:`RigParams`, their TOML file, the shipped default;
+* :mod:`labkit.rig.params` — :class:`RigParams`, their TOML file, the shipped default, :class:`Switches`;
 * :mod:`labkit.rig.kernel` — the numba-compiled physics, encoders and law;
-* :mod:`labkit.rig.simulate` — :class:`Switches`, step tests and closed-loop runs, one or a batch;
+* :mod:`labkit.rig.simulate` — step tests and closed-loop runs, one or a batch;
 * :mod:`labkit.rig.replay` — a logged run on the model: slip phase, :func:`replay`,
   :func:`gap_shares`, step-test fidelity;
 * :mod:`labkit.rig.sweep` — a run's controller over other arms, gear play or switches (:func:`sweep`);
@@ -34,8 +34,11 @@ from labkit.rig.fidelity import Fidelity, RunFigures, StepTestFigures, fidelity
 from labkit.rig.params import (
     ARM_RANGE_MM,
     DEFAULT_PARAMS_PATH,
+    FULL,
+    IDEAL,
     RigParams,
     RigWarning,
+    Switches,
     arm_inertia_kg_m2,
     load_params,
     params_text,
@@ -51,12 +54,9 @@ from labkit.rig.replay import (
     step_fidelity,
 )
 from labkit.rig.simulate import (
-    FULL,
-    IDEAL,
     BatchRuns,
     RunSim,
     StepSim,
-    Switches,
     round_controller,
     simulate_run,
     simulate_runs_batch,

@@ -38,16 +38,9 @@ from scipy.optimize import least_squares
 from labkit.errors import LabkitError
 from labkit.identify import identify_run
 from labkit.io import read_run, read_step_test
-from labkit.rig.params import RigParams
+from labkit.rig.params import FULL, RigParams
 from labkit.rig.replay import estimate_slip_phase
-from labkit.rig.simulate import (
-    FULL,
-    RUN_T_S,
-    STEP_ROWS,
-    STEP_T_S,
-    simulate_runs_batch,
-    simulate_step_tests_batch,
-)
+from labkit.rig.simulate import RUN_T_S, STEP_ROWS, STEP_T_S, simulate_runs_batch, simulate_step_tests_batch
 
 __all__ = [
     "DE_ITERATIONS",

@@ -39,9 +39,9 @@ from labkit.errors import LabkitError
 from labkit.io import read_run
 from labkit.rig.calibrate import ARMS, RUN_FILES, STEP_DT_S, load_measurements
 from labkit.rig.data import report_controller
-from labkit.rig.params import DEFAULT_PARAMS_PATH, RigParams, params_text
+from labkit.rig.params import DEFAULT_PARAMS_PATH, FULL, RigParams, Switches, params_text
 from labkit.rig.replay import gap_shares, replay, step_fidelity
-from labkit.rig.simulate import FULL, STEP_T_S, Switches, simulate_step_tests_batch
+from labkit.rig.simulate import STEP_T_S, simulate_step_tests_batch
 
 __all__ = [
     "SIGNIFICANT_FIGURES",

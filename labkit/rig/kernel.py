@@ -13,18 +13,14 @@ of coefficients (:func:`integration_coefficients`, :func:`kernel_arrays`).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from labkit.errors import LabkitError
 from labkit.law import law_sample
 from labkit.numba_cache import cached_njit
-from labkit.rig.params import RigParams, arm_inertia_kg_m2
+from labkit.rig.params import RigParams, Switches, arm_inertia_kg_m2
 from labkit.units import COUNTS_PER_REV, VOLTS_PER_PWM
-
-if TYPE_CHECKING:  # pragma: no cover
-    from labkit.rig.simulate import Switches
 
 #: Stiffness multiplier that stands for a rigid shaft (compliance switched off).
 _RIGID_FACTOR = 1.0e4
@@ -33,7 +29,7 @@ _KERNEL_ROWS = ("pv", "dm", "fm", "im", "ia", "da", "fa", "k", "c", "beta", "hmu
 
 
 def integration_coefficients(
-    params: list[RigParams], arms: list[float], switches: list["Switches"], h: float, play: str = "run"
+    params: list[RigParams], arms: list[float], switches: list[Switches], h: float, play: str = "run"
 ) -> dict[str, np.ndarray]:
     """Per-member arrays of the integration coefficients of a batch.
 

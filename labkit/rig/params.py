@@ -3,7 +3,8 @@
 The shipped parameters are package data (``labkit.shipped``, the repository's
 ``data/rig_params.toml``), found with importlib.resources, so they work in an
 installed package as in a clone. :func:`params_text` gives a parameter file's text,
-:func:`save_params` writes it, :func:`load_params` reads and checks it.
+:func:`save_params` writes it, :func:`load_params` reads and checks it. :class:`Switches` says which of the model's
+non-idealities a simulation includes (:data:`FULL`: all, :data:`IDEAL`: none).
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from __future__ import annotations
 import math
 import tomllib
 import warnings
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -323,3 +324,60 @@ def save_params(params: RigParams, path: str | Path, comment: str = "") -> None:
     write leaves the old file, never half of the new one.
     """
     atomic_write(path, params_text(params, comment).encode("utf-8"))
+
+
+@dataclass(frozen=True)
+class Switches:
+    """Which non-idealities the model includes (True: on).
+
+    Attributes
+    ----------
+    saturation : bool
+        The rig software's ±126 PWM clip (off: any PWM, any voltage).
+    backlash : bool
+        The play of the gear train (off: zero play).
+    compliance : bool
+        The elastic shaft/gear (off: rigid).
+    friction : bool
+        Coulomb and mechanical viscous friction (off: only the motor's electrical
+        damping remains).
+    quantisation : bool
+        Whole encoder counts and whole PWM units (off: continuous).
+    delay : bool
+        The computation delay ``computation_delay_s`` (off: none).
+    coefficient_rounding : bool
+        Controller coefficients rounded to 5 decimals and K to 2 (off: as given).
+    encoder_slip : bool
+        The closed-loop program's motor count losing ``encoder_slip_counts`` once per
+        motor turn (the report's "encoder error"; off: a perfect count).
+    """
+
+    saturation: bool = True
+    backlash: bool = True
+    compliance: bool = True
+    friction: bool = True
+    quantisation: bool = True
+    delay: bool = True
+    coefficient_rounding: bool = True
+    encoder_slip: bool = True
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        """Names of the switches, in order."""
+        return tuple(f.name for f in fields(cls))
+
+    @classmethod
+    def none(cls) -> "Switches":
+        """All non-idealities off: the report's linear model."""
+        return cls(**{n: False for n in cls.names()})
+
+    @classmethod
+    def only(cls, name: str) -> "Switches":
+        """Only the non-ideality ``name`` on."""
+        if name not in cls.names():
+            raise LabkitError(f"unknown switch {name!r}; expected one of {', '.join(cls.names())}")
+        return replace(cls.none(), **{name: True})
+
+
+FULL = Switches()
+IDEAL = Switches.none()

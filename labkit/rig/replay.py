@@ -20,17 +20,8 @@ import pandas as pd
 from labkit.errors import LabkitError
 from labkit.identify import identify_run
 from labkit.law import RigController, run_arrays
-from labkit.rig.params import RigParams, RigWarning, check_arm, load_params
-from labkit.rig.simulate import (
-    FULL,
-    IDEAL,
-    STEP_DRIVE_S,
-    RunSim,
-    Switches,
-    as_controller,
-    simulate_run,
-    simulate_runs_batch,
-)
+from labkit.rig.params import FULL, IDEAL, RigParams, RigWarning, Switches, check_arm, load_params
+from labkit.rig.simulate import STEP_DRIVE_S, RunSim, as_controller, simulate_run, simulate_runs_batch
 from labkit.units import COUNTS_PER_REV
 
 if TYPE_CHECKING:  # pragma: no cover

@@ -48,7 +48,7 @@ single-run functions call them with one member, so both go through the same kern
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
@@ -57,7 +57,7 @@ import pandas as pd
 from labkit.errors import LabkitError
 from labkit.law import RigController
 from labkit.rig.kernel import advance_kernel, integration_coefficients, kernel_arrays, runs_kernel, substep_weights
-from labkit.rig.params import RigParams, check_arm
+from labkit.rig.params import FULL, IDEAL, RigParams, Switches, check_arm
 from labkit.units import COUNTS_PER_REV, VOLTS_PER_PWM
 
 #: Step tests: +127 for 1 s, then −127 logged (a small braking voltage applied), 720 rows at 2 ms.
@@ -68,63 +68,6 @@ STEP_DRIVE_S = 1.0
 STEP_FLAG = 18
 #: Closed-loop runs: the course's control period, s.
 RUN_T_S = 0.008
-
-
-@dataclass(frozen=True)
-class Switches:
-    """Which non-idealities the model includes (True: on).
-
-    Attributes
-    ----------
-    saturation : bool
-        The rig software's ±126 PWM clip (off: any PWM, any voltage).
-    backlash : bool
-        The play of the gear train (off: zero play).
-    compliance : bool
-        The elastic shaft/gear (off: rigid).
-    friction : bool
-        Coulomb and mechanical viscous friction (off: only the motor's electrical
-        damping remains).
-    quantisation : bool
-        Whole encoder counts and whole PWM units (off: continuous).
-    delay : bool
-        The computation delay ``computation_delay_s`` (off: none).
-    coefficient_rounding : bool
-        Controller coefficients rounded to 5 decimals and K to 2 (off: as given).
-    encoder_slip : bool
-        The closed-loop program's motor count losing ``encoder_slip_counts`` once per
-        motor turn (the report's "encoder error"; off: a perfect count).
-    """
-
-    saturation: bool = True
-    backlash: bool = True
-    compliance: bool = True
-    friction: bool = True
-    quantisation: bool = True
-    delay: bool = True
-    coefficient_rounding: bool = True
-    encoder_slip: bool = True
-
-    @classmethod
-    def names(cls) -> tuple[str, ...]:
-        """Names of the switches, in order."""
-        return tuple(f.name for f in fields(cls))
-
-    @classmethod
-    def none(cls) -> "Switches":
-        """All non-idealities off: the report's linear model."""
-        return cls(**{n: False for n in cls.names()})
-
-    @classmethod
-    def only(cls, name: str) -> "Switches":
-        """Only the non-ideality ``name`` on."""
-        if name not in cls.names():
-            raise LabkitError(f"unknown switch {name!r}; expected one of {', '.join(cls.names())}")
-        return replace(cls.none(), **{name: True})
-
-
-FULL = Switches()
-IDEAL = Switches.none()
 
 
 def round_controller(controller: RigController) -> RigController:

@@ -19,9 +19,9 @@ import pandas as pd
 
 from labkit.errors import LabkitError
 from labkit.metrics import StepMetrics, overshoot_counts, segment_metrics
-from labkit.rig.params import ARM_RANGE_MM, RigParams, RigWarning, check_arm, load_params
+from labkit.rig.params import ARM_RANGE_MM, FULL, RigParams, RigWarning, Switches, check_arm, load_params
 from labkit.rig.replay import _logged, estimate_slip_phase
-from labkit.rig.simulate import FULL, Switches, as_controller, simulate_runs_batch
+from labkit.rig.simulate import as_controller, simulate_runs_batch
 
 if TYPE_CHECKING:  # pragma: no cover
     from labkit.io import LabFile
