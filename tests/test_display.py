@@ -618,6 +618,30 @@ def test_the_linear_model_cannot_tell_arms_with_one_plant(tmp_path_factory):
     assert "That is the design's own fit" in display.arm_plant_text(b)
 
 
+def test_arm_text_when_part_a_has_a_step_test_of_its_own(tmp_path_factory):
+    """The design fitted to the 225 mm arm, Part A on 445 mm with its own step test: the design plant is not Part A's."""
+    path = tmp_path_factory.mktemp("own_a") / "lab.toml"
+    path.write_text(f"""[design]
+step_file = "{_DATA}/ROT225.M"
+sample_time = 0.008
+tau = 0.041
+gear_ratio = 38.4
+[part_a]
+run_file = "{_DATA}/A_VIRTUAL.M"
+step_file = "{_DATA}/ROT445.M"
+arm_mm = 445
+[part_b]
+run_file = "{_DATA}/B_VIRTUAL.M"
+step_file = "{_DATA}/ROT335.M"
+arm_mm = 335
+""", encoding="utf-8")
+    text = display.arm_text(Lab.load(path).part_b)
+    assert ("The design plant is the graphical fit of ROT225.M, not a model of Part A's arm, so this compares "
+            "Part B's arm with the design's, not with Part A's.") in text
+    assert "there Part B's plant gives the " in text
+    assert "there Part B's arm is" not in text
+
+
 def test_arm_text_when_part_b_is_the_longer_arm(tmp_path_factory):
     """The shipped runs the other way round: Part B on the 445 mm arm, Part A on the 335 mm one."""
     path = tmp_path_factory.mktemp("swapped") / "lab.toml"
@@ -642,7 +666,7 @@ arm_mm = 445
     slow = [float(r[2]) for r in t.rows if float(r[4]) >= float(r[3])]
     assert max(fast) < min(slow)  # the heavier arm is ahead only where its drive is least at the limit
     assert f"on {len(fast)} of the 5 steps" in text and "Those are the steps on which its drive sits least" in text
-    assert "there Part B's arm is faster" in text  # its plant is close to the one the run's controller was made for
+    assert "there Part B's arm is faster than Part A's, whose plant is the design plant." in text  # its plant is close to the one the run's controller was made for
     assert "it is the clip that puts Part B's arm behind on the other steps" in text
 
 

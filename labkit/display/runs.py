@@ -8,6 +8,7 @@ from typing import Any
 
 from labkit.display.equations import Equation, tf_latex
 from labkit.display.numbers import FORMATS, Format, Markdown, POLE, Text, format_text, number
+from labkit.display.plant import plant_name
 from labkit.display.steps import how_many, paired_steps, rises_faster, step_label, step_overshoot, ties, time_cell
 from labkit.display.tables import Table, table
 from labkit.display.virtual import gap_order, gap_usable
@@ -360,11 +361,19 @@ def arm_text(part: Any) -> Text:
                    f"apart: its loop rises in {number(lin, 'time_ms')} on every step.")
     elif lin is not None and lin_d is not None:
         ahead = rises_faster(part.steps.linear_design_plant[0], part.steps.linear[0])
-        word = {True: "faster", False: "slower", None: "as fast, to the digits shown"}[ahead]
-        out.append(f"In the linear model, with the controller of this chapter, the loop rises in "
-                   f"{number(lin, 'time_ms')} on Part {n}'s plant and in {number(lin_d, 'time_ms')} on the design "
-                   f"plant, on every step (a linear loop's rise time does not depend on the step's size): there "
-                   f"Part {n}'s arm is {word}.")
+        text = (f"In the linear model, with the controller of this chapter, the loop rises in "
+                f"{number(lin, 'time_ms')} on Part {n}'s plant and in {number(lin_d, 'time_ms')} on the design "
+                f"plant, on every step (a linear loop's rise time does not depend on the step's size): ")
+        if o.own_step:  # the other Part's arm has its own step test: the design plant does not stand for it
+            loop = {True: "the faster loop", False: "the slower loop",
+                    None: "a loop as fast as the design plant's, to the digits shown"}[ahead]
+            text += (f"there Part {n}'s plant gives {loop}. The design plant is {plant_name(part.lab)}, not a model "
+                     f"of Part {o.name}'s arm, so this compares Part {n}'s arm with the design's, not with "
+                     f"Part {o.name}'s.")
+        else:
+            than = {True: "faster than", False: "slower than", None: "as fast, to the digits shown, as"}[ahead]
+            text += f"there Part {n}'s arm is {than} Part {o.name}'s, whose plant is the design plant."
+        out.append(text)
     pairs = [p for p in paired_steps(o.steps.experiment, part.steps.experiment)
              if p[0].rise_time_s is not None and p[1].rise_time_s is not None]
     if not pairs:
