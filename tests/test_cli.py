@@ -43,6 +43,14 @@ def run_error(capsys, *argv: str) -> str:
     return lines[0]
 
 
+def test_an_absurd_plant_is_printed_in_short_lines(capsys) -> None:
+    """A = 1e300 designs (with a warning); its numbers are written as powers of ten, not 300 digits."""
+    assert main(["design", "--A", "1e300", "--B", "0.143", *REPORT_DESIGN]) == 0
+    out = capsys.readouterr().out
+    assert "A = 1.000 × 10³⁰⁰ counts/s/V" in out
+    assert max(len(line) for line in out.splitlines()) < 150
+
+
 def independent_design(A: float, B: float, T: float, tau: float, gear: float) -> dict[str, float]:
     """The whole chain in closed form, written out here without labkit or python-control.
 

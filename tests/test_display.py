@@ -41,6 +41,9 @@ def report():
         (277.3, "counts", "277 counts"),      # never rounds digits before the point away
         (4.04, "counts", "4.0 counts"),
         (-1e-13, "tiny", "-1 × 10⁻¹³"),
+        (5398694.8, "gain", "5398695 1/s"),      # every digit before the point, below 10⁷
+        (9999999.9, "gain", "1.000 × 10⁷ 1/s"),  # rounded up to 10⁷: powers of ten
+        (1e300, "A", "1.000 × 10³⁰⁰ counts/s/V"),  # an absurd input, not a line of 301 digits
     ],
 )
 def test_each_kind_has_its_format(x, kind, text):

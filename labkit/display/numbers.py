@@ -1,8 +1,8 @@
 """How the book writes a number, and a sentence.
 
 One :class:`Format` per kind of quantity (:data:`FORMATS`): significant figures or the
-decimals a student types into the rig, powers of ten for small magnitudes, never a
-negative zero. A :class:`Number` is a value with its format; :class:`Text` and
+decimals a student types into the rig, powers of ten for small and for very large
+magnitudes, never a negative zero. A :class:`Number` is a value with its format; :class:`Text` and
 :class:`Markdown` are sentences shown as they are, in the book and in JupyterLab alike.
 """
 
@@ -54,6 +54,9 @@ class Format:
     small : float
         Magnitudes below this (and not zero) are written as ``a × 10ⁿ`` with ``small_sig``
         significant figures.
+    large : float
+        Magnitudes at or above this are written that way too (no line of thirty digits for an
+        absurd input).
     small_sig : int
         Significant figures of the powers-of-ten form.
     trim : bool
@@ -67,6 +70,7 @@ class Format:
     unit: str = ""
     scale: float = 1.0
     small: float = 1e-3
+    large: float = 1e7
     small_sig: int = 4
     trim: bool = False
     sign: bool = False
@@ -98,7 +102,7 @@ def _parts(x: float, f: Format) -> tuple[str, str, int | None]:
     if not math.isfinite(value):
         return ("-" if value < 0 else ""), ("∞" if math.isinf(value) else "nan"), None
     mag = abs(value)
-    if mag != 0.0 and mag < f.small:
+    if mag != 0.0 and (mag < f.small or mag >= f.large):
         rounded = float(f"{mag:.{f.small_sig - 1}e}")
         exponent = math.floor(math.log10(rounded))
         mantissa = f"{rounded / 10.0**exponent:.{f.small_sig - 1}f}"
@@ -118,6 +122,8 @@ def _parts(x: float, f: Format) -> tuple[str, str, int | None]:
         if mag > 0 and decimals > 0 and float(f"{mag:.{decimals}f}") >= 10.0 ** (exponent + 1):
             decimals -= 1
     digits = f"{mag:.{decimals}f}"
+    if float(digits) >= f.large:  # rounded up to the threshold (9999999.9): the powers-of-ten form
+        return _parts(math.copysign(float(digits), value) / f.scale, f)
     if f.trim and "." in digits:
         digits = digits.rstrip("0").rstrip(".")
     zero = float(digits) == 0.0
