@@ -21,6 +21,7 @@ import shutil
 import socket
 import subprocess
 import sys
+import threading
 import time
 import urllib.request
 from collections.abc import Iterator
@@ -217,21 +218,46 @@ async (path) => {
 }
 """
 
-#: Shut the current notebook's kernel down and close it (no dialog: nothing was saved).
+#: Ask the server to shut the current notebook's kernel down, and close the notebook (no dialog:
+#: nothing was saved). The shutdown is not waited for: the next chapter has its own kernel.
 _CLOSE_JS = """
-async () => {
+() => {
   const widget = window.jupyterapp.shell.currentWidget;
-  await widget.context.sessionContext.shutdown();
+  widget.context.sessionContext.shutdown().catch(() => {});
   widget.dispose();
 }
 """
+
+
+def _start_session(url: str, path: str) -> threading.Thread:
+    """Start, in the background, the server's session (and kernel) for the notebook at ``path``.
+
+    JupyterLab, opening that notebook later, joins the session the server already has for its
+    path instead of starting a kernel then: so the next chapter's kernel starts while one runs.
+    """
+    body = json.dumps({"path": path, "type": "notebook", "name": path.rsplit("/", 1)[-1],
+                       "kernel": {"name": "python3"}}).encode()
+    request = urllib.request.Request(f"{url}/api/sessions", data=body, method="POST",
+                                     headers={"Content-Type": "application/json"})
+
+    def start() -> None:
+        try:
+            with urllib.request.urlopen(request, timeout=60) as reply:
+                reply.read()
+        except OSError:  # then JupyterLab starts the kernel itself when it opens the notebook
+            pass
+
+    thread = threading.Thread(target=start, daemon=True)
+    thread.start()
+    return thread
 
 
 def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 120.0) -> dict[str, dict]:
     """Open each ``book/<notebook>`` in JupyterLab, Run All Cells, and report what it then shows.
 
     One JupyterLab page (its app loaded once, exposed to the page as ``window.jupyterapp``)
-    opens the notebooks one after another, each with its own kernel, shut down when done.
+    opens the notebooks one after another, each with its own kernel, shut down when done; the
+    next notebook's kernel is started on the server while one runs.
     The menu's Run ▸ Run All Cells is the command ``notebook:run-all-cells``.
 
     Returns
@@ -248,16 +274,20 @@ def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 
         page.wait_for_function("() => window.jupyterapp && window.jupyterapp.commands.hasCommand('docmanager:open')"
                                " && window.jupyterapp.commands.hasCommand('notebook:run-all-cells')", timeout=60_000)
         page.evaluate("async () => { await window.jupyterapp.restored; }")
-        for name in notebooks:
+        starting = _start_session(url, f"book/{notebooks[0]}") if notebooks else None
+        for i, name in enumerate(notebooks):
             started = time.monotonic()
             deadline = started + timeout_s
+            starting.join(timeout_s)
             page.evaluate(_OPEN_JS, f"book/{name}")
+            if i + 1 < len(notebooks):
+                starting = _start_session(url, f"book/{notebooks[i + 1]}")
             page.evaluate("() => window.jupyterapp.commands.execute('notebook:run-all-cells')")
             last, alike = None, 0
             while True:
                 if time.monotonic() > deadline:
                     raise AssertionError(f"{name}: Run All did not finish in {timeout_s:.0f} s")
-                page.wait_for_timeout(300)
+                page.wait_for_timeout(200)
                 report = page.evaluate(_NOTEBOOK_JS)
                 # not done while a cell runs or waits, unless one failed (Run All stops there)
                 if report["running"] or (report["unrun"] and not report["errors"]):
