@@ -639,7 +639,7 @@ step_file = "{_DATA}/ROT335.M"
 arm_mm = 335
 """, encoding="utf-8")
     text = display.arm_text(Lab.load(path).part_b)
-    assert ("The design plant is the graphical fit of ROT225.M, not a model of Part A's arm, so this compares "
+    assert ("The design plant is the graphical reading of ROT225.M, not a model of Part A's arm, so this compares "
             "Part B's arm with the design's, not with Part A's.") in text
     assert "there Part B's plant gives the " in text
     assert "there Part B's arm is" not in text
@@ -816,8 +816,8 @@ def test_listing_fences_are_longer_than_any_run_of_backticks():
 
 def test_plant_name_says_fit_and_file_or_given():
     lab = _Lab.load()
-    assert display.plant_name(lab) == "the graphical fit of ROT445.M"
-    assert display.plant_name(lab.part_b) == "the graphical fit of ROT335.M"
+    assert display.plant_name(lab) == "the graphical reading of ROT445.M"
+    assert display.plant_name(lab.part_b) == "the graphical reading of ROT335.M"
     assert display.plant_name(lab.with_values(A=11667.0, B=0.143)) == "A and B as given"
 
 

@@ -49,7 +49,7 @@ def plant_source(lab: Any) -> Text:
 
 
 def plant_name(lab_or_part: Any) -> Text:
-    """Where a design's plant (or a Part's arm's) comes from, in words: "the graphical fit of ROT445.M".
+    """Where a design's plant (or a Part's arm's) comes from, in words: "the graphical reading of ROT445.M".
 
     Parameters
     ----------
@@ -62,7 +62,7 @@ def plant_name(lab_or_part: Any) -> Text:
     fit, step = lab_or_part.fit, lab_or_part.step
     if fit is None:
         return Text("A and B as given")
-    return Text(f"the {fit.method} fit of {step.path.name}")
+    return Text(f"{_PLANT_OBJECTS[fit.method]} of {step.path.name}")
 
 
 def _given_curve(lab: Any) -> Any:
