@@ -93,6 +93,15 @@ def test_arm_lengths_outside_the_calibration_warn(params):
         rig.simulate_step_test(params, -5)
 
 
+def test_warn_false_silences_the_calibration_warning_but_still_checks_the_arm(params):
+    rig.simulate_run(params, 200, np.full(20, 100.0), PRINTED, warn=False)  # filterwarnings=error: no warning
+    for bad in (-5, 0, float("nan"), "long"):
+        with pytest.raises(LabkitError, match="arm length"):
+            rig.simulate_runs_batch(params, bad, np.zeros(10), PRINTED, warn=False)
+        with pytest.raises(LabkitError, match="arm length"):
+            rig.simulate_step_tests_batch(params, bad, n_rows=10, warn=False)
+
+
 def test_other_user_mistakes_raise_labkit_error(params):
     with pytest.raises(LabkitError, match="physics step"):
         rig.simulate_run(params, 445, np.zeros(10), PRINTED, dt_s=0.003)

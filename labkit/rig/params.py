@@ -194,13 +194,15 @@ def arm_inertia_kg_m2(params: RigParams, arm_mm: float) -> float:
     return params.arm_hub_inertia_kg_m2 + params.arm_tip_mass_kg * L**2 + params.arm_rod_density_kg_per_m * L**3 / 3
 
 
-def check_arm(arm_mm: Any) -> float:
+def check_arm(arm_mm: Any, warn: bool = True) -> float:
     """An arm length as a float; LabkitError if it is not a positive number, RigWarning outside the calibration.
 
     Parameters
     ----------
     arm_mm : float
         Arm length, mm.
+    warn : bool
+        Warn (:class:`RigWarning`) for an arm outside the calibrated lengths (False: check only).
 
     Returns
     -------
@@ -213,7 +215,7 @@ def check_arm(arm_mm: Any) -> float:
     if not math.isfinite(arm) or arm <= 0:
         raise LabkitError(f"arm length: expected a positive number of mm, got {arm_mm!r}")
     lo, hi = ARM_RANGE_MM
-    if not lo <= arm <= hi:
+    if warn and not lo <= arm <= hi:
         warnings.warn(
             f"arm length {arm:g} mm is outside the calibrated 225–445 mm: the virtual rig extrapolates",
             RigWarning,

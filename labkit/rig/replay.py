@@ -9,7 +9,6 @@ So the full model of :func:`gap_shares` is, sample for sample, the simulation of
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass, replace
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, Mapping
@@ -20,7 +19,7 @@ import pandas as pd
 from labkit.errors import LabkitError
 from labkit.identify import identify_run
 from labkit.law import RigController, run_arrays
-from labkit.rig.params import FULL, IDEAL, RigParams, RigWarning, Switches, check_arm, load_params
+from labkit.rig.params import FULL, IDEAL, RigParams, Switches, check_arm, load_params
 from labkit.rig.simulate import STEP_DRIVE_S, RunSim, as_controller, simulate_run, simulate_runs_batch
 from labkit.units import COUNTS_PER_REV
 
@@ -219,10 +218,9 @@ def replay(
     ctl = identify_run(run).controller() if controller is None else as_controller(controller)
     p = params if params is not None else load_params()
     arm = check_arm(arm_mm)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RigWarning)  # warned once above
-        phase = estimate_slip_phase(p, arm, run, ctl, dt_s=dt_s) if switches.encoder_slip else 0.0
-        sim = simulate_run(p, arm, lg.sp, ctl, T_s=lg.T, switches=switches, dt_s=dt_s, slip_phase_counts=phase)
+    phase = estimate_slip_phase(p, arm, run, ctl, dt_s=dt_s) if switches.encoder_slip else 0.0
+    sim = simulate_run(p, arm, lg.sp, ctl, T_s=lg.T, switches=switches, dt_s=dt_s, slip_phase_counts=phase,
+                       warn=False)  # warned once above
     rms = float(np.sqrt(np.mean((sim.output_counts - lg.out) ** 2)))
     match = float(np.mean(np.abs(sim.pwm - lg.pwm) <= 2.0 + 1e-9))
     return Replay(rms, match, arm, ctl, lg.T, phase, sim)
@@ -307,10 +305,7 @@ def gap_shares(
     lg = _logged(run)
     ctl = as_controller(controller)
     p = params if params is not None else load_params()
-    with warnings.catch_warnings():
-        if not warn:
-            warnings.simplefilter("ignore", RigWarning)
-        arm = check_arm(arm_mm)
+    arm = check_arm(arm_mm, warn)
     if slip_phase_counts is None:
         phase = estimate_slip_phase(p, arm, run, ctl, dt_s=dt_s)
     else:

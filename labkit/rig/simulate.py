@@ -186,7 +186,7 @@ def simulate_runs_batch(
     p_seq, a_seq, c_seq, s_seq = _broadcast(
         _as_params(params), _as_seq(arm_mm), _as_controllers(controllers), _as_seq(switches)
     )
-    arms = [check_arm(a) if warn else float(a) for a in a_seq]
+    arms = [check_arm(a, warn) for a in a_seq]
     co = integration_coefficients(p_seq, arms, s_seq, h)
     coeffs = _law_arrays(c_seq, s_seq)
     quant = np.array([s.quantisation for s in s_seq])
@@ -365,7 +365,7 @@ def simulate_step_tests_batch(
     nsub = _substeps(T_s, dt_s)
     h = T_s / nsub
     p_seq, a_seq, s_seq = _broadcast(_as_params(params), _as_seq(arm_mm), _as_seq(switches))
-    arms = [check_arm(a) if warn else float(a) for a in a_seq]
+    arms = [check_arm(a, warn) for a in a_seq]
     co = integration_coefficients(p_seq, arms, s_seq, h, play="step")
     B = len(p_seq)
     quant = np.array([s.quantisation for s in s_seq])
@@ -473,6 +473,7 @@ def simulate_run(
     dt_s: float = 0.001,
     seed: int | None = None,
     slip_phase_counts: float | None = None,
+    warn: bool = True,
 ) -> RunSim:
     """Simulate one closed-loop run of the rig software's law on the virtual rig.
 
@@ -493,6 +494,8 @@ def simulate_run(
         Seed of the encoders' sub-count phases (None: nearest count).
     slip_phase_counts : float, optional
         Motor angle of the encoder slip, counts (default the parameters').
+    warn : bool
+        Warn about an arm length outside 225–445 mm.
 
     Returns
     -------
@@ -501,7 +504,7 @@ def simulate_run(
     off = None if seed is None else np.random.default_rng(seed).uniform(0.0, 1.0, (2, 1))
     b = simulate_runs_batch(
         params, arm_mm, setpoint_counts, _coeffs(controller), T_s=T_s, switches=switches, dt_s=dt_s,
-        encoder_offsets=off, slip_phase_counts=slip_phase_counts,
+        encoder_offsets=off, slip_phase_counts=slip_phase_counts, warn=warn,
     )
     out = b.output_counts[:, 0]
     return RunSim(

@@ -10,7 +10,6 @@ member.
 from __future__ import annotations
 
 import itertools
-import warnings
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, Sequence
 
@@ -19,7 +18,7 @@ import pandas as pd
 
 from labkit.errors import LabkitError
 from labkit.metrics import StepMetrics, overshoot_counts, segment_metrics
-from labkit.rig.params import ARM_RANGE_MM, FULL, RigParams, RigWarning, Switches, check_arm, load_params
+from labkit.rig.params import ARM_RANGE_MM, FULL, RigParams, Switches, check_arm, load_params
 from labkit.rig.replay import _logged, estimate_slip_phase
 from labkit.rig.simulate import as_controller, simulate_runs_batch
 
@@ -175,11 +174,8 @@ def sweep(
     lg = _logged(run)
     ctl = as_controller(controller)
     p = params if params is not None else load_params()
-    with warnings.catch_warnings():
-        if not warn:
-            warnings.simplefilter("ignore", RigWarning)
-        run_arm = check_arm(run_arm_mm)
-        arms = tuple(check_arm(a) for a in arms_mm)
+    run_arm = check_arm(run_arm_mm, warn)
+    arms = tuple(check_arm(a, warn) for a in arms_mm)
     try:
         plays = tuple(float(k) for k in play_factors)
     except (TypeError, ValueError):
@@ -192,9 +188,7 @@ def sweep(
     if not all(isinstance(s, Switches) for s in sws):
         raise LabkitError("sweep: switches must be labkit.rig.Switches")
     if slip_phase_counts is None:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RigWarning)  # warned above
-            phase = estimate_slip_phase(p, run_arm, run, ctl, dt_s=dt_s)
+        phase = estimate_slip_phase(p, run_arm, run, ctl, dt_s=dt_s)  # simulates without warning
     else:
         phase = float(slip_phase_counts)
     members = list(itertools.product(sws, plays, arms))
