@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,7 +38,7 @@ from labkit.errors import LabkitError
 from labkit.io import read_run
 from labkit.rig.calibrate import ARMS, RUN_FILES, STEP_DT_S, load_measurements
 from labkit.rig.data import report_controller
-from labkit.rig.params import DEFAULT_PARAMS_PATH, FULL, RigParams, Switches, params_text
+from labkit.rig.params import FULL, RigParams, Switches, params_text, read_params_file
 from labkit.rig.replay import gap_shares, replay, step_fidelity
 from labkit.rig.simulate import STEP_T_S, simulate_step_tests_batch
 
@@ -348,13 +347,7 @@ def fidelity(path: str | Path | None = None) -> Fidelity:
         A missing or unreadable file, a file without the table (written before the
         calibration wrote figures), or a missing or malformed figure.
     """
-    p = Path(path) if path is not None else DEFAULT_PARAMS_PATH
-    try:
-        doc = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise LabkitError(f"{p}: rig parameter file not found") from None
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise LabkitError(f"{p}: cannot read the rig parameters: {exc}") from None
+    p, doc = read_params_file(path)
     if "fidelity" not in doc:
         raise LabkitError(f"{p}: no [fidelity] table; `labkit rig calibrate --params {p.name} --out ...` writes it")
     top = _table(doc, "fidelity", str(p))

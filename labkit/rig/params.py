@@ -249,6 +249,27 @@ _PARAM_COMMENTS = {
 }
 
 
+def read_params_file(path: str | Path | None = None) -> tuple[Path, dict]:
+    """A rig parameter file's path and its TOML, read as text (LabkitError naming the file if it cannot be).
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        Default: the shipped parameters (:data:`DEFAULT_PARAMS_PATH`).
+
+    Returns
+    -------
+    (Path, dict)
+    """
+    p = Path(path) if path is not None else DEFAULT_PARAMS_PATH
+    try:
+        return p, tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise LabkitError(f"{p}: rig parameter file not found") from None
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise LabkitError(f"{p}: cannot read the rig parameters: {exc}") from None
+
+
 def load_params(path: str | Path | None = None) -> RigParams:
     """Read the rig parameters from a TOML file (table ``[rig]``).
 
@@ -266,13 +287,7 @@ def load_params(path: str | Path | None = None) -> RigParams:
     LabkitError
         Missing or unreadable file, unknown or missing keys, impossible values.
     """
-    p = Path(path) if path is not None else DEFAULT_PARAMS_PATH
-    try:
-        doc = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise LabkitError(f"{p}: rig parameter file not found") from None
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise LabkitError(f"{p}: cannot read the rig parameters: {exc}") from None
+    p, doc = read_params_file(path)
     table = doc.get("rig")
     if not isinstance(table, dict):
         raise LabkitError(f"{p}: expected a [rig] table")
