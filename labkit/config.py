@@ -10,6 +10,11 @@ closed-loop run of each part and its arm length; ``step_file`` there is the step
 test of that part's arm (optional in ``[part_a]``, where it defaults to the
 design's).
 
+An optional ``[student]`` section names who hands the report in, for the title page
+of the hand-in (``make pdf``): ``name``, ``student_number``, ``group``, ``bench`` and
+``date``, each a string (``date`` may also be a TOML date, ``2026-05-14``); what it
+leaves out is left off the title page.
+
 The run files may be missing: a lab is designed before it is run. The paths are
 kept, and :meth:`PartConfig.existing_run_file` names the file and its key when
 something needs the run. Every other named file must exist.
@@ -21,6 +26,7 @@ variable ``LABKIT_CONFIG`` points to another file. The shipped file
 
 from __future__ import annotations
 
+import datetime
 import os
 import tomllib
 from importlib import resources
@@ -58,6 +64,8 @@ _DESIGN_KEYS = {
     "step_file": str, "sample_time": float, "tau": float, "gear_ratio": float, "fit": str, "A": float, "B": float,
 }
 _PART_KEYS = {"run_file": str, "step_file": str, "arm_mm": float}
+#: The optional [student] section's keys, in the order the title page lists them.
+_STUDENT_KEYS = ("name", "student_number", "group", "bench", "date")
 _REQUIRED = {
     "design": {"sample_time", "tau", "gear_ratio"},
     "part_a": {"run_file", "arm_mm"},
@@ -144,6 +152,24 @@ class PartConfig:
 
 
 @dataclass(frozen=True)
+class StudentConfig:
+    """The optional ``[student]`` section: who hands the report in (its title page).
+
+    Attributes
+    ----------
+    name, student_number, group, bench, date : str or None
+        As the lab file writes them; None for a key it leaves out (``date`` as
+        ``YYYY-MM-DD`` when given as a TOML date).
+    """
+
+    name: str | None = None
+    student_number: str | None = None
+    group: str | None = None
+    bench: str | None = None
+    date: str | None = None
+
+
+@dataclass(frozen=True)
 class LabConfig:
     """A whole lab file.
 
@@ -153,12 +179,15 @@ class LabConfig:
         The lab file (absolute).
     design : DesignConfig
     part_a, part_b : PartConfig
+    student : StudentConfig
+        The ``[student]`` section (every field None without one).
     """
 
     path: Path
     design: DesignConfig
     part_a: PartConfig
     part_b: PartConfig
+    student: StudentConfig = StudentConfig()
 
 
 def config_path(path: str | os.PathLike | None = None) -> Path:
@@ -218,6 +247,17 @@ def _section(file: Path, doc: dict, section: str) -> dict[str, object]:
     return {key: _value(file, section, key, raw, allowed[key]) for key, raw in table.items()}
 
 
+def _student(file: Path, doc: dict) -> StudentConfig:
+    table = doc.get("student", {})
+    if not isinstance(table, dict):
+        raise LabkitError(f"{file}: [student] must be a table of {', '.join(_STUDENT_KEYS)}")
+    unknown = sorted(set(table) - set(_STUDENT_KEYS))
+    if unknown:
+        raise LabkitError(f"{file}: [student] unknown key {unknown[0]!r}; expected one of {', '.join(_STUDENT_KEYS)}")
+    raw = {k: v.isoformat() if k == "date" and isinstance(v, datetime.date) else v for k, v in table.items()}
+    return StudentConfig(**{k: _value(file, "student", k, v, str) for k, v in raw.items()})
+
+
 def _design(file: Path, d: dict[str, object]) -> DesignConfig:
     given = ("A" in d) + ("B" in d)
     if given == 1:
@@ -271,9 +311,11 @@ def load_lab(path: str | os.PathLike | None = None) -> LabConfig:
         doc = tomllib.loads(file.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise LabkitError(f"{file}: not a valid TOML file ({exc})") from None
-    unknown = sorted(set(doc) - set(_REQUIRED))
+    unknown = sorted(set(doc) - set(_REQUIRED) - {"student"})
     if unknown:
-        raise LabkitError(f"{file}: unknown section [{unknown[0]}]; expected [design], [part_a], [part_b]")
+        raise LabkitError(
+            f"{file}: unknown section [{unknown[0]}]; expected [design], [part_a], [part_b] (and optionally [student])"
+        )
     design = _design(file, _section(file, doc, "design"))
     parts = []
     for section in ("part_a", "part_b"):
@@ -287,4 +329,4 @@ def load_lab(path: str | os.PathLike | None = None) -> LabConfig:
                 lab_path=file,
             )
         )
-    return LabConfig(path=file, design=design, part_a=parts[0], part_b=parts[1])
+    return LabConfig(path=file, design=design, part_a=parts[0], part_b=parts[1], student=_student(file, doc))
