@@ -64,6 +64,7 @@ sphinx:
     assets_always: book/_ext
     parallel_safe: book/_ext
     frontmatter: book/_ext
+    handin: book/_ext
   recursive_update: true
   config:
     html_theme_options:
@@ -78,3 +79,5 @@ sphinx:
     # {eval} takes a name or a dotted attribute (v.K), nothing else.
     nb_eval_name_regex: '^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$'
     suppress_warnings: []
+    # The student's report, numbered on its own and printed by `make pdf` (book/_ext/handin.py).
+    handin_report: book/12_report

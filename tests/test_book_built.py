@@ -124,13 +124,17 @@ def test_the_pages_show_the_configured_labs_design(built, reports):
 
 
 def test_chapters_are_numbered_in_reading_order(built):
-    """Sphinx reads the chapters in parallel; the navigation still numbers them 1, 2, ... in _toc.yml's order."""
+    """Sphinx reads the chapters in parallel; the navigation still numbers them 1, 2, ... in _toc.yml's order
+    (the chapters of its numbered parts: the student's report is numbered on its own)."""
+    from test_notebooks_clean import chapter_numbers
+
+    chapters = chapter_numbers()
     nav = page_source(built, PAGES[0])
     titles = dict.fromkeys(re.findall(r'<a class="reference internal" href="([^"#]+)\.html">\s*(\d+)\.\s', nav))
     order = [href.rsplit("/", 1)[-1] for href, _ in titles]
     numbers = [int(n) for _, n in titles]
-    assert order == [p.rsplit("/", 1)[-1] for p in PAGES[1:]], order
-    assert numbers == list(range(1, len(PAGES))), numbers
+    assert order == list(chapters), order
+    assert numbers == list(chapters.values()) == list(range(1, len(chapters) + 1)), numbers
 
 
 def test_every_chapter_has_a_download_button(built):

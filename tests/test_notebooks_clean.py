@@ -32,6 +32,21 @@ def toc_files() -> list[str]:
     return re.findall(r"^\s*(?:-\s*)?(?:root|file):\s*(\S+)\s*$", text, flags=re.M)
 
 
+def chapter_numbers() -> dict[str, int]:
+    """Notebook name (stem) → chapter number, for the chapters of _toc.yml's numbered parts.
+
+    The root page and the pages of a part that is not numbered (the student's report, which
+    book/_ext/handin.py numbers on its own) have none.
+    """
+    import yaml
+
+    toc = yaml.safe_load((ROOT / "_toc.yml").read_text(encoding="utf-8"))
+    parts = toc.get("parts") or [{"numbered": (toc.get("defaults") or {}).get("numbered", False),
+                                  "chapters": toc.get("chapters", [])}]
+    files = [Path(c["file"]).stem for part in parts if part.get("numbered") for c in part.get("chapters", [])]
+    return {stem: i for i, stem in enumerate(files, start=1)}
+
+
 NOTEBOOKS = sorted(BOOK.glob("*.ipynb"))
 
 
@@ -184,12 +199,11 @@ def test_every_figure_is_named_captioned_and_referenced(path):
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
 def test_numbered_chapters_number_their_equations_in_jupyterlab_as_in_the_book(path):
-    files = [Path(f).stem for f in toc_files()]
-    number = files.index(path.stem)  # the root page is 0 and unnumbered
+    number = chapter_numbers().get(path.stem, 0)  # the root page and the report are unnumbered
     first = next(source for kind, source, _ in cells(load(path)) if kind == "markdown")
     front = re.match(r"---\s*\nnumbering:\s*\n\s+enumerator:\s*\"(\d+)\.%s\"\s*\n---\s*\n", first)
     if number == 0:
-        assert front is None, f"{path.name}: the root page is not numbered; it needs no front matter"
+        assert front is None, f"{path.name}: the page is not a numbered chapter; it needs no front matter"
     else:
         assert front and int(front.group(1)) == number, (
             f"{path.name}: the first cell must start with front matter numbering: enumerator: \"{number}.%s\"")
@@ -202,7 +216,10 @@ _DOC = re.compile(r"\{doc\}`([^`]*)`")
 def test_links_to_chapters_say_which_chapter_in_both_renderers(path):
     """A bare {doc} shows the page's title in the book but its file name in JupyterLab: give the text,
     and let "chapter N" be the chapter's number in _toc.yml."""
-    numbers = {Path(f).stem: i for i, f in enumerate(toc_files())}
+    chapters = chapter_numbers()
+    # the root page is "the introduction", a chapter "chapter N"; a page outside the numbered parts
+    # (the student's report) has no number, so its link says what it is ("your report")
+    numbers = {Path(f).stem: chapters.get(Path(f).stem) for f in toc_files()} | {Path(toc_files()[0]).stem: 0}
     for i, md in enumerate(markdown_cells(load(path))):
         for role in _DOC.findall(md):
             m = re.fullmatch(r"(.+?)\s*<([^>]+)>", role)
@@ -212,9 +229,12 @@ def test_links_to_chapters_say_which_chapter_in_both_renderers(path):
             n = re.fullmatch(r"[Cc]hapter (\d+)", text)
             if n:
                 assert int(n.group(1)) == numbers[target], f"{path.name}: cell {i}: {text!r} links to {target}"
-            else:
+            elif numbers[target] is not None:
                 assert numbers[target] == 0 and text.lower() == "the introduction", (
                     f"{path.name}: cell {i}: link text {text!r} (expected 'chapter {numbers[target]}')")
+            else:
+                assert not re.search(r"\bchapter\b", text, re.I), (
+                    f"{path.name}: cell {i}: {target} is not a numbered chapter; link text {text!r}")
 
 
 def test_toc_and_book_folder_agree():

@@ -12,7 +12,9 @@ does (Sphinx numbers them by the chapter's place in ``_toc.yml``). myst-nb does 
 matter in a notebook cell and would show it as text, so this extension removes the block from
 the source before the page is parsed. It also checks that the enumerator is the chapter's
 number in the table of contents, so the two renderers cannot drift apart: a mismatch is a
-build warning (and ``-W`` makes it an error).
+build warning (and ``-W`` makes it an error). Only the chapters of the numbered parts of
+``_toc.yml`` have a number; the root page and the student's report (a part that is not
+numbered: ``book/_ext/handin.py`` numbers it on its own, from 1) have none, and no front matter.
 """
 
 from __future__ import annotations
@@ -29,12 +31,21 @@ _BLOCK = re.compile(r"\A---[ \t]*\n(.*?)\n---[ \t]*(?:\n|\Z)", re.S)
 
 
 def _chapter_numbers(app) -> dict[str, int]:
-    """Docname → chapter number, for the numbered chapters of the table of contents."""
+    """Docname → chapter number, for the chapters in the numbered parts of the table of contents.
+
+    The chapters are numbered on from one numbered part to the next (``use_multitoc_numbering``);
+    a page in a part that is not numbered (the student's report) has no chapter number, and like
+    the root page it needs no front matter.
+    """
     site_map = getattr(app.config, "external_site_map", None)
     if site_map is None:
         return {}
-    docs = list(site_map)  # the root first, then the chapters in reading order
-    return {doc: i for i, doc in enumerate(docs[1:], start=1)}
+    numbers: dict[str, int] = {}
+    for tree in site_map.root.subtrees:
+        if tree.numbered:
+            for doc in tree.files():
+                numbers[doc] = len(numbers) + 1
+    return numbers
 
 
 def strip_front_matter(app, docname: str, source: list[str]) -> None:

@@ -26,7 +26,8 @@ pass them through here. The package's modules:
 - :mod:`~labkit.display.loops`: the law, the root locus, the rig's inputs, the drive (chapters 3-5);
 - :mod:`~labkit.display.runs`: a Part's run, its verdict, plant, controller and steps (chapters 6-7);
 - :mod:`~labkit.display.virtual`: the virtual rig beside a run (chapters 6-7);
-- :mod:`~labkit.display.report`: the published report's audit (chapters 7-9).
+- :mod:`~labkit.display.report`: the published report's audit (chapters 7-9);
+- :mod:`~labkit.display.handin`: the hand-in report's title page and numbered equations.
 
 Everything public is imported here, so a chapter writes ``display.number(...)``. Nothing here
 imports IPython or matplotlib (the command line uses :func:`number` and :func:`values`).
@@ -155,6 +156,11 @@ from labkit.display.report import (
     report_plant_note,
     routes_table,
 )
+from labkit.display.handin import (
+    numbered,
+    STUDENT_LABELS,
+    student_lines,
+)
 
 __all__ = [
     "and_list",
@@ -211,6 +217,7 @@ __all__ = [
     "Note",
     "Number",
     "number",
+    "numbered",
     "overshoot",
     "OVERSHOOT_NOISE_COUNTS",
     "paired_steps",
@@ -242,6 +249,8 @@ __all__ = [
     "step_table",
     "STEP_TABLE_HEADER",
     "step_test",
+    "STUDENT_LABELS",
+    "student_lines",
     "sweep_text",
     "SWITCH_LABELS",
     "Table",
