@@ -1,6 +1,6 @@
 # Two commands for a new user: `make book` and `make test` (see README.md); `make check` while working.
 # Every target is .PHONY: `book/` is a folder, and without .PHONY `make book` would do nothing.
-.PHONY: all venv book lab check test data bench clean
+.PHONY: all venv book pdf lab check test data bench clean
 
 PYTHON ?= python3
 VENV   := .venv
@@ -23,6 +23,14 @@ JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 book: $(STAMP)
 	rm -rf _build
 	$(PY) book/_ext/build.py --jobs $(JOBS) . --builder html -n -W --keep-going
+
+# The hand-in: the report page of the built book (`make book` first, with the same LABKIT_CONFIG),
+# printed offline by Chromium as one PDF, _build/pdf/report.pdf. PAPER=letter prints on US Letter;
+# APPENDIX=1 adds the workbook's chapters after the report, in the same file.
+PAPER ?= a4
+pdf: $(STAMP)
+	$(PY) -m labkit.handin --html _build/html --out _build/pdf/report.pdf --paper $(PAPER) \
+		$(if $(filter 1 yes true,$(APPENDIX)),--appendix)
 
 # JupyterLab in the project environment (with jupyterlab-myst, so the chapters' MyST shows as
 # in the book), for students who edit the notebooks.
