@@ -1,5 +1,5 @@
 """The hand-in's parts that need no browser: the lab file's [student] table, the title page's lines,
-the report's numbered equations, and the printing command's checks of what it is asked to print."""
+and the printing command's checks of what it is asked to print."""
 
 from __future__ import annotations
 
@@ -87,11 +87,6 @@ def test_a_students_words_are_shown_as_typed_not_as_markup():
 
 def test_without_a_student_table_the_title_page_says_how_to_add_one():
     assert "[student]" in display.student_lines(StudentConfig())
-
-
-def test_a_numbered_equation_carries_its_label_after_the_display():
-    eq = display.Equation("K = 111.40")
-    assert display.numbered(eq, "eq-report-k") == "$$\nK = 111.40\n$$ (eq-report-k)"
 
 
 # ------------------------------------------------------------------ the printing command's checks

@@ -4,7 +4,7 @@ Two hand-ins are printed, each once:
 
 - the report of the book that ``make test`` has just built (the configured lab), with the
   workbook's pages after it as the appendix: its text (``pdftotext``) holds K as typed into the
-  rig, each Part's verdict, numbered captions and equations, page numbers that the title page's
+  rig, each Part's verdict, numbered captions and tables, page numbers that the title page's
   contents agree with, and nothing of the screen (no sidebar, search, buttons, code, solutions,
   raw LaTeX or labels); its fonts are all embedded (``pdffonts``); the report is at most 20 A4
   pages (``pdfinfo``);
@@ -67,16 +67,13 @@ def labels() -> set[str]:
             found |= {name} if name else set()
             found |= set(re.findall(r"^:(?:name|label):\s*(\S+)", source, re.M))
             found |= set(re.findall(r"\$\$\s*\(([\w-]+)\)", source))
-            found |= set(re.findall(r"display\.numbered\([^)]*\"([\w-]+)\"\)", source))
     return found
 
 
-def report_counts() -> tuple[int, int]:
-    """(figures, numbered equations) of the report notebook."""
+def report_figures() -> int:
+    """The figures of the report notebook."""
     cells = json.loads(REPORT_NB.read_text(encoding="utf-8"))["cells"]
-    figures = sum(1 for c in cells if c.get("metadata", {}).get("mystnb", {}).get("figure"))
-    equations = sum("".join(c["source"]).count("display.numbered(") for c in cells if c["cell_type"] == "code")
-    return figures, equations
+    return sum(1 for c in cells if c.get("metadata", {}).get("mystnb", {}).get("figure"))
 
 
 def chromium_present() -> None:
@@ -110,12 +107,9 @@ def test_the_report_holds_the_rigs_numbers_the_verdicts_and_numbered_captions(sh
     for part in (lab.part_a, lab.part_b):
         verdict = f"The run was {'' if part.made_with_design else 'not '}made with this design."
         assert f"Part {part.name}" in text and verdict in text, f"Part {part.name}: {verdict!r} is not in the report"
-    figures, equations = report_counts()
     captions = [int(n) for n in re.findall(r"\bFig\. (\d+) (?=[A-Z])", text)]
-    assert captions == list(range(1, figures + 1)), f"figure captions numbered {captions}"
+    assert captions == list(range(1, report_figures() + 1)), f"figure captions numbered {captions}"
     assert re.search(r"\bTable 1 The numbers typed into the rig", text)
-    numbers = [int(n) for n in re.findall(r"\((\d+)\)", text)]
-    assert sorted(set(numbers) & set(range(1, equations + 1))) == list(range(1, equations + 1))
 
 
 @pytest.mark.xdist_group("handin")

@@ -27,7 +27,7 @@ pass them through here. The package's modules:
 - :mod:`~labkit.display.runs`: a Part's run, its verdict, plant, controller and steps (chapters 6-7);
 - :mod:`~labkit.display.virtual`: the virtual rig beside a run (chapters 6-7);
 - :mod:`~labkit.display.report`: the published report's audit (chapters 7-9);
-- :mod:`~labkit.display.handin`: the hand-in report's title page and numbered equations.
+- :mod:`~labkit.display.handin`: the hand-in report's title page.
 
 Everything public is imported here, so a chapter writes ``display.number(...)``. Nothing here
 imports IPython or matplotlib (the command line uses :func:`number` and :func:`values`).
@@ -157,7 +157,6 @@ from labkit.display.report import (
     routes_table,
 )
 from labkit.display.handin import (
-    numbered,
     STUDENT_LABELS,
     student_lines,
 )
@@ -217,7 +216,6 @@ __all__ = [
     "Note",
     "Number",
     "number",
-    "numbered",
     "overshoot",
     "OVERSHOOT_NOISE_COUNTS",
     "paired_steps",

@@ -1,15 +1,13 @@
-"""The hand-in report's own pieces (``book/12_report``): its title page's lines, its numbered equations."""
+"""The hand-in report's own pieces (``book/12_report``): its title page's lines."""
 
 from __future__ import annotations
 
 from typing import Any
 
-from labkit.display.equations import Equation
 from labkit.display.numbers import Markdown
 
 __all__ = [
     "STUDENT_LABELS",
-    "numbered",
     "student_lines",
 ]
 
@@ -41,20 +39,3 @@ def student_lines(student: Any) -> Markdown:
         return Markdown("*The lab file has no `[student]` table: add one with your name, student number, group or "
                         "bench and the date, and they show here.*")
     return Markdown("\\\n".join(f"**{label}:** {_escape(value)}" for label, value in given))
-
-
-def numbered(equation: Equation, label: str) -> Markdown:
-    """An equation as a numbered display with a label, for ``{eq}`` references (a cell's output).
-
-    Parameters
-    ----------
-    equation : Equation
-    label : str
-        The equation's label (``"eq-report-gps"``), unique in the book.
-
-    Returns
-    -------
-    Markdown
-        ``$$ … $$ (label)``: numbered in the book as the page numbers its equations.
-    """
-    return Markdown(f"$$\n{equation.latex}\n$$ ({label})")
