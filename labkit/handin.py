@@ -24,8 +24,8 @@ pages, the report's sections still to write and the runs still to come.
 from __future__ import annotations
 
 import argparse
-import html as html_module
 import asyncio
+import html as html_module
 import io
 import os
 import re
@@ -164,11 +164,13 @@ def _built_from(report: Path) -> Path | None:
 
 
 def _runs_to_come(lab: LabConfig) -> tuple[str, ...]:
+    """The runs the lab file names that are not recorded yet, as ``Part A (A_MINE.M)``."""
     parts = (("A", lab.part_a), ("B", lab.part_b))
     return tuple(f"Part {name} ({p.run_file.name})" for name, p in parts if p is not None and not p.run_file.is_file())
 
 
 def _chromium() -> str:
+    """The Chromium to print with: ``$LABKIT_CHROMIUM``, else Debian's ``/usr/bin/chromium``."""
     exe = os.environ.get("LABKIT_CHROMIUM", "/usr/bin/chromium")
     found = shutil.which(exe) or (exe if Path(exe).is_file() else None)
     if found is None:
@@ -212,6 +214,7 @@ def _headings(pdf: bytes) -> list[tuple[int, str, int]]:
 
 
 def _pages(pdf: bytes) -> int:
+    """The pages of a printed PDF."""
     from pypdf import PdfReader
 
     return len(PdfReader(io.BytesIO(pdf)).pages)
@@ -350,33 +353,38 @@ def make_handin(html: str | os.PathLike = "_build/html", out: str | os.PathLike 
     except ImportError as exc:  # pragma: no cover - both are installed with the project
         raise LabkitError(f"make pdf needs {exc.name}: pip install -e '.[book,test]'") from None
 
+    from playwright.async_api import Error as BrowserError
+
+    # tagged: Chromium builds the PDF's outline (the headings) from the tagged structure
     options = {"format": size, "margin": MARGIN, "print_background": True, "outline": True, "tagged": True}
-    pieces, state, blocked = asyncio.run(_print_book(report.as_uri(), appendix, options, footer))
-    unwritten = tuple(state["unwritten"])
+    try:
+        pieces, state, blocked = asyncio.run(_print_book(report.as_uri(), appendix, options, footer))
+    except BrowserError as exc:
+        raise LabkitError(f"Chromium could not print the book: {str(exc).splitlines()[0]}") from None
 
     writer = PdfWriter()
-    report_pages = 0
-    for i, (name, pdf) in enumerate(pieces):
-        reader = PdfReader(io.BytesIO(pdf))
-        if i == 0:
-            report_pages = len(reader.pages)
-            writer.append(reader)
-        else:
-            writer.append(reader, outline_item=f"Appendix: {reader.outline[0].title}" if reader.outline else name)
+    for _, pdf in pieces:  # each piece's headings (its outline) come along, the page's title on top
+        writer.append(PdfReader(io.BytesIO(pdf)))
+    report_pages = _pages(pieces[0][1])
     total = len(writer.pages)
-    writer.set_page_label(0, 0, style="/r")           # the title page: i
+    writer.set_page_label(0, 0, style="/r")  # the title page: i; then the numbers printed on the pages
     if total > 1:
         writer.set_page_label(1, total - 1, style="/D", start=1)
-    writer.add_metadata({"/Title": "Position control: lab report", "/Author": student.name or "",
+    headings = _headings(pieces[0][1])
+    writer.add_metadata({"/Title": headings[0][1] if headings else "Lab report", "/Author": student.name or "",
                          "/Creator": "labkit.handin (Chromium, pypdf)"})
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.NamedTemporaryFile(dir=out.parent, prefix=f".{out.name}.", suffix=".part", delete=False) as tmp:
-        writer.write(tmp)
-    os.replace(tmp.name, out)
+        try:
+            writer.write(tmp)
+        except BaseException:
+            tmp.close()
+            os.unlink(tmp.name)
+            raise
+    os.replace(tmp.name, out)  # the old PDF stays until the new one is whole
     return Handin(path=out.resolve(), pages=total, report_pages=report_pages, paper=size,
-                  unwritten=unwritten, runs_to_come=_runs_to_come(lab),
-                  blocked=tuple(blocked))
+                  unwritten=tuple(state["unwritten"]), runs_to_come=_runs_to_come(lab), blocked=tuple(blocked))
 
 
 def main(argv: list[str] | None = None) -> int:

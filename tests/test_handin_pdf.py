@@ -135,6 +135,11 @@ def test_no_exercise_solution_is_printed(shipped):
 
 
 @pytest.mark.xdist_group("handin")
+def test_the_pdf_is_printed_offline(shipped):
+    assert shipped.blocked == (), f"the book asked for files outside itself: {shipped.blocked[:3]}"
+
+
+@pytest.mark.xdist_group("handin")
 def test_every_font_is_embedded(shipped):
     rows = poppler("pdffonts", str(shipped.path)).splitlines()[2:]
     assert rows, "pdffonts lists no fonts"
