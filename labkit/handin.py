@@ -382,6 +382,9 @@ def make_handin(html: str | os.PathLike = "_build/html", out: str | os.PathLike 
             tmp.close()
             os.unlink(tmp.name)
             raise
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp.name, 0o666 & ~umask)  # as any file the user writes (a temporary file is private)
     os.replace(tmp.name, out)  # the old PDF stays until the new one is whole
     return Handin(path=out.resolve(), pages=total, report_pages=report_pages, paper=size,
                   unwritten=tuple(state["unwritten"]), runs_to_come=_runs_to_come(lab), blocked=tuple(blocked))
