@@ -64,6 +64,8 @@ sphinx:
     assets_always: book/_ext
     parallel_safe: book/_ext
     frontmatter: book/_ext
+    # a figure directive without an image captions the output of the code cell above it
+    cell_figures: book/_ext
   recursive_update: true
   config:
     html_theme_options:

@@ -9,7 +9,12 @@
   raw), and every ``{eval}`` names a value that a code cell above it assigns;
 - code cells that teach: at most 25 lines, and no LaTeX written in a notebook (equations
   come from labkit.display);
-- every figure cell has a name and a caption (cell metadata) and is referenced from the text;
+- every figure is numbered and captioned in both renderers: the code cell that draws it is followed
+  by a Markdown cell that opens with a figure directive without an image (its ``:name:`` and its
+  caption; ``book/_ext/cell_figures.py`` puts the cell's image into it in the book), and it is
+  referenced from the text;
+- JupyterLab collapses the code the book hides: ``metadata.jupyter.source_hidden`` is set exactly
+  on the cells tagged to hide or remove their source (``outputs_hidden`` likewise for outputs);
 - every numbered chapter starts with the front matter that numbers its equations in
   JupyterLab as the book does.
 """
@@ -33,6 +38,20 @@ def toc_files() -> list[str]:
 
 
 NOTEBOOKS = sorted(BOOK.glob("*.ipynb"))
+
+#: Chapters whose figures are still captioned by cell metadata (``mystnb: figure``, which JupyterLab
+#: neither numbers nor captions) and whose hidden code is not collapsed in JupyterLab: another work
+#: package edits them now. Their checks of the figures' form, of the collapsed cells and of the
+#: figures in JupyterLab (tests/test_jupyterlab.py) are expected to fail (strict: once a chapter is
+#: converted they pass, and the test says to take it out of this set).
+NOT_YET_CONVERTED = {"06_part_a", "07_part_b"}
+NOT_YET_CONVERTED_REASON = "figures captioned by cell metadata and hidden code not collapsed yet (being edited elsewhere)"
+
+
+def chapters(paths: list[Path]) -> list:
+    """``paths`` as test parameters, those of :data:`NOT_YET_CONVERTED` marked as expected to fail."""
+    mark = pytest.mark.xfail(strict=True, reason=NOT_YET_CONVERTED_REASON)
+    return [pytest.param(p, id=p.name, marks=[mark] if p.stem in NOT_YET_CONVERTED else []) for p in paths]
 
 
 def load(path: Path) -> dict:
@@ -169,17 +188,104 @@ def test_code_cells_are_short_and_write_no_latex(path):
         assert not latex, f"{path.name}: code cell {i} writes LaTeX ({latex}); equations come from labkit.display"
 
 
+#: A figure directive without an image (``{figure}`` and nothing after it on its line), and its body.
+_CELL_FIGURE = re.compile(r"^(?P<fence>`{3,}|:{3,})\{figure\}[ \t]*\n(?P<body>.*?)^(?P=fence)[ \t]*$", re.M | re.S)
+_OPTION = re.compile(r"^:(?P<key>[\w-]+):[ \t]*(?P<value>.*)$")
+
+
+def cell_figure(markdown: str) -> tuple[dict[str, str], str] | None:
+    """The options and caption of the figure directive without an image that opens ``markdown``, if any."""
+    m = _CELL_FIGURE.match(markdown)
+    if m is None:
+        return None
+    lines = m.group("body").splitlines()
+    options = {}
+    while lines and _OPTION.match(lines[0]):
+        o = _OPTION.match(lines.pop(0))
+        options[o.group("key")] = o.group("value").strip()
+    caption = "\n".join(lines).strip().split("\n\n")[0]
+    return options, caption
+
+
+def figures(nb: dict) -> dict[str, str]:
+    """Every figure of a notebook: name → caption (a figure directive below its cell, or cell metadata)."""
+    found = {}
+    for kind, source, meta in cells(nb):
+        figure = meta.get("mystnb", {}).get("figure", {})
+        if kind == "code" and figure:
+            found[figure.get("name", "")] = figure.get("caption", "")
+        parsed = cell_figure(source) if kind == "markdown" else None
+        if parsed:
+            found[parsed[0].get("name", "")] = parsed[1]
+    return found
+
+
+@pytest.mark.parametrize(("markdown", "expected"), [
+    ("```{figure}\n:name: fig-a\n\nThe caption, $x$.\n\nA legend.\n```", ({"name": "fig-a"}, "The caption, $x$.")),
+    (":::{figure}\n:name: fig-b\nTwo\nlines.\n:::\nText after.", ({"name": "fig-b"}, "Two\nlines.")),
+    ("```{figure} path/to.png\n:name: fig-c\nA file.\n```", None),
+    ("Text first.\n```{figure}\n:name: fig-d\nLate.\n```", None),
+])
+def test_the_figure_directive_reader(markdown, expected):
+    assert cell_figure(markdown) == expected
+
+
+def draws_a_figure(source: str) -> bool:
+    return "display.figure(" in source
+
+
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
 def test_every_figure_is_named_captioned_and_referenced(path):
     nb = load(path)
     text = "\n".join(markdown_cells(nb))
-    for i, (kind, source, meta) in enumerate(cells(nb)):
-        if kind != "code" or "display.figure(" not in source:
+    found = figures(nb)
+    assert len(found) == sum(1 for kind, source, _ in cells(nb) if kind == "code" and draws_a_figure(source)), (
+        f"{path.name}: not every cell that draws a figure has one name and caption (or a figure has no cell)")
+    for name, caption in found.items():
+        assert name, f"{path.name}: a figure has no name"
+        assert caption.strip(), f"{path.name}: figure {name!r} has no caption"
+        assert f"{{numref}}`{name}`" in text, f"{path.name}: figure {name!r} is never referenced"
+
+
+@pytest.mark.parametrize("path", chapters(NOTEBOOKS))
+def test_figures_are_numbered_and_captioned_by_the_markdown_cell_below_them(path):
+    """jupyterlab-myst numbers figure directives in Markdown and resolves {numref} to them, not cell outputs."""
+    all_cells = cells(load(path))
+    for i, (kind, source, meta) in enumerate(all_cells):
+        if kind == "code" and draws_a_figure(source):
+            assert not meta.get("mystnb", {}).get("figure"), (
+                f"{path.name}: cell {i} is captioned by cell metadata, which JupyterLab does not show; "
+                f"move its caption into a figure directive in the Markdown cell below it")
+            below = all_cells[i + 1] if i + 1 < len(all_cells) else ("none", "", {})
+            assert below[0] == "markdown" and cell_figure(below[1]), (
+                f"{path.name}: the cell after figure cell {i} must be Markdown opening with a figure "
+                f"directive without an image (```{{figure}} / :name: ... / caption / ```)")
+        if kind == "markdown" and re.search(r"^(`{3,}|:{3,})\{figure\}[ \t]*$", source, re.M):
+            above = all_cells[i - 1] if i > 0 else ("none", "", {})
+            assert cell_figure(source) and above[0] == "code" and draws_a_figure(above[1]), (
+                f"{path.name}: cell {i} has a figure directive without an image: it must open the cell, "
+                f"right below the code cell that draws the figure")
+
+
+#: The book's tags that hide a code cell's source, or its output (myst-nb), and so JupyterLab collapses them.
+HIDES_SOURCE = {"hide-input", "remove-input", "hide-cell", "remove-cell"}
+HIDES_OUTPUT = {"hide-output", "remove-output", "hide-cell", "remove-cell"}
+
+
+@pytest.mark.parametrize("path", chapters(NOTEBOOKS))
+def test_jupyterlab_collapses_the_code_the_book_hides(path):
+    """A cell whose source (or output) the book hides or removes is collapsed in JupyterLab, and no other."""
+    for i, (kind, _, meta) in enumerate(cells(load(path))):
+        if kind != "code":
             continue
-        figure = meta.get("mystnb", {}).get("figure", {})
-        assert figure.get("name"), f"{path.name}: figure cell {i} has no name (metadata mystnb.figure.name)"
-        assert figure.get("caption", "").strip(), f"{path.name}: figure cell {i} has no caption"
-        assert f"{{numref}}`{figure['name']}`" in text, f"{path.name}: figure {figure['name']!r} is never referenced"
+        tags = set(meta.get("tags", []))
+        shown = meta.get("jupyter", {})
+        assert bool(shown.get("source_hidden")) == bool(tags & HIDES_SOURCE), (
+            f"{path.name}: code cell {i} (tags {sorted(tags)}) needs metadata.jupyter.source_hidden: "
+            f"{str(bool(tags & HIDES_SOURCE)).lower()}")
+        assert bool(shown.get("outputs_hidden")) == bool(tags & HIDES_OUTPUT), (
+            f"{path.name}: code cell {i} (tags {sorted(tags)}) needs metadata.jupyter.outputs_hidden: "
+            f"{str(bool(tags & HIDES_OUTPUT)).lower()}")
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)

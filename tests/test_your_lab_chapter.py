@@ -7,6 +7,7 @@ import re
 from pathlib import Path
 
 from labkit import config
+from test_notebooks_clean import figures
 
 NOTEBOOK = Path(__file__).resolve().parents[1] / "book" / "09_your_lab.ipynb"
 
@@ -53,7 +54,5 @@ def test_each_exercise_solution_shows_the_numbers_its_question_names():
 
 
 def test_the_pole_zero_caption_names_both_cancellations():
-    nb = json.loads(NOTEBOOK.read_text(encoding="utf-8"))
-    (caption,) = [c["metadata"]["mystnb"]["figure"]["caption"] for c in nb["cells"]
-                  if c["metadata"].get("mystnb", {}).get("figure", {}).get("name") == "fig-cancel"]
+    caption = figures(json.loads(NOTEBOOK.read_text(encoding="utf-8")))["fig-cancel"]
     assert "$z = 0$" in caption and "$z = a$" in caption and "$z = -z_1$" in caption

@@ -16,8 +16,17 @@ __all__ = [
 class Figure:
     """A matplotlib figure rendered once to PNG (the figure itself is closed).
 
-    A chapter's figure cell ends with ``display.figure(fig)``; the cell's metadata
-    (``mystnb: figure: {caption, name}``) gives it its number and caption in the book.
+    A chapter's figure cell ends with ``display.figure(fig)``, so that the image is the cell's
+    one output. The Markdown cell right below it opens with a figure directive without an image,
+    which gives it its name, number and caption in both renderers::
+
+        ```{figure}
+        :name: fig-locus
+        Root locus of the position loop ...
+        ```
+
+    jupyterlab-myst numbers that directive (as it numbers no cell output) and shows it under the
+    image; the book's extension ``book/_ext/cell_figures.py`` puts the image into it.
 
     Attributes
     ----------
