@@ -185,8 +185,10 @@ def jupyterlab(notebooks: list[Path], workdir: Path, env: dict[str, str] | None 
 #: The rendered notebook: text, typeset formulas, output images, and what must not be there.
 _NOTEBOOK_JS = """
 () => {
-  const nb = document.querySelector('.jp-NotebookPanel:not(.lm-mod-hidden) .jp-Notebook');
+  const notebook = window.jupyterapp.shell.currentWidget.content;
+  const nb = notebook.node;
   const cells = Array.from(nb.querySelectorAll('.jp-CodeCell'));
+  const models = notebook.widgets.filter(w => w.model.type === 'code').map(w => w.model);
   // what the reader sees: rendered Markdown and the outputs (not the code cells' source)
   const shown = Array.from(nb.querySelectorAll(
     '.jp-MarkdownCell .jp-InputArea > .myst, .jp-MarkdownCell .jp-RenderedMarkdown, .jp-OutputArea'));
@@ -199,8 +201,34 @@ _NOTEBOOK_JS = """
       '.jp-OutputArea-output[data-mime-type="application/vnd.jupyter.stderr"], ' +
       '.jp-OutputArea-output[data-mime-type="application/vnd.jupyter.error"], .myst-RenderedExpressionError'
     )).map(e => e.innerText.slice(0, 300)),
-    running: cells.filter(c => /\\[\\*\\]/.test((c.querySelector('.jp-InputPrompt') || {}).innerText || '')).length,
-    unrun: cells.filter(c => !/\\[\\d+\\]/.test((c.querySelector('.jp-InputPrompt') || {}).innerText || '')).length,
+    // figures: jupyterlab-myst's numbered figure directives of the Markdown cells, each with its
+    // number ("Figure 2.1:"), its caption without the formulas, and whether the code cell right
+    // above it shows a loaded image (the figure's image is that cell's output)
+    figures: Array.from(nb.querySelectorAll('.jp-MarkdownCell figure')).map(f => {
+      const all = Array.from(nb.querySelectorAll('.jp-Cell'));
+      const above = all[all.indexOf(f.closest('.jp-Cell')) - 1];
+      const img = above && above.classList.contains('jp-CodeCell') ? above.querySelector('.jp-OutputArea-output img') : null;
+      const caption = f.querySelector('figcaption');
+      const label = caption && caption.querySelector('a[href="#' + f.id + '"]');
+      const words = caption ? caption.cloneNode(true) : null;
+      if (words) { words.querySelectorAll('.katex').forEach(k => k.remove()); const l = words.querySelector('a[href="#' + f.id + '"]'); if (l) l.remove(); }
+      return {id: f.id, label: label ? label.innerText : '', caption: words ? words.textContent : '',
+              image: !!(img && img.complete && img.naturalWidth > 0)};
+    }),
+    // cross-references jupyterlab-myst resolved ([target, text]), and those it could not (a warning sign)
+    references: Array.from(nb.querySelectorAll('.jp-MarkdownCell a.hover-link[href^="#"]'))
+      .map(a => [a.getAttribute('href').slice(1), a.innerText]),
+    unresolved: Array.from(nb.querySelectorAll('.jp-MarkdownCell [title="Cross Reference Not Found"]'))
+      .map(e => e.innerText.slice(0, 80)),
+    // each code cell: collapsed (its source behind a placeholder) or not, and its first line
+    code: cells.map(c => {
+      const placeholder = c.querySelector('.jp-Cell-inputWrapper .jp-InputPlaceholder');
+      const lines = placeholder ? [placeholder.innerText] : Array.from(c.querySelectorAll('.jp-InputArea .cm-line')).map(l => l.textContent);
+      return {collapsed: !!placeholder, first: (lines.find(l => l.trim()) || '').trim()};
+    }),
+    // read from the cells' models: a collapsed cell shows no prompt
+    running: models.filter(m => m.executionState === 'running').length,
+    unrun: models.filter(m => m.executionCount === null).length,
   };
 }
 """
@@ -265,7 +293,11 @@ def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 
     dict
         Notebook name → ``text`` (rendered Markdown and outputs, as the reader sees them),
         ``formulas`` (typeset formulas), ``images`` (output images), ``errors`` (error and
-        stderr outputs, failed ``{eval}``) and ``seconds`` (from opening to the last look).
+        stderr outputs, failed ``{eval}``), ``figures`` (each numbered figure: ``id``, ``label``
+        "Figure 2.1:", ``caption`` without its formulas, ``image``: the cell above shows one),
+        ``references`` (resolved cross-references: target, text), ``unresolved`` (those shown
+        with a warning sign), ``code`` (each code cell: ``collapsed``, ``first`` line) and
+        ``seconds`` (from opening to the last look).
     """
     reports: dict[str, dict] = {}
     page = browser.new_page(viewport={"width": 1280, "height": 1600})
