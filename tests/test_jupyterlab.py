@@ -217,7 +217,8 @@ def test_the_shipped_lab_in_jupyterlab_shows_what_the_book_shows(shipped, tmp_pa
 
 
 @pytest.mark.parametrize("chapter", [
-    pytest.param(name, marks=[pytest.mark.xfail(strict=True, reason=NOT_YET_CONVERTED_REASON)] if name in NOT_YET_CONVERTED else [])
+    pytest.param(name, marks=[pytest.mark.xfail(strict=True, raises=AssertionError, reason=NOT_YET_CONVERTED_REASON)]
+                 if name in NOT_YET_CONVERTED else [])
     for name in CHAPTERS])
 def test_figures_references_and_hidden_code_in_jupyterlab_as_on_the_page(shipped, chapter):
     """Each figure numbered and captioned as on the page, each reference readable, the hidden code collapsed."""

@@ -50,7 +50,7 @@ NOT_YET_CONVERTED_REASON = "figures captioned by cell metadata and hidden code n
 
 def chapters(paths: list[Path]) -> list:
     """``paths`` as test parameters, those of :data:`NOT_YET_CONVERTED` marked as expected to fail."""
-    mark = pytest.mark.xfail(strict=True, reason=NOT_YET_CONVERTED_REASON)
+    mark = pytest.mark.xfail(strict=True, raises=AssertionError, reason=NOT_YET_CONVERTED_REASON)
     return [pytest.param(p, id=p.name, marks=[mark] if p.stem in NOT_YET_CONVERTED else []) for p in paths]
 
 
