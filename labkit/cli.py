@@ -25,6 +25,11 @@ output writes each number in the book's format for its kind
 significant figures, small magnitudes as powers of ten); ``--json`` gives every
 number at full precision. Shares of a run's samples are written as counts.
 
+With ``--config``, ``design`` and ``verify-run`` also check the lab's inputs against
+each other (:attr:`labkit.lab.Lab.checks`: the design's arm against Part A's, a given A
+and B against the lab's step tests, each recorded run against its Part) and print each
+disagreement as a one-line warning on stderr; the output and the exit status are the same.
+
 A user's mistake (a bad file, a missing or impossible option, no command) prints
 one line on stderr and exits with status 2. Output cut short by a closed pipe
 (``labkit identify RUN --json | head -c 10``) ends quietly with status 141, as
@@ -52,10 +57,60 @@ EXIT_BROKEN_PIPE = 141
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (exit status 2) instead of usage dumps."""
+    """argparse with one-line errors (exit status 2) instead of usage dumps, and help text kept as written."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", argparse.RawDescriptionHelpFormatter)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str) -> None:  # noqa: D102 - argparse hook
         raise LabkitError(f"{self.prog}: {message}")
+
+
+#: The one-plant-source rule, as each command's --help states it.
+_PLANT_RULE = """The plant comes from exactly one place: a step test to fit ({step}, with --fit
+graphical or lsq), or --A and --B, or the lab file of --config (its step test, or its
+A and B). Giving a step test and --A/--B together, or --fit with --A/--B, is refused.
+--sample-time, --tau and --gear-ratio are needed without --config; with it, any option
+given overrides the lab file's value."""
+
+#: The exit status, as each command's --help states it.
+_EXIT = """Exit status: 0 on success; 2 for a mistake (a malformed or missing file, a missing,
+conflicting or impossible option), with one line on stderr naming it; 141 when the
+output's reader closes it early."""
+
+_DESIGN_HELP = f"""Fit the plant and design the controller, as the book's chapters 1 to 4 do.
+
+Prints the plant A, B and Kv, Gp(s) and Gv(z), the speed loop's zp, b0, F(z) and Gc(z),
+the difference equation, the position loop's G(z), its breakaway point and K, and the
+five numbers to type into the rig (a1, a2, c0, c1 and K; the rig forms 2K itself),
+with the book's decimals. --json prints one JSON object instead, every number in SI
+units at full precision. With --config, each disagreement among the lab's inputs (the
+design's arm against Part A's, a given A and B against the lab's step tests, a recorded
+run against its Part) is also printed as one warning line on stderr.
+
+{_PLANT_RULE.format(step="STEPFILE")}
+
+{_EXIT}"""
+
+_VERIFY_HELP = f"""Was this run made with this design? Prints "The run was made with this design" or "The
+run was not made with this design", the reasons (the run's sample time against the
+design's, the fitted change of the law's gain and of 2K, each against the tolerance
+the test allows), and the share of samples whose logged PWM the design's law gives within
+±1 unit. --json prints made_with_design, reasons and the numbers behind them. With
+--config, the lab's own checks are printed as warning lines on stderr, as for design.
+A run that was not made with the design still exits with status 0.
+
+{_PLANT_RULE.format(step="--step-file")}
+
+{_EXIT}"""
+
+_IDENTIFY_HELP = f"""Estimate, from a logged run alone, the controller it was made with: prints the run's
+sample time, the difference equation (a1, a2, c0, c1), 2K and K, and how many samples
+that law reproduces within ±1 PWM unit. --json adds the standard errors. Needs no
+plant and no lab file.
+
+{_EXIT}"""
 
 
 def _positive(name: str):
@@ -85,34 +140,55 @@ def build_parser() -> argparse.ArgumentParser:
     # Not required here: main() names the commands when none is given.
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
 
-    p = sub.add_parser("design", help="fit a step test and design the controller")
-    p.add_argument("step_file", nargs="?", metavar="STEPFILE", help="step test (ROT*.M or .csv)")
+    p = sub.add_parser("design", help="fit a step test and design the controller", description=_DESIGN_HELP)
+    p.add_argument("step_file", nargs="?", metavar="STEPFILE", help="step test to fit (ROT*.M or .csv)")
     _add_design_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
 
-    p = sub.add_parser("verify-run", help="check a logged run against a design")
-    p.add_argument("run_file", metavar="RUNFILE")
+    p = sub.add_parser("verify-run", help="check a logged run against a design", description=_VERIFY_HELP)
+    p.add_argument("run_file", metavar="RUNFILE", help="the logged closed-loop run (A_*.M, B_*.M)")
     p.add_argument("--step-file", metavar="STEPFILE", help="step test the design is fitted to")
     _add_design_options(p)
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
 
-    p = sub.add_parser("identify", help="estimate the controller a logged run was made with")
-    p.add_argument("run_file", metavar="RUNFILE")
-    p.add_argument("--json", action="store_true")
+    p = sub.add_parser("identify", help="estimate the controller a logged run was made with",
+                       description=_IDENTIFY_HELP)
+    p.add_argument("run_file", metavar="RUNFILE", help="the logged closed-loop run")
+    p.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
 
     rig = sub.add_parser("rig", help="the virtual rig")
     rsub = rig.add_subparsers(dest="rig_command", required=True, parser_class=_Parser)
     params_help = "rig parameters (default: the shipped data/rig_params.toml)"
-    p = rsub.add_parser("make-data", help="write the shipped data files into a folder")
+    p = rsub.add_parser("make-data", help="write the shipped data files into a folder", description="""\
+Write the virtual rig's data files into a folder: the step tests ROT225/335/445.M, the
+runs A_VIRTUAL.M (445 mm arm) and B_VIRTUAL.M (335 mm), the set-point profile INPUT.TXT,
+the rig parameters they were made with (rig_params.toml) and, only if the folder has none,
+a lab.toml naming them. Prints each file it wrote. The same parameters give the same
+files, byte for byte.
+
+""" + _EXIT)
     p.add_argument("--out", metavar="DIR", required=True, help="folder to write (created if missing)")
     p.add_argument("--params", metavar="FILE", help=params_help)
-    p = rsub.add_parser("replay", help="replay a logged run's set points on the virtual rig")
+    p = rsub.add_parser("replay", help="replay a logged run's set points on the virtual rig", description="""\
+Run a logged run's set points on the virtual rig with the given arm, and print how far
+its output position is from the run's (RMS, counts) and on how many samples its PWM is
+within ±2 units of the logged one. The controller is the run's own, identified from it,
+unless --controller gives one; no plant is needed.
+
+""" + _EXIT)
     p.add_argument("run_file", metavar="RUNFILE")
     p.add_argument("--arm", type=_positive("--arm"), required=True, metavar="MM", help="arm length, mm")
     p.add_argument("--controller", metavar="a1,a2,c0,c1,2K", help="controller to run (default: identified)")
     p.add_argument("--params", metavar="FILE", help=params_help)
     p.add_argument("--json", action="store_true")
-    p = rsub.add_parser("calibrate", help="refit the rig parameters against the course's measured files")
+    p = rsub.add_parser("calibrate", help="refit the rig parameters against the course's measured files",
+                        description="""\
+Fit the virtual rig's parameters to the course's measured files (ROT225/335/445.M,
+A_MORRIS.M, B_MORRIS.M in --data), or with --params keep a parameter file's values and
+measure again what they reach there. Without --out, prints the parameter file and writes
+nothing; with --out, writes it and prints each run's figures.
+
+""" + _EXIT)
     p.add_argument("--data", metavar="DIR", default=None,
                    help="folder of the course's files (default $LABKIT_REAL_DATA)")
     p.add_argument("--out", metavar="FILE", default=None,
@@ -141,10 +217,10 @@ def _lab(args: argparse.Namespace, step_file: str | None, step_option: str):
         raise LabkitError(f"{step_option} and --A/--B both give the plant: give a step test to fit, or --A and --B")
     if args.A is not None and args.fit is not None:
         raise LabkitError("--fit with --A and --B: nothing is fitted when A and B are given; drop --fit")
-    given = {"T": args.sample_time, "tau": args.tau, "gear_ratio": args.gear_ratio}
+    given = {"sample_time": args.sample_time, "tau": args.tau, "gear_ratio": args.gear_ratio}
     given = {key: value for key, value in given.items() if value is not None}
     if args.config is None:
-        for key, option in (("T", "--sample-time"), ("tau", "--tau"), ("gear_ratio", "--gear-ratio")):
+        for key, option in (("sample_time", "--sample-time"), ("tau", "--tau"), ("gear_ratio", "--gear-ratio")):
             if key not in given:
                 raise LabkitError(f"missing {option} (give it, or --config FILE)")
         if args.A is not None:
@@ -160,7 +236,7 @@ def _lab(args: argparse.Namespace, step_file: str | None, step_option: str):
         )
     if lab.plant_given and step_file is not None:  # the step test replaces the lab file's A and B
         d = lab.config.design
-        values = {"T": d.sample_time_s, "tau": d.tau_s, "gear_ratio": d.gear_ratio, **given}
+        values = {"sample_time": d.sample_time_s, "tau": d.tau_s, "gear_ratio": d.gear_ratio, **given}
         return Lab.from_step_test(step_file, fit=args.fit or d.fit, **values)
     changes = {**given, "fit": args.fit, "A": args.A, "B": args.B, "step_file": step_file}
     return lab.with_values(**{key: value for key, value in changes.items() if value is not None})
@@ -277,6 +353,8 @@ def _emit(args: argparse.Namespace, summary: dict[str, object], text) -> None:
 
 def _cmd_design(args: argparse.Namespace) -> None:
     lab = _lab(args, args.step_file, "STEPFILE")
+    if args.config is not None:
+        lab.warn()  # the lab's inputs against each other, one warning line each
     _emit(args, design_summary(lab), lambda: _print_design(lab))
 
 
@@ -293,6 +371,8 @@ def _cmd_verify(args: argparse.Namespace) -> None:
 
     run = read_run(args.run_file)
     lab = _lab(args, args.step_file, "--step-file")
+    if args.config is not None:
+        lab.warn()
     v = verify_run(run, lab.controller)
     verdict = judge_run(run, lab.controller, sample_time_s=lab.T_s)  # the test Part.verdict runs
     summary = {

@@ -5,10 +5,18 @@ constant and gear ratio, and the plant: either ``step_file``, the step test to f
 (with ``fit``, ``"graphical"`` by default, or ``"lsq"``), or the plant's ``A``
 (counts/s per volt) and ``B`` (s) given directly, as the report did after reading
 them off its plot. With ``A`` and ``B`` a ``step_file`` may still be named (the
-book plots it), but ``fit`` may not. ``[part_a]`` and ``[part_b]`` name the
+book plots it), but ``fit`` may not. Two keys are optional: ``arm_mm``, the arm the
+design is made for (else :class:`labkit.lab.Lab` works it out: see
+:attr:`labkit.lab.Lab.design_arm`), and ``setpoint_file``, the set-point profile the
+lab's runs follow, one value per sample as the rig software reads it (default: the
+shipped ``INPUT.TXT``, :data:`SHIPPED_PROFILE`). ``[part_a]`` and ``[part_b]`` name the
 closed-loop run of each part and its arm length; ``step_file`` there is the step
 test of that part's arm (optional in ``[part_a]``, where it defaults to the
 design's).
+
+The ``[design]`` keys are declared once, in :data:`DESIGN_KEYS`: the lab file,
+``Lab.load(...)`` and ``lab.with_values(...)`` take the same names (``T`` is another
+name for ``sample_time``) and check them the same way (:func:`change_design`).
 
 The run files may be missing: a lab is designed before it is run. The paths are
 kept, and :meth:`PartConfig.existing_run_file` names the file and its key when
@@ -21,6 +29,7 @@ variable ``LABKIT_CONFIG`` points to another file. The shipped file
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import tomllib
 from importlib import resources
@@ -29,6 +38,9 @@ from pathlib import Path
 
 from labkit.errors import LabkitError, positive
 from labkit.fit import FIT_METHODS
+
+__all__ = ["DESIGN_KEYS", "DEFAULT_LAB", "SHIPPED_LAB_TOML", "SHIPPED_PROFILE", "DesignConfig", "DesignKey",
+           "LabConfig", "PartConfig", "change_design", "config_path", "design_key", "load_lab"]
 
 #: The shipped data/lab.toml, pointing at the virtual rig's files.
 SHIPPED_LAB_TOML = """\
@@ -53,10 +65,73 @@ arm_mm = 335
 
 #: The shipped lab file (virtual-rig data, package data ``labkit.shipped``), used when nothing else is named.
 DEFAULT_LAB = Path(str(resources.files("labkit.shipped") / "lab.toml"))
+#: The shipped set-point profile (the course's INPUT.TXT levels), the default ``[design] setpoint_file``.
+SHIPPED_PROFILE = Path(str(resources.files("labkit.shipped") / "INPUT.TXT"))
 
-_DESIGN_KEYS = {
-    "step_file": str, "sample_time": float, "tau": float, "gear_ratio": float, "fit": str, "A": float, "B": float,
-}
+
+@dataclass(frozen=True)
+class DesignKey:
+    """One key of the lab file's ``[design]`` section.
+
+    Attributes
+    ----------
+    key : str
+        Its name in lab.toml, in ``Lab.load(...)`` and ``lab.with_values(...)``.
+    field : str
+        The :class:`DesignConfig` attribute that holds it.
+    kind : str
+        ``"number"`` (positive, finite), ``"fit"`` (one of :data:`labkit.fit.FIT_METHODS`)
+        or ``"file"`` (a path that must exist).
+    unit : str
+        Its unit (``"s"``, ``"mm"`` ...; empty for none).
+    aliases : tuple of str
+        Other names code may use for it (``T`` for ``sample_time``).
+    """
+
+    key: str
+    field: str
+    kind: str
+    unit: str = ""
+    aliases: tuple[str, ...] = ()
+
+
+#: The [design] keys, declared once: lab.toml, Lab.load(...), lab.with_values(...) and the checks read this.
+DESIGN_KEYS: tuple[DesignKey, ...] = (
+    DesignKey("step_file", "step_file", "file"),
+    DesignKey("sample_time", "sample_time_s", "number", "s", ("T",)),
+    DesignKey("tau", "tau_s", "number", "s"),
+    DesignKey("gear_ratio", "gear_ratio", "number"),
+    DesignKey("fit", "fit", "fit"),
+    DesignKey("A", "A_counts_per_s_per_V", "number", "counts/s per volt"),
+    DesignKey("B", "B_s", "number", "s"),
+    DesignKey("arm_mm", "arm_mm", "number", "mm"),
+    DesignKey("setpoint_file", "setpoint_file", "file"),
+)
+_BY_NAME = {name: k for k in DESIGN_KEYS for name in (k.key, *k.aliases)}
+
+
+def design_key(name: str) -> DesignKey:
+    """The [design] key called ``name`` (its lab.toml name or an alias such as ``T``).
+
+    Parameters
+    ----------
+    name : str
+
+    Returns
+    -------
+    DesignKey
+
+    Raises
+    ------
+    LabkitError
+        An unknown name; the message lists the known ones.
+    """
+    try:
+        return _BY_NAME[name]
+    except KeyError:
+        raise LabkitError(f"unknown value {name!r}; expected one of {', '.join(_BY_NAME)}") from None
+
+
 _PART_KEYS = {"run_file": str, "step_file": str, "arm_mm": float}
 _REQUIRED = {
     "design": {"sample_time", "tau", "gear_ratio"},
@@ -86,6 +161,12 @@ class DesignConfig:
         Plant gain A given in the file, counts/s per volt (None: fit ``step_file``).
     B_s : float or None
         Plant time constant B given in the file, s (None: fit ``step_file``).
+    arm_mm : float or None
+        The arm the design is made for, mm, when the file says (None: see
+        :attr:`labkit.lab.Lab.design_arm`).
+    setpoint_file : Path or None
+        The set-point profile the lab's runs follow (absolute); None: the shipped
+        :data:`SHIPPED_PROFILE`.
     """
 
     step_file: Path | None
@@ -95,6 +176,8 @@ class DesignConfig:
     fit: str = "graphical"
     A_counts_per_s_per_V: float | None = None
     B_s: float | None = None
+    arm_mm: float | None = None
+    setpoint_file: Path | None = None
 
 
 @dataclass(frozen=True)
@@ -206,7 +289,7 @@ def _section(file: Path, doc: dict, section: str) -> dict[str, object]:
     table = doc.get(section)
     if not isinstance(table, dict):
         raise LabkitError(f"{file}: missing section [{section}]")
-    allowed = _DESIGN_KEYS if section == "design" else _PART_KEYS
+    allowed = {k.key: k for k in DESIGN_KEYS} if section == "design" else _PART_KEYS
     unknown = sorted(set(table) - set(allowed))
     if unknown:
         raise LabkitError(
@@ -215,35 +298,89 @@ def _section(file: Path, doc: dict, section: str) -> dict[str, object]:
     missing = sorted(_REQUIRED[section] - set(table))
     if missing:
         raise LabkitError(f"{file}: [{section}] missing key {missing[0]!r}")
+    if section == "design":
+        return dict(table)  # checked by _design, as values changed in code are
     return {key: _value(file, section, key, raw, allowed[key]) for key, raw in table.items()}
 
 
-def _design(file: Path, d: dict[str, object]) -> DesignConfig:
-    given = ("A" in d) + ("B" in d)
-    if given == 1:
+def _design_value(k: DesignKey, raw: object, where: str, folder: Path, eq: str = " = ") -> object:
+    """One [design] value checked as its key's kind says; ``where`` names it in the message."""
+    if k.kind == "number":
+        if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+            raise LabkitError(f"{where}: expected a number, got {raw!r}")
+        return positive(where, raw)
+    if not isinstance(raw, (str, os.PathLike)) or not str(raw).strip():
+        raise LabkitError(f"{where}: expected a non-empty string, got {raw!r}")
+    if k.kind == "fit":
+        if raw not in FIT_METHODS:
+            raise LabkitError(f"{where}{eq}{raw!r}: expected one of {', '.join(FIT_METHODS)}")
+        return raw
+    path = Path(raw).expanduser()
+    path = (path if path.is_absolute() else folder / path).resolve()
+    if not path.is_file():
+        raise LabkitError(f"{where}{eq}{str(raw)!r}: no such file ({path})")
+    return path
+
+
+def _checked_design(d: DesignConfig, where: str, fit_given: bool) -> DesignConfig:
+    """The checks across [design]'s keys, the same for the file and for values changed in code."""
+    if (d.A_counts_per_s_per_V is None) != (d.B_s is None):
         raise LabkitError(
-            f"{file}: [design] A and B go together: give both (the plant, as read off a step test),"
+            f"{where}A and B go together: give both (the plant, as read off a step test),"
             " or neither and a step_file to fit"
         )
-    if given and "fit" in d:
+    if d.A_counts_per_s_per_V is not None and fit_given:
         raise LabkitError(
-            f"{file}: [design] fit = {d['fit']!r} cannot be used with A and B: the plant is given,"
+            f"{where}fit = {d.fit!r} cannot be used with A and B: the plant is given,"
             " nothing is fitted; remove fit (or A and B)"
         )
-    if not given and "step_file" not in d:
-        raise LabkitError(f"{file}: [design] missing key 'step_file' (or give the plant as A and B)")
-    fit = d.get("fit", "graphical")
-    if fit not in FIT_METHODS:
-        raise LabkitError(f"{file}: [design] fit = {fit!r}; expected one of {', '.join(FIT_METHODS)}")
-    return DesignConfig(
-        step_file=_file(file, "design", "step_file", d["step_file"]) if "step_file" in d else None,
-        sample_time_s=d["sample_time"],
-        tau_s=d["tau"],
-        gear_ratio=d["gear_ratio"],
-        fit=fit,
-        A_counts_per_s_per_V=d.get("A"),
-        B_s=d.get("B"),
-    )
+    if d.A_counts_per_s_per_V is None and d.step_file is None:
+        raise LabkitError(f"{where}missing key 'step_file' (or give the plant as A and B)")
+    return d
+
+
+def _design(file: Path, d: dict[str, object]) -> DesignConfig:
+    values = {k.field: _design_value(k, d[k.key], f"{file}: [design] {k.key}", file.parent)
+              for k in DESIGN_KEYS if k.key in d}
+    return _checked_design(DesignConfig(**{"step_file": None, **values}), f"{file}: [design] ", "fit" in d)
+
+
+def change_design(design: DesignConfig, changes: dict[str, object], where: str = "Lab.load") -> DesignConfig:
+    """The design section with values changed in code, checked as lab.toml's values are.
+
+    Parameters
+    ----------
+    design : DesignConfig
+        The values to start from (a lab file's).
+    changes : dict
+        [design] keys (:data:`DESIGN_KEYS`, or an alias such as ``T``) and their new
+        values; a relative path is taken from the working folder.
+    where : str
+        What made the change, for messages (``"Lab.load"``, ``"with_values"``).
+
+    Returns
+    -------
+    DesignConfig
+
+    Raises
+    ------
+    LabkitError
+        An unknown name, a name given twice (``T`` and ``sample_time``), an impossible
+        value, or a design that the lab file's checks refuse.
+    """
+    new: dict[str, object] = {}
+    named: dict[str, str] = {}
+    for name, raw in changes.items():
+        try:
+            k = design_key(name)
+        except LabkitError as exc:
+            raise LabkitError(f"{where}: {exc}") from None
+        if k.field in new:
+            raise LabkitError(f"{where}: {named[k.field]} and {name} are one value; give it once")
+        named[k.field] = name
+        new[k.field] = _design_value(k, raw, f"{where}: {name}", Path.cwd(), eq="=")
+    fit_given = "fit" in new
+    return _checked_design(dataclasses.replace(design, **new), f"{where}: ", fit_given)
 
 
 def load_lab(path: str | os.PathLike | None = None) -> LabConfig:

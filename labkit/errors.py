@@ -8,8 +8,22 @@ class LabkitError(Exception):
     """A user's mistake: a malformed file, a missing option, an impossible parameter.
 
     The message names the file or option and says what was expected. The command
-    line prints it as one line on stderr and exits with status 2.
+    line prints it as one line on stderr and exits with status 2. In IPython (a
+    notebook in JupyterLab, nbmake, the book's execution) it shows as that one line
+    too, ``LabkitError: message``, instead of a traceback through labkit's code; the
+    cell still fails (its reply is an error), so a build or a test run stops there.
+
+    How: IPython asks an exception for ``_render_traceback_()`` before formatting a
+    traceback, and shows the lines it returns in place of one (``showtraceback``). That
+    needs nothing registered and changes nothing else in the kernel. IPython's other
+    hook, ``set_custom_exc``, holds one handler per shell (registering it would replace
+    another package's), and the shell discards what that handler returns, so it would
+    have to publish the error output itself through a private method.
     """
+
+    def _render_traceback_(self) -> list[str]:
+        """The error as IPython shows it: one line, ``LabkitError: message``."""
+        return [f"{type(self).__name__}: {self}"]
 
 
 class LabkitWarning(UserWarning):

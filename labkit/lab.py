@@ -4,12 +4,20 @@ The book's chapters, the command line and the tests all ask this one object::
 
     lab = Lab.load()                          # data/lab.toml, $LABKIT_CONFIG, or the shipped lab
     lab = Lab.load("my/lab.toml", tau=0.030)  # the same lab with a value changed in code
-    lab = Lab.from_values(A=11667, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4)
+    lab = Lab.from_values(A=11667, B=0.143, sample_time=0.008, tau=0.041, gear_ratio=38.4)
 
     lab.fit, lab.plant, lab.inner, lab.outer  # the design chain
     lab.rig_inputs                            # what the student types into the rig
+    lab.design_arm, lab.plant_match           # which arm the design plant belongs to, and how the lab says so
+    lab.checks                                # the lab's inputs checked against each other
+    lab.part_a.recorded                       # has the Part A run been recorded yet?
+    lab.part_a.prediction                     # what the design predicts for it (before and after the session)
     lab.part_a.verdict                        # was the Part A run made with this design?
-    lab.part_a.linear, lab.part_a.virtual     # the linear simulation and the virtual rig
+    lab.part_a.linear, lab.part_a.virtual     # the linear simulation and the virtual rig beside the run
+
+Values changed in code take the lab file's own names (:data:`labkit.config.DESIGN_KEYS`):
+``sample_time`` (or ``T``), ``tau``, ``gear_ratio``, ``fit``, ``A``, ``B``, ``step_file``,
+``arm_mm`` and ``setpoint_file``.
 
 Each result is computed the first time it is asked for and kept, so a chapter that shows
 the design and another that uses it run the chain once each, the same way, and the command
@@ -22,6 +30,7 @@ import dataclasses
 import math
 import os
 import re
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
@@ -29,9 +38,9 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
-from labkit.config import DesignConfig, LabConfig, PartConfig, load_lab
+from labkit.config import DESIGN_KEYS, SHIPPED_PROFILE, DesignConfig, LabConfig, PartConfig, change_design, load_lab
 from labkit.design import InnerDesign, OuterLoop, design_chain
-from labkit.errors import LabkitError, positive
+from labkit.errors import LabkitError, LabkitWarning
 from labkit.fit import FIT_METHODS, StepFit, fit_step
 from labkit.io import LabFile, read_run, read_step_test
 from labkit.plant import VelocityPlant, velocity_plant
@@ -39,11 +48,8 @@ from labkit.plant import VelocityPlant, velocity_plant
 if TYPE_CHECKING:  # the law (and numba, which compiles it) is imported only when a run is used
     from labkit.law import RigController
 
-__all__ = ["Lab", "NamedFile", "Part", "RigInputs", "Setpoints", "StepSignals", "lab_files", "plant_choices"]
-
-#: The values of the design that :meth:`Lab.load` can change in code, and their lab.toml keys.
-_CHANGES = {"T": "sample_time", "tau": "tau", "gear_ratio": "gear_ratio", "fit": "fit", "A": "A", "B": "B",
-            "step_file": "step_file"}
+__all__ = ["Check", "DesignArm", "Lab", "NamedFile", "Part", "PlantMatch", "Prediction", "PredictedSteps", "RigInputs",
+           "RunCheck", "Setpoints", "StepSignals", "StepTestMatch", "lab_files", "plant_choices"]
 
 
 @dataclass(frozen=True)
@@ -71,35 +77,24 @@ class RigInputs:
     K: float
 
 
-def _changed(design: DesignConfig, lab_path: Path, changes: Mapping[str, Any]) -> DesignConfig:
-    """The design section with values changed in code, checked as lab.toml's values are."""
-    unknown = sorted(set(changes) - set(_CHANGES))
-    if unknown:
-        raise LabkitError(f"Lab.load: unknown value {unknown[0]!r}; expected one of {', '.join(_CHANGES)}")
-    new: dict[str, Any] = {}
-    for name, value in changes.items():
-        if name == "fit":
-            if value not in FIT_METHODS:
-                raise LabkitError(f"fit={value!r}: expected one of {', '.join(FIT_METHODS)}")
-            new["fit"] = value
-        elif name == "step_file":
-            path = Path(value).expanduser()
-            path = path if path.is_absolute() else Path.cwd() / path
-            if not path.is_file():
-                raise LabkitError(f"step_file={str(value)!r}: no such file ({path})")
-            new["step_file"] = path.resolve()
-        else:
-            field = {"T": "sample_time_s", "tau": "tau_s", "gear_ratio": "gear_ratio", "A": "A_counts_per_s_per_V",
-                     "B": "B_s"}[name]
-            new[field] = positive(name, value)
-    out = dataclasses.replace(design, **new)
-    if (out.A_counts_per_s_per_V is None) != (out.B_s is None):
-        raise LabkitError("A and B go together: give both (the plant given directly), or neither (fit the step test)")
-    if out.A_counts_per_s_per_V is None and out.step_file is None:
-        raise LabkitError(f"{lab_path}: the design needs a step_file to fit, or A and B")
-    if "fit" in changes and out.A_counts_per_s_per_V is not None:
-        raise LabkitError(f"fit={changes['fit']!r} cannot be used with A and B given: nothing is fitted")
-    return out
+def _require(where: str, given: Mapping[str, Any], required: tuple[str, ...]) -> Mapping[str, Any]:
+    """``given`` itself, once each of the ``required`` lab.toml keys is in it (by its name or an alias)."""
+    from labkit.config import design_key
+
+    keys = set()
+    for name in given:
+        try:
+            keys.add(design_key(name).key)
+        except LabkitError as exc:
+            raise LabkitError(f"{where}: {exc}") from None
+    missing = [key for key in required if key not in keys]
+    if missing:
+        raise LabkitError(f"{where}: missing {missing[0]}")
+    return given
+
+
+#: A bare design section (no plant yet) that :func:`labkit.config.change_design` fills in.
+_BARE = DesignConfig(step_file=None, sample_time_s=1.0, tau_s=1.0, gear_ratio=1.0, A_counts_per_s_per_V=1.0, B_s=1.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,9 +120,11 @@ class Lab:
         path : path-like, optional
             The lab file; default ``$LABKIT_CONFIG``, else the shipped lab.
         **changes
-            Design values to use instead of the file's: ``T`` and ``tau`` (s),
-            ``gear_ratio``, ``fit`` (``"graphical"`` or ``"lsq"``), ``A`` (counts/s/V) and
-            ``B`` (s) together, ``step_file``.
+            Design values to use instead of the file's, by their lab.toml names
+            (:data:`labkit.config.DESIGN_KEYS`): ``sample_time`` (or ``T``) and ``tau``
+            (s), ``gear_ratio``, ``fit`` (``"graphical"`` or ``"lsq"``), ``A``
+            (counts/s/V) and ``B`` (s) together, ``step_file``, ``arm_mm`` (mm),
+            ``setpoint_file``. Relative paths are taken from the working folder.
 
         Returns
         -------
@@ -140,52 +137,46 @@ class Lab:
         """
         config = load_lab(path)
         if changes:
-            config = dataclasses.replace(config, design=_changed(config.design, config.path, changes))
+            config = dataclasses.replace(config, design=change_design(config.design, changes, "Lab.load"))
         return cls(config)
 
     @classmethod
-    def from_values(cls, *, A: float, B: float, T: float, tau: float, gear_ratio: float) -> Lab:
+    def from_values(cls, **values: float) -> Lab:
         """A lab given by its design values alone (no files: the design, no Part A or B).
 
         Parameters
         ----------
-        A : float
-            Plant gain, counts/s per volt.
-        B : float
-            Plant time constant, s.
-        T : float
-            Sample time, s.
-        tau : float
-            Desired speed-loop time constant, s.
-        gear_ratio : float
-            Motor turns per output turn.
+        **values
+            By their lab.toml names: ``A`` (counts/s per volt), ``B`` (s), ``sample_time``
+            (s; or ``T``), ``tau`` (s) and ``gear_ratio``, all required; ``arm_mm`` (mm)
+            optional.
 
         Returns
         -------
         Lab
+
+        Raises
+        ------
+        LabkitError
+            A missing, unknown or impossible value.
         """
-        design = DesignConfig(step_file=None, sample_time_s=positive("T", T), tau_s=positive("tau", tau),
-                              gear_ratio=positive("gear_ratio", gear_ratio), A_counts_per_s_per_V=positive("A", A),
-                              B_s=positive("B", B))
+        given = _require("Lab.from_values", values, ("A", "B", "sample_time", "tau", "gear_ratio"))
+        design = change_design(_BARE, given, "Lab.from_values")
         return cls(LabConfig(path=None, design=design, part_a=None, part_b=None))
 
     @classmethod
-    def from_step_test(cls, step_file: str | os.PathLike, *, T: float, tau: float, gear_ratio: float,
-                       fit: str = "graphical") -> Lab:
+    def from_step_test(cls, step_file: str | os.PathLike, *, fit: str = "graphical", **values: float) -> Lab:
         """A lab given by a step test to fit and the design values (no lab file: no Part A or B).
 
         Parameters
         ----------
         step_file : path-like
             The step test the plant is fitted to (relative to the working folder).
-        T : float
-            Sample time, s.
-        tau : float
-            Desired speed-loop time constant, s.
-        gear_ratio : float
-            Motor turns per output turn.
         fit : {"graphical", "lsq"}
             How the step test is fitted.
+        **values
+            ``sample_time`` (s; or ``T``), ``tau`` (s) and ``gear_ratio``, all required;
+            ``arm_mm`` (mm) optional.
 
         Returns
         -------
@@ -196,19 +187,19 @@ class Lab:
         LabkitError
             A missing step file, an unknown fit or a value that is not a positive number.
         """
-        design = DesignConfig(step_file=None, sample_time_s=positive("T", T), tau_s=positive("tau", tau),
-                              gear_ratio=positive("gear_ratio", gear_ratio))
-        design = _changed(design, None, {"step_file": step_file, "fit": fit})
+        given = _require("Lab.from_step_test", values, ("sample_time", "tau", "gear_ratio"))
+        bare = dataclasses.replace(_BARE, A_counts_per_s_per_V=None, B_s=None)
+        design = change_design(bare, {**given, "step_file": step_file, "fit": fit}, "Lab.from_step_test")
         return cls(LabConfig(path=None, design=design, part_a=None, part_b=None))
 
     def with_values(self, **changes: Any) -> Lab:
-        """This lab with design values changed (see :meth:`load`); its runs stay the same.
+        """This lab with design values changed (the names of :meth:`load`); its runs stay the same.
 
         Returns
         -------
         Lab
         """
-        return Lab(dataclasses.replace(self.config, design=_changed(self.config.design, self.config.path, changes)))
+        return Lab(dataclasses.replace(self.config, design=change_design(self.config.design, changes, "with_values")))
 
     # ------------------------------------------------------------------ the design chain
 
@@ -329,19 +320,86 @@ class Lab:
 
     @cached_property
     def setpoints(self) -> Setpoints:
-        """The set points the design is simulated with: the Part A run's, else the shipped profile."""
-        from importlib.resources import as_file, files
+        """The lab's set-point profile (``[design] setpoint_file``, else the shipped INPUT.TXT), read once.
 
+        The rig software steps through it one value per sample; the design is simulated
+        with it, and each Part's run is checked against it (:attr:`Part.run_check`).
+        """
         from labkit.io import read_profile
 
-        part = self.config.part_a
-        if part is not None and part.run_file.is_file():
-            return Setpoints(counts=_read_only(self.part_a.run.data["setpoint_counts"].to_numpy(dtype=float)),
-                             path=part.run_file, from_run=True)
-        with as_file(files("labkit.shipped").joinpath(SHIPPED_PROFILE)) as path:
-            profile = read_profile(path)
+        given = self.config.design.setpoint_file
+        profile = read_profile(given if given is not None else SHIPPED_PROFILE)
         return Setpoints(counts=_read_only(profile.data["setpoint_counts"].to_numpy(dtype=float)),
-                         path=Path(SHIPPED_PROFILE), from_run=False)
+                         path=given if given is not None else SHIPPED_PROFILE, shipped=given is None)
+
+    # --- which arm the design plant belongs to, and the lab's inputs checked against each other
+
+    @cached_property
+    def plant_match(self) -> PlantMatch | None:
+        """When the lab gives A and B: the fit of each step test it names, set against them.
+
+        None when the plant is fitted (nothing to compare). See :class:`PlantMatch` for the rule.
+        """
+        if not self.plant_given:
+            return None
+        found = []
+        for path, keys, arm in _named_step_tests(self):
+            step = read_step_test(path)
+            readings = [fit_step(step, method=m) for m in FIT_METHODS]
+            best = min(readings, key=lambda f: abs(self.B / f.B_s - 1.0))
+            dA, dB = self.A / best.A_counts_per_s_per_V - 1.0, self.B / best.B_s - 1.0
+            found.append(StepTestMatch(path=path, keys=keys, arm_mm=arm, method=best.method,
+                                       A_counts_per_s_per_V=best.A_counts_per_s_per_V, B_s=best.B_s,
+                                       A_rel_diff=dA, B_rel_diff=dB,
+                                       matches=abs(dA) <= MATCH_TOLERANCE_A and abs(dB) <= MATCH_TOLERANCE_B))
+        matched = min((m for m in found if m.matches), key=lambda m: abs(m.B_rel_diff), default=None)
+        return PlantMatch(step_tests=tuple(found), matched=matched)
+
+    @cached_property
+    def design_arm(self) -> DesignArm:
+        """The arm the design is made for, and how the lab tells it (:class:`DesignArm`).
+
+        In this order: ``[design] arm_mm``; else, for a plant fitted to a step test, the
+        arm of that step test (the course names them by the arm, ``ROT445.M``, and a Part
+        that names the same file gives its arm); else, for A and B given, the arm of the
+        step test they match (:attr:`plant_match`); else Part A's arm, for the lab designs
+        for its Part A run; else none (a lab of values alone).
+        """
+        d = self.config.design
+        if d.arm_mm is not None:
+            return DesignArm(d.arm_mm, "arm_mm", None)
+        if not self.plant_given and d.step_file is not None:
+            arm = _step_file_arm(self, d.step_file)
+            if arm is not None:
+                return DesignArm(arm, "step_file", d.step_file)
+        match = self.plant_match
+        if match is not None and match.matched is not None and match.matched.arm_mm is not None:
+            return DesignArm(match.matched.arm_mm, "match", match.matched.path)
+        if self.config.part_a is not None:
+            return DesignArm(self.config.part_a.arm_mm, "part_a", None)
+        return DesignArm(None, "none", None)
+
+    @property
+    def design_arm_mm(self) -> float | None:
+        """The arm the design is made for, mm (None for a lab of values alone): :attr:`design_arm`."""
+        return self.design_arm.arm_mm
+
+    @cached_property
+    def checks(self) -> tuple[Check, ...]:
+        """The lab's inputs checked against each other, each a :class:`Check` (its ``ok`` False: a warning).
+
+        The design's arm against Part A's; the given A and B against the step tests the
+        lab names; the design's arm against its step test's name; each Part's step test
+        against the Part's arm; each recorded run against its Part (:attr:`Part.run_check`).
+        Reading a named file that is not what its key says raises the file's LabkitError.
+        """
+        return tuple(_checks(self))
+
+    def warn(self) -> None:
+        """Issue a :class:`labkit.errors.LabkitWarning` for each failed check of :attr:`checks` (one line each)."""
+        for check in self.checks:
+            if not check.ok:
+                warnings.warn(check.message, LabkitWarning, stacklevel=2)
 
     @cached_property
     def linear(self):
@@ -362,6 +420,13 @@ class Lab:
 class Part:
     """One Part of the lab: its run, the verdict on it, and the simulations beside it.
 
+    Before the lab session the run may not be recorded yet (:attr:`recorded` False). Then
+    :attr:`run` and what is measured on it (:attr:`verdict`, :attr:`steps`, :attr:`gap_shares`
+    ...) raise the LabkitError that names the file and its key, while the Part's plant, the
+    simulations (:attr:`linear`, :attr:`virtual`, :attr:`poles`, :attr:`clip_check`,
+    :attr:`robustness`) and :attr:`prediction` are those of the design's controller on the
+    Part's arm, for the lab's set-point profile at the design's sample time.
+
     Attributes
     ----------
     lab : Lab
@@ -381,6 +446,11 @@ class Part:
         """The arm length of the run, mm."""
         return self.config.arm_mm
 
+    @property
+    def recorded(self) -> bool:
+        """True when the run file exists (the run has been recorded)."""
+        return self.config.run_file.is_file()
+
     @cached_property
     def run(self) -> LabFile:
         """The logged run (a LabkitError names the file and the lab.toml key when it is missing)."""
@@ -388,8 +458,15 @@ class Part:
 
     @property
     def T_s(self) -> float:
-        """The run's own sample time, s."""
-        return self.run.sample_time_s
+        """The sample time of the Part's simulations, s: the run's own once it is recorded, else the design's."""
+        return self.run.sample_time_s if self.recorded else self.lab.T_s
+
+    @property
+    def setpoints(self):
+        """The set points of the Part's simulations, output counts: the run's own once recorded, else the lab's profile."""
+        if not self.recorded:
+            return self.lab.setpoints.counts
+        return _read_only(self.run.data["setpoint_counts"].to_numpy(dtype=float))
 
     @cached_property
     def virtual_run(self) -> bool:
@@ -406,16 +483,27 @@ class Part:
 
     @property
     def own_step(self) -> bool:
-        """True when the Part names a step test of its own (another arm than the design's)."""
+        """True when the Part names a step test of its own (its arm's, which need not be the design's)."""
         return self.config.step_file is not None
+
+    @property
+    def on_design_arm(self) -> bool:
+        """True when the Part's arm is the arm the design is made for (:attr:`Lab.design_arm`)."""
+        arm = self.lab.design_arm_mm
+        return arm is not None and math.isclose(arm, self.arm_mm, rel_tol=1e-9)
 
     @cached_property
     def fit(self) -> StepFit | None:
-        """The fit of this arm's step test, by the design's method (the design's own for Part A)."""
+        """The fit of this arm's step test, by the design's method (the design's own without a step test of its own)."""
         if not self.own_step:
             return self.lab.fit
         method = self.lab.config.design.fit if not self.lab.plant_given else "graphical"
         return fit_step(self.step, method=method)
+
+    @cached_property
+    def run_check(self) -> RunCheck:
+        """The run file set against its Part: its sample time, set points and arm (:class:`RunCheck`)."""
+        return _run_check(self)
 
     @cached_property
     def verdict(self):
@@ -438,33 +526,49 @@ class Part:
 
     @cached_property
     def controller(self) -> RigController:
-        """The controller the comparisons use: the design's if the run was made with it, else the run's own."""
-        return self.lab.controller if self.made_with_design else self.identification.controller()
+        """The controller the simulations run: the design's, unless a recorded run was not made with it (then the run's own)."""
+        if not self.recorded or self.made_with_design:
+            return self.lab.controller
+        return self.identification.controller()
 
-    def _plant_at_run_T(self, A: float, B: float) -> VelocityPlant:
-        if math.isclose(self.T_s, self.lab.T_s, rel_tol=1e-9) and (A, B) == (self.lab.A, self.lab.B):
+    def plant_at(self, T_s: float) -> VelocityPlant:
+        """This arm's plant at the sample time ``T_s`` (s): its own step test's fit, else the design plant."""
+        A, B = (self.fit.A_counts_per_s_per_V, self.fit.B_s) if self.own_step else (self.lab.A, self.lab.B)
+        if math.isclose(T_s, self.lab.T_s, rel_tol=1e-9) and (A, B) == (self.lab.A, self.lab.B):
             return self.lab.plant
-        return velocity_plant(A, B, self.T_s)
+        return velocity_plant(A, B, T_s)
 
     @cached_property
     def design_plant(self) -> VelocityPlant:
-        """The design plant at the run's sample time."""
-        return self._plant_at_run_T(self.lab.A, self.lab.B)
+        """The design plant at the Part's sample time (:attr:`T_s`)."""
+        if math.isclose(self.T_s, self.lab.T_s, rel_tol=1e-9):
+            return self.lab.plant
+        return velocity_plant(self.lab.A, self.lab.B, self.T_s)
 
     @cached_property
     def plant(self) -> VelocityPlant:
-        """This arm's plant at the run's sample time (the design plant when the arm is the design's)."""
-        if not self.own_step:
-            return self.design_plant
-        return self._plant_at_run_T(self.fit.A_counts_per_s_per_V, self.fit.B_s)
+        """This arm's plant at the Part's sample time: its step test's fit, else the design plant (:attr:`plant_is_design`)."""
+        return self.plant_at(self.T_s) if self.own_step else self.design_plant
+
+    @property
+    def plant_is_design(self) -> bool:
+        """True when the Part's simulations run on the design plant (the Part names no step test, or its fit is the design's)."""
+        return self.plant is self.design_plant or (self.plant.A_counts_per_s_per_V, self.plant.B_s) == (self.lab.A, self.lab.B)
+
+    @cached_property
+    def prediction(self) -> Prediction:
+        """What the design predicts for this Part's run (:class:`Prediction`); needs no run."""
+        return _predict(self)
 
     @cached_property
     def linear(self):
-        """The linear simulation of the run's set points with :attr:`controller` on :attr:`plant`."""
+        """The linear simulation of :attr:`setpoints` with :attr:`controller` on :attr:`plant` (the prediction's until the run is recorded)."""
+        if not self.recorded:
+            return self.prediction.linear
         from labkit.sim import simulate_linear
 
         c = self.controller
-        return simulate_linear(c, c.two_K, self.lab.gear_ratio, self.run, plant=self.plant)
+        return simulate_linear(c, c.two_K, self.lab.gear_ratio, self.setpoints, T_s=self.T_s, plant=self.plant)
 
     @cached_property
     def linear_design_plant(self):
@@ -474,18 +578,20 @@ class Part:
         from labkit.sim import simulate_linear
 
         c = self.controller
-        return simulate_linear(c, c.two_K, self.lab.gear_ratio, self.run, plant=self.design_plant)
+        return simulate_linear(c, c.two_K, self.lab.gear_ratio, self.setpoints, T_s=self.T_s, plant=self.design_plant)
 
     @cached_property
     def gap_shares(self):
         """The virtual rig on this run, each non-ideality switched on alone (:class:`labkit.rig.GapShares`)."""
         from labkit.rig import gap_shares
 
-        return gap_shares(self.run, self.arm_mm, self.controller, warn=False)
+        return gap_shares(self.run, self.arm_mm, self.controller, warn=False, dt_s=_physics_step(self.T_s))
 
     @property
     def virtual(self):
-        """The virtual rig's output position for this run with :attr:`controller`, output counts."""
+        """The virtual rig's output position with :attr:`controller`, output counts (the prediction's until the run is recorded)."""
+        if not self.recorded:
+            return self.prediction.virtual.output_counts
         return self.gap_shares.full_output_counts
 
     # --- chapter 7: the loop on this arm, the drive at its limit, other arms and play
@@ -532,30 +638,41 @@ class Part:
         d = self.run.data
         return limit_time_s(d["time_s"], d["setpoint_counts"], d["pwm"])
 
+    def _sweep_basis(self):
+        """(the run, or the prediction's virtual run, as the set points and T of a sweep; its slip phase)."""
+        if self.recorded:
+            return self.run, self.gap_shares.slip_phase_counts
+        from labkit.rig import load_params
+
+        return self.prediction.virtual.frame(), load_params().encoder_slip_phase_counts
+
     @cached_property
     def robustness(self):
         """The virtual rig with :attr:`controller` over arm lengths and gear play (:class:`labkit.rig.Sweep`).
 
         Arms: :data:`labkit.rig.ROBUSTNESS_ARMS_MM` and this run's own; play:
-        :data:`labkit.rig.ROBUSTNESS_PLAY`; the slip phase of :attr:`gap_shares`.
+        :data:`labkit.rig.ROBUSTNESS_PLAY`; the run's set points and slip phase (the lab's
+        profile and the rig's calibrated slip phase until the run is recorded).
         """
         from labkit.rig import ROBUSTNESS_PLAY, robustness_arms, sweep
 
-        return sweep(self.run, self.arm_mm, self.controller, robustness_arms(self.arm_mm), play_factors=ROBUSTNESS_PLAY,
-                     slip_phase_counts=self.gap_shares.slip_phase_counts, warn=False)
+        basis, phase = self._sweep_basis()
+        return sweep(basis, self.arm_mm, self.controller, robustness_arms(self.arm_mm), play_factors=ROBUSTNESS_PLAY,
+                     slip_phase_counts=phase, warn=False, dt_s=_physics_step(self.T_s))
 
     @cached_property
     def clip_check(self):
         """The virtual rig on the other Part's arm and this one, with and without the ±126 clip.
 
         A :class:`labkit.rig.Sweep` with switches ``(FULL, FULL without saturation)`` and
-        arms ``(other arm, this arm)``: this run's set points, controller and slip phase.
+        arms ``(other arm, this arm)``: the set points, controller and slip phase of :attr:`robustness`.
         """
         from labkit.rig import FULL, sweep
 
         no_clip = dataclasses.replace(FULL, saturation=False)
-        return sweep(self.run, self.arm_mm, self.controller, (self.other.arm_mm, self.arm_mm), switches=(FULL, no_clip),
-                     slip_phase_counts=self.gap_shares.slip_phase_counts, warn=False)
+        basis, phase = self._sweep_basis()
+        return sweep(basis, self.arm_mm, self.controller, (self.other.arm_mm, self.arm_mm), switches=(FULL, no_clip),
+                     slip_phase_counts=phase, warn=False, dt_s=_physics_step(self.T_s))
 
     # --- chapter 6: Part A (the run beside the design; shared with chapter 7)
 
@@ -606,10 +723,390 @@ class StepSignals:
     virtual: tuple
 
 
-# --- chapters 4-5: the set points a design is simulated with
+# --- before the session: what the design predicts for a Part's run
 
-#: The set-point profile shipped with the workbook (the course's INPUT.TXT levels), in labkit.shipped.
-SHIPPED_PROFILE = "INPUT.TXT"
+
+@dataclass(frozen=True)
+class PredictedSteps:
+    """The step measures of a prediction (:class:`labkit.metrics.StepMetrics`, one per set-point step).
+
+    Attributes
+    ----------
+    linear : tuple of StepMetrics
+        The linear simulation on the Part's plant.
+    virtual : tuple of StepMetrics
+        The virtual rig on the Part's arm.
+    """
+
+    linear: tuple
+    virtual: tuple
+
+
+@dataclass(frozen=True, eq=False)
+class Prediction:
+    """What the design predicts for a Part's run, before it is recorded (and beside it after).
+
+    The design's controller (:attr:`Lab.controller`, its coefficients and 2K as typed, the
+    rig's own rounding switched on in the virtual rig) on the Part's arm, for the lab's
+    set-point profile (:attr:`Lab.setpoints`) at the design's sample time.
+
+    Attributes
+    ----------
+    arm_mm : float
+        The Part's arm, mm.
+    T_s : float
+        The design's sample time, s.
+    setpoints_counts : numpy.ndarray
+        The lab's set-point profile, output counts per sample.
+    controller : labkit.law.RigController
+        The design's controller as the rig runs it (2K included).
+    plant : labkit.plant.VelocityPlant
+        The Part's plant at ``T_s`` (:meth:`Part.plant_at`): its step test's fit, else the design plant.
+    linear : labkit.sim.LinearSim
+        The linear simulation of ``controller`` on ``plant``.
+    virtual : labkit.rig.RunSim
+        The virtual rig (every non-ideality on, the shipped parameters, encoders read to
+        the nearest count) on the Part's arm: a run in the course's columns.
+    steps : PredictedSteps
+        The step measures of both.
+    limit_s : tuple of float
+        Time the virtual rig's drive sits at the ±126 limit in each set-point step, s.
+    """
+
+    arm_mm: float
+    T_s: float
+    setpoints_counts: Any
+    controller: Any
+    plant: VelocityPlant
+    linear: Any
+    virtual: Any
+    steps: PredictedSteps
+    limit_s: tuple
+
+
+def _physics_step(T_s: float) -> float:
+    """The virtual rig's physics step for a sample time: 1 ms, or the nearest shorter one that divides it, s."""
+    return T_s / max(1, math.ceil(T_s / 0.001 - 1e-9))
+
+
+def _predict(part: Part) -> Prediction:
+    from labkit.metrics import limit_time_s, segment_metrics
+    from labkit.rig import load_params, simulate_run
+    from labkit.sim import simulate_linear
+
+    lab = part.lab
+    T, sp, c = lab.T_s, lab.setpoints.counts, lab.controller
+    plant = part.plant_at(T)
+    linear = simulate_linear(c, c.two_K, lab.gear_ratio, sp, T_s=T, plant=plant)
+    virtual = simulate_run(load_params(), part.arm_mm, sp, c, T_s=T, dt_s=_physics_step(T), warn=False)
+    t = linear.time_s
+    steps = PredictedSteps(segment_metrics(t, sp, linear.output_counts), segment_metrics(t, sp, virtual.output_counts))
+    return Prediction(arm_mm=part.arm_mm, T_s=T, setpoints_counts=sp, controller=c, plant=plant, linear=linear,
+                      virtual=virtual, steps=steps, limit_s=limit_time_s(t, sp, virtual.pwm))
+
+
+# --- the lab's inputs checked against each other
+
+
+#: A given A within this fraction of a step test's fit matches it (A is the motor's: it hardly depends on the arm).
+MATCH_TOLERANCE_A = 0.05
+#: A given B within this fraction of a step test's fit matches it (B grows with the arm's inertia).
+MATCH_TOLERANCE_B = 0.10
+
+
+@dataclass(frozen=True)
+class StepTestMatch:
+    """One step test the lab names, fitted and set against the A and B the lab gives.
+
+    Attributes
+    ----------
+    path : Path
+        The step test.
+    keys : tuple of str
+        The lab file's keys that name it (``"[design] step_file"``, ``"[part_b] step_file"``).
+    arm_mm : float or None
+        The arm the lab gives it, mm (the Part's ``arm_mm``; for the design's step test its
+        ``ROTnnn`` name), None when nothing tells.
+    method : str
+        The reading (``"graphical"`` or ``"lsq"``) whose B is nearer the given B.
+    A_counts_per_s_per_V, B_s : float
+        That reading's A (counts/s per volt) and B (s).
+    A_rel_diff, B_rel_diff : float
+        Given minus fitted, over fitted (dimensionless: 0.05 is 5 %).
+    matches : bool
+        Both within :data:`MATCH_TOLERANCE_A` and :data:`MATCH_TOLERANCE_B`.
+    """
+
+    path: Path
+    keys: tuple[str, ...]
+    arm_mm: float | None
+    method: str
+    A_counts_per_s_per_V: float
+    B_s: float
+    A_rel_diff: float
+    B_rel_diff: float
+    matches: bool
+
+
+@dataclass(frozen=True)
+class PlantMatch:
+    """Which of the lab's step tests a given A and B match.
+
+    The rule: A and B match a step test when, for the reading of it (graphical or least
+    squares) whose B is nearer, B is within 10 % of the fit's (:data:`MATCH_TOLERANCE_B`) and A
+    within 5 % (:data:`MATCH_TOLERANCE_A`); of several, the one with the nearest B. Why these
+    bands: B is what tells arms apart. On the course's step tests (and on the virtual rig's) B
+    is about 80, 103 and 143 ms on the 225, 335 and 445 mm arms, so neighbouring arms differ by
+    30 to 40 % and a B half way between two of them is 13 to 17 % from each: a 10 % band never
+    holds two of the course's arms. Readings of one file differ far less: the graphical and the
+    least-squares B of one step test are at most 4 % apart, the least-squares standard error of
+    B (Newey-West) is about 2 % of it, and the report's B of 143 ms, read off its plot, is 1 %
+    from the measured ROT445.M's readings; so 10 % holds any honest reading of the arm's own
+    test. A is set by the motor, not the arm (the course's three arms differ by under 1 %), so
+    it cannot tell arms apart; its 5 % band only catches a unit slip or another motor.
+
+    Attributes
+    ----------
+    step_tests : tuple of StepTestMatch
+        Each step test the lab names, once (in the order design, Part A, Part B).
+    matched : StepTestMatch or None
+        The one the given A and B match (None: none).
+    """
+
+    step_tests: tuple[StepTestMatch, ...]
+    matched: StepTestMatch | None
+
+
+#: How :attr:`Lab.design_arm` knows the design's arm (:attr:`DesignArm.source`).
+ARM_SOURCES = MappingProxyType({
+    "arm_mm": "the lab file's [design] arm_mm",
+    "step_file": "the step test the plant is fitted to",
+    "match": "the step test the given A and B match",
+    "part_a": "Part A's arm (nothing else in the lab tells)",
+    "none": "nothing (a lab of values alone)",
+})
+
+
+@dataclass(frozen=True)
+class DesignArm:
+    """The arm the design is made for, and how the lab tells it.
+
+    Attributes
+    ----------
+    arm_mm : float or None
+        The arm, mm (None: a lab of values alone).
+    source : str
+        A key of :data:`ARM_SOURCES`: ``"arm_mm"``, ``"step_file"``, ``"match"``,
+        ``"part_a"`` or ``"none"``.
+    step_file : Path or None
+        The step test that tells (``"step_file"`` and ``"match"``), else None.
+    """
+
+    arm_mm: float | None
+    source: str
+    step_file: Path | None
+
+
+@dataclass(frozen=True)
+class RunCheck:
+    """A Part's run file set against its Part.
+
+    What can be checked: its sample time against the design's, and its set points against
+    the lab's profile (both are in the file). Its arm only for the virtual rig's shipped runs,
+    which are known to have been made on a given arm (:func:`labkit.rig.shipped_run_arm_mm`):
+    a run file records no arm, and its response cannot name one either, since it depends as
+    much on the controller that made it as on the arm.
+
+    Attributes
+    ----------
+    recorded : bool
+        False: the run does not exist yet, and nothing else is known (the rest None).
+    sample_time_s : float or None
+        The run's sample time, s.
+    sample_time_ok : bool or None
+        It is the design's.
+    setpoints_ok : bool or None
+        The run's set points are the lab's profile (:attr:`Lab.setpoints`), sample for sample.
+    setpoint_difference_s : float or None
+        Time of the first sample where they differ, s (None where they agree, or differ in length).
+    n_samples, n_profile : int or None
+        The run's samples and the profile's.
+    made_on_arm_mm : float or None
+        The arm the virtual rig made a shipped run on, mm (None for any other file).
+    arm_ok : bool or None
+        ``made_on_arm_mm`` is the Part's arm (None: the file cannot tell).
+    """
+
+    recorded: bool
+    sample_time_s: float | None = None
+    sample_time_ok: bool | None = None
+    setpoints_ok: bool | None = None
+    setpoint_difference_s: float | None = None
+    n_samples: int | None = None
+    n_profile: int | None = None
+    made_on_arm_mm: float | None = None
+    arm_ok: bool | None = None
+
+    @property
+    def ok(self) -> bool:
+        """No check failed (an unrecorded run, or one whose arm cannot be told, is not a failure)."""
+        return False not in (self.sample_time_ok, self.setpoints_ok, self.arm_ok)
+
+
+@dataclass(frozen=True)
+class Check:
+    """One check of a lab's inputs against each other.
+
+    Attributes
+    ----------
+    name : str
+        What is checked: ``"design arm"``, ``"plant match"``, ``"design step test"``,
+        ``"part_a step test"``, ``"part_b run"`` ...
+    ok : bool
+        False: the inputs disagree (:meth:`Lab.warn` issues ``message`` as a LabkitWarning).
+    message : str
+        One line saying what disagrees, naming the files, keys and arms (mm).
+    """
+
+    name: str
+    ok: bool
+    message: str
+
+
+def _run_check(part: Part) -> RunCheck:
+    import numpy as np
+
+    from labkit.rig import shipped_run_arm_mm
+
+    if not part.recorded:
+        return RunCheck(recorded=False)
+    run, lab = part.run, part.lab
+    T = float(run.sample_time_s)
+    sp, profile = run.data["setpoint_counts"].to_numpy(dtype=float), lab.setpoints.counts
+    same_length = sp.size == profile.size
+    differ = np.flatnonzero(sp != profile) if same_length else np.array([], dtype=int)
+    first = float(run.data["time_s"].iloc[differ[0]]) if differ.size else None
+    arm = shipped_run_arm_mm(part.config.run_file)
+    return RunCheck(recorded=True, sample_time_s=T, sample_time_ok=math.isclose(T, lab.T_s, rel_tol=1e-6),
+                    setpoints_ok=same_length and not differ.size, setpoint_difference_s=first,
+                    n_samples=int(sp.size), n_profile=int(profile.size), made_on_arm_mm=arm,
+                    arm_ok=None if arm is None else math.isclose(arm, part.arm_mm, rel_tol=1e-9))
+
+
+def _mm(arm: float | None) -> str:
+    return "an arm the lab does not give" if arm is None else f"the {arm:g} mm arm"
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:+.1f} %"
+
+
+def _checks(lab: Lab):
+    """The checks of :attr:`Lab.checks`, in order (a generator)."""
+    where = f"{lab.config.path}: " if lab.config.path is not None else ""
+    arm = lab.design_arm
+    match = lab.plant_match
+    if match is not None:
+        if match.matched is not None:
+            m = match.matched
+            yield Check("plant match", True, f"{where}[design] A and B match {m.path.name} ({_mm(m.arm_mm)}: A "
+                                             f"{_pct(m.A_rel_diff)}, B {_pct(m.B_rel_diff)} from its {m.method} fit)")
+        elif match.step_tests:
+            far = "; ".join(f"{m.path.name} ({_mm(m.arm_mm)}): A {_pct(m.A_rel_diff)}, B {_pct(m.B_rel_diff)}"
+                            for m in match.step_tests)
+            a_arm = lab.config.part_a.arm_mm if lab.config.part_a is not None else None
+            own = [m for m in match.step_tests if a_arm is not None and m.arm_mm == a_arm]
+            yield Check("plant match", not own,
+                        f"{where}[design] A and B match none of the lab's step tests, within {MATCH_TOLERANCE_A:.0%} in A"
+                        f" and {MATCH_TOLERANCE_B:.0%} in B ({far})")
+        d_step = lab.config.design.step_file
+        if d_step is not None and match.matched is not None and match.matched.path != d_step:
+            named = _ARM_IN_NAME.match(d_step.name)
+            yield Check("design step test", False,
+                        f"{where}[design] step_file {d_step.name} is not the step test that A and B match"
+                        f" ({match.matched.path.name}, {_mm(match.matched.arm_mm)})"
+                        + (f"; its name says the {named.group(1)} mm arm" if named else ""))
+    d = lab.config.design
+    if d.arm_mm is not None and d.step_file is not None:
+        named = _ARM_IN_NAME.match(d.step_file.name)
+        if named and not math.isclose(float(named.group(1)), d.arm_mm):
+            yield Check("design step test", False, f"{where}[design] arm_mm = {d.arm_mm:g}, but its step_file"
+                                                   f" {d.step_file.name} is named for the {named.group(1)} mm arm")
+    for part in (lab.config.part_a, lab.config.part_b):
+        if part is None or part.step_file is None:
+            continue
+        named = _ARM_IN_NAME.match(part.step_file.name)
+        if named and not math.isclose(float(named.group(1)), part.arm_mm):
+            yield Check(f"{part.section} step test", False,
+                        f"{where}[{part.section}] step_file {part.step_file.name} is named for the {named.group(1)} mm"
+                        f" arm, but [{part.section}] arm_mm = {part.arm_mm:g}")
+    if lab.config.part_a is not None and arm.arm_mm is not None:
+        a = lab.part_a
+        ok = a.on_design_arm
+        how = {"arm_mm": "[design] arm_mm", "step_file": f"its step test {arm.step_file.name if arm.step_file else ''}",
+               "match": f"A and B match {arm.step_file.name if arm.step_file else ''}", "part_a": "Part A's arm",
+               "none": ""}[arm.source]
+        message = (f"{where}the design is made for the {arm.arm_mm:g} mm arm ({how}), but Part A's run is on the"
+                   f" {a.arm_mm:g} mm arm ([part_a] arm_mm)")
+        if not ok:
+            message += (f"; Part A is simulated on its own arm's plant, from {a.config.step_file.name}" if a.own_step
+                        else "; the lab names no step test of Part A's arm ([part_a] step_file), so Part A is"
+                             " simulated on the design plant, of the other arm")
+        yield Check("design arm", ok, message if not ok else f"{where}the design is made for Part A's arm,"
+                                                               f" {arm.arm_mm:g} mm ({how})")
+    for part in (lab.config.part_a, lab.config.part_b):
+        if part is None:
+            continue
+        p = getattr(lab, part.section)
+        rc = p.run_check
+        if not rc.recorded:
+            continue
+        run = f"{where}[{part.section}] run_file {part.run_file.name}"
+        if not rc.sample_time_ok:
+            yield Check(f"{part.section} run", False, f"{run} was logged at a sample time of"
+                                                      f" {1000 * rc.sample_time_s:g} ms, the design's is"
+                                                      f" {1000 * lab.T_s:g} ms")
+        if not rc.setpoints_ok:
+            profile = lab.setpoints.path.name
+            how = (f"from {rc.setpoint_difference_s:g} s on" if rc.setpoint_difference_s is not None
+                   else f"{rc.n_samples} samples against {rc.n_profile}")
+            yield Check(f"{part.section} run", False, f"{run} does not follow the lab's set-point profile {profile}"
+                                                      f" ({how}; [design] setpoint_file)")
+        if rc.arm_ok is False:
+            yield Check(f"{part.section} run", False, f"{run} is the virtual rig's run on the {rc.made_on_arm_mm:g} mm"
+                                                      f" arm, but [{part.section}] arm_mm = {part.arm_mm:g}")
+
+
+def _named_step_tests(lab: Lab):
+    """(path, keys, arm) of each step test the lab names, once per file: design, Part A, Part B."""
+    found: dict[Path, list] = {}
+    d = lab.config.design
+    if d.step_file is not None:
+        m = _ARM_IN_NAME.match(d.step_file.name)
+        found[d.step_file] = [["[design] step_file"], d.arm_mm if d.arm_mm is not None else
+                              (float(m.group(1)) if m else None)]
+    for part in (lab.config.part_a, lab.config.part_b):
+        if part is None or part.step_file is None:
+            continue
+        entry = found.setdefault(part.step_file, [[], part.arm_mm])
+        entry[0].append(f"[{part.section}] step_file")
+        if entry[1] is None:
+            entry[1] = part.arm_mm
+    return [(path, tuple(keys), arm) for path, (keys, arm) in found.items()]
+
+
+def _step_file_arm(lab: Lab, path: Path) -> float | None:
+    """The arm of the design's step test: its ROTnnn name, else the arm of a Part that names the same file."""
+    m = _ARM_IN_NAME.match(path.name)
+    if m:
+        return float(m.group(1))
+    for part in (lab.config.part_a, lab.config.part_b):
+        if part is not None and part.step_file == path:
+            return part.arm_mm
+    return None
+
+
+# --- chapters 4-5: the set points a design is simulated with
 
 
 def _read_only(a):
@@ -626,14 +1123,14 @@ class Setpoints:
     counts : numpy.ndarray
         Set point per sample, output counts.
     path : Path
-        The file it came from (the shipped profile by its name alone).
-    from_run : bool
-        True when it is a run's set-point column, False for the shipped profile.
+        The profile file it came from.
+    shipped : bool
+        True when it is the shipped profile (the lab file names no ``setpoint_file``).
     """
 
     counts: Any
     path: Path
-    from_run: bool
+    shipped: bool
 
 
 # --- chapters 0-2: the lab's files, and the design with each plant
@@ -654,11 +1151,11 @@ class NamedFile:
     exists : bool
         False for a run not recorded yet.
     kind : str or None
-        ``"step"`` or ``"run"`` (None when the file does not exist).
+        ``"step"``, ``"run"`` or ``"profile"`` (None when the file does not exist).
     rows : int or None
         Number of samples (None when the file does not exist).
     sample_time_s : float or None
-        Its sample time, s (None when the file does not exist).
+        Its sample time, s (None when the file does not exist, and for a profile, which has none).
     virtual : bool
         True when it is one of the virtual rig's shipped files (:func:`labkit.rig.is_virtual`).
     """
@@ -679,7 +1176,8 @@ def _named(role: str, key: str, path: Path, read) -> NamedFile:
     if not path.is_file():
         return NamedFile(role, key, path, False, None, None, None, False)
     f = read()
-    return NamedFile(role, key, path, True, f.kind, len(f.data), float(f.sample_time_s), is_virtual(path))
+    T = None if f.sample_time_s is None else float(f.sample_time_s)
+    return NamedFile(role, key, path, True, f.kind, len(f.data), T, is_virtual(path))
 
 
 def lab_files(lab: Lab) -> tuple[NamedFile, ...]:
@@ -692,7 +1190,8 @@ def lab_files(lab: Lab) -> tuple[NamedFile, ...]:
     Returns
     -------
     tuple of NamedFile
-        The design's step test (when there is one), then each Part's run and its own
+        The design's step test (when there is one), its set-point profile (when the lab
+        file names one: else the shipped profile is used), then each Part's run and its own
         step test (when it names one). A lab given by its values alone has none.
 
     Raises
@@ -704,6 +1203,11 @@ def lab_files(lab: Lab) -> tuple[NamedFile, ...]:
     d = lab.config.design
     if d.step_file is not None:
         out.append(_named("design step test", "[design] step_file", d.step_file, lambda: lab.step))
+    if d.setpoint_file is not None:
+        from labkit.io import read_profile
+
+        out.append(_named("set-point profile", "[design] setpoint_file", d.setpoint_file,
+                          lambda: read_profile(d.setpoint_file)))
     for part in (lab.config.part_a, lab.config.part_b):
         if part is None:
             continue
@@ -745,10 +1249,7 @@ _ARM_IN_NAME = re.compile(r"^ROT(\d+)\.", re.IGNORECASE)
 
 
 def design_arm_mm(lab: Lab) -> float | None:
-    """The arm the design is made for, mm: from the step test's name, else Part A's arm.
-
-    The course names its step tests by the arm (``ROT445.M``); a lab that gives A and B,
-    or names its step test otherwise, designs for the arm of its Part A run.
+    """The arm the design is made for, mm: :attr:`Lab.design_arm_mm` (see :attr:`Lab.design_arm` for the rule).
 
     Parameters
     ----------
@@ -757,13 +1258,9 @@ def design_arm_mm(lab: Lab) -> float | None:
     Returns
     -------
     float or None
-        None when neither tells (a lab given by its values alone, with no Part A).
+        None when nothing tells (a lab given by its values alone, with no Part A).
     """
-    step = lab.config.design.step_file
-    m = _ARM_IN_NAME.match(step.name) if step is not None else None
-    if m:
-        return float(m.group(1))
-    return lab.config.part_a.arm_mm if lab.config.part_a is not None else None
+    return lab.design_arm_mm
 
 
 def changed_in_code(lab: Lab) -> dict[str, Any]:
@@ -786,9 +1283,7 @@ def changed_in_code(lab: Lab) -> dict[str, Any]:
         return {}
     on_file = load_lab(lab.config.path).design
     used = lab.config.design
-    keys = {"step_file": "step_file", "sample_time_s": "sample_time", "tau_s": "tau", "gear_ratio": "gear_ratio",
-            "fit": "fit", "A_counts_per_s_per_V": "A", "B_s": "B"}
-    return {key: getattr(used, field) for field, key in keys.items() if getattr(used, field) != getattr(on_file, field)}
+    return {k.key: getattr(used, k.field) for k in DESIGN_KEYS if getattr(used, k.field) != getattr(on_file, k.field)}
 
 
 def design_on(part: Part) -> Lab:
@@ -812,7 +1307,8 @@ def design_on(part: Part) -> Lab:
     if fit is None:
         raise LabkitError(f"Part {part.name} has no step test to design on (the lab gives A and B and names none)")
     lab = part.lab
-    return Lab.from_values(A=fit.A_counts_per_s_per_V, B=fit.B_s, T=lab.T_s, tau=lab.tau_s, gear_ratio=lab.gear_ratio)
+    return Lab.from_values(A=fit.A_counts_per_s_per_V, B=fit.B_s, sample_time=lab.T_s, tau=lab.tau_s,
+                           gear_ratio=lab.gear_ratio, arm_mm=part.arm_mm)
 
 
 __all__ += ["changed_in_code", "design_arm_mm", "design_on"]

@@ -88,7 +88,7 @@ def test_fit_defaults_to_graphical(lab_dir: Path) -> None:
         ("tau = 0.041           # s\n", "", r"\[design\] missing key 'tau'"),
         ('run_file = "A_VIRTUAL.M"\n', "", r"\[part_a\] missing key 'run_file'"),
         ('"ROT335.M"', '"ROT999.M"', r"\[part_b\] step_file = 'ROT999.M': no such file"),
-        ('fit = "graphical"', 'fit = "eyeball"', r"fit = 'eyeball'; expected one of graphical, lsq"),
+        ('fit = "graphical"', 'fit = "eyeball"', r"fit = 'eyeball': expected one of graphical, lsq"),
         ("tau = 0.041", "tau = -0.041", r"\[design\] tau=-0.041: expected a positive number"),
         ("tau = 0.041", 'tau = "fast"', r"\[design\] tau: expected a number"),
         ("arm_mm = 445", "arm_mm = 0", r"\[part_a\] arm_mm=0: expected a positive number"),

@@ -48,32 +48,42 @@ def test_the_locus_is_the_designs():
     assert lab.locus is lab.locus  # computed once
 
 
-def test_the_design_is_simulated_with_the_part_a_runs_set_points_at_its_own_sample_time(tmp_path):
+def test_the_design_is_simulated_with_the_labs_profile_at_its_own_sample_time(tmp_path):
     lab = _lab(tmp_path, f"{DATA}/B_VIRTUAL.M")  # a run logged at 8 ms; the design is at 5 ms
-    run = read_run(DATA / "B_VIRTUAL.M")
-    assert lab.setpoints.from_run and lab.setpoints.path.name == "B_VIRTUAL.M"
-    assert np.array_equal(lab.setpoints.counts, run.data["setpoint_counts"].to_numpy())
-    assert lab.linear.T_s == pytest.approx(0.005)  # one set point per sample, as the rig reads its file
-    expected = simulate_linear(lab.inner, 2 * lab.outer.K_break, 38.4, run.data["setpoint_counts"].to_numpy(),
-                               T_s=0.005)
-    assert np.allclose(lab.linear.output_counts, expected.output_counts)
-    assert display.setpoint_source(lab) == "the set points of the Part A run B_VIRTUAL.M"
-
-
-def test_a_run_not_yet_recorded_falls_back_to_the_shipped_profile(tmp_path):
-    lab = _lab(tmp_path, "A_NOT_YET.M")
-    assert not lab.setpoints.from_run and lab.setpoints.path.name == "INPUT.TXT"
     shipped = read_profile(DATA / "INPUT.TXT").data["setpoint_counts"].to_numpy()
+    assert lab.setpoints.shipped and lab.setpoints.path.name == "INPUT.TXT"
     assert np.array_equal(lab.setpoints.counts, shipped)
-    text = display.setpoint_source(lab)
-    assert "INPUT.TXT" in text and "A_NOT_YET.M has not been recorded yet" in text
+    assert lab.linear.T_s == pytest.approx(0.005)  # one set point per sample, as the rig reads its file
+    expected = simulate_linear(lab.inner, 2 * lab.outer.K_break, 38.4, shipped, T_s=0.005)
+    assert np.allclose(lab.linear.output_counts, expected.output_counts)
+    assert "INPUT.TXT" in display.setpoint_source(lab)
+
+
+def test_the_labs_profile_is_its_setpoint_file(tmp_path):
+    """A profile of the lab's own (here the steps halved) is what the design is simulated with."""
+    from labkit.io import write_profile
+
+    half = read_profile(DATA / "INPUT.TXT").data["setpoint_counts"].to_numpy() / 2
+    write_profile(tmp_path / "HALF.TXT", half)
+    path = tmp_path / "lab.toml"
+    path.write_text(LAB.format(data=DATA, run="A_NOT_YET.M").replace('fit = "lsq"', 'fit = "lsq"\nsetpoint_file = "HALF.TXT"'),
+                    encoding="utf-8")
+    lab = Lab.load(path)
+    assert not lab.setpoints.shipped and lab.setpoints.path == tmp_path / "HALF.TXT"
+    assert np.array_equal(lab.setpoints.counts, half)
+    assert lab.linear.setpoint_counts.max() == 1536
+
+
+def test_a_run_not_yet_recorded_changes_nothing_of_the_design(tmp_path):
+    lab = _lab(tmp_path, "A_NOT_YET.M")
+    assert lab.setpoints.shipped and lab.setpoints.path.name == "INPUT.TXT"
     assert len(lab.demand.steps) == 5
+    assert "INPUT.TXT" in display.setpoint_source(lab)
 
 
 def test_a_lab_of_values_alone_uses_the_shipped_profile():
     lab = Lab.from_values(A=11667.0, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4)
-    assert not lab.setpoints.from_run
-    assert "names no Part A run" in display.setpoint_source(lab)
+    assert lab.setpoints.shipped
     assert lab.demand.pwm_per_count == pytest.approx(lab.inner.c0 * 2 * lab.outer.K_break * 2 * np.pi / 8192 * 128 / 24)
 
 

@@ -30,7 +30,7 @@ def test_the_keys_table_names_every_key_the_lab_file_takes():
     text = _markdown()
     table = text[text.index("| section | key |"):]
     table = table[:table.index("\n\n")]
-    for key in set(config._DESIGN_KEYS) | set(config._PART_KEYS):
+    for key in {k.key for k in config.DESIGN_KEYS} | set(config._PART_KEYS):
         assert f"`{key}`" in table, key
     for section in config._REQUIRED:
         assert f"`[{section}]`" in table, section

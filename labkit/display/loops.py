@@ -211,15 +211,12 @@ def setpoint_source(lab: Any) -> Text:
     Returns
     -------
     Text
-        The Part A run's name, or the shipped profile's and why.
+        The lab's set-point profile (``[design] setpoint_file``), or the shipped one.
     """
     sp = lab.setpoints
-    if sp.from_run:
-        return Text(f"the set points of the Part A run {sp.path.name}")
-    part = lab.config.part_a
-    why = ("this lab names no Part A run" if part is None
-           else f"the Part A run {part.run_file.name} has not been recorded yet")
-    return Text(f"the set-point profile {sp.path.name} that comes with the workbook ({why})")
+    if sp.shipped:
+        return Text(f"the set-point profile {sp.path.name} that comes with the workbook")
+    return Text(f"this lab's set-point profile {sp.path.name}")
 
 
 def _step_words(step: Any) -> str:
