@@ -783,6 +783,53 @@ class Prediction:
     steps: PredictedSteps
     limit_s: tuple
 
+    @cached_property
+    def run_frame(self):
+        """The virtual rig's predicted run in the course's columns (a DataFrame, :data:`labkit.io.RUN_COLUMNS`)."""
+        return self.virtual.frame()
+
+    @cached_property
+    def evidence(self):
+        """The verdict's test on the predicted run (:func:`labkit.verdict.evidence`): what it sees in a run made with the design."""
+        from labkit.verdict import evidence
+
+        return evidence(self.run_frame, self.controller)
+
+    @cached_property
+    def gap_shares(self):
+        """Each non-ideality of the virtual rig alone, against the predicted run (:class:`labkit.rig.GapShares`).
+
+        The full model is the prediction itself, so its distance is zero and each share says
+        how much of the prediction's distance from the linear model that non-ideality makes.
+        """
+        from labkit.rig import gap_shares, load_params
+
+        return gap_shares(self.run_frame, self.arm_mm, self.controller, warn=False, dt_s=_physics_step(self.T_s),
+                          slip_phase_counts=load_params().encoder_slip_phase_counts)
+
+    @property
+    def linear_peak_volts(self) -> float:
+        """The largest drive the linear simulation asks for, V (it has no clip)."""
+        import numpy as np
+
+        return float(np.max(np.abs(self.linear.m_volts)))
+
+    @property
+    def saturated_fraction(self) -> float:
+        """Fraction of the predicted run's samples whose drive sits at the rig's ±126 PWM clip."""
+        import numpy as np
+
+        from labkit.units import PWM_LIMIT
+
+        return float(np.mean(np.abs(self.virtual.pwm) >= PWM_LIMIT))
+
+    @property
+    def simulation_rms_counts(self) -> float:
+        """RMS of the linear simulation minus the virtual rig's output position, output counts."""
+        import numpy as np
+
+        return float(np.sqrt(np.mean((self.linear.output_counts - self.virtual.output_counts) ** 2)))
+
 
 def _physics_step(T_s: float) -> float:
     """The virtual rig's physics step for a sample time: 1 ms, or the nearest shorter one that divides it, s."""

@@ -129,6 +129,7 @@ from labkit.display.runs import (
     drive_limit_note,
     pole_table,
     rise_against_linear,
+    run_check_table,
     run_origin,
     verdict_note,
 )
@@ -231,6 +232,7 @@ __all__ = [
     "rise_against_linear",
     "rises_faster",
     "routes_table",
+    "run_check_table",
     "run_origin",
     "saturation_text",
     "Scales",

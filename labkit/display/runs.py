@@ -16,6 +16,7 @@ from labkit.units import PWM_LIMIT
 
 __all__ = [
     "verdict_note",
+    "run_check_table",
     "run_origin",
     "arm_range",
     "arm_plant",
@@ -58,6 +59,35 @@ def verdict_note(part: Any) -> Markdown:
                 "that made the run, not the design's.")
     reasons = "\n".join(f"- {r}" for r in v.reasons)
     return Markdown(f"**{head}**\n\n{reasons}\n\n{then}")
+
+
+def run_check_table(part: Any) -> Table:
+    """A Part's run file set against what the lab says of it (:attr:`labkit.lab.Part.run_check`).
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+
+    Returns
+    -------
+    Table
+        Rows: sample time, set points, arm; columns: the lab's, the run file's, whether they agree.
+    """
+    c, lab = part.run_check, part.lab
+    profile = lab.setpoints.path.name
+    want = (str(number(lab.T_s, "T")), profile, str(number(part.arm_mm, "arm")))
+    if not c.recorded:
+        got, agree = ("not recorded yet",) * 3, (None,) * 3
+    else:
+        sp = ("the profile's" if c.setpoints_ok else f"differ from {number(c.setpoint_difference_s, 'duration')} on"
+              if c.setpoint_difference_s is not None else f"{c.n_samples} samples, the profile {c.n_profile}")
+        arm = ("not in the file" if c.made_on_arm_mm is None
+               else f"{number(c.made_on_arm_mm, 'arm')} (the virtual rig made it)")
+        got = (str(number(c.sample_time_s, "T")), sp, arm)
+        agree = tuple({True: "yes", False: "no", None: "cannot be told"}[ok]
+                      for ok in (c.sample_time_ok, c.setpoints_ok, c.arm_ok))
+    rows = [(what, w, g, a) for what, w, g, a in zip(("sample time", "set points", "arm"), want, got, agree)]
+    return table(("", "the lab", f"the run file {part.config.run_file.name}", "agree"), rows)
 
 
 def run_origin(part: Any, fid: Any) -> Text:
@@ -230,14 +260,17 @@ def _ratio_range(ratios: Sequence[float]) -> str:
     return f"{lo} times" if lo.bare == hi.bare else f"{lo} to {hi} times"
 
 
-def compare_steps(run: Sequence[Any], linear: Sequence[Any], model: Sequence[Any]) -> Text:
+def compare_steps(run: Sequence[Any], linear: Sequence[Any], model: Sequence[Any] | None, name: str = "run") -> Text:
     """What the step-measures table shows, in sentences that hold for every step of it.
 
     Parameters
     ----------
     run, linear, model : sequences of labkit.metrics.StepMetrics
         The step measures of the run, the linear simulation and the virtual rig
-        (:func:`labkit.metrics.segment_metrics` of the same set points).
+        (:func:`labkit.metrics.segment_metrics` of the same set points); ``model`` None
+        when the virtual rig is itself ``run`` (a prediction).
+    name : str
+        What ``run`` is called (``"run"``, ``"predicted run"``).
 
     Returns
     -------
@@ -246,10 +279,10 @@ def compare_steps(run: Sequence[Any], linear: Sequence[Any], model: Sequence[Any
         linear simulation's on each step, and how far the virtual rig's are from the run's.
     """
     if not run:
-        return Text("The run's set point never changes, so there is no step to measure.")
+        return Text(f"The {name}'s set point never changes, so there is no step to measure.")
     worst = max(abs(round(m.steady_state_error_counts)) for m in run)
-    out = ["The run ends every level exactly on its set point." if worst == 0 else
-           f"The run ends every level within {worst} count{'' if worst == 1 else 's'} of its set point."]
+    out = [f"The {name} ends every level exactly on its set point." if worst == 0 else
+           f"The {name} ends every level within {worst} count{'' if worst == 1 else 's'} of its set point."]
     peak = max((step_overshoot(m) for m in run), key=lambda n: n.value)
     out.append("It never overshoots." if peak.value == 0.0 else f"It overshoots by at most {peak} of a step.")
     lin = {round(m.t_step_s, 9): m for m in linear}
@@ -265,17 +298,19 @@ def compare_steps(run: Sequence[Any], linear: Sequence[Any], model: Sequence[Any
         if uniform is not None:
             every = "every step" if missing == 0 else f"every step where both have a rise time ({n} of {len(run)})"
             than = "than" if uniform != "as fast" else "as"
-            s = f"On {every} the run rises {uniform} {than} the linear simulation"
+            s = f"On {every} the {name} rises {uniform} {than} the linear simulation"
         else:
             where = "" if missing == 0 else " where both have a rise time"
             said = [f"{words} on {count}" for count, words in kinds if count]
             first = said[0].replace(" on ", " than the linear simulation on ", 1)
             middle = "".join(f", {x}" for x in said[1:-1])
-            s = f"Of the {n} steps{where}, the run rises {first}{middle} and {said[-1]}"
+            s = f"Of the {n} steps{where}, the {name} rises {first}{middle} and {said[-1]}"
         out.append(f"{s}: its rise time is {_ratio_range(ratios)} the simulation's.")
     else:
-        out.append("On no step do both the run and the linear simulation reach 90 % of the step, so their rise "
+        out.append(f"On no step do both the {name} and the linear simulation reach 90 % of the step, so their rise "
                    "times cannot be compared.")
+    if model is None:
+        return Text(" ".join(out))
     rig = {round(m.t_step_s, 9): m for m in model}
     gaps = [abs(rig[k].rise_time_s / m.rise_time_s - 1.0) for m in run
             if (k := round(m.t_step_s, 9)) in rig and m.rise_time_s and rig[k].rise_time_s is not None]
@@ -449,12 +484,15 @@ def clip_table(part: Any) -> Table:
     return table(header, [(step_label(ms[0]), *(time_cell(m.rise_time_s) for m in ms)) for ms in zip(*measures)])
 
 
-def drive_limit_note(part: Any) -> Text:
+def drive_limit_note(part: Any, name: str = "run") -> Text:
     """The drive the linear simulation asks for against the rig's clip, and what that means for the run.
 
     Parameters
     ----------
-    part : labkit.lab.Part
+    part : labkit.lab.Part or labkit.lab.Prediction
+        Its ``linear_peak_volts``, ``saturated_fraction`` and ``gap_shares``.
+    name : str
+        What the run is called (``"run"``, ``"predicted run"``).
 
     Returns
     -------
@@ -467,15 +505,15 @@ def drive_limit_note(part: Any) -> Text:
     peak, limit = number(part.linear_peak_volts, "volts"), number(VOLT_LIMIT, "volts")
     at_clip = number(100.0 * part.saturated_fraction, "percent")
     if part.linear_peak_volts <= VOLT_LIMIT:
-        return Text(f"On this run the linear controller never asks for more than the rig can give: at most {peak}, "
+        return Text(f"On this {name} the linear controller never asks for more than the rig can give: at most {peak}, "
                     f"against the {limit} of the ±{PWM_LIMIT} PWM clip.")
     out = (f"After a set-point step the linear controller asks for up to {peak}, where the rig clips its drive at "
-           f"±{PWM_LIMIT} PWM units, {limit}; {at_clip} of the run's samples sit at the clip.")
+           f"±{PWM_LIMIT} PWM units, {limit}; {at_clip} of the {name}'s samples sit at the clip.")
     gs = part.gap_shares
     if gap_usable(gs) and gap_order(gs)[0] == "saturation":
-        out += (" While the drive is clipped the motor can only accelerate as fast as the limit allows, and the run "
+        out += (f" While the drive is clipped the motor can only accelerate as fast as the limit allows, and the {name} "
                 "falls behind a linear model that gets every volt it asks for: that is the saturation share.")
     else:
-        out += " On this run, though, the clip is not what separates the model from the run most."
+        out += f" On this {name}, though, the clip is not what separates the model from the {name} most."
     return Text(out)
 

@@ -118,12 +118,14 @@ def gap_order(gs: Any) -> list[str]:
     return sorted(gs.names, key=lambda n: gs.alone_rms_counts[n])
 
 
-def gap_table(gs: Any) -> Table:
+def gap_table(gs: Any, name: str = "run") -> Table:
     """Each non-ideality of the virtual rig switched on alone: its distance to the run and its share of the gap.
 
     Parameters
     ----------
     gs : labkit.rig.GapShares
+    name : str
+        What the run is called (``"run"``, ``"predicted run"``).
 
     Returns
     -------
@@ -142,7 +144,7 @@ def gap_table(gs: Any) -> Table:
     rows += [(SWITCH_LABELS.get(n, n), number(gs.alone_rms_counts[n], "counts"), share(gs.share[n]),
               number(gs.without_rms_counts[n], "counts")) for n in gap_order(gs)]
     rows.append(("all: the full model", number(gs.full_rms_counts, "counts"), share(1.0), None))
-    return table(("switched on", "RMS to the run (counts)", "share of the gap (%)", "all on but this one (counts)"),
+    return table(("switched on", f"RMS to the {name} (counts)", "share of the gap (%)", "all on but this one (counts)"),
                  rows)
 
 
@@ -150,12 +152,14 @@ def _capital(text: str) -> str:
     return text[:1].upper() + text[1:]
 
 
-def gap_summary(gs: Any) -> Text:
+def gap_summary(gs: Any, name: str = "run") -> Text:
     """What the gap-share table says, in sentences computed from it (they hold for any run).
 
     Parameters
     ----------
     gs : labkit.rig.GapShares
+    name : str
+        What the run is called (``"run"``, ``"predicted run"``).
 
     Returns
     -------
@@ -165,13 +169,13 @@ def gap_summary(gs: Any) -> Text:
     """
     lin, full = number(gs.linear_rms_counts, "counts"), number(gs.full_rms_counts, "counts")
     if not gap_usable(gs):
-        return Text(f"On this run the full model is no closer to the run than the linear model ({full} against "
+        return Text(f"On this {name} the full model is no closer to the {name} than the linear model ({full} against "
                     f"{lin} RMS), so the shares of the table say nothing about it.")
     order = gap_order(gs)
     top, others = order[0], order[1:]
     label = SWITCH_LABELS.get(top, top)
     if gs.share[top] <= 0.0:
-        out = ["No non-ideality closes any of the gap on its own: each alone moves the model further from the run."]
+        out = [f"No non-ideality closes any of the gap on its own: each alone moves the model further from the {name}."]
     else:
         more = ", more than all of them together" if gs.share[top] > 1.0 else ""
         out = [f"{_capital(label)} alone closes {Number(gs.share[top], SHARE).magnitude} of the gap{more}."]
@@ -193,30 +197,33 @@ def gap_summary(gs: Any) -> Text:
     if better:
         listed = [f"{SWITCH_LABELS.get(n, n)} ({shown[n]})" for n in better]
         names = listed[0] if len(listed) == 1 else f"{', '.join(listed[:-1])} or {listed[-1]}"
-        out.append(f"Without {names}, though, the full model would come closer to this run than it does.")
+        out.append(f"Without {names}, though, the full model would come closer to this {name} than it does.")
     return Text(" ".join(out))
 
 
-def gap_note(part: Any, fid: Any, reference: str) -> Text:
+def gap_note(part: Any, fid: Any, reference: str, name: str = "run") -> Text:
     """For a Part whose run is the virtual rig's output: the same gap shares on a measured run (else empty).
 
     Parameters
     ----------
-    part : labkit.lab.Part
+    part : labkit.lab.Part or None
+        None for a prediction (:attr:`labkit.lab.Part.prediction`), which is the model's output.
     fid : labkit.rig.Fidelity
         The calibration's figures (:func:`labkit.rig.fidelity`).
     reference : str
         The measured run whose figures are quoted (``"A_MORRIS.M"`` for Part A).
+    name : str
+        What the run is called (``"run"``, ``"predicted run"``).
 
     Returns
     -------
     Text
     """
-    if not part.virtual_run:
+    if part is not None and not part.virtual_run:
         return Text("")
     real = fid.runs[reference]
     top = max(real.share, key=real.share.get)
-    return Text(f"Here too the run is the model's own output. On {_real_run_words(real)}, with the report's "
+    return Text(f"Here too the {name} is the model's own output. On {_real_run_words(real)}, with the report's "
                 f"design, the calibration found the linear model {number(real.linear_rms_counts, 'counts')} RMS "
                 f"away and the full model {number(real.full_rms_counts, 'counts')}; there "
                 f"{SWITCH_LABELS.get(top, top)} alone closes {Number(real.share[top], SHARE).magnitude} of the "

@@ -26,7 +26,7 @@ def _run_signals(part):
 
 
 def verdict_evidence(part):
-    """Chapters 6 and 7: what the verdict fits, for the design's law on a Part's run.
+    """Chapters 6 and 7: what the verdict fits, for the design's law on a Part's run (its prediction's, until it is recorded).
 
     On each unsaturated sample, the residual r(k) (logged PWM minus what the design's law
     gives from the log's own past outputs) against the design's increment u(k) (top) and
@@ -45,7 +45,7 @@ def verdict_evidence(part):
     from labkit import display
     from labkit.verdict import TOLERANCE, evidence
 
-    ev = evidence(part.run, part.lab.controller)
+    ev = evidence(part.run, part.lab.controller) if part.recorded else part.prediction.evidence
     u, w, r, kept = ev.increment_pwm, ev.position_pwm, ev.residual_pwm, ev.kept
     x, y = ev.gain_error, ev.two_K_error
     fitted = np.isfinite(x) and np.isfinite(y)
@@ -73,7 +73,8 @@ def run_overlay(part, design_plant: bool = False):
 
     Top: the whole run. Bottom: its first set-point step, up to one and a half times the
     run's settling time there (or up to the next step if it never settles), where the rise
-    of each signal can be told apart.
+    of each signal can be told apart. Until the run is recorded, the simulations alone: the
+    design's prediction (:attr:`labkit.lab.Part.prediction`), timed by the virtual rig's steps.
 
     Parameters
     ----------
@@ -86,14 +87,19 @@ def run_overlay(part, design_plant: bool = False):
     -------
     matplotlib.figure.Figure
     """
-    t, sp, y = _run_signals(part)
     linear = f"linear, Part {part.name}'s plant" if design_plant else "linear simulation"
-    curves = [(sp, "setpoint", "set point", {}), (y, "experiment", f"run ({part.config.run_file.name})", {}),
-              (part.linear.output_counts, "linear", linear, {})]
+    if part.recorded:
+        t, sp, y = _run_signals(part)
+        curves = [(sp, "setpoint", "set point", {}), (y, "experiment", f"run ({part.config.run_file.name})", {})]
+        steps = part.steps.experiment
+    else:
+        t, sp = part.linear.time_s, part.setpoints
+        curves = [(sp, "setpoint", "set point", {})]
+        steps = part.prediction.steps.virtual
+    curves.append((part.linear.output_counts, "linear", linear, {}))
     if design_plant:
         curves.append((part.linear_design_plant.output_counts, "other", "linear, design plant", {"linewidth": 1.0}))
     curves.append((part.virtual, "rig", "virtual rig", {}))
-    steps = part.steps.experiment
     start = steps[0].t_step_s if steps else t[0]
     end = steps[1].t_step_s if len(steps) > 1 else t[-1]
     if steps and steps[0].settling_time_s is not None:
