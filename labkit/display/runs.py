@@ -352,54 +352,75 @@ def rise_against_linear(part: Any) -> Text:
                 f"{span([e.rise_time_s for e, _ in pairs])}, against {span([m.rise_time_s for _, m in pairs])}.")
 
 
-def arm_table(part: Any) -> Table:
+def _run_measures(part: Any, predicted: bool) -> tuple[tuple, tuple]:
+    """(step measures, time at the limit per step) of a Part's run, or of its prediction's virtual rig."""
+    if predicted:
+        return part.prediction.steps.virtual, part.prediction.limit_s
+    return part.steps.experiment, part.limit_s
+
+
+def arm_table(part: Any, predicted: bool = False) -> Table:
     """Step by step, the other Part's run against this one: time at the drive limit and rise time.
 
     Parameters
     ----------
     part : labkit.lab.Part
         Part B (compared with Part A), or the reverse.
+    predicted : bool
+        The two Parts' predictions (:attr:`labkit.lab.Part.prediction`, the virtual rig) instead of their runs.
 
     Returns
     -------
     Table
-        One row per step the two runs share (same time and set points).
+        One row per step the two share (same time and set points).
     """
     o = part.other
     names = (o.name, part.name)
+    (steps_o, limit_o), (steps_p, limit_p) = _run_measures(o, predicted), _run_measures(part, predicted)
     header = ("step (counts)", *(f"at the limit, Part {n} (ms)" for n in names),
               *(f"rise time, Part {n} (ms)" for n in names))
-    rows = [(step_label(ma), time_cell(o.limit_s[i]), time_cell(part.limit_s[j]), time_cell(ma.rise_time_s),
+    rows = [(step_label(ma), time_cell(limit_o[i]), time_cell(limit_p[j]), time_cell(ma.rise_time_s),
              time_cell(mb.rise_time_s))
-            for ma, mb, i, j in paired_steps(o.steps.experiment, part.steps.experiment)]
+            for ma, mb, i, j in paired_steps(steps_o, steps_p)]
     return table(header, rows)
 
 
-def arm_text(part: Any) -> Text:
+def _first_linear_step(sim: Any, setpoints: Any) -> Any:
+    """The step measures of a linear simulation's first set-point step (None if it has none)."""
+    from labkit.metrics import segment_metrics
+
+    steps = segment_metrics(sim.time_s, setpoints, sim.output_counts)
+    return steps[0] if steps else None
+
+
+def arm_text(part: Any, predicted: bool = False) -> Text:
     """What the two runs and the models say about which arm is faster, step by step, and why.
 
     Parameters
     ----------
     part : labkit.lab.Part
         Part B (compared with Part A), or the reverse.
+    predicted : bool
+        Compare the two Parts' predictions (the virtual rig) instead of their runs.
 
     Returns
     -------
     Text
     """
     o, n = part.other, part.name
-    lin, lin_d = part.steps.linear[0].rise_time_s, part.steps.linear_design_plant[0].rise_time_s
+    first, first_d = (_first_linear_step(sim, part.setpoints) for sim in (part.linear, part.linear_design_plant))
+    lin, lin_d = (None if m is None else m.rise_time_s for m in (first, first_d))
     out = []
     same = (part.plant.a, part.plant.gv) == (part.design_plant.a, part.design_plant.gv)
     if same and lin is not None:
         out.append(f"In the linear model Part {n}'s plant is the design plant, so the model cannot tell the arms "
                    f"apart: its loop rises in {number(lin, 'time_ms')} on every step.")
     elif lin is not None and lin_d is not None:
-        ahead = rises_faster(part.steps.linear_design_plant[0], part.steps.linear[0])
+        ahead = rises_faster(first_d, first)
         text = (f"In the linear model, with the controller of this chapter, the loop rises in "
                 f"{number(lin, 'time_ms')} on Part {n}'s plant and in {number(lin_d, 'time_ms')} on the design "
                 f"plant, on every step (a linear loop's rise time does not depend on the step's size): ")
-        if o.own_step:  # the other Part's arm has its own step test: the design plant does not stand for it
+        if o.own_step or not o.on_design_arm:  # the design plant does not stand for the other Part's arm
             loop = {True: "the faster loop", False: "the slower loop",
                     None: "a loop as fast as the design plant's, to the digits shown"}[ahead]
             text += (f"there Part {n}'s plant gives {loop}. The design plant is {plant_name(part.lab)}, not a model "
@@ -409,20 +430,22 @@ def arm_text(part: Any) -> Text:
             than = {True: "faster than", False: "slower than", None: "as fast, to the digits shown, as"}[ahead]
             text += f"there Part {n}'s arm is {than} Part {o.name}'s, whose plant is the design plant."
         out.append(text)
-    pairs = [p for p in paired_steps(o.steps.experiment, part.steps.experiment)
-             if p[0].rise_time_s is not None and p[1].rise_time_s is not None]
+    (steps_o, _), (steps_p, limit_p) = _run_measures(o, predicted), _run_measures(part, predicted)
+    runs = "predicted runs" if predicted else "runs"
+    pairs = [p for p in paired_steps(steps_o, steps_p) if p[0].rise_time_s is not None and p[1].rise_time_s is not None]
     if not pairs:
-        out.append(f"The runs of Part {o.name} and Part {n} share no step that both complete, so they cannot be "
+        out.append(f"The {runs} of Part {o.name} and Part {n} share no step that both complete, so they cannot be "
                    "compared step by step.")
         return Text(" ".join(out))
     fast = [p for p in pairs if rises_faster(p[0], p[1]) is True]
     slow = [p for p in pairs if rises_faster(p[0], p[1]) is False]
     arms = f"the {number(part.arm_mm, 'arm')} arm against the {number(o.arm_mm, 'arm')} one"
-    out.append(f"On the rig, Part {n}'s run ({arms}) rises faster than Part {o.name}'s on "
+    where = "In the virtual rig's predictions" if predicted else "On the rig"
+    out.append(f"{where}, Part {n}'s {runs[:-1]} ({arms}) rises faster than Part {o.name}'s on "
                f"{how_many(len(fast), len(pairs))}{ties(pairs)}.")
     if fast and slow:
-        at_fast = [part.limit_s[j] for *_, j in fast]
-        at_slow = [part.limit_s[j] for *_, j in slow]
+        at_fast = [limit_p[j] for *_, j in fast]
+        at_slow = [limit_p[j] for *_, j in slow]
         if min(at_fast) > max(at_slow):
             out.append(f"Those are the steps on which its drive sits longest at the ±{PWM_LIMIT} limit: at least "
                        f"{number(min(at_fast), 'time_ms')}, against at most {number(max(at_slow), 'time_ms')} on the "
