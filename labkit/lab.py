@@ -8,7 +8,7 @@ The book's chapters, the command line and the tests all ask this one object::
 
     lab.fit, lab.plant, lab.inner, lab.outer  # the design chain
     lab.rig_inputs                            # what the student types into the rig
-    lab.design_arm, lab.plant_match           # which arm the design plant belongs to, and how the lab says so
+    lab.design_arm, lab.plant_match           # which arm the design plant belongs to, and which step test it matches
     lab.checks                                # the lab's inputs checked against each other
     lab.part_a.recorded                       # has the Part A run been recorded yet?
     lab.part_a.prediction                     # what the design predicts for it (before and after the session)
@@ -335,13 +335,13 @@ class Lab:
     # --- which arm the design plant belongs to, and the lab's inputs checked against each other
 
     @cached_property
-    def plant_match(self) -> PlantMatch | None:
-        """When the lab gives A and B: the fit of each step test it names, set against them.
+    def plant_match(self) -> PlantMatch:
+        """The design's A and B set against the fit of each step test the lab names (:class:`PlantMatch`).
 
-        None when the plant is fitted (nothing to compare). See :class:`PlantMatch` for the rule.
+        What it is for: when the lab gives A and B, which arm's step test they match tells the
+        arm the design plant belongs to (:attr:`design_arm`). For a fitted plant the design's
+        own step test matches itself, and the others show how far the other arms are.
         """
-        if not self.plant_given:
-            return None
         found = []
         for path, keys, arm in _named_step_tests(self):
             step = read_step_test(path)
@@ -372,7 +372,7 @@ class Lab:
             arm = _step_file_arm(self, d.step_file)
             if arm is not None:
                 return DesignArm(arm, "step_file", d.step_file)
-        match = self.plant_match
+        match = self.plant_match if self.plant_given else None
         if match is not None and match.matched is not None and match.matched.arm_mm is not None:
             return DesignArm(match.matched.arm_mm, "match", match.matched.path)
         if self.config.part_a is not None:
@@ -1052,7 +1052,7 @@ def _checks(lab: Lab):
     """The checks of :attr:`Lab.checks`, in order (a generator)."""
     where = f"{lab.config.path}: " if lab.config.path is not None else ""
     arm = lab.design_arm
-    match = lab.plant_match
+    match = lab.plant_match if lab.plant_given else None
     if match is not None:
         if match.matched is not None:
             m = match.matched

@@ -136,13 +136,37 @@ _LATEX_IN_CODE = re.compile(r"\\(?:frac|left|right|begin|end|cdot|times|sqrt|und
 
 
 def defined_names(code: str) -> set[str]:
-    """Names a code cell binds at its top level (assignments and imports)."""
-    names = set()
-    for m in _ASSIGNED.finditer(code):
-        names |= {n.strip() for n in m.group(1).split(",")}
-    for m in _IMPORTED.finditer(code):
-        for part in m.group(1).split(","):
-            names.add(part.split(" as ")[-1].strip().split(".")[0])
+    """Names a code cell binds outside functions and classes (assignments, imports, loops, ``if`` branches)."""
+    import ast
+
+    try:
+        tree = ast.parse(code)
+    except SyntaxError:  # not Python (a cell magic): fall back to the lines that look like assignments
+        names = set()
+        for m in _ASSIGNED.finditer(code):
+            names |= {n.strip() for n in m.group(1).split(",")}
+        return names
+    names: set[str] = set()
+
+    def visit(nodes) -> None:
+        for node in nodes:
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                names.add(node.name)
+                continue
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                names.update((a.asname or a.name).split(".")[0] for a in node.names)
+                continue
+            targets = {ast.Assign: lambda n: n.targets, ast.AnnAssign: lambda n: [n.target],
+                       ast.AugAssign: lambda n: [n.target], ast.For: lambda n: [n.target],
+                       ast.With: lambda n: [i.optional_vars for i in n.items if i.optional_vars]}
+            for kind, get in targets.items():
+                if isinstance(node, kind):
+                    for t in get(node):
+                        names.update(x.id for x in ast.walk(t) if isinstance(x, ast.Name))
+            for field in ("body", "orelse", "finalbody", "handlers"):
+                visit(getattr(node, field, []))
+
+    visit(tree.body)
     return names
 
 

@@ -6,10 +6,11 @@ from collections.abc import Mapping
 from typing import Any
 
 from labkit.display.equations import Equation, design_of, together, values
-from labkit.display.numbers import Number, POLE, Text, number
+from labkit.display.numbers import Format, Number, POLE, Text, number
 from labkit.display.tables import Table, table
 
 __all__ = [
+    "plant_match_table",
     "plant_source",
     "plant_name",
     "fit_table",
@@ -29,6 +30,10 @@ _PLANT_NAMES = {"graphical": "graphical reading", "lsq": "least squares", "given
 #: The same, as the object of "designing with ...".
 _PLANT_OBJECTS = {"graphical": "the graphical reading", "lsq": "the least-squares fit",
                   "given": "the given A and B"}
+#: A relative difference, in % with one decimal and its sign.
+_REL = Format(sig=None, decimals=1, unit="%", scale=100.0, small=0.0, sign=True)
+#: A step test's two readings, as a table names them.
+_FIT_WORDS = {"graphical": "graphical", "lsq": "least squares"}
 
 
 def plant_source(lab: Any) -> Text:
@@ -333,3 +338,24 @@ def zoh_agreement(check: Any) -> Text:
     return Text(said + f", {where}. The sample is so short beside B that c2d's numerical route loses digits; "
                 "the closed form does not.")
 
+
+def plant_match_table(lab: Any) -> Table:
+    """The design's A and B against the fit of each step test the lab names (:attr:`labkit.lab.Lab.plant_match`).
+
+    Parameters
+    ----------
+    lab : labkit.lab.Lab
+
+    Returns
+    -------
+    Table
+        Per step test: the lab file's keys that name it, its arm, the reading compared (the
+        one whose B is nearer the design's), its A and B, the design's A and B against them
+        (signed, %), and whether they match.
+    """
+    rows = [(m.path.name, ", ".join(f"`{k}`" for k in m.keys), None if m.arm_mm is None else number(m.arm_mm, "arm"),
+             _FIT_WORDS.get(m.method, m.method), number(m.A_counts_per_s_per_V, "A"), number(m.B_s, "B"),
+             Number(m.A_rel_diff, _REL), Number(m.B_rel_diff, _REL), "yes" if m.matches else "no")
+            for m in lab.plant_match.step_tests]
+    return table(("step test", "named by", "arm (mm)", "reading", "A (counts/s/V)", "B (s)", "design's A against it (%)",
+                  "design's B against it (%)", "match"), rows)
