@@ -456,11 +456,11 @@ def _cmd_rig(args: argparse.Namespace) -> None:
     controller = _parse_controller(args.controller) if getattr(args, "controller", None) else None
     from labkit import rig
 
-    params = rig.load_params(args.params) if args.params else None
     if args.rig_command == "make-data":
-        for path in rig.make_data(args.out, params=params):
+        for path in rig.make_data(args.out, params=args.params):
             print(f"wrote {path}")
         return
+    params = rig.load_params(args.params) if args.params else None
     from labkit.io import read_run
 
     result = rig.replay(read_run(args.run_file), args.arm, controller=controller, params=params)

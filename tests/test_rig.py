@@ -27,7 +27,7 @@ from labkit.sim import simulate_linear
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data"
-SHIPPED = ("ROT225.M", "ROT335.M", "ROT445.M", "A_VIRTUAL.M", "B_VIRTUAL.M", "INPUT.TXT", "lab.toml")
+SHIPPED = ("ROT225.M", "ROT335.M", "ROT445.M", "A_VIRTUAL.M", "B_VIRTUAL.M", "INPUT.TXT", "rig_params.toml", "lab.toml")
 SHIPPED_ORDER = SHIPPED  # the order make_data writes them in
 #: The report's printed coefficients (a1, a2, c0, c1, 2K), a controller for the error checks.
 PRINTED = (0.91219, 0.08781, 0.36410, -0.34429, 2 * 111.40)
@@ -275,6 +275,22 @@ def test_make_data_reproduces_the_shipped_files_byte_for_byte(regenerated):
     assert sorted(p.name for p in written) == sorted(SHIPPED)
     for name in SHIPPED:
         assert (out / name).read_bytes() == (DATA / name).read_bytes(), name
+
+
+def test_make_data_writes_the_parameters_it_made_the_files_with(tmp_path, params):
+    """rig_params.toml is the file given (byte for byte), or the parameters given, read back the same."""
+    import dataclasses
+
+    other = dataclasses.replace(params, arm_tip_mass_kg=2 * params.arm_tip_mass_kg)
+    rig.make_data(tmp_path / "obj", params=other)
+    assert rig.load_params(tmp_path / "obj" / "rig_params.toml") == other
+    rig.save_params(other, tmp_path / "mine.toml", comment="mine")
+    rig.make_data(tmp_path / "file", params=tmp_path / "mine.toml")
+    assert (tmp_path / "file" / "rig_params.toml").read_bytes() == (tmp_path / "mine.toml").read_bytes()
+    assert (tmp_path / "file" / "ROT445.M").read_bytes() == (tmp_path / "obj" / "ROT445.M").read_bytes()
+    # its own parameter file, given back: used, and not rewritten
+    written = rig.make_data(tmp_path / "file", params=tmp_path / "file" / "rig_params.toml")
+    assert "rig_params.toml" not in {p.name for p in written}
 
 
 def test_make_data_keeps_an_edited_lab_toml(tmp_path, params):

@@ -61,28 +61,40 @@ def report_controller() -> RigController:
 # ----------------------------------------------------------------------------- shipped data
 
 
-def make_data(out_dir: str | Path, params: RigParams | None = None) -> list[Path]:
+def make_data(out_dir: str | Path, params: RigParams | str | Path | None = None) -> list[Path]:
     """Write the workbook's data files, made by the virtual rig.
 
     ROT225.M, ROT335.M, ROT445.M (step tests), A_VIRTUAL.M (the report's design on the
     445 mm arm), B_VIRTUAL.M (the same controller on the 335 mm arm), INPUT.TXT (the
-    set-point profile) and, only if the folder has none yet, lab.toml (a student's
-    edited lab.toml is kept). Seeded encoder phases: the same parameters give
+    set-point profile), rig_params.toml (the parameters they were made with, which
+    ``labkit rig calibrate --params`` reads) and, only if the folder has none yet, lab.toml
+    (a student's edited lab.toml is kept). Seeded encoder phases: the same parameters give
     byte-identical files. Every file is written atomically.
 
     Parameters
     ----------
     out_dir : str or Path
         Folder to write into (created if missing).
-    params : RigParams, optional
-        Default: the shipped parameters (:func:`labkit.rig.load_params`).
+    params : RigParams, or a parameter file, optional
+        Default: the shipped parameters (:data:`labkit.rig.DEFAULT_PARAMS_PATH`). A file is
+        copied into the folder as it is (with its comments and calibration figures); given
+        as RigParams, the parameters are written out (:func:`labkit.rig.params_text`).
+        rig_params.toml is not rewritten when it is the very file given.
 
     Returns
     -------
     list of Path
         The files written (lab.toml only when it was absent and so written).
     """
-    p = params if params is not None else load_params()
+    from labkit.rig.params import DEFAULT_PARAMS_PATH, params_text
+
+    if params is None or not isinstance(params, RigParams):
+        source = Path(params) if params is not None else DEFAULT_PARAMS_PATH
+        p = load_params(source)
+        params_bytes = source.read_bytes()
+    else:
+        p, source = params, None
+        params_bytes = params_text(p, "Parameters of the virtual rig (labkit.rig) these files were made with.").encode()
     out = Path(out_dir)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -108,6 +120,10 @@ def make_data(out_dir: str | Path, params: RigParams | None = None) -> list[Path
     # byte, and the repository holds no copies of the course's files. The reader takes both.
     write_profile(path, sp, newline="\n")
     written.append(path)
+    path = out / "rig_params.toml"
+    if source is None or not path.exists() or not path.samefile(source):
+        atomic_write(path, params_bytes)
+        written.append(path)
     path = out / "lab.toml"
     if not path.exists():  # never overwrite a student's edited lab description
         atomic_write(path, SHIPPED_LAB_TOML.encode("ascii"))
