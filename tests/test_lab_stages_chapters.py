@@ -1,0 +1,160 @@
+"""The chapters for labs at other stages and of other shapes, executed as nbmake and the book do.
+
+Two labs of a student's own, made from the shipped files:
+
+- *before the session*: the runs are named but not recorded yet. Chapters 6 and 7 must run
+  clean, name each missing run and its arm, give the five numbers to type into the rig, and
+  show the design's prediction (a figure and the step measures of the linear simulation and
+  the virtual rig);
+- *a plant read off another arm*: A and B as read off the 335 mm arm's step test, with Part A
+  run on the 445 mm arm. Chapters 1 and 6 must say which arm the design plant belongs to.
+
+Each chapter is executed with nbclient (as nbmake runs it) under ``LABKIT_CONFIG``, and its
+Markdown is read with every ``{eval}`` replaced by the value the kernel holds, as the book and
+JupyterLab render it.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+pytestmark = [pytest.mark.book, pytest.mark.xdist_group("stages")]
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "data"
+EVAL = re.compile(r"\{eval\}`([^`]*)`")
+
+
+def execute(chapter: str, lab: Path, monkeypatch) -> tuple[str, list[dict]]:
+    """(the chapter's Markdown with its {eval}s rendered, each code cell's metadata and outputs)."""
+    import nbclient
+    import nbformat
+
+    monkeypatch.setenv("LABKIT_CONFIG", str(lab))
+    nb = nbformat.read(ROOT / "book" / f"{chapter}.ipynb", as_version=4)
+    names = sorted({n for c in nb.cells if c.cell_type == "markdown" for n in EVAL.findall(c.source)})
+    probe = ("import json as _json\nprint(_json.dumps({_n: (lambda _v: _v._repr_markdown_() if hasattr(_v, "
+             f"'_repr_markdown_') else str(_v))(eval(_n)) for _n in {names!r}}}))")
+    nb.cells.append(nbformat.v4.new_code_cell(probe))
+    nbclient.NotebookClient(nb, timeout=600, allow_errors=True,
+                            resources={"metadata": {"path": str(ROOT / "book")}}).execute()
+    errors = [f"{o.ename}: {o.evalue}" for c in nb.cells for o in c.get("outputs", []) if o.output_type == "error"]
+    assert not errors, f"{chapter}: {errors}"
+    values = json.loads(nb.cells[-1].outputs[0]["text"])
+    for name, value in values.items():
+        assert value.strip() and value.strip() not in ("None", "nan"), f"{chapter}: {{eval}}`{name}` shows {value!r}"
+    text = "\n\n".join(EVAL.sub(lambda m: values[m.group(1)], c.source) for c in nb.cells if c.cell_type == "markdown")
+    return text, [{"metadata": c.metadata, "outputs": c.outputs} for c in nb.cells[:-1] if c.cell_type == "code"]
+
+
+def output_text(cells: list[dict]) -> str:
+    out = []
+    for c in cells:
+        for o in c["outputs"]:
+            data = o.get("data", {})
+            out.append(data.get("text/markdown") or data.get("text/latex") or o.get("text", ""))
+    return "\n".join(out)
+
+
+def figure_outputs(cells: list[dict], name: str) -> list[dict]:
+    (cell,) = [c for c in cells if c["metadata"].get("mystnb", {}).get("figure", {}).get("name") == name]
+    return cell["outputs"]
+
+
+@pytest.fixture(scope="module")
+def before(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("before")
+    path = folder / "lab.toml"
+    path.write_text(f"""\
+[design]
+step_file = "{DATA}/ROT445.M"
+sample_time = 0.005
+tau = 0.035
+gear_ratio = 38.4
+
+[part_a]
+run_file = "A_MINE.M"
+arm_mm = 445
+
+[part_b]
+run_file = "B_MINE.M"
+step_file = "{DATA}/ROT335.M"
+arm_mm = 335
+""", encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize(("chapter", "part", "figure"), [("06_part_a", "part_a", "fig-overlay"),
+                                                         ("07_part_b", "part_b", "fig-overlay-b")])
+def test_before_the_session_the_part_chapters_show_the_prediction(before, monkeypatch, chapter, part, figure):
+    from labkit import display
+    from labkit.lab import Lab
+
+    lab = Lab.load(before)
+    p = getattr(lab, part)
+    assert not p.recorded
+    text, cells = execute(chapter, before, monkeypatch)
+    shown = text + "\n" + output_text(cells)
+    assert not re.search(r"\b(Traceback|Error)\b", shown)
+    # the missing run, on its arm
+    assert p.config.run_file.name in text and re.search(r"not (been )?recorded yet", text)
+    assert str(display.number(p.arm_mm, "arm")) in text
+    # what to type into the rig: the five numbers, in the book's formats (K, not 2K)
+    r = lab.rig_inputs
+    typed = [display.number(x, kind).bare for x, kind in ((r.a1, "a1"), (r.a2, "a2"), (r.c0, "c0"), (r.c1, "c1"),
+                                                          (r.K, "K"))]
+    tables = output_text(cells)
+    assert all(t in tables for t in typed), typed
+    # the prediction: its figure, and the step measures of the linear simulation and the virtual rig
+    assert any("image/png" in o.get("data", {}) for o in figure_outputs(cells, figure))
+    steps = p.prediction.steps
+    rise = display.time_cell(steps.virtual[0].rise_time_s)
+    assert "virtual rig" in tables and f"| {rise.bare} |" in tables
+    assert len(steps.linear) == len(steps.virtual) == 5
+
+
+@pytest.fixture(scope="module")
+def given_335(tmp_path_factory) -> Path:
+    from labkit.fit import fit_step
+    from labkit.io import read_step_test
+
+    f = fit_step(read_step_test(DATA / "ROT335.M"), method="graphical")
+    folder = tmp_path_factory.mktemp("given")
+    path = folder / "lab.toml"
+    path.write_text(f"""\
+[design]
+A = {round(f.A_counts_per_s_per_V)}
+B = {round(f.B_s, 4)}
+sample_time = 0.008
+tau = 0.041
+gear_ratio = 38.4
+
+[part_a]
+run_file = "{DATA}/A_VIRTUAL.M"
+step_file = "{DATA}/ROT445.M"
+arm_mm = 445
+
+[part_b]
+run_file = "{DATA}/B_VIRTUAL.M"
+step_file = "{DATA}/ROT335.M"
+arm_mm = 335
+""", encoding="utf-8")
+    return path
+
+
+def _sentences(text: str) -> list[str]:
+    return [s for s in re.split(r"(?<=[.:;])\s+", " ".join(text.split())) if s]
+
+
+@pytest.mark.parametrize("chapter", ["01_curve_fit", "06_part_a"])
+def test_a_plant_read_off_another_arm_is_said_to_belong_to_it(given_335, monkeypatch, chapter):
+    text, _ = execute(chapter, given_335, monkeypatch)
+    sentences = _sentences(text)
+    design = [s for s in sentences if "design" in s and "335 mm arm" in s]
+    assert design, f"{chapter}: no sentence gives the design's arm, 335 mm"
+    assert any("445 mm" in s and "Part A" in s for s in sentences), f"{chapter}: Part A's other arm is not named"
+    assert not any("design plant" in s and "445 mm" in s and "335" not in s for s in sentences)
