@@ -170,7 +170,7 @@ files, byte for byte.
     p.add_argument("--out", metavar="DIR", required=True, help="folder to write (created if missing)")
     p.add_argument("--params", metavar="FILE", help=params_help)
     p = rsub.add_parser("replay", help="replay a logged run's set points on the virtual rig", description="""\
-Run a logged run's set points on the virtual rig with the given arm, and print how far
+Runs a logged run's set points on the virtual rig with the given arm, and prints how far
 its output position is from the run's (RMS, counts) and on how many samples its PWM is
 within ±2 units of the logged one. The controller is the run's own, identified from it,
 unless --controller gives one; no plant is needed.

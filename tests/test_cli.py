@@ -451,8 +451,10 @@ def readme_commands() -> list[list[str]]:
     return [ln[1:] for ln in lines if ln and ln[0] == "labkit" and ln[1] != "rig"]
 
 
-def test_the_readmes_examples_run(capsys, monkeypatch) -> None:
-    monkeypatch.chdir(ROOT)
+def test_the_readmes_examples_run(capsys, monkeypatch, tmp_path) -> None:
+    """In process, from a folder whose mylab/ holds the shipped files (tests/test_readme_cli.py makes it with make-data)."""
+    (tmp_path / "mylab").symlink_to(DATA, target_is_directory=True)
+    monkeypatch.chdir(tmp_path)
     commands = readme_commands()
     assert len(commands) >= 8
     for argv in commands:
@@ -579,3 +581,14 @@ def test_the_formats_need_neither_ipython_nor_matplotlib() -> None:
     assert proc.returncode == 0, proc.stderr
     # the book's formats: k as a power of ten, K to 5 figures, a2 to the rig's 5 decimals (the report's)
     assert proc.stdout.decode("utf-8") == "3.727 × 10⁻⁵ s 111.40 1/s 0.08781\n"
+
+
+@pytest.mark.parametrize("command", [["design"], ["verify-run"], ["identify"], ["rig", "make-data"], ["rig", "replay"],
+                                     ["rig", "calibrate"]])
+def test_each_commands_help_says_what_it_prints_and_its_exit_status(capsys, command) -> None:
+    assert main([*command, "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert re.search(r"\b[Pp]rints\b", text), command
+    assert "Exit status: 0 on success; 2 for a mistake" in text, command
+    if command[0] in ("design", "verify-run"):  # the one-plant-source rule
+        assert "The plant comes from exactly one place" in text and "--A and --B" in text and "--config" in text

@@ -99,3 +99,15 @@ def test_a_book_whose_chapter_makes_the_mistake_fails_to_build(tmp_path):
                          capture_output=True, text=True, timeout=600)
     assert run.returncode != 0, run.stdout[-2000:]
     assert "CellExecutionError" in run.stdout + run.stderr
+
+
+def test_in_jupyterlab_the_error_shows_as_one_line(tmp_path, monkeypatch):
+    """The project's JupyterLab, Run All on a notebook that makes the mistake: one line, and Run All stops."""
+    from browser import chromium, jupyterlab, run_all
+
+    monkeypatch.delenv("LABKIT_CONFIG", raising=False)
+    nb = _notebook(tmp_path / "mistake.ipynb", MISTAKE, "print('the next cell runs')")
+    with jupyterlab([nb], tmp_path / "lab") as url, chromium() as browser:
+        report = run_all(browser, url, ["mistake.ipynb"], timeout_s=180)["mistake.ipynb"]
+    assert [e.strip() for e in report["errors"]] == [MESSAGE]
+    assert "the next cell runs" not in report["text"]
