@@ -260,7 +260,8 @@ def _ratio_range(ratios: Sequence[float]) -> str:
     return f"{lo} times" if lo.bare == hi.bare else f"{lo} to {hi} times"
 
 
-def compare_steps(run: Sequence[Any], linear: Sequence[Any], model: Sequence[Any] | None, name: str = "run") -> Text:
+def compare_steps(run: Sequence[Any], linear: Sequence[Any], model: Sequence[Any] | None = None,
+                  name: str = "run") -> Text:
     """What the step-measures table shows, in sentences that hold for every step of it.
 
     Parameters

@@ -201,25 +201,27 @@ def gap_summary(gs: Any, name: str = "run") -> Text:
     return Text(" ".join(out))
 
 
-def gap_note(part: Any, fid: Any, reference: str, name: str = "run") -> Text:
+def gap_note(part: Any, fid: Any, reference: str, name: str = "run", predicted: bool = False) -> Text:
     """For a Part whose run is the virtual rig's output: the same gap shares on a measured run (else empty).
 
     Parameters
     ----------
-    part : labkit.lab.Part or None
-        None for a prediction (:attr:`labkit.lab.Part.prediction`), which is the model's output.
+    part : labkit.lab.Part
     fid : labkit.rig.Fidelity
         The calibration's figures (:func:`labkit.rig.fidelity`).
     reference : str
         The measured run whose figures are quoted (``"A_MORRIS.M"`` for Part A).
     name : str
         What the run is called (``"run"``, ``"predicted run"``).
+    predicted : bool
+        The gap shares are those of the Part's prediction (:attr:`labkit.lab.Part.prediction`),
+        which is the model's output whatever the run.
 
     Returns
     -------
     Text
     """
-    if part is not None and not part.virtual_run:
+    if not predicted and not part.virtual_run:
         return Text("")
     real = fid.runs[reference]
     top = max(real.share, key=real.share.get)
