@@ -174,7 +174,7 @@ def data_origin(lab: Any) -> Text:
 
 
 #: How each design value changed in code is written (its lab.toml key → format kind).
-_KEY_KINDS = MappingProxyType({"sample_time": "T", "tau": "tau", "gear_ratio": "gear", "A": "A", "B": "B"})
+_KEY_KINDS = MappingProxyType({"sample_time": "T", "tau": "tau", "gear_ratio": "gear", "A": "A", "B": "B", "arm_mm": "arm"})
 
 
 def _changed_words(key: str, value: Any) -> str:
