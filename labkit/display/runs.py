@@ -16,6 +16,7 @@ from labkit.units import PWM_LIMIT
 
 __all__ = [
     "verdict_note",
+    "run_check_table",
     "run_origin",
     "arm_range",
     "arm_plant",
@@ -58,6 +59,35 @@ def verdict_note(part: Any) -> Markdown:
                 "that made the run, not the design's.")
     reasons = "\n".join(f"- {r}" for r in v.reasons)
     return Markdown(f"**{head}**\n\n{reasons}\n\n{then}")
+
+
+def run_check_table(part: Any) -> Table:
+    """A Part's run file set against what the lab says of it (:attr:`labkit.lab.Part.run_check`).
+
+    Parameters
+    ----------
+    part : labkit.lab.Part
+
+    Returns
+    -------
+    Table
+        Rows: sample time, set points, arm; columns: the lab's, the run file's, whether they agree.
+    """
+    c, lab = part.run_check, part.lab
+    profile = lab.setpoints.path.name
+    want = (str(number(lab.T_s, "T")), profile, str(number(part.arm_mm, "arm")))
+    if not c.recorded:
+        got, agree = ("not recorded yet",) * 3, (None,) * 3
+    else:
+        sp = ("the profile's" if c.setpoints_ok else f"differ from {number(c.setpoint_difference_s, 'duration')} on"
+              if c.setpoint_difference_s is not None else f"{c.n_samples} samples, the profile {c.n_profile}")
+        arm = ("not in the file" if c.made_on_arm_mm is None
+               else f"{number(c.made_on_arm_mm, 'arm')} (the virtual rig made it)")
+        got = (str(number(c.sample_time_s, "T")), sp, arm)
+        agree = tuple({True: "yes", False: "no", None: "cannot be told"}[ok]
+                      for ok in (c.sample_time_ok, c.setpoints_ok, c.arm_ok))
+    rows = [(what, w, g, a) for what, w, g, a in zip(("sample time", "set points", "arm"), want, got, agree)]
+    return table(("", "the lab", f"the run file {part.config.run_file.name}", "agree"), rows)
 
 
 def run_origin(part: Any, fid: Any) -> Text:
@@ -230,14 +260,18 @@ def _ratio_range(ratios: Sequence[float]) -> str:
     return f"{lo} times" if lo.bare == hi.bare else f"{lo} to {hi} times"
 
 
-def compare_steps(run: Sequence[Any], linear: Sequence[Any], model: Sequence[Any]) -> Text:
+def compare_steps(run: Sequence[Any], linear: Sequence[Any], model: Sequence[Any] | None = None,
+                  name: str = "run") -> Text:
     """What the step-measures table shows, in sentences that hold for every step of it.
 
     Parameters
     ----------
     run, linear, model : sequences of labkit.metrics.StepMetrics
         The step measures of the run, the linear simulation and the virtual rig
-        (:func:`labkit.metrics.segment_metrics` of the same set points).
+        (:func:`labkit.metrics.segment_metrics` of the same set points); ``model`` None
+        when the virtual rig is itself ``run`` (a prediction).
+    name : str
+        What ``run`` is called (``"run"``, ``"predicted run"``).
 
     Returns
     -------
@@ -246,10 +280,10 @@ def compare_steps(run: Sequence[Any], linear: Sequence[Any], model: Sequence[Any
         linear simulation's on each step, and how far the virtual rig's are from the run's.
     """
     if not run:
-        return Text("The run's set point never changes, so there is no step to measure.")
+        return Text(f"The {name}'s set point never changes, so there is no step to measure.")
     worst = max(abs(round(m.steady_state_error_counts)) for m in run)
-    out = ["The run ends every level exactly on its set point." if worst == 0 else
-           f"The run ends every level within {worst} count{'' if worst == 1 else 's'} of its set point."]
+    out = [f"The {name} ends every level exactly on its set point." if worst == 0 else
+           f"The {name} ends every level within {worst} count{'' if worst == 1 else 's'} of its set point."]
     peak = max((step_overshoot(m) for m in run), key=lambda n: n.value)
     out.append("It never overshoots." if peak.value == 0.0 else f"It overshoots by at most {peak} of a step.")
     lin = {round(m.t_step_s, 9): m for m in linear}
@@ -265,17 +299,19 @@ def compare_steps(run: Sequence[Any], linear: Sequence[Any], model: Sequence[Any
         if uniform is not None:
             every = "every step" if missing == 0 else f"every step where both have a rise time ({n} of {len(run)})"
             than = "than" if uniform != "as fast" else "as"
-            s = f"On {every} the run rises {uniform} {than} the linear simulation"
+            s = f"On {every} the {name} rises {uniform} {than} the linear simulation"
         else:
             where = "" if missing == 0 else " where both have a rise time"
             said = [f"{words} on {count}" for count, words in kinds if count]
             first = said[0].replace(" on ", " than the linear simulation on ", 1)
             middle = "".join(f", {x}" for x in said[1:-1])
-            s = f"Of the {n} steps{where}, the run rises {first}{middle} and {said[-1]}"
+            s = f"Of the {n} steps{where}, the {name} rises {first}{middle} and {said[-1]}"
         out.append(f"{s}: its rise time is {_ratio_range(ratios)} the simulation's.")
     else:
-        out.append("On no step do both the run and the linear simulation reach 90 % of the step, so their rise "
+        out.append(f"On no step do both the {name} and the linear simulation reach 90 % of the step, so their rise "
                    "times cannot be compared.")
+    if model is None:
+        return Text(" ".join(out))
     rig = {round(m.t_step_s, 9): m for m in model}
     gaps = [abs(rig[k].rise_time_s / m.rise_time_s - 1.0) for m in run
             if (k := round(m.t_step_s, 9)) in rig and m.rise_time_s and rig[k].rise_time_s is not None]
@@ -317,54 +353,75 @@ def rise_against_linear(part: Any) -> Text:
                 f"{span([e.rise_time_s for e, _ in pairs])}, against {span([m.rise_time_s for _, m in pairs])}.")
 
 
-def arm_table(part: Any) -> Table:
+def _run_measures(part: Any, predicted: bool) -> tuple[tuple, tuple]:
+    """(step measures, time at the limit per step) of a Part's run, or of its prediction's virtual rig."""
+    if predicted:
+        return part.prediction.steps.virtual, part.prediction.limit_s
+    return part.steps.experiment, part.limit_s
+
+
+def arm_table(part: Any, predicted: bool = False) -> Table:
     """Step by step, the other Part's run against this one: time at the drive limit and rise time.
 
     Parameters
     ----------
     part : labkit.lab.Part
         Part B (compared with Part A), or the reverse.
+    predicted : bool
+        The two Parts' predictions (:attr:`labkit.lab.Part.prediction`, the virtual rig) instead of their runs.
 
     Returns
     -------
     Table
-        One row per step the two runs share (same time and set points).
+        One row per step the two share (same time and set points).
     """
     o = part.other
     names = (o.name, part.name)
+    (steps_o, limit_o), (steps_p, limit_p) = _run_measures(o, predicted), _run_measures(part, predicted)
     header = ("step (counts)", *(f"at the limit, Part {n} (ms)" for n in names),
               *(f"rise time, Part {n} (ms)" for n in names))
-    rows = [(step_label(ma), time_cell(o.limit_s[i]), time_cell(part.limit_s[j]), time_cell(ma.rise_time_s),
+    rows = [(step_label(ma), time_cell(limit_o[i]), time_cell(limit_p[j]), time_cell(ma.rise_time_s),
              time_cell(mb.rise_time_s))
-            for ma, mb, i, j in paired_steps(o.steps.experiment, part.steps.experiment)]
+            for ma, mb, i, j in paired_steps(steps_o, steps_p)]
     return table(header, rows)
 
 
-def arm_text(part: Any) -> Text:
+def _first_linear_step(sim: Any, setpoints: Any) -> Any:
+    """The step measures of a linear simulation's first set-point step (None if it has none)."""
+    from labkit.metrics import segment_metrics
+
+    steps = segment_metrics(sim.time_s, setpoints, sim.output_counts)
+    return steps[0] if steps else None
+
+
+def arm_text(part: Any, predicted: bool = False) -> Text:
     """What the two runs and the models say about which arm is faster, step by step, and why.
 
     Parameters
     ----------
     part : labkit.lab.Part
         Part B (compared with Part A), or the reverse.
+    predicted : bool
+        Compare the two Parts' predictions (the virtual rig) instead of their runs.
 
     Returns
     -------
     Text
     """
     o, n = part.other, part.name
-    lin, lin_d = part.steps.linear[0].rise_time_s, part.steps.linear_design_plant[0].rise_time_s
+    first, first_d = (_first_linear_step(sim, part.setpoints) for sim in (part.linear, part.linear_design_plant))
+    lin, lin_d = (None if m is None else m.rise_time_s for m in (first, first_d))
     out = []
     same = (part.plant.a, part.plant.gv) == (part.design_plant.a, part.design_plant.gv)
     if same and lin is not None:
         out.append(f"In the linear model Part {n}'s plant is the design plant, so the model cannot tell the arms "
                    f"apart: its loop rises in {number(lin, 'time_ms')} on every step.")
     elif lin is not None and lin_d is not None:
-        ahead = rises_faster(part.steps.linear_design_plant[0], part.steps.linear[0])
+        ahead = rises_faster(first_d, first)
         text = (f"In the linear model, with the controller of this chapter, the loop rises in "
                 f"{number(lin, 'time_ms')} on Part {n}'s plant and in {number(lin_d, 'time_ms')} on the design "
                 f"plant, on every step (a linear loop's rise time does not depend on the step's size): ")
-        if o.own_step:  # the other Part's arm has its own step test: the design plant does not stand for it
+        if o.own_step or not o.on_design_arm:  # the design plant does not stand for the other Part's arm
             loop = {True: "the faster loop", False: "the slower loop",
                     None: "a loop as fast as the design plant's, to the digits shown"}[ahead]
             text += (f"there Part {n}'s plant gives {loop}. The design plant is {plant_name(part.lab)}, not a model "
@@ -374,20 +431,22 @@ def arm_text(part: Any) -> Text:
             than = {True: "faster than", False: "slower than", None: "as fast, to the digits shown, as"}[ahead]
             text += f"there Part {n}'s arm is {than} Part {o.name}'s, whose plant is the design plant."
         out.append(text)
-    pairs = [p for p in paired_steps(o.steps.experiment, part.steps.experiment)
-             if p[0].rise_time_s is not None and p[1].rise_time_s is not None]
+    (steps_o, _), (steps_p, limit_p) = _run_measures(o, predicted), _run_measures(part, predicted)
+    runs = "predicted runs" if predicted else "runs"
+    pairs = [p for p in paired_steps(steps_o, steps_p) if p[0].rise_time_s is not None and p[1].rise_time_s is not None]
     if not pairs:
-        out.append(f"The runs of Part {o.name} and Part {n} share no step that both complete, so they cannot be "
+        out.append(f"The {runs} of Part {o.name} and Part {n} share no step that both complete, so they cannot be "
                    "compared step by step.")
         return Text(" ".join(out))
     fast = [p for p in pairs if rises_faster(p[0], p[1]) is True]
     slow = [p for p in pairs if rises_faster(p[0], p[1]) is False]
     arms = f"the {number(part.arm_mm, 'arm')} arm against the {number(o.arm_mm, 'arm')} one"
-    out.append(f"On the rig, Part {n}'s run ({arms}) rises faster than Part {o.name}'s on "
+    where = "In the virtual rig's predictions" if predicted else "On the rig"
+    out.append(f"{where}, Part {n}'s {runs[:-1]} ({arms}) rises faster than Part {o.name}'s on "
                f"{how_many(len(fast), len(pairs))}{ties(pairs)}.")
     if fast and slow:
-        at_fast = [part.limit_s[j] for *_, j in fast]
-        at_slow = [part.limit_s[j] for *_, j in slow]
+        at_fast = [limit_p[j] for *_, j in fast]
+        at_slow = [limit_p[j] for *_, j in slow]
         if min(at_fast) > max(at_slow):
             out.append(f"Those are the steps on which its drive sits longest at the ±{PWM_LIMIT} limit: at least "
                        f"{number(min(at_fast), 'time_ms')}, against at most {number(max(at_slow), 'time_ms')} on the "
@@ -449,12 +508,15 @@ def clip_table(part: Any) -> Table:
     return table(header, [(step_label(ms[0]), *(time_cell(m.rise_time_s) for m in ms)) for ms in zip(*measures)])
 
 
-def drive_limit_note(part: Any) -> Text:
+def drive_limit_note(part: Any, name: str = "run") -> Text:
     """The drive the linear simulation asks for against the rig's clip, and what that means for the run.
 
     Parameters
     ----------
-    part : labkit.lab.Part
+    part : labkit.lab.Part or labkit.lab.Prediction
+        Its ``linear_peak_volts``, ``saturated_fraction`` and ``gap_shares``.
+    name : str
+        What the run is called (``"run"``, ``"predicted run"``).
 
     Returns
     -------
@@ -467,15 +529,15 @@ def drive_limit_note(part: Any) -> Text:
     peak, limit = number(part.linear_peak_volts, "volts"), number(VOLT_LIMIT, "volts")
     at_clip = number(100.0 * part.saturated_fraction, "percent")
     if part.linear_peak_volts <= VOLT_LIMIT:
-        return Text(f"On this run the linear controller never asks for more than the rig can give: at most {peak}, "
+        return Text(f"On this {name} the linear controller never asks for more than the rig can give: at most {peak}, "
                     f"against the {limit} of the ±{PWM_LIMIT} PWM clip.")
     out = (f"After a set-point step the linear controller asks for up to {peak}, where the rig clips its drive at "
-           f"±{PWM_LIMIT} PWM units, {limit}; {at_clip} of the run's samples sit at the clip.")
+           f"±{PWM_LIMIT} PWM units, {limit}; {at_clip} of the {name}'s samples sit at the clip.")
     gs = part.gap_shares
     if gap_usable(gs) and gap_order(gs)[0] == "saturation":
-        out += (" While the drive is clipped the motor can only accelerate as fast as the limit allows, and the run "
+        out += (f" While the drive is clipped the motor can only accelerate as fast as the limit allows, and the {name} "
                 "falls behind a linear model that gets every volt it asks for: that is the saturation share.")
     else:
-        out += " On this run, though, the clip is not what separates the model from the run most."
+        out += f" On this {name}, though, the clip is not what separates the model from the {name} most."
     return Text(out)
 
