@@ -64,6 +64,9 @@ sphinx:
     assets_always: book/_ext
     parallel_safe: book/_ext
     frontmatter: book/_ext
+    # a figure directive without an image captions the output of the code cell above it
+    cell_figures: book/_ext
+    # the student's report: numbered on its own, its sections still to write listed (make pdf prints it)
     handin: book/_ext
   recursive_update: true
   config:
