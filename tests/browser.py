@@ -203,8 +203,9 @@ _NOTEBOOK_JS = """
     )).map(e => e.innerText.slice(0, 300)),
     // figures: jupyterlab-myst's numbered figure directives of the Markdown cells, each with its
     // number ("Figure 2.1:"), its caption without the formulas, and whether the code cell right
-    // above it shows a loaded image (the figure's image is that cell's output)
-    figures: Array.from(nb.querySelectorAll('.jp-MarkdownCell figure')).map(f => {
+    // above it shows a loaded image (the figure's image is that cell's output); jupyterlab-myst
+    // renders a numbered table directive as a <figure> too, which the book does not: not counted
+    figures: Array.from(nb.querySelectorAll('.jp-MarkdownCell figure')).filter(f => !f.querySelector('table')).map(f => {
       const all = Array.from(nb.querySelectorAll('.jp-Cell'));
       const above = all[all.indexOf(f.closest('.jp-Cell')) - 1];
       const img = above && above.classList.contains('jp-CodeCell') ? above.querySelector('.jp-OutputArea-output img') : null;

@@ -71,9 +71,10 @@ def labels() -> set[str]:
 
 
 def report_figures() -> int:
-    """The figures of the report notebook."""
+    """The figures of the report notebook: figure directives (captioned cell outputs among them)."""
     cells = json.loads(REPORT_NB.read_text(encoding="utf-8"))["cells"]
-    return sum(1 for c in cells if c.get("metadata", {}).get("mystnb", {}).get("figure"))
+    return sum(len(re.findall(r"^(?:`{3,}|:{3,})\{figure\}", "".join(c["source"]), re.M))
+               for c in cells if c["cell_type"] == "markdown")
 
 
 def chromium_present() -> None:
