@@ -44,7 +44,7 @@ NOTEBOOKS = sorted(BOOK.glob("*.ipynb"))
 #: package edits them now. Their checks of the figures' form, of the collapsed cells and of the
 #: figures in JupyterLab (tests/test_jupyterlab.py) are expected to fail (strict: once a chapter is
 #: converted they pass, and the test says to take it out of this set).
-NOT_YET_CONVERTED = {"06_part_a", "07_part_b"}
+NOT_YET_CONVERTED: set[str] = set()
 NOT_YET_CONVERTED_REASON = "figures captioned by cell metadata and hidden code not collapsed yet (being edited elsewhere)"
 
 
