@@ -9,20 +9,33 @@ STAMP  := $(VENV)/.installed
 
 all: book
 
-# The project environment: created once, reinstalled when pyproject.toml changes.
+# The project environment: created once, reinstalled when pyproject.toml changes. pip's output
+# goes to $(VENV)/install.log, shown only when the installation fails.
+INSTALL_LOG := $(VENV)/install.log
 venv: $(STAMP)
 $(STAMP): pyproject.toml
-	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[book,test]'
-	touch $(STAMP)
+	@echo "Installing the project and its packages into $(VENV) (about a minute; log: $(INSTALL_LOG)) ..."
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	@{ $(PY) -m pip install --upgrade pip && $(PY) -m pip install -e '.[book,test]'; } > $(INSTALL_LOG) 2>&1 \
+	  || { tail -n 25 $(INSTALL_LOG); echo "The installation failed: the whole log is $(INSTALL_LOG)"; exit 1; }
+	@touch $(STAMP)
+
+# The lab the book is built from ($LABKIT_CONFIG, else the shipped one) and the chapters, checked
+# before anything is built (python -m labkit.preflight): a mistake stops make with one line naming
+# the lab file and the key or file (or the chapter and the value), and status 2, in a few seconds.
+# It runs as the recipe is expanded ($(shell)) and stops with $(error), so that its line is the last
+# of the output: a failed recipe line would be followed by make's own "*** [Makefile:NN: book] Error 2".
+# Its warnings (one line each, on stderr) are shown and do not stop the build.
+check_lab = $(eval lab_mistake := $(shell $(PY) -m labkit.preflight --make))$\
+	$(if $(filter-out 0,$(.SHELLSTATUS)),$(error $(or $(lab_mistake),python -m labkit.preflight failed with status $(.SHELLSTATUS) (see above))))
 
 # Build the HTML from clean, executing every notebook once (JOBS chapters at a time); any
-# warning fails the build.
+# warning fails the build. The build goes to _build/next and replaces _build/html only when it
+# succeeded: a failed build keeps the last good book, and its logs go to _build/reports.
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 book: $(STAMP)
-	rm -rf _build
-	$(PY) book/_ext/build.py --jobs $(JOBS) . --builder html -n -W --keep-going
+	@$(check_lab)
+	@$(PY) book/_ext/build.py --jobs $(JOBS) . --builder html -n -W --keep-going
 
 # JupyterLab in the project environment (with jupyterlab-myst, so the chapters' MyST shows as
 # in the book), for students who edit the notebooks.
@@ -48,6 +61,7 @@ data: $(STAMP)
 
 # Speed measurements (not timed tests).
 bench: $(STAMP)
+	@$(check_lab)
 	$(PY) benchmarks/bench_rig.py
 	$(PY) benchmarks/bench_book.py
 
