@@ -90,8 +90,8 @@ def error_line(report: str) -> str:
     lines = [line.strip() for line in _ANSI.sub("", report).splitlines()]
     lines = [line for line in lines if line]
     for line in lines:
-        if line.startswith("A cell timed out while it was being executed"):
-            return line
+        if "A cell timed out while it was being executed" in line:
+            return line[line.index("A cell timed out"):]
     if not lines:
         return "(the report is empty)"
     last = next((i for i in range(len(lines) - 1, -1, -1) if _EXCEPTION.match(lines[i])), len(lines) - 1)
