@@ -11,7 +11,7 @@ Run from the project folder with the project environment::
 
 Prints ``chapters=``, ``kernel_floor_s=`` (one cold kernel with the imports, best of
 the repeats), ``floor_s=``, ``build_s=`` (best of the repeats) and ``ratio=``. It
-rebuilds ``_build/`` (the book is left built). With ``--cold-numba`` the virtual
+rebuilds the book (left built in ``_build/html``). With ``--cold-numba`` the virtual
 rig's compiled-kernel cache (labkit.numba_cache.cache_dir) is removed before every build, as on
 a fresh machine.
 """
@@ -54,8 +54,8 @@ def cold_kernel_s() -> float:
 
 
 def build_s(cold_numba: bool) -> float:
-    """Seconds for a clean build as `make book` runs it."""
-    shutil.rmtree(ROOT / "_build", ignore_errors=True)
+    """Seconds for a clean build as `make book` runs it (build.py builds from clean in _build/next and
+    keeps the last good book in _build/html)."""
     if cold_numba:
         from labkit.numba_cache import cache_dir
 
