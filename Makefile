@@ -26,8 +26,10 @@ $(STAMP): pyproject.toml
 # It runs as the recipe is expanded ($(shell)) and stops with $(error), so that its line is the last
 # of the output: a failed recipe line would be followed by make's own "*** [Makefile:NN: book] Error 2".
 # Its warnings (one line each, on stderr) are shown and do not stop the build.
-check_lab = $(eval lab_mistake := $(shell $(PY) -m labkit.preflight --make))$\
-	$(if $(filter-out 0,$(.SHELLSTATUS)),$(error $(or $(lab_mistake),python -m labkit.preflight failed with status $(.SHELLSTATUS) (see above))))
+# ($(call) hands the line over as it is: no $ or # in it is read by make.)
+check_lab = $(call stop_on_mistake,$(shell $(PY) -m labkit.preflight --make))
+stop_on_mistake = $(if $(filter-out 0,$(.SHELLSTATUS)),$\
+	$(error $(or $1,python -m labkit.preflight failed with status $(.SHELLSTATUS) (see above))))
 
 # Build the HTML from clean, executing every notebook once (JOBS chapters at a time); any
 # warning fails the build. The build goes to _build/next and replaces _build/html only when it
