@@ -248,7 +248,7 @@ def fake_jupyter_book(html_files: dict[str, str], warnings_text: str = "", statu
             path = stage / "_build" / "html" / name
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(text, encoding="utf-8")
-        (stage / "_build" / ".doctrees").mkdir()
+        (stage / "_build" / ".doctrees").mkdir(parents=True)
         print("Running Sphinx v7.4.7\nreading sources... [ 50%] book/06_part_a")  # progress: into the log
         sys.stderr.write(warnings_text)
         return status
@@ -309,6 +309,17 @@ def test_a_warning_fails_the_build_and_is_shown(last_good_book, monkeypatch):
     assert "book/06_part_a.ipynb:12: WARNING: undefined label: 'fig-step' [ref.ref]" in said
     assert "1 warning above" in said[-1] and "the last good book is kept in _build/html" in said[-1], said
     assert not any("reading sources" in line for line in said), "Sphinx's progress is shown"
+    assert tree_hash(last_good_book / "_build" / "html") == before
+
+
+@jupyter_book_cli
+def test_when_jupyter_book_itself_fails_its_own_message_is_shown(last_good_book, monkeypatch):
+    before = tree_hash(last_good_book / "_build" / "html")
+    crash = "Sphinx parallel build error:\nRuntimeError: Kernel died before replying to kernel_info\n"
+    status, said = run_build(last_good_book, monkeypatch, fake_jupyter_book({}, crash, 1))
+    assert status == 1
+    assert said[-2] == crash.rstrip("\n"), said
+    assert "the last good book is kept in _build/html" in said[-1], said
     assert tree_hash(last_good_book / "_build" / "html") == before
 
 

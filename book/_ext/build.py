@@ -188,8 +188,9 @@ def _jupyter_book(argv: list[str], jobs: int) -> int:
         jupyter_book_main(["build", *argv], standalone_mode=False)
     except SystemExit as exc:  # jupyter-book exits with 1 on a failed build
         return int(exc.code or 0)
-    except Exception as exc:  # noqa: BLE001 - Jupyter Book's own failure (it printed its traceback)
-        print(f"{type(exc).__name__}: {exc}", file=sys.stderr)
+    except Exception as exc:  # noqa: BLE001 - Jupyter Book's own failure
+        if exc.__cause__ is None:  # else it printed the cause already, and this is its "look above" box
+            print(f"{type(exc).__name__}: {exc}", file=sys.stderr)
         return 1
     return 0
 
@@ -268,11 +269,13 @@ def build(argv: list[str], jobs: int, say=print) -> int:
     reports = out / "reports"
     out.mkdir(parents=True, exist_ok=True)
     _recover(out)
-    shutil.rmtree(stage, ignore_errors=True)
+    if stage.exists():  # a build that was cut short
+        shutil.rmtree(stage)
     stage.mkdir()
     lab = os.environ.get("LABKIT_CONFIG") or "the shipped lab (data/lab.toml)"
-    chapters = len(toc_chapters(source)) if (source / "_toc.yml").is_file() else "all"
-    say(f"Building the book from {lab}: {chapters} chapters, {jobs} at a time ...")
+    n = len(toc_chapters(source)) if (source / "_toc.yml").is_file() else 0
+    chapters = f"{n} chapter{'s' if n != 1 else ''}" if n else "its chapters"
+    say(f"Building the book from {lab}: {chapters}, {jobs} at a time ...")
     t0 = time.perf_counter()
     try:
         with _into(stage / "build.log") as log:
@@ -343,6 +346,9 @@ def main(argv: list[str]) -> int:
     except click.ClickException as exc:  # arguments jupyter-book build does not take
         print(f"build.py: {exc.format_message()}", file=sys.stderr)
         return 2
+    except OSError as exc:  # the output folder cannot be written or cleaned: the OS names the file
+        print(f"build.py: {exc}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":
