@@ -179,9 +179,12 @@ def check_lab(path: str | Path | None = None):
     LabkitError
         The lab file or a file it names is wrong (the message names which, and the key).
     """
+    from labkit.config import load_lab
+
+    load_lab(path)  # the lab file's own mistakes (they name it and their key), before the design chain is imported
     from labkit.lab import Lab, lab_files
 
-    lab = Lab.load(path)  # the lab file's own mistakes name it and their key
+    lab = Lab.load(path)
     try:
         lab.design  # noqa: B018 - computed (the design's step test read and fitted) for its checks
         lab_files(lab)
