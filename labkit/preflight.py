@@ -248,7 +248,9 @@ def main(argv: list[str] | None = None) -> int:
     book = Path(args.book)
     try:
         with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("default")
+            warnings.simplefilter("default")  # each warning once; but not the libraries' notices to programmers:
+            for category in (DeprecationWarning, PendingDeprecationWarning, ImportWarning, ResourceWarning):
+                warnings.simplefilter("ignore", category)
             try:
                 check_lab(lab_file)
             finally:

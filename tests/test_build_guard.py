@@ -110,6 +110,7 @@ def test_the_labs_warnings_are_printed_one_line_each_and_do_not_stop_the_build(m
     def check_lab(path=None):
         warnings.warn("the design's arm (445 mm) is not\nPart A's (335 mm)", LabkitWarning, stacklevel=2)
         warnings.warn("the run's sample time is 5 ms, the design's 8 ms", LabkitWarning, stacklevel=2)
+        warnings.warn("a library's notice to programmers", DeprecationWarning, stacklevel=2)
 
     monkeypatch.setattr(preflight, "check_lab", check_lab)
     assert preflight.main(["--book", str(ROOT), "--make"]) == 0
