@@ -188,9 +188,9 @@ def check_lab(path: str | Path | None = None):
     try:
         lab.design  # noqa: B018 - computed (the design's step test read and fitted) for its checks
         lab_files(lab)
+        lab.warn()  # the lab's inputs checked against each other: a LabkitWarning each (main prints them)
     except LabkitError as exc:  # a named file that is not what its key says names only itself
         raise LabkitError(_in_lab_file(lab, str(exc))) from None
-    # The lab's inputs checked against each other go here: a LabkitWarning each (main prints them).
     return lab
 
 
