@@ -26,7 +26,8 @@ pass them through here. The package's modules:
 - :mod:`~labkit.display.loops`: the law, the root locus, the rig's inputs, the drive (chapters 3-5);
 - :mod:`~labkit.display.runs`: a Part's run, its verdict, plant, controller and steps (chapters 6-7);
 - :mod:`~labkit.display.virtual`: the virtual rig beside a run (chapters 6-7);
-- :mod:`~labkit.display.report`: the published report's audit (chapters 7-9).
+- :mod:`~labkit.display.report`: the published report's audit (chapters 7-9);
+- :mod:`~labkit.display.explorer`: the explorer of τ and T, live and on the page (chapter 10).
 
 Everything public is imported here, so a chapter writes ``display.number(...)``. Nothing here
 imports IPython or matplotlib (the command line uses :func:`number` and :func:`values`).
@@ -143,6 +144,16 @@ from labkit.display.virtual import (
     sweep_text,
     SWITCH_LABELS,
 )
+from labkit.display.explorer import (
+    EXPLORER_CLASS,
+    Explorer,
+    explorer,
+    explorer_readouts,
+    explorer_values,
+    ExplorerValues,
+    fit_effect,
+    slider_labels,
+)
 from labkit.display.report import (
     audit_label,
     AUDIT_LABELS,
@@ -182,10 +193,17 @@ __all__ = [
     "Equation",
     "Equations",
     "equations",
+    "EXPLORER_CLASS",
+    "Explorer",
+    "explorer",
+    "explorer_readouts",
+    "explorer_values",
+    "ExplorerValues",
     "factors_latex",
     "Figure",
     "figure",
     "files_table",
+    "fit_effect",
     "fit_table",
     "Format",
     "format_latex",
@@ -237,6 +255,7 @@ __all__ = [
     "scales",
     "setpoint_source",
     "SHARE",
+    "slider_labels",
     "step_label",
     "step_overshoot",
     "step_table",

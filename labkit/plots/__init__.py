@@ -6,7 +6,8 @@
 - :mod:`~labkit.plots.loops`: the speed loop, the root locus, the block diagram, the drive (chapters 3-5);
 - :mod:`~labkit.plots.runs`: a Part's run beside the models, the verdict, the gap shares, the sweep
   (chapters 6-7);
-- :mod:`~labkit.plots.report`: the published report's design (chapters 8-9).
+- :mod:`~labkit.plots.report`: the published report's design (chapters 8-9);
+- :mod:`~labkit.plots.explorer`: the explorer's figure, as SVG (chapter 10).
 
 Each figure function takes labkit's results and returns a matplotlib Figure;
 :func:`labkit.display.figure` shows it in a notebook. Everything public is imported here.
@@ -50,6 +51,10 @@ from labkit.plots.runs import (
     run_overlay,
     verdict_evidence,
 )
+from labkit.plots.explorer import (
+    ExplorerFigure,
+    explorer_figure,
+)
 from labkit.plots.report import (
     audit_locus,
     cancellations,
@@ -63,6 +68,8 @@ __all__ = [
     "DIAGRAM_SIZE",
     "DPI",
     "drive_demand",
+    "ExplorerFigure",
+    "explorer_figure",
     "family_styles",
     "FIGSIZE",
     "FIGSIZE_SQUARE",

@@ -1,0 +1,310 @@
+"""Chapter 10: the explorer as it shows in a chapter, live in JupyterLab and from its frames on the page.
+
+One cell output carries both views (:class:`Explorer`):
+
+- ``application/vnd.jupyter.widget-view+json``: ipywidgets sliders whose every change computes the
+  frame of the values they show (:meth:`labkit.explore.Exploration.frame`) and redraws the figure;
+  JupyterLab shows this one.
+- ``text/html``: the same sliders, figure and readouts as plain HTML with every frame of the grid
+  in it, and a few lines of JavaScript (``explorer.js``) that swap the frames; the built book shows
+  this one (``_config.yml`` drops the widget view for every builder), with no kernel and nothing
+  fetched from elsewhere.
+
+Both are written from the same pieces: the slider labels and readouts here (each number in its
+book format, :data:`labkit.display.FORMATS`) and the figure of :mod:`labkit.plots.explorer`. The
+container has the class ``labkit-explorer``, each slider's value shows as text (``τ = 41 ms``) and
+each readout carries ``data-readout`` with its key (``K``, ``c0``, ...).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, replace
+from html import escape
+from importlib.resources import files
+from typing import Any
+
+from labkit.display.numbers import Number, Text, number
+from labkit.display.plant import _PLANT_NAMES, _PLANT_OBJECTS, _pct
+
+__all__ = ["EXPLORER_CLASS", "Explorer", "ExplorerValues", "explorer", "explorer_readouts", "explorer_values",
+           "fit_effect", "slider_labels"]
+
+#: The class of the explorer's container, in JupyterLab and on the page.
+EXPLORER_CLASS = "labkit-explorer"
+
+
+def slider_labels(grid: Any) -> dict[str, tuple[Text, ...]]:
+    """What each slider shows for each of its values: ``τ = 41 ms``, ``T = 8 ms``, ``fit: least squares``.
+
+    Parameters
+    ----------
+    grid : labkit.explore.Grid
+
+    Returns
+    -------
+    dict
+        ``"tau"``, ``"T"`` and (when the lab fits a step test) ``"fit"`` → one text per value,
+        in the grid's order.
+    """
+    labels = {"tau": tuple(Text(f"τ = {number(v, 'tau')}") for v in grid.tau_s),
+              "T": tuple(Text(f"T = {number(v, 'T')}") for v in grid.T_s)}
+    if grid.fits != (None,):
+        labels["fit"] = tuple(Text(f"fit: {_PLANT_NAMES[m]}") for m in grid.fits)
+    return labels
+
+
+@dataclass(frozen=True)
+class ExplorerValues:
+    """A frame's numbers in the book's formats (``{eval}`fast.K``` in a sentence).
+
+    Attributes
+    ----------
+    tau, T : Number
+        The choice's τ and T (ms).
+    zp, c0, zb, K : Number
+        The desired pole, the controller's gain (V per rad/s), the breakaway point, the gain K (1/s).
+    cl_tau : Number
+        The closed position loop's time constant (ms).
+    slower : Number
+        That time constant over τ.
+    step : Number
+        The set-point step the position loop is shown for (counts).
+    peak : Number
+        The largest drive that step asks for (PWM units, neither rounded nor clipped).
+    beyond : Number
+        How long that drive is beyond the rig's limit (ms).
+    within : Number
+        The largest step whose drive stays within the limit (counts).
+    """
+
+    tau: Number
+    T: Number
+    zp: Number
+    c0: Number
+    zb: Number
+    K: Number
+    cl_tau: Number
+    slower: Number
+    step: Number
+    peak: Number
+    beyond: Number
+    within: Number
+
+
+def explorer_values(frame: Any) -> ExplorerValues:
+    """A frame's numbers, each in the book's format for its kind.
+
+    Parameters
+    ----------
+    frame : labkit.explore.Frame
+
+    Returns
+    -------
+    ExplorerValues
+    """
+    d, demand, c = frame.design, frame.demand, frame.choice
+    step = demand.steps[0]
+    return ExplorerValues(
+        tau=number(c.tau_s, "tau"), T=number(c.T_s, "T"), zp=number(d.inner.zp, "zp"), c0=number(d.inner.c0, "c0"),
+        zb=number(d.outer.z_break, "zb"), K=number(d.outer.K_break, "K"),
+        cl_tau=number(d.outer.closed_loop_tau_s, "cl_tau"), slower=number(d.outer.closed_loop_tau_s / c.tau_s, "ratio"),
+        step=number(step.setpoint_to_counts - step.setpoint_from_counts, "counts"), peak=number(step.peak_pwm, "pwm"),
+        beyond=number(step.beyond_s, "time_beyond"), within=number(demand.largest_step_within_counts, "counts"))
+
+
+def explorer_readouts(frame: Any) -> dict[str, Text]:
+    """A frame's readouts as the explorer shows them (:func:`explorer_values` with their names).
+
+    Parameters
+    ----------
+    frame : labkit.explore.Frame
+
+    Returns
+    -------
+    dict
+        ``zp``, ``c0``, ``zb``, ``K``, ``cl_tau`` (the closed position loop's time constant),
+        ``peak`` (the step's largest drive), ``beyond`` (how long it is beyond the limit),
+        ``within`` (the largest step whose drive stays within it) and ``warning`` (what the
+        design's checks said, or empty) → text.
+    """
+    v = explorer_values(frame)
+    limit = frame.demand.limit_pwm
+    return {
+        "zp": Text(f"desired pole zp = {v.zp}"),
+        "c0": Text(f"c0 = {v.c0} V per rad/s"),
+        "zb": Text(f"breakaway point zb = {v.zb}"),
+        "K": Text(f"K = {v.K}"),
+        "cl_tau": Text(f"closed-loop time constant = {v.cl_tau}"),
+        "peak": Text(f"peak drive = {v.peak}"),
+        "beyond": Text(f"beyond ±{limit} for {v.beyond}"),
+        "within": Text(f"steps up to {v.within} stay within ±{limit}"),
+        "warning": Text("; ".join(frame.warnings)),
+    }
+
+
+def fit_effect(exploration: Any, frames: tuple) -> Text:
+    """What the fit slider changes at the lab's own τ and T, in one sentence (or why there is none).
+
+    Parameters
+    ----------
+    exploration : labkit.explore.Exploration
+    frames : tuple of labkit.explore.Frame
+        Every frame of its grid, in the grid's order.
+
+    Returns
+    -------
+    Text
+    """
+    grid = exploration.grid
+    if len(grid.fits) < 2:
+        return Text("This lab gives A and B as numbers, so there is no fit to choose and the explorer has no "
+                    "slider for it.")
+    own = frames[grid.index(grid.lab)]
+    other = frames[grid.index(replace(grid.lab, fit=grid.fits[1]))]
+    c0 = _pct(other.design.inner.c0, own.design.inner.c0, "rel_change")
+    K = _pct(other.K_per_s, own.K_per_s, "rel_change")
+    return Text(f"For this lab, at its own τ and T, designing with {_PLANT_OBJECTS[grid.fits[1]]} instead of "
+                f"{_PLANT_OBJECTS[grid.fits[0]]} changes c0 by {c0} and K by {K}.")
+
+
+def _asset(name: str) -> str:
+    return files("labkit.display").joinpath(name).read_text(encoding="utf-8")
+
+
+def _readouts_html(texts: dict[str, Text]) -> str:
+    items = "".join(f'<li data-readout="{k}"{" hidden" if k == "warning" and not v else ""}>{escape(v)}</li>'
+                    for k, v in texts.items())
+    return f'<ul class="labkit-explorer-readouts">{items}</ul>'
+
+
+def _view_html(svg: str, texts: dict[str, Text]) -> str:
+    """The figure and the readouts of one frame (what the live explorer redraws)."""
+    return f'<div class="labkit-explorer-figure">{svg}</div>{_readouts_html(texts)}'
+
+
+def _static_html(exploration: Any, figure: Any, frames: tuple) -> str:
+    """The explorer with every frame of the grid in it, for a page without a kernel."""
+    grid = exploration.grid
+    labels = slider_labels(grid)
+    own = grid.lab
+    at = {"tau": grid.tau_s.index(own.tau_s), "T": grid.T_s.index(own.T_s), "fit": grid.fits.index(own.fit)}
+    first = frames[grid.index(own)]
+    texts = explorer_readouts(first)
+    controls = "".join(
+        f'<label class="labkit-explorer-control"><output class="labkit-explorer-value">{escape(values[at[name]])}'
+        f'</output><input type="range" class="labkit-explorer-slider" data-name="{name}" min="0" '
+        f'max="{len(values) - 1}" step="1" value="{at[name]}" aria-label="{escape(values[at[name]].split(" ")[0])}">'
+        f"</label>" for name, values in labels.items())
+    data = {"labels": list(labels.values()), "sizes": [len(v) for v in labels.values()],
+            "keys": list(texts), "first": grid.index(own),
+            "frames": [[figure.layer(f), list(explorer_readouts(f).values())] for f in frames]}
+    payload = json.dumps(data, ensure_ascii=False, separators=(",", ":")).replace("</", "<\\/")
+    view = _view_html(figure.svg(first), texts)
+    return (f'<div class="{EXPLORER_CLASS}"><style>{_asset("explorer.css")}</style>'
+            f'<div class="labkit-explorer-controls">{controls}</div>'
+            f'<div class="labkit-explorer-live">{view}</div>'
+            f'<div class="labkit-explorer-print">{view}</div>'
+            f'<script type="application/json" class="labkit-explorer-data">{payload}</script>'
+            f'<script>{_asset("explorer.js")}</script></div>')
+
+
+def _live(exploration: Any, figure: Any, first: Any) -> Any:
+    """The ipywidgets explorer: sliders over the grid, each change computed through the pipeline."""
+    import ipywidgets as widgets
+
+    from labkit.explore import Choice
+
+    grid = exploration.grid
+    labels = slider_labels(grid)
+    values = {"tau": grid.tau_s, "T": grid.T_s, "fit": grid.fits}
+    own = {"tau": grid.lab.tau_s, "T": grid.lab.T_s, "fit": grid.lab.fit}
+    sliders, shown, rows = {}, {}, []
+    for name, texts in labels.items():
+        sliders[name] = widgets.SelectionSlider(options=list(zip(texts, range(len(texts)))),
+                                                value=values[name].index(own[name]), readout=False,
+                                                continuous_update=True, layout=widgets.Layout(width="60%"))
+        shown[name] = widgets.HTML(escape(texts[sliders[name].value]))
+        shown[name].add_class("labkit-explorer-value")
+        rows.append(widgets.HBox([shown[name], sliders[name]], layout=widgets.Layout(align_items="center")))
+        rows[-1].add_class("labkit-explorer-control")
+    style = f"<style>{_asset('explorer.css')}</style>"
+    view = widgets.HTML(style + _view_html(figure.svg(first), explorer_readouts(first)))
+    view.add_class("labkit-explorer-live")
+
+    def redraw(_change: Any = None) -> None:
+        at = {name: s.value for name, s in sliders.items()}
+        for name, s in sliders.items():
+            shown[name].value = escape(labels[name][at[name]])
+        choice = Choice(tau_s=grid.tau_s[at["tau"]], T_s=grid.T_s[at["T"]], fit=grid.fits[at.get("fit", 0)])
+        frame = exploration.frame(choice)
+        view.value = style + _view_html(figure.svg(frame), explorer_readouts(frame))
+
+    for s in sliders.values():
+        s.observe(redraw, names="value")
+    box = widgets.VBox([widgets.VBox(rows), view])
+    box.add_class(EXPLORER_CLASS)
+    return box
+
+
+@dataclass(frozen=True, eq=False)
+class Explorer:
+    """A chapter's explorer: the live widget (JupyterLab) and the static page (the book) in one output.
+
+    Attributes
+    ----------
+    html : str
+        The static explorer, every frame of the grid in it.
+    widget : ipywidgets.Widget or None
+        The live explorer (None without ipywidgets).
+    summary : str
+        One line for a plain-text renderer.
+    """
+
+    html: str
+    widget: Any
+    summary: str
+
+    def _repr_mimebundle_(self, include: Any = None, exclude: Any = None) -> dict[str, Any]:
+        bundle: dict[str, Any] = {"text/plain": self.summary, "text/html": self.html}
+        if self.widget is not None:
+            view = self.widget._repr_mimebundle_()
+            if view:
+                bundle["application/vnd.jupyter.widget-view+json"] = view["application/vnd.jupyter.widget-view+json"]
+        return bundle
+
+    def __repr__(self) -> str:
+        return self.summary
+
+
+def explorer(exploration: Any, figure: Any, frames: tuple, live: bool = True) -> Explorer:
+    """A lab's explorer for a chapter (see the module docstring).
+
+    Parameters
+    ----------
+    exploration : labkit.explore.Exploration
+    figure : labkit.plots.ExplorerFigure
+        Its figure (:func:`labkit.plots.explorer_figure`).
+    frames : tuple of labkit.explore.Frame
+        Every frame of its grid, in the grid's order (:meth:`~labkit.explore.Exploration.frames`).
+    live : bool
+        Add the ipywidgets explorer (when ipywidgets is installed).
+
+    Returns
+    -------
+    Explorer
+    """
+    if len(frames) != len(exploration.grid):
+        raise ValueError(f"explorer: {len(frames)} frames for a grid of {len(exploration.grid)}")
+    first = frames[exploration.grid.index(exploration.grid.lab)]
+    widget = None
+    if live:
+        try:
+            widget = _live(exploration, figure, first)
+        except ImportError:  # installed without the book's extras: the static explorer alone
+            widget = None
+    labels = slider_labels(exploration.grid)
+    own = exploration.grid.lab
+    summary = (f"Explorer of {len(frames)} frames; shown: {labels['tau'][exploration.grid.tau_s.index(own.tau_s)]}, "
+               f"{labels['T'][exploration.grid.T_s.index(own.T_s)]}: {explorer_readouts(first)['K']}")
+    return Explorer(html=_static_html(exploration, figure, frames), widget=widget, summary=summary)
