@@ -77,4 +77,8 @@ sphinx:
     nb_render_markdown_format: myst
     # {eval} takes a name or a dotted attribute (v.K), nothing else.
     nb_eval_name_regex: '^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$'
+    # The explorer (chapter 10) is one output with a live ipywidgets view and a static text/html one:
+    # the book shows the static one (no kernel), and loads no widget scripts from a CDN.
+    nb_mime_priority_overrides: [["*", "application/vnd.jupyter.widget-view+json", null]]
+    nb_ipywidgets_js: {}
     suppress_warnings: []
