@@ -54,8 +54,9 @@ __all__ = [
 
 #: The time constants τ of the grid, s: 20 to 80 ms in steps of 5 ms (the lab's own is added).
 TAU_GRID_S = tuple(round(0.020 + 0.005 * i, 3) for i in range(13))
-#: The sample times T of the grid, s: 2 to 16 ms in steps of 1 ms (the lab's own is added).
-T_GRID_S = tuple(round(0.002 + 0.001 * i, 3) for i in range(15))
+#: The sample times T of the grid, s: 2 to 16 ms, in steps of 1 ms up to 6 ms and of 2 ms above (the lab's
+#: own is added). Every T of a step costs a simulation of the position loop for each τ and fit.
+T_GRID_S = (0.002, 0.003, 0.004, 0.005, 0.006, 0.008, 0.010, 0.012, 0.014, 0.016)
 #: The speed loop's step is shown for this many of the grid's largest τ.
 SPEED_WINDOW_TAUS = 6.0
 #: The position loop's step is shown for this many of the grid's largest τ (its double pole's
