@@ -71,6 +71,7 @@ def page(moves: int) -> dict[str, float]:
         p.route("**/*", lambda r: r.continue_() if r.request.url.startswith(inside)
                 else (refused.append(r.request.url), r.abort()))
         p.goto(PAGE.as_uri(), wait_until="load")
+        p.wait_for_selector(".labkit-explorer[data-ready]")
         weight = p.evaluate("""() => {
             const bytes = s => new TextEncoder().encode(s).length;
             const state = document.querySelector('script[type="application/vnd.jupyter.widget-state+json"]');

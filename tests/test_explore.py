@@ -8,6 +8,8 @@ choice. The static explorer is read back from its HTML; the live one is driven t
 
 from __future__ import annotations
 
+import base64
+import gzip
 import json
 import math
 import re
@@ -176,10 +178,10 @@ def test_the_labels_and_readouts_are_written_as_the_book_writes_them(lab, ex):
 
 
 def _payload(html: str) -> dict:
-    m = re.search(r'<script type="application/json" class="labkit-explorer-data">(.*?)</script>', html, re.S)
+    """The frames of a static explorer: JSON, gzipped, in base64."""
+    m = re.search(r'<script type="application/gzip" class="labkit-explorer-data">([A-Za-z0-9+/=]*)</script>', html)
     assert m, "no frames in the static explorer"
-    assert "</" not in m.group(1), "the frames could close their script element"
-    return json.loads(m.group(1))
+    return json.loads(gzip.decompress(base64.b64decode(m.group(1))))
 
 
 def test_the_static_explorer_holds_every_frame_and_starts_at_the_labs_own(small, small_frames):
@@ -201,6 +203,8 @@ def test_the_static_explorer_holds_every_frame_and_starts_at_the_labs_own(small,
     # nothing to fetch: the only URL is the SVG namespace (a name, not a request)
     assert set(re.findall(r"https?://[^\s\"'<>]+", html)) == {"http://www.w3.org/2000/svg"}
     assert out.widget is None and "text/html" in out._repr_mimebundle_()
+    again = display.explorer(small, plots.explorer_figure(small), small_frames, live=False)
+    assert again.html == html, "the same frames give another page"
 
 
 def test_each_frame_draws_a_figure_of_its_own(small, small_frames):

@@ -59,7 +59,7 @@ def session():
         page.route("**/*", route)
         page.goto(PAGE.as_uri(), wait_until="load")
         page.evaluate("() => (window.MathJax && MathJax.startup && MathJax.startup.promise) || null")
-        page.wait_for_selector(".labkit-explorer input.labkit-explorer-slider")
+        page.wait_for_selector(".labkit-explorer[data-ready]")
         yield page, refused
 
 
@@ -121,6 +121,7 @@ def test_the_explorer_starts_at_the_labs_own_values(session):
 def test_moving_the_sliders_shows_the_pipelines_numbers_and_redraws(session, moves):
     page, refused = session
     page.reload(wait_until="load")
+    page.wait_for_selector(".labkit-explorer[data-ready]")
     sliders = page.locator(".labkit-explorer input.labkit-explorer-slider")
     for index, key, times in moves:
         before = page.evaluate(_STATE_JS)
@@ -143,6 +144,7 @@ def test_moving_the_sliders_shows_the_pipelines_numbers_and_redraws(session, mov
 def test_printed_it_shows_the_labs_own_values(session):
     page, _ = session
     page.reload(wait_until="load")
+    page.wait_for_selector(".labkit-explorer[data-ready]")
     page.locator(".labkit-explorer input.labkit-explorer-slider").first.focus()
     page.keyboard.press("End")
     moved = page.evaluate(_STATE_JS)["readouts"]["K"]

@@ -5,8 +5,9 @@ One cell output carries both views (:class:`Explorer`):
 - ``application/vnd.jupyter.widget-view+json``: ipywidgets sliders whose every change computes the
   frame of the values they show (:meth:`labkit.explore.Exploration.frame`) and redraws the figure;
   JupyterLab shows this one.
-- ``text/html``: the same sliders, figure and readouts as plain HTML with every frame of the grid
-  in it, and a few lines of JavaScript (``explorer.js``) that swap the frames; the built book shows
+- ``text/html``: the same sliders, figure and readouts as plain HTML, showing the lab's own choice,
+  with every frame of the grid in it (JSON, gzipped and in base64) and a few lines of JavaScript
+  (``explorer.js``) that unpack them once and swap them as the sliders move; the built book shows
   this one (``_config.yml`` drops the widget view for every builder), with no kernel and nothing
   fetched from elsewhere.
 
@@ -18,6 +19,8 @@ each readout carries ``data-readout`` with its key (``K``, ``c0``, ...).
 
 from __future__ import annotations
 
+import base64
+import gzip
 import json
 from dataclasses import dataclass, replace
 from html import escape
@@ -199,13 +202,15 @@ def _static_html(exploration: Any, figure: Any, frames: tuple) -> str:
     data = {"labels": list(labels.values()), "sizes": [len(v) for v in labels.values()],
             "keys": list(texts), "first": grid.index(own),
             "frames": [[figure.layer(f), list(explorer_readouts(f).values())] for f in frames]}
-    payload = json.dumps(data, ensure_ascii=False, separators=(",", ":")).replace("</", "<\\/")
+    # gzip (no time stamp: the same frames give the same bytes) and base64: an eighth of the JSON's weight
+    packed = gzip.compress(json.dumps(data, ensure_ascii=False, separators=(",", ":")).encode("utf-8"), mtime=0)
+    payload = base64.b64encode(packed).decode("ascii")
     view = _view_html(figure.svg(first), texts)
     return (f'<div class="{EXPLORER_CLASS}"><style>{_asset("explorer.css")}</style>'
             f'<div class="labkit-explorer-controls">{controls}</div>'
             f'<div class="labkit-explorer-live">{view}</div>'
             f'<div class="labkit-explorer-print">{view}</div>'
-            f'<script type="application/json" class="labkit-explorer-data">{payload}</script>'
+            f'<script type="application/gzip" class="labkit-explorer-data">{payload}</script>'
             f'<script>{_asset("explorer.js")}</script></div>')
 
 
