@@ -50,6 +50,7 @@ data: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/bench_rig.py
 	$(PY) benchmarks/bench_book.py
+	$(PY) benchmarks/bench_explore.py
 
 clean:
 	rm -rf _build
