@@ -18,8 +18,9 @@ A frame is :meth:`labkit.lab.Lab.with_values` of the lab at that point (its desi
 locus), and the same position loop's response to one set-point step: the largest step of the
 lab's own set points, from rest, simulated by :func:`labkit.sim.simulate_linear` and measured
 against the ±126 limit by :func:`labkit.saturation.drive_demand`. Each fit is computed once:
-a frame gives the lab that fit's A and B (the numbers its design is made from), so that
-a frame costs a few milliseconds and a grid of a few hundred frames a few seconds.
+a frame gives the lab that fit's A and B (the numbers its design is made from), so that a
+frame costs what its design and its simulation cost (about 20 ms on two shared cores, most of
+it python-control's simulation), and a grid of a few hundred frames some seconds.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import cached_property
+
 import control
 import numpy as np
 

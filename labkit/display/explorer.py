@@ -186,6 +186,10 @@ def _view_html(svg: str, texts: dict[str, Text]) -> str:
     return f'<div class="labkit-explorer-figure">{svg}</div>{_readouts_html(texts)}'
 
 
+#: What each slider sets, for a screen reader.
+_NAMES = {"tau": "τ", "T": "T", "fit": "fit"}
+
+
 def _static_html(exploration: Any, figure: Any, frames: tuple) -> str:
     """The explorer with every frame of the grid in it, for a page without a kernel."""
     grid = exploration.grid
@@ -197,12 +201,12 @@ def _static_html(exploration: Any, figure: Any, frames: tuple) -> str:
     controls = "".join(
         f'<label class="labkit-explorer-control"><output class="labkit-explorer-value">{escape(values[at[name]])}'
         f'</output><input type="range" class="labkit-explorer-slider" data-name="{name}" min="0" '
-        f'max="{len(values) - 1}" step="1" value="{at[name]}" aria-label="{escape(values[at[name]].split(" ")[0])}">'
+        f'max="{len(values) - 1}" step="1" value="{at[name]}" aria-label="{_NAMES[name]}">'
         f"</label>" for name, values in labels.items())
     data = {"labels": list(labels.values()), "sizes": [len(v) for v in labels.values()],
             "keys": list(texts), "first": grid.index(own),
             "frames": [[figure.layer(f), list(explorer_readouts(f).values())] for f in frames]}
-    # gzip (no time stamp: the same frames give the same bytes) and base64: an eighth of the JSON's weight
+    # gzip (no time stamp: the same frames give the same bytes) and base64: about a sixth of the JSON's weight
     packed = gzip.compress(json.dumps(data, ensure_ascii=False, separators=(",", ":")).encode("utf-8"), mtime=0)
     payload = base64.b64encode(packed).decode("ascii")
     view = _view_html(figure.svg(first), texts)

@@ -268,7 +268,8 @@ class ExplorerFigure:
         return (f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {_u(self.width_px)} {_u(self.height_px)}" '
                 f'width="{self.width_px:g}" height="{self.height_px:g}" role="img" '
                 f'font-family="DejaVu Sans, Bitstream Vera Sans, sans-serif" class="labkit-explorer-svg">'
-                f'{self.background}<g class="{EXPLORER_LAYER_CLASS}">{self.layer(frame)}</g></svg>')
+                "<title>The root locus near z = 1, the speed loop's step, the position loop's step and its drive"
+                f'</title>{self.background}<g class="{EXPLORER_LAYER_CLASS}">{self.layer(frame)}</g></svg>')
 
 
 def explorer_figure(exploration) -> ExplorerFigure:
