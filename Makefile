@@ -66,6 +66,7 @@ bench: $(STAMP)
 	@$(check_lab)
 	$(PY) benchmarks/bench_rig.py
 	$(PY) benchmarks/bench_book.py
+	$(PY) benchmarks/bench_explore.py
 
 clean:
 	rm -rf _build
