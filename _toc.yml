@@ -14,6 +14,7 @@ parts:
   - file: book/07_part_b
   - file: book/08_audit
   - file: book/09_your_lab
+  - file: book/10_explore
 # The student's own report: a document to hand in, numbered on its own ("1 Introduction",
 # "Fig. 1"), not as a chapter of the book (book/_ext/handin.py; `make pdf` prints it).
 - caption: Your report

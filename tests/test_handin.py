@@ -118,3 +118,26 @@ def test_student_dates_keep_the_iso_form(lab_dir):
     lab = load_lab(write(lab_dir, '[student]\ndate = "14 May 2026"\n'))
     assert lab.student.date == "14 May 2026"
     assert datetime.date(2026, 5, 14).isoformat() == load_lab(write(lab_dir, "[student]\ndate = 2026-05-14\n")).student.date
+
+
+# ------------------------------------------------------------------ the build says what is left to write
+
+@pytest.mark.filterwarnings("ignore:'BaseCommand' is deprecated:DeprecationWarning")  # Jupyter Book's click
+def test_a_good_build_shows_the_notes_for_the_student_before_where_the_book_is(tmp_path, monkeypatch):
+    """book/_ext/build.py keeps Sphinx's output in its log but shows the lines an extension writes for the
+    student ("note: ...", as the report's sections still to write), before its last line."""
+    from test_build_guard import run_build
+
+    def fake(argv, jobs):  # Jupyter Book that builds a page and logs a note among its progress
+        stage = Path(argv[argv.index("--path-output") + 1])
+        (stage / "_build" / "html").mkdir(parents=True)
+        (stage / "_build" / "html" / "index.html").write_text("book", encoding="utf-8")
+        print("reading sources... [100%] book/12_report")
+        print("\x1b[01mnote: report book/12_report: 1 section(s) still to write: 2 Aim\x1b[39;49;00m")
+        return 0
+
+    (tmp_path / "_toc.yml").write_text("format: jb-book\nroot: book/12_report\n", encoding="utf-8")
+    status, said = run_build(tmp_path, monkeypatch, fake)
+    assert status == 0, said
+    assert said[-2] == "report book/12_report: 1 section(s) still to write: 2 Aim", said
+    assert said[-1].endswith("open _build/html/index.html") and not any("reading sources" in s for s in said)

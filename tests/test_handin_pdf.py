@@ -254,7 +254,7 @@ def student(tmp_path_factory):
 @pytest.mark.xdist_group("handin-student")
 def test_the_build_lists_the_sections_still_to_write(student):
     build_log, run, _, _ = student
-    assert "report book/12_report: 3 section(s) still to write: 2 Aim; 6 Part A; 7 Part B" in build_log
+    assert "\nreport book/12_report: 3 section(s) still to write: 2 Aim; 6 Part A; 7 Part B (" in build_log
     assert "handin: still to write: 2. Aim; 6. Part A; 7. Part B" in run.stdout
 
 

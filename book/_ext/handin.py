@@ -119,11 +119,12 @@ def report_unwritten(app, exception) -> None:
         return
     left = unwritten_sections(app.env, doc)
     source = app.env.doc2path(doc)
+    # "note: " lines are shown by book/_ext/build.py, which keeps the rest of Sphinx's output in its log
     if left:
-        logger.info(f"report {doc}: {len(left)} section(s) still to write: {'; '.join(left)} "
-                    f"(replace each 'To write' box in {Path(source).name} with your own text)", color="yellow")
+        logger.info(f"note: report {doc}: {len(left)} section(s) still to write: {'; '.join(left)} "
+                    f"(replace each 'To write' box in {Path(source).name} with your own text)")
     else:
-        logger.info(f"report {doc}: every section is written", color="green")
+        logger.info(f"note: report {doc}: every section is written")
 
 
 def add_print_style(app) -> None:
