@@ -48,7 +48,19 @@ def execute(chapter: str, lab: Path, monkeypatch) -> tuple[str, list[dict]]:
     for name, value in values.items():
         assert value.strip() and value.strip() not in ("None", "nan"), f"{chapter}: {{eval}}`{name}` shows {value!r}"
     text = "\n\n".join(EVAL.sub(lambda m: values[m.group(1)], c.source) for c in nb.cells if c.cell_type == "markdown")
-    return text, [{"metadata": c.metadata, "outputs": c.outputs} for c in nb.cells[:-1] if c.cell_type == "code"]
+    cells = nb.cells[:-1]
+    return text, [{"metadata": c.metadata, "outputs": c.outputs, "figure": _figure_name(cells, i)}
+                  for i, c in enumerate(cells) if c.cell_type == "code"]
+
+
+_FIGURE = re.compile(r"\A\s*(`{3,}|:{3,})\{figure\}\s*\n\s*:name:\s*(\S+)")
+
+
+def _figure_name(cells: list, i: int) -> str | None:
+    """The figure a code cell draws: the name of the caption-only figure directive in the Markdown cell below it."""
+    below = cells[i + 1] if i + 1 < len(cells) else None
+    match = _FIGURE.match(below.source) if below is not None and below.cell_type == "markdown" else None
+    return match.group(2) if match else None
 
 
 def output_text(cells: list[dict]) -> str:
@@ -61,7 +73,7 @@ def output_text(cells: list[dict]) -> str:
 
 
 def figure_outputs(cells: list[dict], name: str) -> list[dict]:
-    (cell,) = [c for c in cells if c["metadata"].get("mystnb", {}).get("figure", {}).get("name") == name]
+    (cell,) = [c for c in cells if c["figure"] == name]
     return cell["outputs"]
 
 
