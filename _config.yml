@@ -66,6 +66,8 @@ sphinx:
     frontmatter: book/_ext
     # a figure directive without an image captions the output of the code cell above it
     cell_figures: book/_ext
+    # the student's report: numbered on its own, its sections still to write listed (make pdf prints it)
+    handin: book/_ext
   recursive_update: true
   config:
     html_theme_options:
@@ -84,3 +86,5 @@ sphinx:
     nb_mime_priority_overrides: [["*", "application/vnd.jupyter.widget-view+json", null]]
     nb_ipywidgets_js: {}
     suppress_warnings: []
+    # The student's report, numbered on its own and printed by `make pdf` (book/_ext/handin.py).
+    handin_report: book/12_report

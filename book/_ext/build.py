@@ -49,6 +49,9 @@ SHOWN = 20
 _ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")
 #: A Sphinx warning record: ``[location: ]WARNING: message``.
 _RECORD = re.compile(r"^(?:(?P<location>[^\n]*?): )?(?:WARNING|ERROR|CRITICAL): ")
+#: A line that one of the book's extensions writes for the student (``note: message``), such as the
+#: report's sections still to write (book/_ext/handin.py): shown before the line saying where the book is.
+_NOTE = "note: "
 #: The last line of a Python traceback: ``LabkitError: message`` (an exception's name, a colon).
 _EXCEPTION = re.compile(r"^[A-Za-z_][\w.]*(?:: |$)")
 #: myst-nb's two warnings for a chapter whose cell raised; its own line replaces them.
@@ -127,20 +130,24 @@ class _Log(io.TextIOBase):
 
     Sphinx's warning handler writes each record in one ``write`` (``location: WARNING: message``):
     with ``keep``, those are kept in :attr:`records`, and anything else (a Python warning, a
-    traceback) in :attr:`other`.
+    traceback) in :attr:`other`. A line for the student (``note: ...``, on either stream) is kept
+    in :attr:`notes`, a list the streams of one log share.
     """
 
-    def __init__(self, file, keep: bool) -> None:
+    def __init__(self, file, keep: bool, notes: list[str] | None = None) -> None:
         self.file = file
         self.keep = keep
         self.records: list[str] = []
         self.other: list[str] = []
+        self.notes: list[str] = [] if notes is None else notes
 
     def write(self, text: str) -> int:
         self.file.write(text)
         self.file.flush()
         plain = _ANSI.sub("", text).rstrip("\n")
-        if self.keep and plain:
+        if plain.startswith(_NOTE):
+            self.notes.append(plain[len(_NOTE):])
+        elif self.keep and plain:
             (self.records if _RECORD.match(plain) else self.other).append(plain)
         return len(text)
 
@@ -164,7 +171,7 @@ def _into(log_path: Path) -> Iterator[_Log]:
         old = sys.stdout, sys.stderr
         os.dup2(file.fileno(), 1)
         os.dup2(file.fileno(), 2)
-        sys.stdout, sys.stderr = _Log(file, keep=False), log
+        sys.stdout, sys.stderr = _Log(file, keep=False, notes=log.notes), log
         try:
             yield log
         finally:
@@ -288,6 +295,8 @@ def build(argv: list[str], jobs: int, say=print) -> int:
             shutil.rmtree(reports, ignore_errors=True)
             index = out / "html" / "index.html"
             where = f"open {_rel(index)}" if index.is_file() else f"it is in {_rel(out)}"
+            for note in log.notes:
+                say(note)
             say(f"Built in {time.perf_counter() - t0:.0f} s: {where}")
             return 0
         # Failed: _build/html stays as it was; the reports and logs go to _build/reports.

@@ -27,7 +27,8 @@ pass them through here. The package's modules:
 - :mod:`~labkit.display.runs`: a Part's run, its verdict, plant, controller and steps (chapters 6-7);
 - :mod:`~labkit.display.virtual`: the virtual rig beside a run (chapters 6-7);
 - :mod:`~labkit.display.report`: the published report's audit (chapters 7-9);
-- :mod:`~labkit.display.explorer`: the explorer of τ and T, live and on the page (chapter 10).
+- :mod:`~labkit.display.explorer`: the explorer of τ and T, live and on the page (chapter 10);
+- :mod:`~labkit.display.handin`: the hand-in report's title page.
 
 Everything public is imported here, so a chapter writes ``display.number(...)``. Nothing here
 imports IPython or matplotlib (the command line uses :func:`number` and :func:`values`).
@@ -168,6 +169,10 @@ from labkit.display.report import (
     report_plant_note,
     routes_table,
 )
+from labkit.display.handin import (
+    STUDENT_LABELS,
+    student_lines,
+)
 
 __all__ = [
     "and_list",
@@ -265,6 +270,8 @@ __all__ = [
     "step_table",
     "STEP_TABLE_HEADER",
     "step_test",
+    "STUDENT_LABELS",
+    "student_lines",
     "sweep_text",
     "SWITCH_LABELS",
     "Table",
