@@ -29,6 +29,20 @@ Outer loop
     K = d²/(k (1 + z1)(1 + s)²): no difference of nearly equal numbers, so K
     keeps its digits even when zp is within 1e-12 of 1.
 
+The cancelled pole
+    Gc's zero at a cancels the plant's pole (:func:`cancellation`). A set-point step does
+    not excite that mode at all: the drive per speed request is F/Gv = (b0/g)(z − a)/(z − zp)
+    and the speed per request is F, neither with a pole at a. A disturbance at the plant's
+    input (a voltage added to the drive) does: the speed per disturbance,
+    Gv/(1 + Gc Gv) = Gv (1 − F), keeps the pole a, so it dies away with the plant's own B,
+    B/τ times slower than the loop's τ.
+
+The double pole as a time constant
+    At the breakaway gain both closed-loop poles sit at zb, read as a time constant
+    τc = −T/ln zb. A continuous double pole 1/(1 + τc s)² has the step response
+    1 − (1 + t/τc) e^(−t/τc): its 10–90 % rise is :data:`DOUBLE_POLE_RISE_TAUS` ≈ 3.36 τc and it
+    enters the ±2 % band for good at :data:`DOUBLE_POLE_SETTLING_TAUS` ≈ 5.83 τc.
+
 Plausibility
     :func:`design_chain` warns (:class:`labkit.errors.LabkitWarning`) about
     designs that compute but make no sense on the rig, most often a unit slip
@@ -63,6 +77,11 @@ if TYPE_CHECKING:  # pragma: no cover
     from labkit.law import RigController
 
 __all__ = [
+    "Cancellation",
+    "DOUBLE_POLE_RISE_TAUS",
+    "DOUBLE_POLE_SETTLING_TAUS",
+    "cancellation",
+    "double_pole_time",
     "Design",
     "InnerDesign",
     "OuterLoop",
@@ -74,6 +93,32 @@ __all__ = [
     "coefficient_gap",
     "step_lag_samples",
 ]
+
+def double_pole_time(fraction: float) -> float:
+    """When the step response 1 − (1 + x) e^(−x) of a double pole reaches ``fraction``, in time constants.
+
+    Parameters
+    ----------
+    fraction : float
+        Between 0 and 1 (0.9 for 90 %).
+
+    Returns
+    -------
+    float
+        x = t/τc, from the lower real branch of Lambert's W: x = −1 − W₋₁(−(1 − fraction)/e).
+    """
+    from scipy.special import lambertw
+
+    f = finite("fraction", fraction)
+    if not 0.0 < f < 1.0:
+        raise LabkitError(f"fraction={fraction!r}: expected a number between 0 and 1")
+    return float(-1.0 - lambertw(-(1.0 - f) / math.e, -1).real)
+
+
+#: The 10–90 % rise time of a double pole's step response, in its time constants (3.358).
+DOUBLE_POLE_RISE_TAUS = double_pole_time(0.9) - double_pole_time(0.1)
+#: When a double pole's step response enters the ±2 % band for good, in its time constants (5.834).
+DOUBLE_POLE_SETTLING_TAUS = double_pole_time(0.98)
 
 # A typed value that differs from the design by more than this fraction draws a warning.
 _TYPED_TOLERANCE = 0.01
@@ -150,6 +195,82 @@ class OuterLoop:
     K_break: float
     closed_loop_poles: tuple[complex, ...]
     closed_loop_tau_s: float
+
+    @property
+    def double_pole_rise_s(self) -> float:
+        """The 10–90 % rise time of a continuous double pole of time constant ``closed_loop_tau_s``, s."""
+        return DOUBLE_POLE_RISE_TAUS * self.closed_loop_tau_s
+
+    @property
+    def double_pole_settling_s(self) -> float:
+        """When that double pole's step response enters the ±2 % band for good, s."""
+        return DOUBLE_POLE_SETTLING_TAUS * self.closed_loop_tau_s
+
+
+@dataclass(frozen=True)
+class Cancellation:
+    """What becomes of the plant's pole a, which the controller's zero cancels.
+
+    Attributes
+    ----------
+    pole : float
+        The cancelled pole a = e^(−T/B) (dimensionless).
+    B_s : float
+        Its time constant, the plant's B, s.
+    tau_s : float
+        The speed loop's time constant τ, s.
+    drive_per_request : control.TransferFunction
+        Drive per speed request, Gc/(1 + Gc Gv) = F/Gv = (b0/g)(z − a)/(z − zp), V per rad/s:
+        its one pole is zp.
+    speed_per_request : control.TransferFunction
+        Speed per speed request, F(z): no pole at a either.
+    speed_per_disturbance : control.TransferFunction
+        Speed per volt added to the drive at the plant's input, Gv/(1 + Gc Gv) = Gv (1 − F),
+        rad/s per V: its poles are 0 (twice), a and zp.
+    disturbance_modes : tuple of float
+        The speed's response to a held 1 V step of that disturbance is, for k ≥ 2,
+        ca·a^k + cp·zp^k with (ca, cp) these two numbers, rad/s per V; it settles at 0 (the
+        controller's integrator).
+    """
+
+    pole: float
+    B_s: float
+    tau_s: float
+    drive_per_request: control.TransferFunction
+    speed_per_request: control.TransferFunction
+    speed_per_disturbance: control.TransferFunction
+    disturbance_modes: tuple[float, float]
+
+    @property
+    def slower(self) -> float:
+        """B/τ: how many times more slowly the cancelled mode dies away than the loop's own response."""
+        return self.B_s / self.tau_s
+
+
+def cancellation(inner: InnerDesign) -> Cancellation:
+    """The cancelled plant pole of a Ragazzini design, and the loop's responses it is (not) in.
+
+    Parameters
+    ----------
+    inner : InnerDesign
+
+    Returns
+    -------
+    Cancellation
+        The transfer functions in closed form (see the module docstring).
+    """
+    p, T = inner.plant, inner.plant.T_s
+    a, zp, z1, g, b0, a2 = p.a, inner.zp, p.z1, p.gv, inner.b0, inner.a2
+    drive = control.tf([b0 / g, -a * b0 / g], [1.0, -zp], T)
+    # g (z + z1)(z − 1)(z + a2) / (z² (z − a)(z − zp))
+    num = g * np.polymul(np.polymul([1.0, z1], [1.0, -1.0]), [1.0, a2])
+    den = np.polymul([1.0, -a], [1.0, -zp])
+    disturbance = control.tf(num, np.concatenate([den, [0.0, 0.0]]), T)
+    # its step: Y(z) = g (z + z1)(z + a2) / (z (z − a)(z − zp)); the residues of Y(z) z^(k−1) at a and zp
+    ca = g * (a + z1) * (a + a2) / (a * a * (a - zp))
+    cp = g * (zp + z1) * (zp + a2) / (zp * zp * (zp - a))
+    return Cancellation(pole=a, B_s=p.B_s, tau_s=inner.tau_s, drive_per_request=drive, speed_per_request=inner.F,
+                        speed_per_disturbance=disturbance, disturbance_modes=(float(ca), float(cp)))
 
 
 @dataclass(frozen=True)

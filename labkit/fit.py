@@ -87,6 +87,8 @@ from labkit.units import REPORT_DRIVE_VOLTS, STEP_DRIVE_PWM, VOLTS_PER_PWM
 
 __all__ = [
     "FIT_METHODS",
+    "FitDifference",
+    "fit_difference",
     "ONE_TAU_FRACTION",
     "ModelCurve",
     "StepFit",
@@ -540,3 +542,67 @@ def fit_curve(step: Any, fit: StepFit) -> ModelCurve:
         Its RMS residual is the fit's ``residual_rms_counts_per_s``.
     """
     return model_curve(step, fit.A_counts_per_s_per_V, fit.B_s, logged=fit.method == "lsq", volts=fit.drive_volts)
+
+
+# --- chapter 1: another plant's A and B against a least-squares fit
+
+
+@dataclass(frozen=True)
+class FitDifference:
+    """A plant's A and B set against a least-squares fit, in that fit's standard errors.
+
+    Attributes
+    ----------
+    A_counts_per_s_per_V, B_s : float
+        The plant's A (counts/s per volt) and B (s): another reading, or values given.
+    reference : StepFit
+        The least-squares fit they are set against (it has standard errors).
+    dA_counts_per_s_per_V, dB_s : float
+        The plant's A and B minus the fit's (counts/s per volt, s).
+    A_rel, B_rel : float
+        The same over the fit's A and B (dimensionless: 0.01 is 1 %).
+    A_in_stderr, B_in_stderr : float
+        |dA| and |dB| over the fit's standard errors (dimensionless, ≥ 0): under 1, the
+        difference is within what the logged rows pin the fit to.
+    """
+
+    A_counts_per_s_per_V: float
+    B_s: float
+    reference: StepFit
+    dA_counts_per_s_per_V: float
+    dB_s: float
+    A_rel: float
+    B_rel: float
+    A_in_stderr: float
+    B_in_stderr: float
+
+
+def fit_difference(A: float, B: float, reference: StepFit) -> FitDifference:
+    """How far A and B lie from a least-squares fit, absolutely, relatively and in its standard errors.
+
+    Parameters
+    ----------
+    A : float
+        Gain, counts/s per volt.
+    B : float
+        Time constant, s.
+    reference : StepFit
+        A fit with standard errors (``method="lsq"``).
+
+    Returns
+    -------
+    FitDifference
+
+    Raises
+    ------
+    LabkitError
+        A reference without standard errors (a graphical reading).
+    """
+    A, B = positive("A", A), positive("B", B)
+    if reference.A_stderr is None or reference.B_stderr is None:
+        raise LabkitError(f"fit_difference: the {reference.method} reading has no standard errors; "
+                          "set A and B against the least-squares fit")
+    dA, dB = A - reference.A_counts_per_s_per_V, B - reference.B_s
+    return FitDifference(A_counts_per_s_per_V=A, B_s=B, reference=reference, dA_counts_per_s_per_V=dA, dB_s=dB,
+                         A_rel=dA / reference.A_counts_per_s_per_V, B_rel=dB / reference.B_s,
+                         A_in_stderr=abs(dA) / reference.A_stderr, B_in_stderr=abs(dB) / reference.B_stderr)

@@ -356,6 +356,19 @@ class Lab:
         return PlantMatch(step_tests=tuple(found), matched=matched)
 
     @cached_property
+    def reference_step(self) -> LabFile | None:
+        """The step test the design plant is set against: the design's own, else the one the given A and B match.
+
+        For a plant fitted to a step test that is :attr:`step`. For A and B given it is
+        :attr:`step` when the lab names one in ``[design]``, else the step test of another
+        section that they match (:attr:`plant_match`); None when there is none.
+        """
+        if self.step is not None:
+            return self.step
+        matched = self.plant_match.matched if self.plant_given else None
+        return None if matched is None else read_step_test(matched.path)
+
+    @cached_property
     def design_arm(self) -> DesignArm:
         """The arm the design is made for, and how the lab tells it (:class:`DesignArm`).
 
