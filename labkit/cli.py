@@ -303,7 +303,7 @@ def _plain(value):
 def _term(n) -> str:
     """A display Number as the second term of a sum: ``+ 0.98153`` or ``- 0.98153``."""
     text = n.bare
-    return f"- {text[1:]}" if text.startswith("-") else f"+ {text}"
+    return f"- {text[1:]}" if text.startswith(("-", "\u2212")) else f"+ {text}"  # the book's minus sign is U+2212
 
 
 def _law_text(a1: float, a2: float, c0: float, c1: float) -> str:

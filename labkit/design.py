@@ -227,10 +227,10 @@ class Cancellation:
     speed_per_disturbance : control.TransferFunction
         Speed per volt added to the drive at the plant's input, Gv/(1 + Gc Gv) = Gv (1 − F),
         rad/s per V: its poles are 0 (twice), a and zp.
-    disturbance_modes : tuple of float
+    disturbance_modes : tuple of float or None
         The speed's response to a held 1 V step of that disturbance is, for k ≥ 2,
         ca·a^k + cp·zp^k with (ca, cp) these two numbers, rad/s per V; it settles at 0 (the
-        controller's integrator).
+        controller's integrator). None when τ = B (zp = a, a double pole).
     """
 
     pole: float
@@ -239,7 +239,7 @@ class Cancellation:
     drive_per_request: control.TransferFunction
     speed_per_request: control.TransferFunction
     speed_per_disturbance: control.TransferFunction
-    disturbance_modes: tuple[float, float]
+    disturbance_modes: tuple[float, float] | None
 
     @property
     def slower(self) -> float:
@@ -267,10 +267,13 @@ def cancellation(inner: InnerDesign) -> Cancellation:
     den = np.polymul([1.0, -a], [1.0, -zp])
     disturbance = control.tf(num, np.concatenate([den, [0.0, 0.0]]), T)
     # its step: Y(z) = g (z + z1)(z + a2) / (z (z − a)(z − zp)); the residues of Y(z) z^(k−1) at a and zp
-    ca = g * (a + z1) * (a + a2) / (a * a * (a - zp))
-    cp = g * (zp + z1) * (zp + a2) / (zp * zp * (zp - a))
+    modes = None
+    if abs(a - zp) > 1e-9:  # τ = B makes a double pole: then the modes are a^k and k·a^k
+        ca = g * (a + z1) * (a + a2) / (a * a * (a - zp))
+        cp = g * (zp + z1) * (zp + a2) / (zp * zp * (zp - a))
+        modes = (float(ca), float(cp))
     return Cancellation(pole=a, B_s=p.B_s, tau_s=inner.tau_s, drive_per_request=drive, speed_per_request=inner.F,
-                        speed_per_disturbance=disturbance, disturbance_modes=(float(ca), float(cp)))
+                        speed_per_disturbance=disturbance, disturbance_modes=modes)
 
 
 @dataclass(frozen=True)

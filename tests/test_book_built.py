@@ -118,7 +118,8 @@ def test_the_pages_show_the_configured_labs_design(built, reports):
     v = display.values(Lab.load())
     text = " ".join(reports[p]["text"] for p in PAGES).replace("\u2212", "-")
     for name in ("c0", "c1", "a1", "a2", "K", "zb", "zp"):
-        assert getattr(v, name).bare in text, f"{name} = {getattr(v, name).bare} is on no page"
+        shown = getattr(v, name).bare.replace("\u2212", "-")  # the text above has its minus signs as hyphens
+        assert shown in text, f"{name} = {getattr(v, name).bare} is on no page"
     locus = next(p for p in PAGES if p.endswith("04_root_locus"))
     assert v.K.bare in reports[locus]["text"], "the root-locus page does not show the design's K"
 

@@ -2,112 +2,19 @@
 
 from __future__ import annotations
 
-import math
 import re
 
-import control
 import numpy as np
 import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from labkit import display
-from labkit.design import design_chain
 from labkit.metrics import StepMetrics
 
 
-@pytest.fixture(scope="module")
-def report():
-    """The report's design, whose printed numbers are the references here."""
-    return design_chain(A=11667.0, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4)
-
-
-# ---------------------------------------------------------------- numbers
-@pytest.mark.parametrize(
-    ("x", "kind", "text"),
-    [
-        (0.82273, "zp", "0.82273"),          # poles and rig coefficients: 5 decimals, as the report
-        (0.08781, "a2", "0.08781"),
-        (-0.34429, "c1", "-0.34429"),
-        (111.3989, "K", "111.40 1/s"),            # as typed into the rig: 2 decimals
-        (95.87654, "K", "95.88 1/s"),
-        (2.1537e-5, "K", "2.154 × 10⁻⁵ 1/s"),    # too small to type (the design warns)
-        (3.72747e-5, "k", "3.727 × 10⁻⁵ s"),    # small magnitudes as powers of ten
-        (0.008, "T", "8 ms"),                 # the lab's inputs, trimmed, in ms
-        (0.0005, "T", "0.5 ms"),
-        (0.041, "tau", "41 ms"),
-        (38.4, "gear", "38.4"),
-        (11666.67, "A", "11667 counts/s/V"),
-        (277.3, "counts", "277 counts"),      # never rounds digits before the point away
-        (4.04, "counts", "4.0 counts"),
-        (-1e-13, "tiny", "-1 × 10⁻¹³"),
-        (5398694.8, "gain", "5398695 1/s"),      # every digit before the point, below 10⁷
-        (9999999.9, "gain", "1.000 × 10⁷ 1/s"),  # rounded up to 10⁷: powers of ten
-        (1e300, "A", "1.000 × 10³⁰⁰ counts/s/V"),  # an absurd input, not a line of 301 digits
-    ],
-)
-def test_each_kind_has_its_format(x, kind, text):
-    assert str(display.number(x, kind)) == text
-
-
-@pytest.mark.parametrize("x", [-0.0, -1e-9, -0.0004])
-@pytest.mark.parametrize("kind", ["percent", "change", "counts", "pwm", "volts"])
-def test_no_negative_zero(x, kind):
-    text = display.number(x, kind).bare
-    if float(text.split(" ")[0].replace("×", "")) == 0.0 if "×" not in text else False:
-        assert not text.startswith("-"), text
-    assert not re.fullmatch(r"-0(\.0+)?", text), text
-
-
-@settings(deadline=None, max_examples=200)
-@given(st.floats(min_value=1e-12, max_value=1e12, allow_nan=False), st.sampled_from([1, 2, 3, 4, 5, 6]))
-def test_significant_figures_round_to_the_value(x, sig):
-    n = display.number(x, sig=sig, small_sig=sig)
-    text = n.bare.replace(" × 10", "e").translate(str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789"))
-    back = float(text)
-    assert back == pytest.approx(x, rel=0.51 * 10.0 ** (1 - sig) * 1.0001)
-
-
-def test_latex_and_text_agree(report):
-    v = display.values(report)
-    for name in ("zp", "c0", "K", "k", "z1"):
-        n = getattr(v, name)
-        assert n.latex.replace(" \\times 10^{", "e").rstrip("}") == n.bare.replace(" × 10", "e").translate(
-            str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789"))
-
-
-def test_values_are_the_reports_to_the_printed_digits(report):
-    v = display.values(report)
-    assert (v.zp.bare, v.z1.bare, v.a.bare, v.b0.bare, v.a2.bare) == ("0.82273", "0.98153", "0.94559", "0.08946", "0.08781")
-    assert (v.a1.bare, v.c1.bare, v.K.bare, v.zb.bare) == ("0.91219", "-0.34428", "111.40", "0.90929")
-
-
-# ---------------------------------------------------------------- equations
-def _numbers_in(tex: str) -> list[float]:
-    return [float(x) for x in re.findall(r"\d+\.\d+", tex)]
-
-
-def test_equations_carry_the_designs_numbers(report):
-    v, eq = display.values(report), display.equations(report)
-    assert v.zp.latex in eq.zp.latex and v.zp.latex in eq.F.latex
-    assert v.b0.latex in eq.b0.latex and v.z1.latex in eq.Gv_z.latex
-    for name in ("a1", "a2", "c0"):
-        assert getattr(v, name).latex in eq.law.latex
-    assert v.c1.magnitude.latex in eq.law.latex and "- " + v.c1.magnitude.latex in eq.law.latex
-    assert v.K.latex in eq.K.latex and v.zb.latex in eq.zb.latex
-
-
-def test_transfer_function_zpk_reads_back(report):
-    tex = display.tf_latex(report.inner.Gc, form="zpk")
-    assert "(z - 1)" in tex and "(z - 0.94559)" in tex and "(z + 0.08781)" in tex and "z\\," in tex
-
-
-def test_left_sides_are_named_not_written():
-    with pytest.raises(ValueError, match="lhs="):
-        display.transfer_function(control.tf([1.0], [1.0, 0.5], 0.1), lhs="\\frac{a}{b}")
-
-
-# ---------------------------------------------------------------- tables
+# ---------------------------------------------------------------- tables (the formatters of numbers, equations,
+# tables, the plant and the loops are tested in tests/test_display_design.py)
 def _step(t, r0, r1, rise):
     return StepMetrics(rise_time_s=rise, settling_time_s=None, overshoot_pct=0.0, steady_state_error_counts=-0.2,
                        t_step_s=t, setpoint_from_counts=r0, setpoint_to_counts=r1)
@@ -123,14 +30,6 @@ def test_step_table_pairs_steps_by_time_not_by_place():
     assert all(r[5] == "0" for r in rows if r[5] != "–")  # -0.2 rounds to 0, never "-0"
 
 
-def test_table_cells_and_width():
-    t = display.table(["a", "b"], [[display.number(-0.5, "change"), None]])
-    assert t.rows == (("-0.50", "–"),)
-    assert t._repr_markdown_().splitlines()[1] == "|---|---|"
-    with pytest.raises(ValueError, match="cells"):
-        display.table(["a"], [[1, 2]])
-
-
 def test_figure_is_one_png_and_closes_the_figure():
     import matplotlib.pyplot as plt
 
@@ -144,116 +43,11 @@ def test_figure_is_one_png_and_closes_the_figure():
     assert display.figure(fig2).png == shown.png  # the same figure gives the same bytes
 
 
-def test_text_shows_without_quotes():
-    assert repr(display.Text("The run was made with this design.")) == "The run was made with this design."
-
-
-# --- chapters 4-5: K and 2K, the locus's numbers, the rig's inputs, the drive against the limit
-from decimal import Decimal  # noqa: E402
-
-from labkit.lab import Lab  # noqa: E402
-from labkit.saturation import drive_demand  # noqa: E402
-from labkit.sim import simulate_linear  # noqa: E402
-
-
-def _plain(text: str) -> str:
-    return text.translate(str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789")).replace(" × 10", "e")
-
-
-@settings(deadline=None, max_examples=300)
-@given(st.floats(min_value=1e-9, max_value=1e6, allow_nan=False))
-def test_two_K_is_twice_the_K_shown_digit_for_digit(x):
-    K = display.number(x, "K")
-    two = display.twice(K)
-    assert Decimal(_plain(two.bare)) == 2 * Decimal(_plain(K.bare))
-    # and it is 2K to the digits shown: off by at most twice half a unit of K's last digit
-    last = Decimal(_plain(K.bare)).as_tuple().exponent
-    assert abs(Decimal(two.value) - 2 * Decimal(x)) <= Decimal(10) ** last * Decimal("1.0001")
-    assert two.format.unit == "1/s"
-
-
-def test_two_K_never_disagrees_with_K():
-    # K = 111.4449 is shown as 111.44; 2K rounded on its own would be 222.89, twice the K shown is 222.88
-    K = display.number(111.4449, "K")
-    assert (K.bare, display.twice(K).bare) == ("111.44", "222.88")
-    v = display.values(design_chain(A=11667.0, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4))
-    assert (str(v.K), str(v.two_K)) == ("111.40 1/s", "222.80 1/s")
-    # K = 111.4374...: K is shown as 111.44; 2K rounded on its own, 222.87, would not be twice that
-    v = display.values(design_chain(A=11700.0, B=0.082, T=0.008, tau=0.041, gear_ratio=38.4))
-    assert Decimal(v.two_K.bare) == 2 * Decimal(v.K.bare)
-
-
-def test_k_and_K_have_their_units(report):
-    v = display.values(report)
-    assert str(v.k) == "3.727 × 10⁻⁵ s" and v.K.format.unit == "1/s"
-
-
-@pytest.mark.parametrize(("z", "text"), [(complex(0.90722, 0.08858), "0.90722 ± 0.08858j"),
-                                         (complex(0.82110, -0.57079), "0.82110 ± 0.57079j"),
-                                         (complex(-1.0, 1e-12), "-1.00000"), (complex(0.0, -0.0), "0.00000")])
-def test_complex_points(z, text):
-    assert display.complex_text(z) == text
-
-
-@pytest.fixture(scope="module")
-def shipped():
-    return Lab.load()
-
-
-def test_locus_values_and_equations(shipped):
-    lv, leq = display.locus_values(shipped), display.locus_equations(shipped)
-    loc = shipped.locus
-    assert float(lv.zr.bare) == pytest.approx(loc.z_reentry, abs=1e-5)
-    assert leq.K_limit.latex.endswith(f"= {lv.K_limit.latex}") and lv.r.latex in leq.r.latex
-    assert float(lv.margin.bare) == pytest.approx(loc.K_limit / loc.K_break, rel=0.05)
-    assert lv.doubled.startswith("a complex pair, ")  # 2K lies beyond the breakaway point
-    pole = complex(*map(float, lv.doubled.split(", ")[1].rstrip("j").split(" ± ")))
-    assert min(abs(p - pole) for p in loc.closed_loop_poles(2 * loc.K_break)) < 1e-5
-
-
-def test_the_rig_inputs_table_types_K_not_2K(shipped):
-    t = display.rig_inputs_table(shipped)
-    rows = {r[0]: r for r in t.rows}
-    assert list(rows) == ["a1", "a2", "c0", "c1", "K"]
-    assert rows["K"][3] == display.values(shipped).K.bare == "111.40" and rows["K"][2] == "1/s"
-    assert rows["c1"][3] == display.values(shipped).c1.bare
-    assert not any("222.8" in cell for r in t.rows for cell in r)
-
-
-def test_the_rig_error_equation_carries_2K(shipped):
-    tex = display.rig_error(shipped).latex
-    assert "222.80" in tex and "8192" in tex
-
-
-def _demand(steps):
-    d = design_chain(A=11667.0, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4)
-    ctl = d.controller()
-    sim = simulate_linear(d.inner, ctl.two_K, 38.4, np.repeat(np.asarray(steps, dtype=float), 200))
-    return drive_demand(sim, ctl)
-
-
-def test_saturation_text_for_steps_beyond_the_limit():
-    d = _demand([3072, 1024, 1100])
-    text = display.saturation_text(d)
-    assert text.startswith("At the step from 0 to 3072 counts it asks for 1019 PWM units, 8.1 times the 126")
-    assert "in 2 of the 3 set-point steps" in text  # 1024 → 1100 stays within
-    assert display.demand_table(d).rows[2][3] == "0"
-
-
-def test_saturation_text_when_the_drive_stays_within():
-    d = _demand([200, 100])
-    text = display.saturation_text(d)
-    assert "never has to clip" in text and "from 0 to 200 counts" in text
-    assert f"{round(200 * d.pwm_per_count)} PWM units" in text
-
-
 # --- chapters 0-2: the lab's files, the rig's scales, the step fit and the discretisation
 from pathlib import Path  # noqa: E402
 
 from labkit.config import DEFAULT_LAB  # noqa: E402
-from labkit.lab import Lab, plant_choices  # noqa: E402
-from labkit.plant import velocity_plant, zoh_check  # noqa: E402
-from labkit.verdict import TOLERANCE  # noqa: E402
+from labkit.lab import Lab  # noqa: E402
 
 DATA = DEFAULT_LAB.parent
 
@@ -309,88 +103,6 @@ def test_origin_names_the_virtual_the_other_and_the_missing_files(tmp_path):
                     "The Part A run is not recorded yet.")
     row = next(r for r in display.files_table(lab).rows if r[0] == "Part A run")
     assert row[2:] == ("not recorded yet", "–", "–", "–")
-
-
-def test_fit_table_marks_the_used_plant(shipped, tmp_path):
-    rows = display.fit_table(shipped).rows
-    assert [r[0] for r in rows] == ["graphical reading (used)", "least squares"]
-    q = shipped.fits["lsq"]
-    assert rows[1][2] == display.number(q.A_stderr, "A_stderr").bare and rows[1][4] == f"{1e3 * q.B_stderr:.1f}"
-    given = _write_lab(tmp_path, f'A = 11667\nB = 0.143\nstep_file = "{DATA / "ROT445.M"}"')
-    assert [r[0] for r in display.fit_table(given).rows] == ["A and B given (used)", "graphical reading",
-                                                            "least squares"]
-
-
-def test_plant_comparison_bands_follow_the_ratios(shipped):
-    g, q = shipped.fits["graphical"], shipped.fits["lsq"]
-    rA = abs(q.A_counts_per_s_per_V - g.A_counts_per_s_per_V) / q.A_stderr
-    rB = abs(q.B_s - g.B_s) / q.B_stderr
-    text = display.plant_comparison(shipped)
-    band = {0: "agree within one standard error", 1: "differ by one to two standard errors",
-            2: "differ by more than two standard errors"}
-    for name, r in (("A", rA), ("B", rB)):
-        words = band[min(int(r), 2)]
-        assert f"{words} in {name}" in text or f"{words} in both A and B" in text
-    assert f"{display.number(rA, 'ratio')} and {display.number(rB, 'ratio')} standard errors" in text
-
-
-def test_plant_comparison_without_a_step_test_says_there_is_nothing_to_fit(tmp_path):
-    lab = _write_lab(tmp_path, "A = 11667\nB = 0.143")
-    assert "nothing to fit" in display.plant_comparison(lab)
-    assert display.misfit(lab, 0.05).startswith("Without a step test the model cannot be set against")
-    assert display.plant_choice_summary(lab) == "With one plant only there is no other design to compare."
-    assert display.step_test(lab).endswith("no logged curve to read them from.")
-
-
-def test_plant_choice_summary_sets_c0_against_the_run_tests_tolerance(shipped):
-    designs = plant_choices(shipped)
-    change = designs["lsq"].inner.c0 / designs["graphical"].inner.c0 - 1.0
-    text = display.plant_choice_summary(shipped)
-    assert display.number(100 * change, "rel_change").bare in text
-    assert ("is within" in text) == (abs(change) <= TOLERANCE)
-    faster = Lab.load(DEFAULT_LAB, step_file=DATA / "ROT335.M", T=0.005, tau=0.03, fit="lsq")
-    change = plant_choices(faster)["graphical"].inner.c0 / faster.inner.c0 - 1.0
-    assert abs(change) > TOLERANCE  # the 335 mm arm's two readings differ in B by 2 %
-    assert "is more than" in display.plant_choice_summary(faster)
-
-
-def test_plant_choice_table_has_a_column_per_plant(shipped):
-    t = display.plant_choice_table(shipped)
-    assert t.header == ("quantity", "graphical reading (used)", "least squares", "change, least squares (%)")
-    K = next(r for r in t.rows if r[0] == "K (1/s)")
-    assert K[1] == display.values(shipped).K.bare and "×" in K[3]  # K hardly moves: a power of ten, never 0.0000
-
-
-def test_zoh_terms_are_the_plants_numbers(shipped):
-    p = shipped.plant
-    tex = display.zoh_terms(shipped).latex
-    x = p.T_s / p.B_s
-    assert display.number(x, "x").latex in tex and display.values(shipped).z1.latex in tex
-    P = x - 1 + math.exp(-x)  # fine at this x: the cancellation costs 3 of 16 digits
-    Q = 1 - math.exp(-x) - x * math.exp(-x)
-    assert display.number(P, "pq").latex in tex and display.number(Q, "pq").latex in tex
-
-
-def test_zoh_agreement_words_the_gap():
-    usual = display.zoh_agreement(zoh_check(velocity_plant(11667.0, 0.143, 0.008)))
-    assert usual.endswith("rounding error in the last digits of the arithmetic.")
-    short = display.zoh_agreement(zoh_check(velocity_plant(11600.0, 0.145, 1e-5)))
-    assert "c2d's numerical route loses digits" in short
-
-
-def test_step_test_sentence_says_when_the_file_is_the_virtual_rigs(shipped, real_data_dir):
-    assert "It is one of the virtual rig's shipped files" in display.step_test(shipped)
-    real = Lab.load(DEFAULT_LAB, step_file=real_data_dir / "ROT445.M")
-    assert display.step_test(real) == "This lab's step test is ROT445.M, 720 rows sampled every 2 ms."
-
-
-def test_misfit_names_the_early_share(shipped):
-    from labkit.fit import fit_curve
-
-    share = fit_curve(shipped.step, shipped.fit).share_before(0.05)
-    text = display.misfit(shipped, 0.05)
-    assert display.number(100 * share, "percent").bare in text
-    assert text.startswith("Most of the misfit") == (share > 0.5)
 
 
 # ---------------------------------------------------------------- chapter 7: Part B
@@ -812,13 +524,6 @@ def test_the_commands_shown_run_and_carry_the_changes(changes, capsys):
 def test_listing_fences_are_longer_than_any_run_of_backticks():
     shown = display.listing("a ```` b", "toml")._repr_markdown_()
     assert shown.startswith("`````toml\n") and shown.endswith("\n`````")
-
-
-def test_plant_name_says_fit_and_file_or_given():
-    lab = _Lab.load()
-    assert display.plant_name(lab) == "the graphical reading of ROT445.M"
-    assert display.plant_name(lab.part_b) == "the graphical reading of ROT335.M"
-    assert display.plant_name(lab.with_values(A=11667.0, B=0.143)) == "A and B as given"
 
 
 # ---------------------------------------------------------------- chapter 6: Part A

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from labkit import Lab, display
+from labkit import Lab
 from labkit.io import read_profile, read_run
 from labkit.sim import simulate_linear
 
@@ -56,7 +56,6 @@ def test_the_design_is_simulated_with_the_labs_profile_at_its_own_sample_time(tm
     assert lab.linear.T_s == pytest.approx(0.005)  # one set point per sample, as the rig reads its file
     expected = simulate_linear(lab.inner, 2 * lab.outer.K_break, 38.4, shipped, T_s=0.005)
     assert np.allclose(lab.linear.output_counts, expected.output_counts)
-    assert "INPUT.TXT" in display.setpoint_source(lab)
 
 
 def test_the_labs_profile_is_its_setpoint_file(tmp_path):
@@ -78,7 +77,6 @@ def test_a_run_not_yet_recorded_changes_nothing_of_the_design(tmp_path):
     lab = _lab(tmp_path, "A_NOT_YET.M")
     assert lab.setpoints.shipped and lab.setpoints.path.name == "INPUT.TXT"
     assert len(lab.demand.steps) == 5
-    assert "INPUT.TXT" in display.setpoint_source(lab)
 
 
 def test_a_lab_of_values_alone_uses_the_shipped_profile():

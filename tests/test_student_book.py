@@ -72,7 +72,7 @@ def test_the_students_book_shows_the_students_design(student):
         texts = {page: open_page(browser, html / f"{page}.html")["text"].replace("\u2212", "-") for page in toc_pages()}
     everything = " ".join(texts.values())
     for name in ("T", "tau", "zp", "c0", "c1", "a1", "a2", "K", "zb"):
-        ours, theirs = getattr(v, name).bare, getattr(shipped, name).bare
+        ours, theirs = (getattr(x, name).bare.replace("\u2212", "-") for x in (v, shipped))  # as the text is read
         assert ours != theirs, f"{name} is the same in both labs; the check would prove nothing"
         assert ours in everything, f"{name} = {ours} of the student's lab is on no page"
     for part in (lab.part_a, lab.part_b):

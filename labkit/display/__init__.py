@@ -22,8 +22,8 @@ pass them through here. The package's modules:
 - :mod:`~labkit.display.figures`: a figure as PNG;
 - :mod:`~labkit.display.steps`: set-point steps measured, paired and tabled;
 - :mod:`~labkit.display.files`: the lab's files, the rig's scales, the lab file and its commands;
-- :mod:`~labkit.display.plant`: the step fits and the zero-order hold (chapters 1-2);
-- :mod:`~labkit.display.loops`: the law, the root locus, the rig's inputs, the drive (chapters 3-5);
+- :mod:`~labkit.display.plant`: the tables of the step fits and the zero-order hold's terms (chapters 1-2);
+- :mod:`~labkit.display.loops`: the root locus's numbers, the rig's inputs, the drive's table (chapters 3-5);
 - :mod:`~labkit.display.runs`: a Part's run, its verdict, plant, controller and steps (chapters 6-7);
 - :mod:`~labkit.display.virtual`: the virtual rig beside a run (chapters 6-7);
 - :mod:`~labkit.display.report`: the published report's audit (chapters 7-9).
@@ -34,19 +34,23 @@ imports IPython or matplotlib (the command line uses :func:`number` and :func:`v
 
 from labkit.display.numbers import (
     and_list,
+    change,
     Format,
     format_latex,
     format_text,
     FORMATS,
     Markdown,
+    MINUS,
     Number,
     number,
     POLE,
+    same,
     Text,
     twice,
 )
 from labkit.display.equations import (
     design_of,
+    design_parts,
     Equation,
     Equations,
     equations,
@@ -62,6 +66,7 @@ from labkit.display.equations import (
 from labkit.display.tables import (
     Block,
     listing,
+    minus_signs,
     Note,
     Table,
     table,
@@ -94,29 +99,21 @@ from labkit.display.files import (
 )
 from labkit.display.plant import (
     fit_table,
-    misfit,
-    plant_choice_summary,
     plant_choice_table,
-    plant_comparison,
     plant_match_table,
     plant_name,
-    plant_source,
-    step_test,
-    zoh_agreement,
+    PLANT_NAMES,
     zoh_terms,
 )
 from labkit.display.loops import (
     complex_text,
     demand_table,
-    law_table,
     locus_equations,
     locus_values,
     LocusEquations,
     LocusValues,
     rig_error,
     rig_inputs_table,
-    saturation_text,
-    setpoint_source,
 )
 from labkit.display.runs import (
     arm_plant,
@@ -160,6 +157,7 @@ from labkit.display.report import (
 
 __all__ = [
     "and_list",
+    "change",
     "arm_plant",
     "arm_plant_text",
     "arm_range",
@@ -180,6 +178,7 @@ __all__ = [
     "data_origin",
     "demand_table",
     "design_of",
+    "design_parts",
     "drive_limit_note",
     "Equation",
     "Equations",
@@ -201,15 +200,15 @@ __all__ = [
     "how_many",
     "lab_audit_table",
     "lab_file",
-    "law_table",
     "LEFT_SIDES",
     "listing",
+    "minus_signs",
     "locus_equations",
     "locus_values",
     "LocusEquations",
     "LocusValues",
     "Markdown",
-    "misfit",
+    "MINUS",
     "Note",
     "Number",
     "number",
@@ -217,12 +216,10 @@ __all__ = [
     "OVERSHOOT_NOISE_COUNTS",
     "paired_steps",
     "path",
-    "plant_choice_summary",
     "plant_choice_table",
-    "plant_comparison",
     "plant_match_table",
     "plant_name",
-    "plant_source",
+    "PLANT_NAMES",
     "POLE",
     "pole_table",
     "poly_latex",
@@ -236,16 +233,14 @@ __all__ = [
     "routes_table",
     "run_check_table",
     "run_origin",
-    "saturation_text",
     "Scales",
     "scales",
-    "setpoint_source",
     "SHARE",
+    "same",
     "step_label",
     "step_overshoot",
     "step_table",
     "STEP_TABLE_HEADER",
-    "step_test",
     "sweep_text",
     "SWITCH_LABELS",
     "Table",
@@ -260,6 +255,5 @@ __all__ = [
     "Values",
     "values",
     "verdict_note",
-    "zoh_agreement",
     "zoh_terms",
 ]

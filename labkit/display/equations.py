@@ -25,6 +25,7 @@ __all__ = [
     "together",
     "Values",
     "design_of",
+    "design_parts",
     "values",
     "Equations",
     "equations",
@@ -116,7 +117,8 @@ def factors_latex(roots: Iterable[complex], var: str = "z", f: Format = POLE, to
     str
         Empty for no roots.
     """
-    rs = [complex(r) for r in roots]
+    # a double real root comes out of np.roots split by rounding into a pair about 1e-8 apart: real
+    rs = [complex(r.real, 0.0) if abs(r.imag) <= max(tol, 1e-7 * abs(r)) else complex(r) for r in map(complex, roots)]
     reals = sorted((r.real for r in rs if abs(r.imag) <= tol), key=lambda r: (abs(r) > tol, -r))
     pieces: list[str] = []
     zeros = sum(1 for r in reals if abs(r) <= tol)
@@ -178,6 +180,11 @@ def tf_latex(tf: Any, lhs: str | None = None, form: str = "poly", f: Format = PO
 LEFT_SIDES: Mapping[str, str] = MappingProxyType({
     "Gp(s)": "G_p(s)", "Gp(z)": "G_p(z)", "Gv(z)": "G_v(z)", "F(z)": "F(z)", "Gc(z)": "G_c(z)", "G(z)": "G(z)",
     "closed speed loop": "\\frac{G_c(z)\\,G_v(z)}{1 + G_c(z)\\,G_v(z)}",
+    # the speed loop's drive per speed request, and its speed per volt of disturbance at the plant's input
+    "M/Ωref": "\\frac{M(z)}{\\Omega_{\\mathrm{ref}}(z)} = \\frac{G_c(z)}{1 + G_c(z)\\,G_v(z)}",
+    "Ω/D": "\\frac{\\Omega(z)}{D(z)} = \\frac{G_v(z)}{1 + G_c(z)\\,G_v(z)}",
+    # the closed position loop
+    "Y/R": "\\frac{Y(z)}{R(z)} = \\frac{K\\,G(z)}{1 + K\\,G(z)}",
 })
 
 
@@ -227,6 +234,9 @@ def _plus(x: Number) -> str:
 class Values:
     """The design's numbers, each as a :class:`Number` in its book format (``v.K``, ``v.zp``).
 
+    Made from a whole design, or from one step of it (:func:`values`): the numbers of the
+    steps not given are None.
+
     Attributes
     ----------
     A, B : Number
@@ -236,7 +246,7 @@ class Values:
     T, tau : Number
         Sample time and the speed loop's time constant (shown in ms).
     gear : Number
-        Gear ratio.
+        Gear ratio N.
     a, z1, g, gpz : Number
         Plant pole e^(−T/B), the hold's zero at −z1, the gain of Gv(z) and of Gp(z).
     zp, b0 : Number
@@ -258,23 +268,47 @@ class Values:
     B: Number
     Kv: Number
     T: Number
-    tau: Number
-    gear: Number
     a: Number
     z1: Number
     g: Number
     gpz: Number
-    zp: Number
-    b0: Number
-    a1: Number
-    a2: Number
-    c0: Number
-    c1: Number
-    k: Number
-    K: Number
-    two_K: Number
-    zb: Number
-    cl_tau: Number
+    tau: Number | None = None
+    zp: Number | None = None
+    b0: Number | None = None
+    a1: Number | None = None
+    a2: Number | None = None
+    c0: Number | None = None
+    c1: Number | None = None
+    gear: Number | None = None
+    k: Number | None = None
+    K: Number | None = None
+    two_K: Number | None = None
+    zb: Number | None = None
+    cl_tau: Number | None = None
+
+
+def design_parts(x: Any) -> tuple[Any, Any, Any]:
+    """(plant, speed loop, position loop) of a lab, a design or one step of it; the steps not given are None.
+
+    Parameters
+    ----------
+    x : labkit.lab.Lab, labkit.design.Design, labkit.design.OuterLoop, labkit.design.InnerDesign or labkit.plant.VelocityPlant
+
+    Returns
+    -------
+    tuple
+        (VelocityPlant, InnerDesign or None, OuterLoop or None).
+    """
+    x = getattr(x, "design", x)
+    if hasattr(x, "outer") and hasattr(x, "plant"):  # a Design
+        return x.plant, x.inner, x.outer
+    if hasattr(x, "k_outer"):  # an OuterLoop
+        return x.inner.plant, x.inner, x
+    if hasattr(x, "zp") and hasattr(x, "plant"):  # an InnerDesign
+        return x.plant, x, None
+    if hasattr(x, "Gv_z"):  # a VelocityPlant
+        return x, None, None
+    raise TypeError(f"expected a lab, a design, a loop or a plant, got {type(x).__name__}")
 
 
 def design_of(lab_or_design: Any) -> Any:
@@ -292,26 +326,28 @@ def design_of(lab_or_design: Any) -> Any:
 
 
 def values(lab: Any) -> Values:
-    """Every number of a lab's design, in the book's format.
+    """Every number of a lab's design (or of one step of it: a plant, a speed loop, a position loop), in the book's format.
 
     Parameters
     ----------
-    lab : labkit.lab.Lab or labkit.design.Design
+    lab : labkit.lab.Lab, labkit.design.Design, labkit.design.OuterLoop, labkit.design.InnerDesign or labkit.plant.VelocityPlant
 
     Returns
     -------
     Values
+        The numbers of the steps the argument does not hold are None.
     """
-    design = design_of(lab)
-    p, i, o = design.plant, design.inner, design.outer
-    raw = {
-        "A": p.A_counts_per_s_per_V, "B": p.B_s, "Kv": p.Kv_rad_per_s_per_V, "T": p.T_s, "tau": i.tau_s,
-        "gear": o.gear_ratio, "a": p.a, "z1": p.z1, "g": p.gv, "gpz": p.gv * p.T_s, "zp": i.zp, "b0": i.b0,
-        "a1": i.a1, "a2": i.a2, "c0": i.c0, "c1": i.c1, "k": o.k_outer, "K": o.K_break, "two_K": 2.0 * o.K_break,
-        "zb": o.z_break, "cl_tau": o.closed_loop_tau_s,
-    }
-    shown = {name: number(x, name) for name, x in raw.items() if name != "two_K"}
-    return Values(two_K=twice(shown["K"]), **shown)
+    p, i, o = design_parts(lab)
+    raw = {"A": p.A_counts_per_s_per_V, "B": p.B_s, "Kv": p.Kv_rad_per_s_per_V, "T": p.T_s, "a": p.a, "z1": p.z1,
+           "g": p.gv, "gpz": p.gv * p.T_s}
+    if i is not None:
+        raw.update({"tau": i.tau_s, "zp": i.zp, "b0": i.b0, "a1": i.a1, "a2": i.a2, "c0": i.c0, "c1": i.c1})
+    if o is not None:
+        raw.update({"gear": o.gear_ratio, "k": o.k_outer, "K": o.K_break, "zb": o.z_break, "cl_tau": o.closed_loop_tau_s})
+    shown = {name: number(x, name) for name, x in raw.items()}
+    if o is not None:
+        shown["two_K"] = twice(shown["K"])
+    return Values(**shown)
 
 
 @dataclass(frozen=True)
@@ -340,49 +376,58 @@ class Equations:
     Gp_z: Equation
     Gv_z: Equation
     a: Equation
-    zp: Equation
-    b0: Equation
-    F: Equation
-    Gc: Equation
-    Gc_factored: Equation
-    law: Equation
-    G: Equation
-    zb: Equation
-    K: Equation
+    zp: Equation | None = None
+    b0: Equation | None = None
+    F: Equation | None = None
+    Gc: Equation | None = None
+    Gc_factored: Equation | None = None
+    law: Equation | None = None
+    G: Equation | None = None
+    zb: Equation | None = None
+    K: Equation | None = None
 
 
 def equations(lab: Any) -> Equations:
-    """A lab's design equations, written with its numbers in the book's formats.
+    """A lab's design equations (or those of one step of it), written with its numbers in the book's formats.
 
     Parameters
     ----------
-    lab : labkit.lab.Lab or labkit.design.Design
+    lab : labkit.lab.Lab, labkit.design.Design, labkit.design.OuterLoop, labkit.design.InnerDesign or labkit.plant.VelocityPlant
 
     Returns
     -------
     Equations
+        The equations of the steps the argument does not hold are None.
     """
-    design = design_of(lab)
-    v = values(design)
-    T, tau, B = (number(x, sig=4, trim=True).latex for x in (v.T.value, v.tau.value, v.B.value))
+    p, i, o = design_parts(lab)
+    v = values(lab)
+    T, B = (number(x, sig=4, trim=True).latex for x in (v.T.value, v.B.value))
     z1 = _plus(v.z1)
     gv = f"{v.g.latex}\\,(z {z1})"
+    a = _plus(number(-v.a.value, "a"))
     eqs = {
         "Gp_s": f"G_p(s) = \\frac{{{v.Kv.latex}}}{{s\\,(1 + {B}\\,s)}}",
-        "Gp_z": f"G_p(z) = \\frac{{{v.gpz.latex}\\,(z {z1})}}{{(z - 1)\\,(z {_plus(number(-v.a.value, 'a'))})}}",
-        "Gv_z": f"G_v(z) = \\frac{{{gv}}}{{z\\,(z {_plus(number(-v.a.value, 'a'))})}}",
+        "Gp_z": f"G_p(z) = \\frac{{{v.gpz.latex}\\,(z {z1})}}{{(z - 1)\\,(z {a})}}",
+        "Gv_z": f"G_v(z) = \\frac{{{gv}}}{{z\\,(z {a})}}",
         "a": f"a = e^{{-T/B}} = e^{{-{T}/{B}}} = {v.a.latex}",
-        "zp": f"z_p = e^{{-T/\\tau}} = e^{{-{T}/{tau}}} = {v.zp.latex}",
-        "b0": f"b_0 = \\frac{{1 - z_p}}{{1 + z_1}} = \\frac{{1 - {v.zp.latex}}}{{1 {z1}}} = {v.b0.latex}",
-        "F": f"F(z) = \\frac{{{v.b0.latex}\\,(z {z1})}}{{z\\,(z {_plus(number(-v.zp.value, 'zp'))})}}",
-        "Gc": tf_latex(design.inner.Gc, lhs="G_c(z)"),
-        "Gc_factored": (f"G_c(z) = \\frac{{{v.c0.latex}\\,z\\,(z {_plus(number(-v.a.value, 'a'))})}}"
-                        f"{{(z - 1)\\,(z {_plus(v.a2)})}}"),
-        "law": (f"\\begin{{aligned}} m(k) &= {v.a1.latex}\\,m(k-1) {_plus(v.a2)}\\,m(k-2) \\\\ "
-                f"&\\quad {_plus(v.c0)}\\,e(k) {_plus(v.c1)}\\,e(k-1) \\end{{aligned}}"),
-        "G": (f"G(z) = \\frac{{{v.k.latex}\\,(z {z1})}}{{(z - 1)\\,(z {_plus(number(-v.zp.value, 'zp'))})}}"),
-        "zb": f"z_b = -z_1 + \\sqrt{{(1 + z_1)(z_p + z_1)}} = {v.zb.latex}",
-        "K": (f"K = \\frac{{(1 - z_b)(z_b - z_p)}}{{k\\,(z_b + z_1)}} = {v.K.latex}"),
     }
+    if i is not None:
+        tau = number(v.tau.value, sig=4, trim=True).latex
+        zp = _plus(number(-v.zp.value, "zp"))
+        eqs.update({
+            "zp": f"z_p = e^{{-T/\\tau}} = e^{{-{T}/{tau}}} = {v.zp.latex}",
+            "b0": f"b_0 = \\frac{{1 - z_p}}{{1 + z_1}} = \\frac{{1 - {v.zp.latex}}}{{1 {z1}}} = {v.b0.latex}",
+            "F": f"F(z) = \\frac{{{v.b0.latex}\\,(z {z1})}}{{z\\,(z {zp})}}",
+            "Gc": tf_latex(i.Gc, lhs="G_c(z)"),
+            "Gc_factored": f"G_c(z) = \\frac{{{v.c0.latex}\\,z\\,(z {a})}}{{(z - 1)\\,(z {_plus(v.a2)})}}",
+            "law": (f"\\begin{{aligned}} m(k) &= {v.a1.latex}\\,m(k-1) {_plus(v.a2)}\\,m(k-2) \\\\ "
+                    f"&\\quad {_plus(v.c0)}\\,e(k) {_plus(v.c1)}\\,e(k-1) \\end{{aligned}}"),
+        })
+    if o is not None:
+        zp = _plus(number(-v.zp.value, "zp"))
+        eqs.update({
+            "G": f"G(z) = \\frac{{{v.k.latex}\\,(z {z1})}}{{(z - 1)\\,(z {zp})}}",
+            "zb": f"z_b = -z_1 + \\sqrt{{(1 + z_1)(z_p + z_1)}} = {v.zb.latex}",
+            "K": f"K = \\frac{{(1 - z_b)(z_b - z_p)}}{{k\\,(z_b + z_1)}} = {v.K.latex}",
+        })
     return Equations(**{name: Equation(tex) for name, tex in eqs.items()})
-

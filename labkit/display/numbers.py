@@ -2,8 +2,12 @@
 
 One :class:`Format` per kind of quantity (:data:`FORMATS`): significant figures or the
 decimals a student types into the rig, powers of ten for small and for very large
-magnitudes, never a negative zero. A :class:`Number` is a value with its format; :class:`Text` and
-:class:`Markdown` are sentences shown as they are, in the book and in JupyterLab alike.
+magnitudes, never a negative zero, and one minus sign: text writes "−" (U+2212, :data:`MINUS`),
+as the equations typeset it, LaTeX writes "-". A :class:`Number` is a value with its format;
+:func:`change` is a relative change that is 0 when the two values are written alike;
+:func:`same` is the one line a chapter shows to say that its own step gives what the lab
+computed. :class:`Text` and :class:`Markdown` are shown as they are, in the book and in
+JupyterLab alike.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import numpy as np
 from labkit.units import TYPED_GAIN_DECIMALS
 
 __all__ = [
+    "MINUS",
     "Format",
     "format_text",
     "format_latex",
@@ -27,6 +32,8 @@ __all__ = [
     "POLE",
     "FORMATS",
     "twice",
+    "change",
+    "same",
     "Text",
     "Markdown",
     "and_list",
@@ -34,6 +41,11 @@ __all__ = [
 
 
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+#: Superscripts and the minus sign back to plain digits (to read a written number back).
+_PLAIN = str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹\u2212", "-0123456789-")
+
+#: The minus sign of the book's text, tables, legends and axis labels (U+2212), as the equations typeset it.
+MINUS = "\u2212"
 
 
 @dataclass(frozen=True)
@@ -132,7 +144,9 @@ def _parts(x: float, f: Format) -> tuple[str, str, int | None]:
 
 
 def format_text(x: Any, f: Format = Format(), unit: bool = True) -> str:
-    """``x`` written in format ``f`` as plain text (``3.727 × 10⁻⁵``, ``41 ms``).
+    """``x`` written in format ``f`` as plain text (``3.727 × 10⁻⁵``, ``41 ms``, ``−0.34429``).
+
+    A negative number starts with the minus sign :data:`MINUS`, not a hyphen.
 
     Parameters
     ----------
@@ -147,7 +161,7 @@ def format_text(x: Any, f: Format = Format(), unit: bool = True) -> str:
     """
     sign, digits, exponent = _parts(_as_float(x), f)
     body = digits if exponent is None else f"{digits} × 10{str(exponent).translate(_SUPERSCRIPT)}"
-    text = sign + body
+    text = sign.replace("-", MINUS) + body
     return f"{text} {f.unit}" if unit and f.unit else text
 
 
@@ -272,7 +286,7 @@ FORMATS: Mapping[str, Format] = MappingProxyType({
     # typed that way (the design warns), in powers of ten
     "K": Format(sig=None, decimals=TYPED_GAIN_DECIMALS, unit="1/s", small=10.0**-TYPED_GAIN_DECIMALS),
     # a gain that is not typed (where the locus re-enters the axis, the stability limit)
-    "gain": Format(sig=5, unit="1/s"),
+    "gain": Format(sig=5, unit="1/s", large=1e5),  # 2.0158 × 10⁵, not 201580: no more digits than it has figures
     "zb": POLE,
     "cl_tau": Format(sig=3, unit="ms", scale=1e3),
     # everything else
@@ -317,7 +331,7 @@ def twice(x: Number) -> Number:
     """
     from decimal import Decimal
 
-    text = x.bare.translate(str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789"))
+    text = x.bare.translate(_PLAIN)
     if "×" in text:
         mantissa, power = text.split(" × 10")
         doubled = 2 * Decimal(mantissa)
@@ -330,12 +344,83 @@ def twice(x: Number) -> Number:
 
 
 class Text(str):
-    """A sentence, shown as it is (no quotes) by ``{eval}`` and as a cell's output."""
+    """A word or a line, shown as it is (no quotes) by ``{eval}`` and as a cell's output.
+
+    ``float()`` of a Text that holds a written number (``−0.34429``, ``3.727 × 10⁻⁵``) reads it back.
+    """
 
     __slots__ = ()
 
     def __repr__(self) -> str:
         return str(self)
+
+    def __float__(self) -> float:
+        return float(str(self).translate(_PLAIN).replace(" × 10", "e").split(" ")[0])
+
+
+def change(new: Any, old: Any, kind: str = "change", of: str | Format | None = None) -> Number:
+    """The relative change from ``old`` to ``new``, in % (a :class:`Number` of format ``kind``).
+
+    Parameters
+    ----------
+    new, old : number
+        The two values (``old`` not zero).
+    kind : str
+        The format of the change (a key of :data:`FORMATS`: ``"change"``, ``"rel_change"``).
+    of : str or Format, optional
+        The format the two values are written in (a key of :data:`FORMATS`). When both are
+        written alike in it, the change is exactly 0: a difference under the resolution the
+        book shows them with is no difference (two identical inputs give 0, not
+        ``−1.6 × 10⁻⁵ %``).
+
+    Returns
+    -------
+    Number
+    """
+    new, old = _as_float(new), _as_float(old)
+    if of is not None:
+        f = FORMATS[of] if isinstance(of, str) else of
+        if format_text(new, f) == format_text(old, f):
+            return number(0.0, kind)
+    return number(100.0 * (new / old - 1.0), kind)
+
+
+def same(name: str, mine: Any, theirs: Any, where: str, kind: str | None = None, rel: float = 1e-9) -> Text:
+    """One line saying whether a chapter's own step gives the value the lab computed.
+
+    ``same("c0", inner.c0, lab.inner.c0, "lab.inner.c0", "c0")`` is ``c0 = 0.37251 = lab.inner.c0``
+    when the two agree (to ``rel``, relative), and ``c0 = 0.36960 ≠ lab.inner.c0 = 0.37251``
+    when a student has changed the step.
+
+    Parameters
+    ----------
+    name : str
+        The quantity's name as the chapter writes it.
+    mine, theirs : number (real or complex)
+        The chapter's value and the lab's.
+    where : str
+        How the lab's value is reached (``"lab.inner.c0"``).
+    kind : str, optional
+        The format of both (a key of :data:`FORMATS`).
+    rel : float
+        Relative tolerance of "the same" (floating-point rounding).
+
+    Returns
+    -------
+    Text
+    """
+    a, b = complex(mine), complex(theirs)
+    f = FORMATS[kind] if kind is not None else Format()
+
+    def written(z: complex) -> str:
+        if z.imag == 0.0:
+            return format_text(z.real, f)
+        sign = "+" if z.imag > 0 else MINUS
+        return f"{format_text(z.real, f, unit=False)} {sign} {format_text(abs(z.imag), f, unit=False)}j"
+
+    if abs(a - b) <= rel * max(abs(a), abs(b)):
+        return Text(f"{name} = {written(a)} = {where}")
+    return Text(f"{name} = {written(a)} ≠ {where} = {written(b)}")
 
 
 class Markdown(str):

@@ -1,4 +1,9 @@
-"""Tables and blocks of Markdown: shown the same way in both renderers."""
+"""Tables and blocks of Markdown: shown the same way in both renderers.
+
+A table writes one minus sign, as the text does: a :class:`~labkit.display.numbers.Number` cell
+is written with "−" (U+2212), and in a cell given as a string a hyphen that starts a number
+(``-0.5``, ``(-3 %)``) becomes "−" too; code in backticks is left as it is.
+"""
 
 from __future__ import annotations
 
@@ -8,9 +13,12 @@ from typing import Any
 
 import numpy as np
 
-from labkit.display.numbers import Number, format_text
+import re
+
+from labkit.display.numbers import MINUS, Number, format_text
 
 __all__ = [
+    "minus_signs",
     "Table",
     "table",
     "Block",
@@ -19,13 +27,32 @@ __all__ = [
 ]
 
 
+#: A hyphen-minus that starts a number: not after a letter, digit, point or another hyphen.
+_HYPHEN_NUMBER = re.compile(r"(?<![\w.\-])-(?=\.?\d)")
+
+
+def minus_signs(text: str) -> str:
+    """``text`` with each hyphen-minus that starts a number written as "−", outside `code`.
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    str
+    """
+    parts = re.split(r"(`+[^`]*`+)", text)
+    return "".join(p if p.startswith("`") else _HYPHEN_NUMBER.sub(MINUS, p) for p in parts)
+
+
 def _cell(x: Any) -> str:
     if x is None:
         return "–"
     if isinstance(x, Number):
         return x.bare
     if isinstance(x, str):
-        return x.replace("|", "\\|")
+        return minus_signs(x).replace("|", "\\|")
     if isinstance(x, (int, np.integer)) and not isinstance(x, bool):
         return str(int(x))
     return format_text(x)

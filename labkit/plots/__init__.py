@@ -38,6 +38,7 @@ from labkit.plots.plant import (
 from labkit.plots.loops import (
     block_diagram,
     DIAGRAM_SIZE,
+    disturbance_step,
     drive_demand,
     linear_simulation,
     LOCUS_SIZE,
@@ -61,6 +62,7 @@ __all__ = [
     "cancellations",
     "COLORS",
     "DIAGRAM_SIZE",
+    "disturbance_step",
     "DPI",
     "drive_demand",
     "family_styles",

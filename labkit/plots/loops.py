@@ -8,6 +8,7 @@ from labkit.plots.style import COLORS, figure, finish, plot_signal, style_of, un
 
 __all__ = [
     "speed_loop_step",
+    "disturbance_step",
     "LOCUS_SIZE",
     "root_locus",
     "DIAGRAM_SIZE",
@@ -53,6 +54,45 @@ def speed_loop_step(inner, lag_samples: float, seconds: float | None = None):
     finish(ax, ylabel="speed / request", ncol=3)
     axm.step(t, m, where="post", color=COLORS["other"])
     finish(axm, xlabel="time (s)", ylabel="m (V per rad/s)", legend=False)
+    return fig
+
+
+def disturbance_step(cancellation, seconds: float | None = None):
+    """Chapter 3: the speed after a held 1 V step added to the drive at the plant's input, and its two modes.
+
+    The speed per disturbance Gv(1 − F) keeps the cancelled pole a: its step response is
+    ca·a^k + cp·zp^k (:attr:`labkit.design.Cancellation.disturbance_modes`), the second part
+    gone after a few τ, the first dying away with the plant's B.
+
+    Parameters
+    ----------
+    cancellation : labkit.design.Cancellation
+    seconds : float, optional
+        Length shown, s (default four time constants B).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import control
+
+    H = cancellation.speed_per_disturbance
+    T = float(H.dt)
+    n = int(round((seconds or 4.0 * cancellation.B_s) / T)) + 1
+    t = np.arange(n) * T
+    k = np.arange(n)
+    w = np.asarray(control.forced_response(H, T=t, U=np.ones(n)).outputs, dtype=float).reshape(-1)
+    zp = float(np.exp(-T / cancellation.tau_s))
+    fig, ax = figure()
+    ax.axhline(0.0, color="black", linewidth=0.5)
+    ax.plot(t, w, "o", ms=3, color=COLORS["linear"], label="speed, at the samples")
+    if cancellation.disturbance_modes is None:  # τ = B: one double pole, no two parts to draw
+        finish(ax, xlabel="time (s)", ylabel="speed (rad/s per V)", ncol=2)
+        return fig
+    ca, cp = cancellation.disturbance_modes
+    plot_signal(ax, t[2:], ca * cancellation.pole ** k[2:], "other", r"its part $c_a\,a^k$, time constant $B$", linestyle="--")
+    plot_signal(ax, t[2:], cp * zp ** k[2:], "setpoint", r"its part $c_p\,z_p^k$, time constant $\tau$", linestyle=":")
+    finish(ax, xlabel="time (s)", ylabel="speed (rad/s per V)", ncol=2)
     return fig
 
 
@@ -287,7 +327,7 @@ def drive_demand(demand):
         for level in (lim, -lim):
             a.axhline(level, color=COLORS["experiment"], linestyle=":", linewidth=1.4,
                       label=f"the rig's limit, ±{lim}" if level > 0 else None)
-    finish(ax, ylabel="drive (PWM units)")
-    finish(az, xlabel="time (s)", ylabel="drive (PWM units)", legend=False)
+    finish(ax, xlabel="time (s)", ylabel="drive (PWM units)")
+    finish(az, xlabel="time (s), the step with the largest demand", ylabel="drive (PWM units)", legend=False)
     return fig
 

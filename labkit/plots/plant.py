@@ -227,6 +227,7 @@ def pole_zero_maps(plant):
         ax.set_xlim(c - w, c + w)
         ax.set_ylim(-w, w)
         ax.set_title(title, fontsize=FONT_PT)
+        ax.set_xlabel("real part")
         ax.xaxis.set_major_locator(MaxNLocator(2))
         ax.yaxis.set_major_locator(MaxNLocator(3))
     shown = dict(zip(*reversed(main.get_legend_handles_labels())))
