@@ -28,7 +28,7 @@ HTML = ROOT / "_build" / "html"
 
 #: Pages whose text still writes a hyphen-minus before a number: their chapters are being converted
 #: by another work package. Expected to fail (strictly); empty the set as they are fixed.
-NOT_YET_ONE_MINUS_SIGN: set[str] = {"book/06_part_a", "book/07_part_b", "book/08_audit", "book/09_your_lab"}
+NOT_YET_ONE_MINUS_SIGN: set[str] = set()
 NOT_YET_REASON = "this chapter still writes hyphen-minus signs (its work package converts it to labkit.display)"
 
 #: A hyphen-minus that starts a number: not after a letter, digit, point, hyphen or minus sign

@@ -40,7 +40,6 @@ from labkit.display.numbers import (
     format_text,
     FORMATS,
     Markdown,
-    MINUS,
     Number,
     number,
     POLE,
@@ -50,7 +49,6 @@ from labkit.display.numbers import (
 )
 from labkit.display.equations import (
     design_of,
-    design_parts,
     Equation,
     Equations,
     equations,
@@ -66,7 +64,6 @@ from labkit.display.equations import (
 from labkit.display.tables import (
     Block,
     listing,
-    minus_signs,
     Note,
     Table,
     table,
@@ -102,7 +99,6 @@ from labkit.display.plant import (
     plant_choice_table,
     plant_match_table,
     plant_name,
-    PLANT_NAMES,
     zoh_terms,
 )
 from labkit.display.loops import (
@@ -178,7 +174,6 @@ __all__ = [
     "data_origin",
     "demand_table",
     "design_of",
-    "design_parts",
     "drive_limit_note",
     "Equation",
     "Equations",
@@ -202,13 +197,11 @@ __all__ = [
     "lab_file",
     "LEFT_SIDES",
     "listing",
-    "minus_signs",
     "locus_equations",
     "locus_values",
     "LocusEquations",
     "LocusValues",
     "Markdown",
-    "MINUS",
     "Note",
     "Number",
     "number",
@@ -219,7 +212,6 @@ __all__ = [
     "plant_choice_table",
     "plant_match_table",
     "plant_name",
-    "PLANT_NAMES",
     "POLE",
     "pole_table",
     "poly_latex",

@@ -167,7 +167,7 @@ def rig_error(lab: Any) -> Equation:
                     " - \\text{motor speed}(k)\\big)")
 
 
-def rig_inputs_table(lab: Any, header: Sequence[str] = ("typed into the rig", "multiplies", "unit", "value")) -> Table:
+def rig_inputs_table(lab: Any, header: Sequence[str] = ("number", "multiplies", "unit", "value")) -> Table:
     """What is typed into the rig (``lab.rig_inputs``): each number, what it multiplies, its unit, its value.
 
     Parameters
@@ -206,5 +206,5 @@ def demand_table(demand: Any, header: Sequence[str] | None = None) -> Table:
     rows = [(step_label(s), number(s.peak_pwm, "pwm"),
              number(s.peak_pwm / demand.limit_pwm, "ratio"), number(s.beyond_s, "time_beyond"))
             for s in demand.steps]
-    header = header or ("step (counts)", "peak (PWM units)", "× limit", f"beyond ±{demand.limit_pwm} (ms)")
+    header = header or ("step (counts)", "peak (PWM)", "× limit", f"beyond ±{demand.limit_pwm} (ms)")
     return table(header, rows)

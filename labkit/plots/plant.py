@@ -230,6 +230,7 @@ def pole_zero_maps(plant):
         ax.set_xlabel("real part")
         ax.xaxis.set_major_locator(MaxNLocator(2))
         ax.yaxis.set_major_locator(MaxNLocator(3))
+    zooms[1][0].set_xticks([-1.0])  # its ticks would run into each other: the unit circle's −1 says where it is
     shown = dict(zip(*reversed(main.get_legend_handles_labels())))
     order = ["Gp(z) poles", "Gv(z) poles", "Gp(z) zero", "Gv(z) zero", "unit circle"]  # a row per function
     fig.legend([shown[k] for k in order], order, loc="outside upper center", ncol=3)

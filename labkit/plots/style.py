@@ -99,6 +99,7 @@ _RC = {
     "legend.frameon": False,
     "figure.constrained_layout.use": True,
     "svg.hashsalt": "labkit",
+    "axes.unicode_minus": True,  # tick labels write the minus sign "−", as the text does
     "image.cmap": "viridis",
 }
 
