@@ -156,7 +156,7 @@ def test_a_fit_the_lab_does_not_have_is_refused():
     assert e.grid.fits == (None,)
     with pytest.raises(LabkitError, match="fit='lsq'"):
         e.frame(Choice(tau_s=0.041, T_s=0.008, fit="lsq"))
-    assert "no fit to choose" in display.fit_effect(e, e.frames())
+    assert set(display.slider_labels(e.grid)) == {"tau", "T"}   # no fit slider
 
 
 # ------------------------------------------------------------------ what the explorer shows

@@ -22,8 +22,8 @@ pass them through here. The package's modules:
 - :mod:`~labkit.display.figures`: a figure as PNG;
 - :mod:`~labkit.display.steps`: set-point steps measured, paired and tabled;
 - :mod:`~labkit.display.files`: the lab's files, the rig's scales, the lab file and its commands;
-- :mod:`~labkit.display.plant`: the step fits and the zero-order hold (chapters 1-2);
-- :mod:`~labkit.display.loops`: the law, the root locus, the rig's inputs, the drive (chapters 3-5);
+- :mod:`~labkit.display.plant`: the tables of the step fits and the zero-order hold's terms (chapters 1-2);
+- :mod:`~labkit.display.loops`: the root locus's numbers, the rig's inputs, the drive's table (chapters 3-5);
 - :mod:`~labkit.display.runs`: a Part's run, its verdict, plant, controller and steps (chapters 6-7);
 - :mod:`~labkit.display.virtual`: the virtual rig beside a run (chapters 6-7);
 - :mod:`~labkit.display.report`: the published report's audit (chapters 7-9);
@@ -36,6 +36,7 @@ imports IPython or matplotlib (the command line uses :func:`number` and :func:`v
 
 from labkit.display.numbers import (
     and_list,
+    change,
     Format,
     format_latex,
     format_text,
@@ -44,6 +45,7 @@ from labkit.display.numbers import (
     Number,
     number,
     POLE,
+    same,
     Text,
     twice,
 )
@@ -96,29 +98,20 @@ from labkit.display.files import (
 )
 from labkit.display.plant import (
     fit_table,
-    misfit,
-    plant_choice_summary,
     plant_choice_table,
-    plant_comparison,
     plant_match_table,
     plant_name,
-    plant_source,
-    step_test,
-    zoh_agreement,
     zoh_terms,
 )
 from labkit.display.loops import (
     complex_text,
     demand_table,
-    law_table,
     locus_equations,
     locus_values,
     LocusEquations,
     LocusValues,
     rig_error,
     rig_inputs_table,
-    saturation_text,
-    setpoint_source,
 )
 from labkit.display.runs import (
     arm_plant,
@@ -154,7 +147,6 @@ from labkit.display.explorer import (
     explorer_readouts,
     explorer_values,
     ExplorerValues,
-    fit_effect,
     slider_labels,
 )
 from labkit.display.report import (
@@ -176,6 +168,7 @@ from labkit.display.handin import (
 
 __all__ = [
     "and_list",
+    "change",
     "arm_plant",
     "arm_plant_text",
     "arm_range",
@@ -210,7 +203,6 @@ __all__ = [
     "Figure",
     "figure",
     "files_table",
-    "fit_effect",
     "fit_table",
     "Format",
     "format_latex",
@@ -224,7 +216,6 @@ __all__ = [
     "how_many",
     "lab_audit_table",
     "lab_file",
-    "law_table",
     "LEFT_SIDES",
     "listing",
     "locus_equations",
@@ -232,7 +223,6 @@ __all__ = [
     "LocusEquations",
     "LocusValues",
     "Markdown",
-    "misfit",
     "Note",
     "Number",
     "number",
@@ -240,12 +230,9 @@ __all__ = [
     "OVERSHOOT_NOISE_COUNTS",
     "paired_steps",
     "path",
-    "plant_choice_summary",
     "plant_choice_table",
-    "plant_comparison",
     "plant_match_table",
     "plant_name",
-    "plant_source",
     "POLE",
     "pole_table",
     "poly_latex",
@@ -259,17 +246,15 @@ __all__ = [
     "routes_table",
     "run_check_table",
     "run_origin",
-    "saturation_text",
     "Scales",
     "scales",
-    "setpoint_source",
     "SHARE",
+    "same",
     "slider_labels",
     "step_label",
     "step_overshoot",
     "step_table",
     "STEP_TABLE_HEADER",
-    "step_test",
     "STUDENT_LABELS",
     "student_lines",
     "sweep_text",
@@ -286,6 +271,5 @@ __all__ = [
     "Values",
     "values",
     "verdict_note",
-    "zoh_agreement",
     "zoh_terms",
 ]

@@ -28,10 +28,10 @@ from importlib.resources import files
 from typing import Any
 
 from labkit.display.numbers import Number, Text, number
-from labkit.display.plant import _PLANT_NAMES, _PLANT_OBJECTS, _pct
+from labkit.display.plant import PLANT_NAMES
 
 __all__ = ["EXPLORER_CLASS", "Explorer", "ExplorerValues", "explorer", "explorer_readouts", "explorer_values",
-           "fit_effect", "slider_labels"]
+           "slider_labels"]
 
 #: The class of the explorer's container, in JupyterLab and on the page.
 EXPLORER_CLASS = "labkit-explorer"
@@ -53,7 +53,7 @@ def slider_labels(grid: Any) -> dict[str, tuple[Text, ...]]:
     labels = {"tau": tuple(Text(f"τ = {number(v, 'tau')}") for v in grid.tau_s),
               "T": tuple(Text(f"T = {number(v, 'T')}") for v in grid.T_s)}
     if grid.fits != (None,):
-        labels["fit"] = tuple(Text(f"fit: {_PLANT_NAMES[m]}") for m in grid.fits)
+        labels["fit"] = tuple(Text(f"fit: {PLANT_NAMES[m]}") for m in grid.fits)
     return labels
 
 
@@ -144,31 +144,6 @@ def explorer_readouts(frame: Any) -> dict[str, Text]:
         "within": Text(f"steps up to {v.within} stay within ±{limit}"),
         "warning": Text("; ".join(frame.warnings)),
     }
-
-
-def fit_effect(exploration: Any, frames: tuple) -> Text:
-    """What the fit slider changes at the lab's own τ and T, in one sentence (or why there is none).
-
-    Parameters
-    ----------
-    exploration : labkit.explore.Exploration
-    frames : tuple of labkit.explore.Frame
-        Every frame of its grid, in the grid's order.
-
-    Returns
-    -------
-    Text
-    """
-    grid = exploration.grid
-    if len(grid.fits) < 2:
-        return Text("This lab gives A and B as numbers, so there is no fit to choose and the explorer has no "
-                    "slider for it.")
-    own = frames[grid.index(grid.lab)]
-    other = frames[grid.index(replace(grid.lab, fit=grid.fits[1]))]
-    c0 = _pct(other.design.inner.c0, own.design.inner.c0, "rel_change")
-    K = _pct(other.K_per_s, own.K_per_s, "rel_change")
-    return Text(f"For this lab, at its own τ and T, designing with {_PLANT_OBJECTS[grid.fits[1]]} instead of "
-                f"{_PLANT_OBJECTS[grid.fits[0]]} changes c0 by {c0} and K by {K}.")
 
 
 def _asset(name: str) -> str:

@@ -39,6 +39,7 @@ from labkit.plots.plant import (
 from labkit.plots.loops import (
     block_diagram,
     DIAGRAM_SIZE,
+    disturbance_step,
     drive_demand,
     linear_simulation,
     LOCUS_SIZE,
@@ -66,6 +67,7 @@ __all__ = [
     "cancellations",
     "COLORS",
     "DIAGRAM_SIZE",
+    "disturbance_step",
     "DPI",
     "drive_demand",
     "ExplorerFigure",
