@@ -1266,6 +1266,47 @@ def lab_files(lab: Lab) -> tuple[NamedFile, ...]:
     return tuple(out)
 
 
+@dataclass(frozen=True)
+class FileOrigins:
+    """Where the data files a lab names come from (:func:`file_origins`), each by its role (``"Part A run"``).
+
+    Attributes
+    ----------
+    virtual : tuple of str
+        Files that are the virtual rig's shipped files (a model's output, not measurements).
+    other : tuple of str
+        Files that exist and are not (a rig's, or made some other way).
+    missing : tuple of str
+        Files named but not there yet (runs not recorded).
+    """
+
+    virtual: tuple[str, ...]
+    other: tuple[str, ...]
+    missing: tuple[str, ...]
+
+    @property
+    def named(self) -> int:
+        """How many files the lab names."""
+        return len(self.virtual) + len(self.other) + len(self.missing)
+
+
+def file_origins(lab: Lab) -> FileOrigins:
+    """Which of a lab's files (:func:`lab_files`) are the virtual rig's, which are others and which are missing.
+
+    Parameters
+    ----------
+    lab : Lab
+
+    Returns
+    -------
+    FileOrigins
+    """
+    files = lab_files(lab)
+    return FileOrigins(virtual=tuple(f.role for f in files if f.exists and f.virtual),
+                       other=tuple(f.role for f in files if f.exists and not f.virtual),
+                       missing=tuple(f.role for f in files if not f.exists))
+
+
 def plant_choices(lab: Lab) -> Mapping[str, Any]:
     """The design made with each plant the lab has, the one it uses first.
 
@@ -1358,4 +1399,4 @@ def design_on(part: Part) -> Lab:
                            gear_ratio=lab.gear_ratio, arm_mm=part.arm_mm)
 
 
-__all__ += ["changed_in_code", "design_arm_mm", "design_on"]
+__all__ += ["FileOrigins", "changed_in_code", "design_arm_mm", "design_on", "file_origins"]

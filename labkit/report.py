@@ -193,6 +193,15 @@ class Audit:
         """The findings it does not."""
         return tuple(f for f in self.findings if not f.agrees)
 
+    @property
+    def largest_relative_difference(self) -> float:
+        """The largest |printed − chain|/|chain| over the differing findings, fraction (0 when none differ)."""
+        return max((abs(f.relative_difference) for f in self.differing), default=0.0)
+
+    def with_route(self) -> tuple[Finding, ...]:
+        """The differing findings that a route from the report's own printed numbers gives back (:attr:`Finding.route`)."""
+        return tuple(f for f in self.differing if f.route is not None)
+
 
 @lru_cache(maxsize=1)
 def audit() -> Audit:
@@ -264,6 +273,8 @@ class Slips:
         The largest |printed/chain − 1| over a1, a2, c0 and c1, fraction.
     K_change : float
         printed K/K_break − 1, fraction.
+    c0_chain : float
+        c0 of the chain on the report's inputs, V per rad/s.
     """
 
     Kv_chain: float
@@ -287,6 +298,38 @@ class Slips:
     b_B_from_zero_s: float
     largest_coefficient_change: float
     K_change: float
+    c0_chain: float
+
+    @property
+    def c0_half_spread(self) -> float:
+        """Half the range of c0 over :attr:`B_range_s`, over the chain's c0 (fraction): how much the reading of B moves c0."""
+        return abs(self.c0_for_B_range[1] - self.c0_for_B_range[0]) / 2.0 / self.c0_chain
+
+    @property
+    def K_half_spread(self) -> float:
+        """Half the range of K over :attr:`B_range_s`, over the breakaway gain (fraction)."""
+        return abs(self.K_for_B_range[1] - self.K_for_B_range[0]) / 2.0 / self.K_break
+
+    @property
+    def printed_K_pole_gap(self) -> float:
+        """Distance between the two real closed-loop poles at the printed K (0 if they were a pair)."""
+        p, q = self.printed_K_poles
+        return abs(p - q)
+
+    @property
+    def printed_K_poles_real(self) -> bool:
+        """True when the printed K leaves both closed-loop poles on the real axis (short of the breakaway)."""
+        return all(p.imag == 0.0 for p in self.printed_K_poles)
+
+    @property
+    def A_volts_change(self) -> float:
+        """How much larger A is when divided by :attr:`drive_volts` instead of 24 V, fraction."""
+        return self.A_at_drive_volts / PRINTED["A"].value - 1.0
+
+    @property
+    def c0_volts_change(self) -> float:
+        """How c0 changes with that A, fraction (c0 goes as 1/A)."""
+        return self.c0_at_drive_volts / self.c0_chain - 1.0
 
 
 @lru_cache(maxsize=1)
@@ -371,6 +414,7 @@ def slips() -> Slips:
         b_B_from_zero_s=T / x_zero,
         largest_coefficient_change=max(abs(p[k] / chain[k] - 1.0) for k in ("a1", "a2", "c0", "c1")),
         K_change=p["K"] / o.K_break - 1.0,
+        c0_chain=design.inner.c0,
     )
 
 
@@ -379,7 +423,7 @@ def slips() -> Slips:
 
 @dataclass(frozen=True)
 class Difference:
-    """One input in which a lab's design differs from the report's.
+    """One of the design's inputs, in a lab and in the report (an input in which they differ, when ``same`` is False).
 
     Attributes
     ----------
@@ -389,11 +433,14 @@ class Difference:
         The lab's value (None: not known, e.g. no arm can be told).
     report : float
         The report's.
+    same : bool
+        True when the lab's value is the report's (to 1 part in 10⁹).
     """
 
     key: str
     lab: float | None
     report: float
+    same: bool = False
 
 
 @dataclass(frozen=True)
@@ -405,8 +452,8 @@ class LabComparison:
     same : bool
         True when the lab designs for the report's arm, sample time, time constant and
         gear ratio: only then are its numbers comparable with the printed ones.
-    differences : tuple of Difference
-        The inputs in which it differs (empty when ``same``).
+    inputs : tuple of Difference
+        The four inputs (arm, T, tau, gear), the lab's beside the report's, each with its ``same``.
     plant : str
         Where the lab's A and B come from: ``"given"`` (in its lab file or in code),
         ``"virtual"`` (a fit of one of the virtual rig's shipped step tests) or
@@ -419,10 +466,30 @@ class LabComparison:
     """
 
     same: bool
-    differences: tuple[Difference, ...]
+    inputs: tuple[Difference, ...]
     plant: str
     plant_is_reports: bool
     numbers: Mapping[str, float]
+
+    @property
+    def differences(self) -> tuple[Difference, ...]:
+        """The inputs in which the lab differs from the report (empty when :attr:`same`)."""
+        return tuple(d for d in self.inputs if not d.same)
+
+    @property
+    def n_same(self) -> int:
+        """How many of the four inputs are the report's."""
+        return sum(d.same for d in self.inputs)
+
+    @property
+    def case(self) -> str:
+        """What the lab's numbers beside the printed ones can show, by where its plant comes from.
+
+        ``"reports"`` (the report's own A and B: the chain on the report's inputs again),
+        ``"given"`` (other A and B given), ``"virtual"`` (a fit of a virtual-rig file) or
+        ``"file"`` (a fit of another step test).
+        """
+        return "reports" if self.plant_is_reports else self.plant
 
 
 def compare_lab(lab: Lab) -> LabComparison:
@@ -445,13 +512,13 @@ def compare_lab(lab: Lab) -> LabComparison:
     arm = design_arm_mm(lab)
     checks = (("arm", arm, PRINTED["arm"].value), ("T", lab.T_s, INPUTS["T"]), ("tau", lab.tau_s, INPUTS["tau"]),
               ("gear", lab.gear_ratio, INPUTS["gear_ratio"]))
-    differences = tuple(Difference(key, ours, theirs) for key, ours, theirs in checks
-                        if ours is None or not math.isclose(ours, theirs, rel_tol=1e-9))
+    inputs = tuple(Difference(key, ours, theirs, ours is not None and math.isclose(ours, theirs, rel_tol=1e-9))
+                   for key, ours, theirs in checks)
     plant = "given" if lab.plant_given else ("virtual" if lab.virtual_step else "file")
-    same = not differences
+    same = all(d.same for d in inputs)
     return LabComparison(
         same=same,
-        differences=differences,
+        inputs=inputs,
         plant=plant,
         plant_is_reports=lab.plant_given and (lab.A, lab.B) == (INPUTS["A"], INPUTS["B"]),
         numbers=MappingProxyType(_design_numbers(lab.design) if same else {}),

@@ -17,7 +17,9 @@ __all__ = [
     "files_table",
     "data_origin",
     "lab_file",
+    "changed_values",
     "commands",
+    "LINE_CHARACTERS",
 ]
 
 
@@ -109,7 +111,7 @@ _KIND_NAMES = {"step": "step test", "run": "closed-loop run"}
 
 
 def files_table(lab: Any) -> Table:
-    """The data files a lab names: role, file, kind, rows, sample time, and whether it is a shipped virtual-rig file.
+    """The data files a lab names (:func:`labkit.lab.lab_files`): role, file, kind, rows, sample time, virtual?
 
     Parameters
     ----------
@@ -118,22 +120,27 @@ def files_table(lab: Any) -> Table:
     Returns
     -------
     Table
-        A run not recorded yet shows as such, with dashes.
+        Sample times in ms (a step test's Δt, a run's T; none for a profile); "virtual?"
+        says whether the file is one of the virtual rig's shipped files. A run not recorded
+        yet has the kind "to record" and dashes.
     """
     from labkit.lab import lab_files
 
     rows = []
     for f in lab_files(lab):
         if not f.exists:
-            rows.append((f.role, path(f.path), "not recorded yet", None, None, None))
+            rows.append((f.role, path(f.path), "to record", None, None, None))
             continue
-        rows.append((f.role, path(f.path), _KIND_NAMES[f.kind], f.rows, number(f.sample_time_s, "T"),
-                     "yes" if f.virtual else "no"))
-    return table(("role", "file", "kind", "rows", "sample time (ms)", "shipped virtual-rig file"), rows)
+        T = None if f.sample_time_s is None else number(f.sample_time_s, "T")
+        rows.append((f.role, path(f.path), _KIND_NAMES.get(f.kind, f.kind), f.rows, T, "yes" if f.virtual else "no"))
+    return table(("role", "file", "kind", "rows", "sampling (ms)", "virtual?"), rows)
 
 
 def data_origin(lab: Any) -> Text:
-    """Which of a lab's files are the virtual rig's shipped files (the model's output), in one or two sentences.
+    """Which of a lab's files are the virtual rig's shipped files, in one or two sentences (chapter 0).
+
+    Kept for chapter 0 until its Markdown says it from :func:`labkit.lab.file_origins`, the
+    fact these sentences stand for.
 
     Parameters
     ----------
@@ -143,30 +150,25 @@ def data_origin(lab: Any) -> Text:
     -------
     Text
     """
-    from labkit.lab import lab_files
+    from labkit.lab import file_origins
 
-    files = lab_files(lab)
-    if not files:
+    o = file_origins(lab)
+    if not o.named:
         return Text("This lab names no data files.")
-    virtual = [f.role for f in files if f.exists and f.virtual]
-    other = [f.role for f in files if f.exists and not f.virtual]
-    missing = [f.role for f in files if not f.exists]
+    virtual, other, missing = ([f"the {r}" for r in roles] for roles in (o.virtual, o.other, o.missing))
 
     def be(items: list[str]) -> str:
         return "is" if len(items) == 1 else "are"
 
-    virtual, other, missing = ([f"the {r}" for r in roles] for roles in (virtual, other, missing))
+    out = ""
     if virtual and not other:
-        what = "Every file this lab names" + (" that exists" if missing else "")
-        out = (f"{what} is one of the virtual rig's shipped files: its step tests and runs are the model's "
-               "output, not measurements.")
+        out = (f"Every file this lab names{' that exists' if missing else ''} is one of the virtual rig's shipped "
+               "files: the model's output, not measurements.")
     elif other and not virtual:
         out = "None of the files this lab names is one of the virtual rig's shipped files."
     elif virtual:
         out = (f"Of the files this lab names, {and_list(virtual)} {be(virtual)} the virtual rig's shipped files "
                f"(the model's output, not measurements); {and_list(other)} {be(other)} not.")
-    else:
-        out = ""
     if missing:
         late = f"{and_list(missing)} {be(missing)} not recorded yet."
         out += " " + late[0].upper() + late[1:]
@@ -177,14 +179,30 @@ def data_origin(lab: Any) -> Text:
 _KEY_KINDS = MappingProxyType({"sample_time": "T", "tau": "tau", "gear_ratio": "gear", "A": "A", "B": "B", "arm_mm": "arm"})
 
 
-def _changed_words(key: str, value: Any) -> str:
-    if key in _KEY_KINDS:
-        return f"{key} = {number(value, _KEY_KINDS[key])}"
-    return f"{key} = {getattr(value, 'name', value)}"
+def changed_values(lab: Any) -> Text:
+    """The design values changed in code (:func:`labkit.lab.changed_in_code`), as ``tau = 30 ms; fit = lsq``.
+
+    Parameters
+    ----------
+    lab : labkit.lab.Lab
+
+    Returns
+    -------
+    Text
+        Empty when the lab file is used as it is.
+    """
+    from labkit.lab import changed_in_code
+
+    def written(key: str, value: Any) -> str:
+        if key in _KEY_KINDS:
+            return f"{key} = {number(value, _KEY_KINDS[key])}"
+        return f"{key} = {getattr(value, 'name', value)}"
+
+    return Text("; ".join(written(k, v) for k, v in changed_in_code(lab).items()))
 
 
 def lab_file(lab: Any) -> Block:
-    """The lab file a lab was loaded from, as it reads, and the values changed in code.
+    """The lab file a lab was loaded from, as it reads (a TOML listing).
 
     Parameters
     ----------
@@ -193,23 +211,22 @@ def lab_file(lab: Any) -> Block:
     Returns
     -------
     Block
-        A TOML listing, followed by a line naming what ``Lab.load(...)`` or
-        ``with_values(...)`` changed (nothing when the file is used as it is).
+
+    Raises
+    ------
+    LabkitError
+        A lab given by its values alone, which has no lab file.
     """
-    from labkit.lab import changed_in_code
-
     if lab.config.path is None:
-        return Block("This lab was given by its values alone (`Lab.from_values`): it has no lab file.")
-    block = listing(lab.config.path.read_text(encoding="utf-8"), "toml").markdown
-    changes = changed_in_code(lab)
-    if changes:
-        words = "; ".join(_changed_words(k, v) for k, v in changes.items())
-        block += f"\n\nChanged in code, not in the file: {words}."
-    return Block(block)
+        from labkit.errors import LabkitError
+
+        raise LabkitError("a lab given by its values alone (Lab.from_values) has no lab file to show")
+    return listing(lab.config.path.read_text(encoding="utf-8"), "toml")
 
 
-#: Command lines longer than this are continued on the next line (with a backslash).
-_LINE = 78
+#: Command lines longer than this are continued on the next line (with a backslash), one option a line:
+#: a listing in the book's monospace font fits about 70 characters on a printed A4 page.
+LINE_CHARACTERS = 68
 
 
 #: The command-line option of each design value changed in code.
@@ -220,7 +237,10 @@ _OPTIONS = MappingProxyType({"sample_time": "--sample-time", "tau": "--tau", "ge
 def commands(lab: Any) -> Block:
     """The command lines that give this lab's design and check its runs, with its own paths.
 
-    Values changed in code become options, which override the lab file's.
+    Paths are written as :func:`path` writes them (from the project folder, where the
+    commands are run, when they are inside it). Values changed in code become options,
+    which override the lab file's. A line longer than :data:`LINE_CHARACTERS` is continued
+    with a backslash, one option a line.
 
     Parameters
     ----------
@@ -241,20 +261,20 @@ def commands(lab: Any) -> Block:
 
         raise LabkitError("a lab given by its values alone (Lab.from_values) has no lab file for --config")
     changes = changed_in_code(lab)
-    options = [("--config", str(lab.config.path))]
+    options = [("--config", str(path(lab.config.path)))]
     for key, value in changes.items():
         if key in _OPTIONS:
             options.append((_OPTIONS[key], format(value, ".10g") if isinstance(value, float) else str(value)))
     step = changes.get("step_file") if not lab.plant_given else None
-    lines = [(["labkit", "design", *([str(step)] if step else [])], options)]
+    step_words = [str(path(step))] if step else []
+    lines = [(["labkit", "design", *step_words], options)]
     for part in (lab.config.part_a, lab.config.part_b):
-        lines.append((["labkit", "verify-run", str(part.run_file)],
-                      ([("--step-file", str(step))] if step else []) + options))
+        lines.append((["labkit", "verify-run", str(path(part.run_file))],
+                      ([("--step-file", step_words[0])] if step else []) + options))
 
     def command(words: list[str], pairs: list[tuple[str, str]]) -> str:
         pieces = [shlex.join(words)] + [shlex.join(pair) for pair in pairs]
         one = " ".join(pieces)
-        return one if len(one) <= _LINE else " \\\n    ".join(pieces)
+        return one if len(one) <= LINE_CHARACTERS else " \\\n    ".join(pieces)
 
     return listing("\n".join(command(words, pairs) for words, pairs in lines), "console")
-

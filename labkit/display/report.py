@@ -7,8 +7,7 @@ from dataclasses import dataclass, replace
 from types import MappingProxyType
 from typing import Any
 
-from labkit.display.numbers import Format, Number, Text, and_list, number
-from labkit.display.plant import plant_name
+from labkit.display.numbers import Format, Number, number
 from labkit.display.tables import Note, Table, table
 
 __all__ = [
@@ -17,10 +16,11 @@ __all__ = [
     "audit_label",
     "audit_table",
     "lab_audit_table",
+    "inputs_table",
+    "CAUSE_WORDS",
     "routes_table",
     "AuditValues",
     "audit_values",
-    "comparison_text",
     "report_plant_note",
 ]
 
@@ -64,19 +64,9 @@ _AUDIT_KINDS = MappingProxyType({
 })
 
 
-#: The audit table's word for each cause of a difference (labkit.report.CAUSES says it in full).
-_CAUSE_WORDS = MappingProxyType({"slip": "no: slip", "kv": "no: $K_v$", "rounding": "no: rounding",
-                                 "click": "no: click", "typing": "no: typing"})
-
-
-#: How the report got each differing number from its own printed numbers (the audit's routes).
-_ROUTE_WORDS = MappingProxyType({
-    "gpz": "the zero-order hold with eq. 4's $K_v$",
-    "c0": "the chain with eq. 4's $K_v$",
-    "c1": "the chain with eq. 4's $K_v$",
-    "k": "$2\\,b_0\\,T/N$ with the printed $b_0$, the half rounded up",
-    "kK": "the printed $k$ times the printed $K$",
-})
+#: The audit tables' word for each cause of a difference (labkit.report.CAUSES says it in full; the chapter explains each).
+CAUSE_WORDS: Mapping[str, str] = MappingProxyType({"slip": "slip", "kv": "$K_v$", "rounding": "rounding",
+                                                   "click": "click", "typing": "typing"})
 
 
 def audit_label(key: str) -> str:
@@ -113,13 +103,13 @@ def audit_table(audit: Any) -> Table:
     -------
     Table
         Columns: quantity (with unit), where the report prints it, printed, chain, agrees?
-        (yes, input, or "no:" and the cause).
+        (yes, input, or "no:" and the cause's word, :data:`CAUSE_WORDS`).
     """
     from labkit.report import PRINTED
 
     rows = []
     inputs = [(PRINTED[k], PRINTED[k].value, "input") for k in ("A", "B")]
-    found = [(f.printed, f.chain, "yes" if f.agrees else _CAUSE_WORDS[f.cause]) for f in audit.findings]
+    found = [(f.printed, f.chain, "yes" if f.agrees else f"no: {CAUSE_WORDS[f.cause]}") for f in audit.findings]
     for p, chain, word in inputs + found:
         fmt = printed_format(p)
         rows.append([audit_label(p.key), p.where.replace("section ", "§ "), Number(p.value, fmt), Number(chain, fmt),
@@ -138,9 +128,11 @@ def lab_audit_table(audit: Any, comparison: Any) -> Table | None:
     Returns
     -------
     Table or None
-        Columns: quantity, printed, this lab (in the book's formats), this lab vs printed (%),
-        for the inputs A and B and each printed design number (once: not the repeats of eqs. 18
-        and 19); None (nothing to show) when the lab is not the report's design.
+        Columns: quantity, printed, this lab (in the book's formats), change (%, this lab
+        against printed), for the inputs A and B and each printed design number (once: not
+        the repeats of eqs. 18 and 19); None (nothing to show) when the lab is not the
+        report's design. A lab's number that gives the printed digits has the change 0: the
+        difference is under the printed resolution.
     """
     if not comparison.same:
         return None
@@ -150,10 +142,36 @@ def lab_audit_table(audit: Any, comparison: Any) -> Table | None:
     repeats = ("zp_eq18", "z1_eq19")  # the same numbers printed again: nothing more to compare
     for p in [PRINTED["A"], PRINTED["B"]] + [f.printed for f in audit.findings if f.key not in repeats]:
         ours = comparison.numbers[p.key]
-        # below 10⁻³ % a change is written as a power of ten, like any small magnitude
-        change = number((ours - p.value) / abs(p.value), "change", scale=100.0, small=1e-3, small_sig=2)
-        rows.append([audit_label(p.key), Number(p.value, printed_format(p)), _lab_cell(p.key, ours, p), change])
-    return table(["quantity", "printed", "this lab", "this lab vs printed (%)"], rows)
+        change = 0.0 if p.agrees(ours) else (ours - p.value) / abs(p.value)
+        rows.append([audit_label(p.key), Number(p.value, printed_format(p)), _lab_cell(p.key, ours, p),
+                     number(change, "change", scale=100.0)])
+    return table(["quantity", "printed", "this lab", "change (%)"], rows)
+
+
+def inputs_table(comparison: Any) -> Table:
+    """The design's four inputs (arm, T, τ, gear ratio), a lab's beside the report's.
+
+    Parameters
+    ----------
+    comparison : labkit.report.LabComparison
+
+    Returns
+    -------
+    Table
+        Columns: input (with unit), this lab, report, same? (yes/no); a lab whose arm
+        cannot be told shows a dash.
+    """
+    rows = []
+    for d in comparison.inputs:
+        label, kind = _INPUT_LABELS[d.key]
+        ours = None if d.lab is None else number(d.lab, kind)
+        rows.append([label, ours, number(d.report, kind), "yes" if d.same else "no"])
+    return table(["input", "this lab", "report", "same?"], rows)
+
+
+#: The inputs of :func:`inputs_table`: label (with unit) and format kind.
+_INPUT_LABELS = MappingProxyType({"arm": ("arm (mm)", "arm"), "T": ("$T$ (ms)", "T"), "tau": ("$\\tau$ (ms)", "tau"),
+                                  "gear": ("$N$", "gear")})
 
 
 def routes_table(audit: Any) -> Table:
@@ -166,19 +184,19 @@ def routes_table(audit: Any) -> Table:
     Returns
     -------
     Table
-        One row per finding with a route; the route's value is written to the printed digits
-        and to two more, so that its rounding can be seen.
+        One row per finding with a route (:meth:`labkit.report.Audit.with_route`): printed,
+        the route's value written to two more digits than printed (so that its rounding can
+        be seen), the route rounded to the printed digits, and the cause's word
+        (:data:`CAUSE_WORDS`).
     """
     rows = []
-    for f in audit.differing:
-        if f.route is None:
-            continue
+    for f in audit.with_route():
         fmt = printed_format(f.printed)
         more = replace(fmt, small_sig=fmt.small_sig + 2, sig=fmt.sig + 2) if fmt.sig else replace(
             fmt, decimals=fmt.decimals + 2)
         rows.append([audit_label(f.key), Number(f.printed.value, fmt), Number(f.route, more), Number(f.route, fmt),
-                     _ROUTE_WORDS[f.key]])
-    return table(["quantity", "printed", "worked out", "to the printed digits", "how"], rows)
+                     CAUSE_WORDS[f.cause]])
+    return table(["quantity", "printed", "worked out", "rounded", "cause"], rows)
 
 
 @dataclass(frozen=True)
@@ -304,7 +322,6 @@ def audit_values(audit: Any, slips: Any) -> AuditValues:
     s = slips
     kv, k = audit["Kv"], audit["k"]
     high, low = sorted((p.real for p in s.printed_K_poles), reverse=True)
-    c0 = audit.design.inner.c0
     return AuditValues(
         A=printed("A", "counts/s/V"), A_plot=printed("A_plot", "counts/s/V"), B=printed("B", "s"),
         T=number(PRINTED["T"].value, "T"), tau=number(PRINTED["tau"].value, "tau"),
@@ -312,7 +329,7 @@ def audit_values(audit: Any, slips: Any) -> AuditValues:
         arm_b=number(PRINTED["arm_b"].value, "arm"),
         n_design=Number(len(audit.findings), count), n_agree=Number(len(audit.agreeing), count),
         n_differ=Number(len(audit.differing), count),
-        largest_difference=pct(max(abs(f.relative_difference) for f in audit.differing)),
+        largest_difference=pct(audit.largest_relative_difference),
         coefficient_change=pct(s.largest_coefficient_change), tolerance=pct(TOLERANCE),
         Kv=printed("Kv", "rad/s/V"), Kv_chain=Number(kv.chain, printed_format(kv.printed, "rad/s/V")),
         Kv_change=pct(abs(kv.relative_difference)),
@@ -322,73 +339,18 @@ def audit_values(audit: Any, slips: Any) -> AuditValues:
         k_route=number(k.route, "k", small_sig=5, unit="s"), k_without_2=number(s.k_without_2, "k", unit="s"),
         K=printed("K", "1/s"), K_break=number(s.K_break, "K", unit="1/s"), K_change=pct(abs(s.K_change)),
         z_break=number(s.z_break, "zb"),
-        pole_high=number(high, "zb"), pole_low=number(low, "zb"), pole_gap=number(high - low, sig=2),
+        pole_high=number(high, "zb"), pole_low=number(low, "zb"), pole_gap=number(s.printed_K_pole_gap, sig=2),
         two_K=number(2.0 * s.K_break, "K"), double_re=number(s.double_K_poles[0].real, "zb"),
         double_im=number(abs(s.double_K_poles[0].imag), "zb"), overshoot=pct(s.double_K_overshoot),
         B_low=number(s.B_range_s[0], "B"), B_high=number(s.B_range_s[1], "B"),
         c0_low=number(s.c0_for_B_range[0], "c0"), c0_high=number(s.c0_for_B_range[1], "c0"),
-        c0_spread=pct(abs(s.c0_for_B_range[1] - s.c0_for_B_range[0]) / 2.0 / c0),
-        K_spread=pct(abs(s.K_for_B_range[1] - s.K_for_B_range[0]) / 2.0 / s.K_break),
+        c0_spread=pct(s.c0_half_spread), K_spread=pct(s.K_half_spread),
         drive_volts=number(s.drive_volts, "volts", sig=4), A_volts=number(s.A_at_drive_volts, "A"),
-        A_volts_change=change(s.A_at_drive_volts / PRINTED["A"].value - 1.0),
-        c0_volts_change=change(s.c0_at_drive_volts / c0 - 1.0),
+        A_volts_change=change(s.A_volts_change), c0_volts_change=change(s.c0_volts_change),
         b_a=printed("b_a"), b_z1=printed("b_z1"), b_B_pole=number(s.b_B_from_pole_s, "time_ms"),
         b_z1_pole=number(s.b_z1_for_pole, "z1"), b_pole_zero=number(s.b_pole_for_z1, "a"),
         b_B_zero=number(s.b_B_from_zero_s, "time_ms"),
     )
-
-
-_DIFFERENCE_KINDS = MappingProxyType({"arm": "arm", "T": "T", "tau": "tau", "gear": "gear"})
-
-
-def _difference_words(d: Any) -> tuple[str, str]:
-    """(this lab's, the report's) value of one differing input, as words."""
-    kind = _DIFFERENCE_KINDS[d.key]
-    theirs = str(number(d.report, kind))
-    if d.key == "arm":
-        return ("an arm its lab file does not tell" if d.lab is None else f"the {number(d.lab, kind)} arm"), theirs
-    name = {"T": "T = ", "tau": "τ = ", "gear": "gear ratio "}[d.key]
-    return f"{name}{number(d.lab, kind)}", theirs
-
-
-def comparison_text(comparison: Any, lab: Any) -> Text:
-    """Whether a lab is the report's design and, if so, what its numbers beside the printed ones show.
-
-    Parameters
-    ----------
-    comparison : labkit.report.LabComparison
-    lab : labkit.lab.Lab
-        The lab compared (for its plant: A and B given, or the fit of which step test).
-
-    Returns
-    -------
-    Text
-    """
-    from labkit.report import INPUTS, PRINTED
-
-    if not comparison.same:
-        ours, theirs = zip(*(_difference_words(d) for d in comparison.differences))
-        return Text(f"This lab is not the report's design: it designs for {and_list(ours)}, where the report has "
-                    f"{and_list(theirs)}. Its numbers answer other inputs, so they are not compared with the printed "
-                    "ones.")
-    first = (f"This lab is the report's design (the {number(PRINTED['arm'].value, 'arm')} arm, "
-             f"T = {number(INPUTS['T'], 'T')}, τ = {number(INPUTS['tau'], 'tau')}, gear ratio "
-             f"{number(INPUTS['gear_ratio'], 'gear')}), so the table below puts its numbers beside the printed ones.")
-    if comparison.plant == "given" and comparison.plant_is_reports:
-        rest = ("It gives the report's own A and B, so its numbers repeat the chain on the report's inputs, "
-                "written in the book's formats.")
-    elif comparison.plant == "given":
-        rest = (f"It gives its plant as A = {number(lab.A, 'A')} and B = {number(lab.B, 'B')}: its numbers differ "
-                "from the printed ones through those two values alone.")
-    elif comparison.plant == "virtual":
-        rest = (f"Its plant is {plant_name(lab)}, a file of the virtual rig shipped with the book, not a "
-                "measurement: the differences show how the virtual rig, as calibrated, differs from the report's "
-                "reading of its own rig, and say nothing about the report's arithmetic.")
-    else:
-        rest = (f"Its plant is {plant_name(lab)}, which is not one of the virtual rig's files, while the report "
-                "read its A and B off a plot of its step test: the differences are those between the two readings "
-                "(and between the two recordings, if the files differ).")
-    return Text(f"{first} {rest}")
 
 
 def report_plant_note(part: Any) -> Note | None:
