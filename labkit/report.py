@@ -322,6 +322,15 @@ class Slips:
         return all(p.imag == 0.0 for p in self.printed_K_poles)
 
     @property
+    def double_K_damping(self) -> float:
+        """Damping ratio ζ of :attr:`double_K_poles` (s = ln(z)/T at the report's T; 1 for real poles)."""
+        p = self.double_K_poles[0]
+        if p.imag == 0.0:
+            return 1.0
+        s = complex(math.log(abs(p)), math.atan2(abs(p.imag), p.real)) / INPUTS["T"]
+        return -s.real / abs(s)
+
+    @property
     def A_volts_change(self) -> float:
         """How much larger A is when divided by :attr:`drive_volts` instead of 24 V, fraction."""
         return self.A_at_drive_volts / PRINTED["A"].value - 1.0

@@ -207,8 +207,9 @@ class AuditValues:
     ----------
     A, A_plot, B, T, tau, gear, arm, arm_b : Number
         The report's inputs as printed (A of eq. 3 and of eq. 2), T and τ in ms.
-    n_design, n_agree, n_differ : Number
-        Printed design numbers, and how many the chain reproduces to every digit or not.
+    n_design, n_agree, n_differ, n_routes : Number
+        Printed design numbers, how many the chain reproduces to every digit or not, and how
+        many of those that differ a route from the printed numbers gives back.
     largest_difference : Number
         The largest relative difference of a differing number, %.
     coefficient_change : Number
@@ -228,8 +229,9 @@ class AuditValues:
         The printed K, the closed-form breakaway gain, how far apart (%), the breakaway point.
     pole_high, pole_low, pole_gap : Number
         The closed-loop poles at the printed K, and their distance.
-    two_K, double_re, double_im, overshoot : Number
-        2K, the closed-loop poles re ± j·im when 2K is typed as K, and the overshoot then (%).
+    two_K, double_re, double_im, overshoot, double_damping : Number
+        2K, the closed-loop poles re ± j·im when 2K is typed as K, the overshoot then (%) and
+        the poles' damping ratio ζ.
     B_low, B_high, c0_low, c0_high, c0_spread, K_spread : Number
         The B range the printed B stands for, c0 at its ends, and the half-spreads of c0 and K (%).
     drive_volts, A_volts, A_volts_change, c0_volts_change : Number
@@ -250,6 +252,7 @@ class AuditValues:
     n_design: Number
     n_agree: Number
     n_differ: Number
+    n_routes: Number
     largest_difference: Number
     coefficient_change: Number
     tolerance: Number
@@ -276,6 +279,7 @@ class AuditValues:
     double_re: Number
     double_im: Number
     overshoot: Number
+    double_damping: Number
     B_low: Number
     B_high: Number
     c0_low: Number
@@ -328,7 +332,7 @@ def audit_values(audit: Any, slips: Any) -> AuditValues:
         gear=number(PRINTED["gear"].value, "gear"), arm=number(PRINTED["arm"].value, "arm"),
         arm_b=number(PRINTED["arm_b"].value, "arm"),
         n_design=Number(len(audit.findings), count), n_agree=Number(len(audit.agreeing), count),
-        n_differ=Number(len(audit.differing), count),
+        n_differ=Number(len(audit.differing), count), n_routes=Number(len(audit.with_route()), count),
         largest_difference=pct(audit.largest_relative_difference),
         coefficient_change=pct(s.largest_coefficient_change), tolerance=pct(TOLERANCE),
         Kv=printed("Kv", "rad/s/V"), Kv_chain=Number(kv.chain, printed_format(kv.printed, "rad/s/V")),
@@ -342,6 +346,7 @@ def audit_values(audit: Any, slips: Any) -> AuditValues:
         pole_high=number(high, "zb"), pole_low=number(low, "zb"), pole_gap=number(s.printed_K_pole_gap, sig=2),
         two_K=number(2.0 * s.K_break, "K"), double_re=number(s.double_K_poles[0].real, "zb"),
         double_im=number(abs(s.double_K_poles[0].imag), "zb"), overshoot=pct(s.double_K_overshoot),
+        double_damping=number(s.double_K_damping, "ratio"),
         B_low=number(s.B_range_s[0], "B"), B_high=number(s.B_range_s[1], "B"),
         c0_low=number(s.c0_for_B_range[0], "c0"), c0_high=number(s.c0_for_B_range[1], "c0"),
         c0_spread=pct(s.c0_half_spread), K_spread=pct(s.K_half_spread),
