@@ -21,6 +21,7 @@ pass them through here. The package's modules:
 - :mod:`~labkit.display.tables`: tables, listings and admonitions;
 - :mod:`~labkit.display.figures`: a figure as PNG;
 - :mod:`~labkit.display.steps`: set-point steps measured, paired and tabled;
+- :mod:`~labkit.display.checklist`: the lab checklist's tables (chapter 11);
 - :mod:`~labkit.display.files`: the lab's files, the rig's scales, the lab file and its commands;
 - :mod:`~labkit.display.plant`: the step fits and the zero-order hold (chapters 1-2);
 - :mod:`~labkit.display.loops`: the law, the root locus, the rig's inputs, the drive (chapters 3-5);
@@ -82,6 +83,12 @@ from labkit.display.steps import (
     STEP_TABLE_HEADER,
     ties,
     time_cell,
+)
+from labkit.display.checklist import (
+    RECORD_STATES,
+    record_state,
+    record_table,
+    typed_table,
 )
 from labkit.display.files import (
     changed_values,
@@ -254,6 +261,9 @@ __all__ = [
     "step_test",
     "sweep_text",
     "SWITCH_LABELS",
+    "RECORD_STATES",
+    "record_state",
+    "record_table",
     "Table",
     "table",
     "Text",
@@ -263,6 +273,7 @@ __all__ = [
     "together",
     "transfer_function",
     "twice",
+    "typed_table",
     "Values",
     "values",
     "verdict_note",
