@@ -13,3 +13,4 @@ chapters:
   - file: book/07_part_b
   - file: book/08_audit
   - file: book/09_your_lab
+  - file: book/11_checklist

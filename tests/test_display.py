@@ -272,45 +272,6 @@ def _write_lab(folder: Path, design: str, run_a: str = "A_VIRTUAL.M", step_b: st
     return Lab.load(path)
 
 
-def test_paths_are_shown_from_the_project_folder(tmp_path, monkeypatch):
-    project = tmp_path / "project"
-    (project / "book").mkdir(parents=True)
-    (project / "_toc.yml").write_text("root: x\n", encoding="utf-8")
-    monkeypatch.chdir(project / "book")  # a chapter runs in book/
-    assert display.path(project / "data" / "lab.toml") == "data/lab.toml"
-    assert display.path(tmp_path / "elsewhere.toml") == str((tmp_path / "elsewhere.toml").resolve())
-    monkeypatch.chdir(tmp_path)  # no project folder above: absolute
-    assert display.path(project / "data" / "lab.toml") == str((project / "data" / "lab.toml").resolve())
-
-
-def test_the_rigs_scales_come_from_labkit_units():
-    s = display.scales()
-    assert (str(s.counts_per_rev), str(s.pwm_full), str(s.volts_full), str(s.pwm_limit)) == (
-        "8192 counts/rev", "128 PWM units", "24 V", "126 PWM units")
-    assert (str(s.step_pwm), str(s.step_volts), str(s.report_volts), str(s.rig_factor)) == (
-        "127 PWM units", "23.81 V", "24 V", "2")
-    assert str(s.drive_gap) == "0.79 %"  # 24/23.8125 = 1.00787
-
-
-def test_files_table_and_origin_of_the_shipped_lab(shipped):
-    t = display.files_table(shipped)
-    assert [r[0] for r in t.rows] == ["design step test", "Part A run", "Part B run", "Part B step test"]
-    assert t.rows[0][1:] == ("data/ROT445.M", "step test", "720", "2", "yes")
-    assert display.data_origin(shipped).startswith("Every file this lab names is one of the virtual rig's")
-
-
-def test_origin_names_the_virtual_the_other_and_the_missing_files(tmp_path):
-    (tmp_path / "ROT445.M").write_text((DATA / "ROT445.M").read_text(encoding="utf-8").replace("18", "19", 1),
-                                       encoding="utf-8")
-    lab = _write_lab(tmp_path, f'step_file = "{tmp_path / "ROT445.M"}"', run_a="A_NOT_YET.M")
-    text = display.data_origin(lab)
-    assert text == ("Of the files this lab names, the Part B run and the Part B step test are the virtual rig's "
-                    "shipped files (the model's output, not measurements); the design step test is not. "
-                    "The Part A run is not recorded yet.")
-    row = next(r for r in display.files_table(lab).rows if r[0] == "Part A run")
-    assert row[2:] == ("not recorded yet", "–", "–", "–")
-
-
 def test_fit_table_marks_the_used_plant(shipped, tmp_path):
     rows = display.fit_table(shipped).rows
     assert [r[0] for r in rows] == ["graphical reading (used)", "least squares"]
@@ -484,15 +445,6 @@ def test_arm_plant_shows_the_arms_own_numbers(shipped_b, short_b):
     assert display.number(shipped_b.design_plant.a, "a").latex in display.arm_plant(shipped_b, design=True).latex
     assert "least-squares method" in display.arm_plant_text(short_b)
     assert "design's own fit" not in display.arm_plant_text(short_b)
-
-
-def test_the_report_plant_note_only_on_the_reports_arm(shipped_b, short_b):
-    note = display.report_plant_note(shipped_b)
-    assert note is not None and note.title == "The report's Part B plant"
-    # the zero a ZOH plant with the printed pole 0.9253 has (about 0.974; rig-facts), computed, not typed
-    assert "0.97445" in note.body and "0.9630" in note.body and "0.1030 s" in note.body
-    assert note._repr_markdown_().startswith("```{admonition} The report's Part B plant\n")
-    assert display.report_plant_note(short_b) is None
 
 
 def test_overshoot_is_never_a_zero_percentage():
@@ -690,123 +642,8 @@ def test_step_table_writes_an_invisible_overshoot_as_zero():
     assert rows[0][4] == "0" and rows[1][4] == "0.049"
 
 
-# --- chapters 8-9: the reproduction audit, and your own lab
-from importlib import resources as _resources  # noqa: E402
-from pathlib import Path as _Path  # noqa: E402
-
+# --- listings, and the plant's name (chapter 8-9's tests are in test_display_report.py)
 from labkit import Lab as _Lab  # noqa: E402
-from labkit import report as _report  # noqa: E402
-from labkit.errors import LabkitError  # noqa: E402
-
-_SHIPPED = _Path(str(_resources.files("labkit.shipped")))
-_NEGATIVE_ZERO = re.compile(r"(?<![\d.])-0(?:\.0+)?(?![\d.])")
-
-
-def _lab_toml(tmp_path, design: str, part_a_arm: int = 445):
-    path = tmp_path / "lab.toml"
-    path.write_text(f"[design]\n{design}\n\n[part_a]\nrun_file = \"{_SHIPPED}/A_VIRTUAL.M\"\narm_mm = {part_a_arm}\n\n"
-                    f"[part_b]\nrun_file = \"{_SHIPPED}/B_VIRTUAL.M\"\nstep_file = \"{_SHIPPED}/ROT335.M\"\n"
-                    "arm_mm = 335\n", encoding="utf-8")
-    return path
-
-
-_STUDENT = f'step_file = "{_SHIPPED}/ROT335.M"\nsample_time = 0.005\ntau = 0.030\ngear_ratio = 38.4\nfit = "lsq"'
-_GIVEN = "A = 11667\nB = 0.143\nsample_time = 0.008\ntau = 0.041\ngear_ratio = 38.4"
-
-
-def test_printed_numbers_are_written_with_their_printed_digits():
-    for p in _report.PRINTED.values():
-        text = display.Number(p.value, display.printed_format(p)).bare
-        if abs(p.value) >= 1e-3:
-            assert text == p.text, p.key
-        else:  # 0.00003728 is written 3.728 × 10⁻⁵: the same significant figures
-            digits = text.split(" × ")[0].replace(".", "")
-            assert digits == p.text.replace("0.", "").lstrip("0"), p.key
-    assert str(display.Number(3.72747e-5, display.printed_format(_report.PRINTED["k"]))) == "3.727 × 10⁻⁵"
-
-
-def test_audit_table_and_this_labs_table_only_for_the_reports_design(tmp_path):
-    audit = _report.audit()
-    table = display.audit_table(audit)
-    shipped = display.lab_audit_table(audit, _report.compare_lab(_Lab.load()))
-    student = _report.compare_lab(_Lab.load(_lab_toml(tmp_path, _STUDENT, 335)))
-    assert display.lab_audit_table(audit, student) is None
-    assert len(table.header) == 5 and len(shipped.header) == 4 and len(shipped.rows) == len(table.rows) - 2
-    assert [r[4] == "yes" for r in table.rows[2:]] == [f.agrees for f in audit.findings]
-    assert [r[4] for r in table.rows].count("yes") == len(audit.agreeing)
-    assert all(r[4].startswith("no: ") for r, f in zip(table.rows[2:], audit.findings) if not f.agrees)
-    once = [r[2] for r, key in zip(table.rows, ["A", "B", *(f.key for f in audit.findings)])
-            if key not in ("zp_eq18", "z1_eq19")]
-    assert [r[1] for r in shipped.rows] == once  # the same printed numbers, each once
-    for t in (table, shipped):
-        cells = " ".join(" ".join(r) for r in t.rows)
-        assert not re.search(r"0\.0000\d", cells), "a small number written out in decimals"
-        assert not _NEGATIVE_ZERO.search(cells)
-    given = _report.compare_lab(_Lab.load(_lab_toml(tmp_path, _GIVEN)))
-    repeat = display.lab_audit_table(audit, given)
-    k_row = next(r for r in repeat.rows if r[0] == display.audit_label("k"))
-    assert k_row[2] == "3.727 × 10⁻⁵"  # the chain's k in the book's format, not 0.0000372747
-
-
-def test_routes_table_gives_back_the_printed_digits():
-    audit = _report.audit()
-    t = display.routes_table(audit)
-    assert len(t.rows) == sum(f.route is not None for f in audit.differing)
-    for row in t.rows:
-        assert row[1] == row[3]  # printed == the route written to the printed digits
-
-
-def test_audit_values_are_magnitudes_where_the_text_says_how_far():
-    r = display.audit_values(_report.audit(), _report.slips())
-    for name in ("K_change", "Kv_change", "c0_spread", "K_spread", "coefficient_change", "largest_difference"):
-        assert not getattr(r, name).bare.startswith(("-", "+")), name
-    assert (r.n_agree.value + r.n_differ.value, r.n_design.bare) == (r.n_design.value, "17")
-    assert str(r.k) == "3.728 × 10⁻⁵ s" and str(r.K_break) == "111.40 1/s" and str(r.zp_eq18) == "0.822273"
-    assert r.A_low.bare < str(int(280000 / 24 * 100) / 100) < r.A_high.bare
-    for value in vars(r).values():
-        assert not _NEGATIVE_ZERO.search(value.bare)
-
-
-def test_comparison_text_says_where_this_labs_numbers_come_from(tmp_path):
-    shipped = display.comparison_text(_report.compare_lab(_Lab.load()), _Lab.load())
-    assert "virtual rig" in shipped and "not a measurement" in shipped and "ROT445.M" in shipped
-    given = _Lab.load(_lab_toml(tmp_path, _GIVEN))
-    assert "repeat the chain on the report's inputs" in display.comparison_text(_report.compare_lab(given), given)
-    other_AB = given.with_values(A=12000.0, B=0.15)
-    text = display.comparison_text(_report.compare_lab(other_AB), other_AB)
-    assert "A = 12000 counts/s/V" in text and "B = 0.1500 s" in text
-    student = _Lab.load(_lab_toml(tmp_path, _STUDENT, 335))
-    text = display.comparison_text(_report.compare_lab(student), student)
-    assert text.startswith("This lab is not the report's design") and "virtual" not in text
-    assert "the 335 mm arm, T = 5 ms and τ = 30 ms" in text and "445 mm, 8 ms and 41 ms" in text
-
-
-def test_lab_file_shows_the_file_and_what_the_code_changed():
-    lab = _Lab.load()
-    shown = display.lab_file(lab)._repr_markdown_()
-    assert lab.config.path.read_text(encoding="utf-8").rstrip() in shown and "Changed in code" not in shown
-    changed = display.lab_file(_Lab.load(tau=0.03, fit="lsq"))._repr_markdown_()
-    assert changed.endswith("Changed in code, not in the file: tau = 30 ms; fit = lsq.")
-    assert "no lab file" in display.lab_file(_report.report_lab())._repr_markdown_()
-
-
-@pytest.mark.parametrize("changes", [{}, {"tau": 0.03}, {"A": 11667.0, "B": 0.143}])
-def test_the_commands_shown_run_and_carry_the_changes(changes, capsys):
-    import shlex
-
-    from labkit.cli import main
-
-    lab = _Lab.load(**changes)
-    text = display.commands(lab)._repr_markdown_()
-    lines = text.split("\n", 1)[1].rsplit("\n", 1)[0].replace(" \\\n    ", " ").splitlines()
-    assert [shlex.split(line)[1] for line in lines] == ["design", "verify-run", "verify-run"]
-    assert main(shlex.split(lines[0])[1:]) == 0
-    out = capsys.readouterr().out
-    assert f"K = {display.values(lab).K.bare}" in out
-    assert main(shlex.split(lines[1])[1:]) == 0
-    assert "made with this design" in capsys.readouterr().out
-    with pytest.raises(LabkitError, match="no lab file"):
-        display.commands(_report.report_lab())
 
 
 def test_listing_fences_are_longer_than_any_run_of_backticks():

@@ -1,0 +1,229 @@
+"""labkit.display.report and labkit.display.files: the audit's tables, a lab against the report, the lab's files.
+
+What each table shows is tested against the facts it stands for (labkit.report, labkit.lab),
+not against sentences: the chapters' sentences are their Markdown.
+"""
+
+from __future__ import annotations
+
+import re
+import shlex
+from importlib import resources
+from pathlib import Path
+
+import pytest
+
+from labkit import Lab, display, report
+from labkit.errors import LabkitError
+from labkit.lab import file_origins, lab_files
+
+SHIPPED = Path(str(resources.files("labkit.shipped")))
+NEGATIVE_ZERO = re.compile(r"(?<![\d.])-0(?:\.0+)?(?![\d.])")
+STUDENT = f'step_file = "{SHIPPED}/ROT335.M"\nsample_time = 0.005\ntau = 0.030\ngear_ratio = 38.4\nfit = "lsq"'
+GIVEN = "A = 11667\nB = 0.143\nsample_time = 0.008\ntau = 0.041\ngear_ratio = 38.4"
+
+
+def lab_toml(tmp_path: Path, design: str, part_a_arm: int = 445, run_a: str = f"{SHIPPED}/A_VIRTUAL.M") -> Path:
+    path = tmp_path / "lab.toml"
+    path.write_text(f"[design]\n{design}\n\n[part_a]\nrun_file = \"{run_a}\"\narm_mm = {part_a_arm}\n\n"
+                    f"[part_b]\nrun_file = \"{SHIPPED}/B_VIRTUAL.M\"\nstep_file = \"{SHIPPED}/ROT335.M\"\n"
+                    "arm_mm = 335\n", encoding="utf-8")
+    return path
+
+
+# ---------------------------------------------------------------- the lab's files (chapter 0) and the rig's scales
+def test_paths_are_shown_from_the_project_folder(tmp_path, monkeypatch):
+    project = tmp_path / "project"
+    (project / "book").mkdir(parents=True)
+    (project / "_toc.yml").write_text("root: x\n", encoding="utf-8")
+    monkeypatch.chdir(project / "book")  # a chapter runs in book/
+    assert display.path(project / "data" / "lab.toml") == "data/lab.toml"
+    assert display.path(tmp_path / "elsewhere.toml") == str((tmp_path / "elsewhere.toml").resolve())
+    monkeypatch.chdir(tmp_path)  # no project folder above: absolute
+    assert display.path(project / "data" / "lab.toml") == str((project / "data" / "lab.toml").resolve())
+
+
+def test_the_rigs_scales_come_from_labkit_units():
+    s = display.scales()
+    assert (str(s.counts_per_rev), str(s.pwm_full), str(s.volts_full), str(s.pwm_limit)) == (
+        "8192 counts/rev", "128 PWM units", "24 V", "126 PWM units")
+    assert (str(s.step_pwm), str(s.step_volts), str(s.report_volts), str(s.rig_factor)) == (
+        "127 PWM units", "23.81 V", "24 V", "2")
+    assert str(s.drive_gap) == "0.79 %"  # 24/23.8125 = 1.00787
+
+
+def test_the_files_table_has_a_row_per_file_the_lab_names():
+    lab = Lab.load()
+    t = display.files_table(lab)
+    assert [r[0] for r in t.rows] == [f.role for f in lab_files(lab)] == [
+        "design step test", "Part A run", "Part B run", "Part B step test"]
+    assert t.rows[0][1:] == ("data/ROT445.M", "step test", "720", "2", "yes")  # Δt = 2 ms, 720 rows (rig-facts)
+    assert t.rows[1][3:5] == ("2000", "8")  # a run: 2000 rows at T = 8 ms
+    o = file_origins(lab)
+    assert o.virtual == tuple(r[0] for r in t.rows) and o.other == () and o.missing == () and o.named == 4
+
+
+def test_file_origins_tell_the_virtual_the_other_and_the_missing_files(tmp_path):
+    # an edited copy of a shipped step test is no longer the virtual rig's file
+    (tmp_path / "ROT445.M").write_text((SHIPPED / "ROT445.M").read_text(encoding="utf-8").replace("18", "19", 1),
+                                       encoding="utf-8")
+    lab = Lab.load(lab_toml(tmp_path, f'step_file = "{tmp_path / "ROT445.M"}"\n{GIVEN.split(chr(10), 2)[2]}',
+                            run_a=str(tmp_path / "A_NOT_YET.M")))
+    o = file_origins(lab)
+    assert o == type(o)(virtual=("Part B run", "Part B step test"), other=("design step test",),
+                        missing=("Part A run",))
+    row = next(r for r in display.files_table(lab).rows if r[0] == "Part A run")
+    assert row[2:] == ("to record", "–", "–", "–")
+    text = display.data_origin(lab)  # chapter 0's sentences still name each group by its roles
+    for role in (*o.virtual, *o.other, *o.missing):
+        assert role in text, role
+
+
+# ---------------------------------------------------------------- the audit's tables (chapter 8)
+def test_printed_numbers_are_written_with_their_printed_digits():
+    for p in report.PRINTED.values():
+        text = display.Number(p.value, display.printed_format(p)).bare
+        if abs(p.value) >= 1e-3:
+            assert text == p.text, p.key
+        else:  # 0.00003728 is written 3.728 × 10⁻⁵: the same significant figures
+            digits = text.split(" × ")[0].replace(".", "")
+            assert digits == p.text.replace("0.", "").lstrip("0"), p.key
+    assert str(display.Number(3.72747e-5, display.printed_format(report.PRINTED["k"]))) == "3.727 × 10⁻⁵"
+
+
+def test_the_audit_table_says_which_printed_numbers_the_chain_gives():
+    audit = report.audit()
+    t = display.audit_table(audit)
+    assert [r[4] for r in t.rows[:2]] == ["input", "input"]
+    assert [r[4] == "yes" for r in t.rows[2:]] == [f.agrees for f in audit.findings]
+    for r, f in zip(t.rows[2:], audit.findings):
+        assert (r[2] == r[3]) == f.agrees, f.key  # written to the printed digits, agreeing reads the same
+        if not f.agrees:
+            assert r[4] == f"no: {display.CAUSE_WORDS[f.cause]}"
+    cells = " ".join(" ".join(r) for r in t.rows)
+    assert not re.search(r"0\.0000\d", cells), "a small number written out in decimals"
+    assert not NEGATIVE_ZERO.search(cells)
+
+
+def test_the_routes_table_gives_back_the_printed_digits():
+    audit = report.audit()
+    t = display.routes_table(audit)
+    assert [r[0] for r in t.rows] == [display.audit_label(f.key) for f in audit.with_route()]
+    assert len(t.rows) == 5 and len(audit.differing) - len(audit.with_route()) == 3  # Kv, K, zp of eq. 18: none
+    for row, f in zip(t.rows, audit.with_route()):
+        assert row[1] == row[3]  # printed == the route written to the printed digits
+        assert row[4] == display.CAUSE_WORDS[f.cause]
+
+
+def test_the_audits_facts_are_what_the_text_quotes():
+    audit, s = report.audit(), report.slips()
+    assert audit.largest_relative_difference == max(abs(f.relative_difference) for f in audit.differing)
+    low, high = s.c0_for_B_range
+    assert s.c0_half_spread == pytest.approx((high - low) / 2 / audit.design.inner.c0, rel=1e-12)
+    assert s.c0_half_spread > 100 * s.K_half_spread  # the reading of B moves c0, hardly K
+    p, q = s.printed_K_poles
+    assert s.printed_K_poles_real and s.printed_K_pole_gap == pytest.approx(abs(p.real - q.real), rel=1e-12)
+    assert s.A_volts_change == pytest.approx(128 / 127 - 1, rel=1e-12)
+    assert s.c0_volts_change == pytest.approx(127 / 128 - 1, rel=1e-12)
+    # typing 2K for K: the issue's "ζ ≈ 0.69, about 5 % overshoot"
+    assert s.double_K_damping == pytest.approx(0.69, abs=0.005) and s.double_K_overshoot == pytest.approx(0.05, abs=0.003)
+
+
+def test_audit_values_are_magnitudes_where_the_text_says_how_far():
+    r = display.audit_values(report.audit(), report.slips())
+    for name in ("K_change", "Kv_change", "c0_spread", "K_spread", "coefficient_change", "largest_difference"):
+        assert not getattr(r, name).bare.startswith(("-", "+", "\u2212")), name
+    assert (r.n_agree.value + r.n_differ.value, r.n_design.bare, r.n_routes.bare) == (r.n_design.value, "17", "5")
+    assert str(r.k) == "3.728 × 10⁻⁵ s" and str(r.K_break) == "111.40 1/s" and str(r.zp_eq18) == "0.822273"
+    assert r.A_low.bare < str(int(280000 / 24 * 100) / 100) < r.A_high.bare
+    for value in vars(r).values():
+        assert not NEGATIVE_ZERO.search(value.bare)
+
+
+# ---------------------------------------------------------------- a lab beside the report (chapter 8)
+def test_a_labs_inputs_beside_the_reports(tmp_path):
+    student = report.compare_lab(Lab.load(lab_toml(tmp_path, STUDENT, 335)))
+    t = display.inputs_table(student)
+    assert [r[0] for r in t.rows] == ["arm (mm)", "$T$ (ms)", "$\\tau$ (ms)", "$N$"]
+    assert [r[1:] for r in t.rows] == [("335", "445", "no"), ("5", "8", "no"), ("30", "41", "no"), ("38.4", "38.4", "yes")]
+    assert (student.same, student.n_same, [d.key for d in student.differences]) == (False, 1, ["arm", "T", "tau"])
+    assert display.lab_audit_table(report.audit(), student) is None  # not the report's design: nothing to compare
+    unknown = report.compare_lab(report.report_lab())  # no arm can be told
+    assert display.inputs_table(unknown).rows[0][1:] == ("–", "445", "no")
+
+
+@pytest.mark.parametrize(("design", "case"), [(None, "virtual"), (GIVEN, "reports"),
+                                              (GIVEN.replace("11667", "12000"), "given")])
+def test_what_a_labs_numbers_beside_the_printed_ones_can_show(tmp_path, design, case):
+    lab = Lab.load() if design is None else Lab.load(lab_toml(tmp_path, design))
+    here = report.compare_lab(lab)
+    assert here.same and here.n_same == 4 and here.case == case
+    audit = report.audit()
+    t = display.lab_audit_table(audit, here)
+    keys = ["A", "B", *(f.key for f in audit.findings if f.key not in ("zp_eq18", "z1_eq19"))]
+    assert [r[0] for r in t.rows] == [display.audit_label(k) for k in keys]
+    for row, key in zip(t.rows, keys):
+        p = report.PRINTED[key]
+        # a number that gives the printed digits is "0" (under the printed resolution), never "1.6 × 10⁻⁵ %"
+        assert (row[3] == "0") == p.agrees(here.numbers[key]), key
+        assert "×" not in row[3], key
+    if case == "reports":  # the report's own A and B: the chain again, so only the audit's differences remain
+        assert {k for row, k in zip(t.rows, keys) if row[3] != "0"} == {f.key for f in audit.differing} - {"zp_eq18"}
+
+
+# ---------------------------------------------------------------- the lab file and its commands (chapter 9)
+def test_lab_file_shows_the_file_and_changed_values_name_what_code_changed():
+    lab = Lab.load()
+    shown = display.lab_file(lab)._repr_markdown_()
+    assert shown == "```toml\n" + lab.config.path.read_text(encoding="utf-8").rstrip("\n") + "\n```"
+    assert display.changed_values(lab) == ""
+    assert display.changed_values(Lab.load(tau=0.03, fit="lsq")) == "tau = 30 ms; fit = lsq"
+    with pytest.raises(LabkitError, match="no lab file"):
+        display.lab_file(report.report_lab())
+
+
+def _command_lines(block) -> list[str]:
+    text = block._repr_markdown_()
+    return text.split("\n", 1)[1].rsplit("\n", 1)[0].splitlines()
+
+
+@pytest.mark.parametrize("changes", [{}, {"tau": 0.03}, {"A": 11667.0, "B": 0.143}])
+def test_the_commands_shown_run_and_carry_the_changes(changes, capsys):
+    from labkit.cli import main
+
+    lab = Lab.load(**changes)
+    lines = " ".join(_command_lines(display.commands(lab))).replace(" \\    ", " ").replace("\\ ", "")
+    commands = [c for c in re.split(r"(?=labkit )", lines) if c.strip()]
+    assert [shlex.split(c)[1] for c in commands] == ["design", "verify-run", "verify-run"]
+    assert main(shlex.split(commands[0])[1:]) == 0
+    assert f"K = {display.values(lab).K.bare}" in capsys.readouterr().out
+    assert main(shlex.split(commands[1])[1:]) == 0
+    assert "made with this design" in capsys.readouterr().out
+    with pytest.raises(LabkitError, match="no lab file"):
+        display.commands(report.report_lab())
+
+
+def test_long_commands_are_continued_an_option_a_line(tmp_path):
+    deep = tmp_path / ("a_rather_long_folder_name_for_a_students_lab" * 2)
+    deep.mkdir()
+    lab = Lab.load(lab_toml(deep, "step_file = \"" + str(SHIPPED / "ROT445.M") + "\"\n" + GIVEN.split("\n", 2)[2]))
+    lines = _command_lines(display.commands(lab.with_values(tau=0.03)))
+    assert len(lines) > 3  # continued
+    for line in lines:
+        # each line short, or one piece (the command and its file, or one option and its value)
+        assert len(line) <= display.LINE_CHARACTERS or len(shlex.split(line.rstrip(" \\"))) <= 3, line
+    assert sum(line.startswith("labkit ") for line in lines) == 3 and lines[-1].startswith("    --")
+
+
+# ---------------------------------------------------------------- the report's Part B plant (chapter 7's note)
+def test_the_report_plant_note_only_on_the_reports_arm(tmp_path):
+    shipped_b = Lab.load().part_b
+    note = display.report_plant_note(shipped_b)
+    c = report.part_b_plant()
+    assert note is not None and note.title == "The report's Part B plant"
+    # the zero a ZOH plant with the printed pole has (≈ 0.974, rig-facts), computed, not typed
+    assert display.number(c.z1_zoh, "z1").latex in note.body and report.PRINTED["b_z1"].text in note.body
+    path = tmp_path / "lab.toml"
+    path.write_text(lab_toml(tmp_path, GIVEN).read_text(encoding="utf-8").replace("arm_mm = 335", "arm_mm = 225")
+                    .replace("ROT335", "ROT225"), encoding="utf-8")
+    assert display.report_plant_note(Lab.load(path).part_b) is None
