@@ -66,6 +66,8 @@ sphinx:
     frontmatter: book/_ext
     # a figure directive without an image captions the output of the code cell above it
     cell_figures: book/_ext
+    # long lines of code and listings wrap instead of running off the page
+    wrap_code: book/_ext
   recursive_update: true
   config:
     html_theme_options:
