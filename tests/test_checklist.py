@@ -78,9 +78,12 @@ def test_the_five_numbers_are_the_designs_with_the_decimals_they_are_typed_with(
     assert shipped.verdict_tolerance == TOLERANCE
 
 
-def test_the_typed_table_writes_what_is_typed(shipped):
-    t = display.typed_table(shipped)
-    assert [r[1:] for r in t.rows] == [(f"{x.typed:.{x.decimals}f}", str(x.decimals)) for x in shipped.typed]
+def test_the_numbers_are_written_as_they_are_typed(shipped):
+    shown = display.typed_numbers(shipped)
+    for x in shipped.typed:
+        written = getattr(shown, x.name).bare.replace("\u2212", "-")  # one minus sign, whichever the book writes
+        assert written == f"{x.typed:.{x.decimals}f}", x.name
+    assert str(shown.K).endswith(" 1/s") and str(shown.c0) == shown.c0.bare
 
 
 def test_the_shipped_profile_is_the_courses_input_txt(shipped):

@@ -21,7 +21,7 @@ pass them through here. The package's modules:
 - :mod:`~labkit.display.tables`: tables, listings and admonitions;
 - :mod:`~labkit.display.figures`: a figure as PNG;
 - :mod:`~labkit.display.steps`: set-point steps measured, paired and tabled;
-- :mod:`~labkit.display.checklist`: the lab checklist's tables (chapter 11);
+- :mod:`~labkit.display.checklist`: the lab checklist's numbers as typed and its table of files (chapter 11);
 - :mod:`~labkit.display.files`: the lab's files, the rig's scales, the lab file and its commands;
 - :mod:`~labkit.display.plant`: the step fits and the zero-order hold (chapters 1-2);
 - :mod:`~labkit.display.loops`: the law, the root locus, the rig's inputs, the drive (chapters 3-5);
@@ -88,7 +88,8 @@ from labkit.display.checklist import (
     RECORD_STATES,
     record_state,
     record_table,
-    typed_table,
+    TypedNumbers,
+    typed_numbers,
 )
 from labkit.display.files import (
     changed_values,
@@ -273,7 +274,8 @@ __all__ = [
     "together",
     "transfer_function",
     "twice",
-    "typed_table",
+    "TypedNumbers",
+    "typed_numbers",
     "Values",
     "values",
     "verdict_note",

@@ -1,8 +1,8 @@
-"""The lab checklist's tables (chapter 11): the numbers to type, and the files to record."""
+"""The lab checklist (chapter 11): the numbers to type as they are typed, and the table of files to record."""
 
 from __future__ import annotations
 
-from types import MappingProxyType
+from dataclasses import dataclass
 from typing import Any
 
 from labkit.display.files import path
@@ -13,20 +13,36 @@ __all__ = [
     "RECORD_STATES",
     "record_state",
     "record_table",
-    "typed_table",
+    "TypedNumbers",
+    "typed_numbers",
 ]
 
-
-#: How the typed-numbers table names each number (Markdown math) and its unit.
-_TYPED_LABELS = MappingProxyType({"a1": "$a_1$", "a2": "$a_2$", "c0": "$c_0$ (V per rad/s)",
-                                  "c1": "$c_1$ (V per rad/s)", "K": "$K$ (1/s)"})
 
 #: The state words of :func:`record_table` (chapter 11 says what each means).
 RECORD_STATES = ("done", "not made", "mismatch", "to record", "recorded")
 
 
-def typed_table(checklist: Any) -> Table:
-    """The five numbers to type into the rig, written with exactly the decimals they are typed with.
+@dataclass(frozen=True)
+class TypedNumbers:
+    """The five numbers to type into the rig, each a :class:`Number` with exactly the decimals it is typed with.
+
+    Attributes
+    ----------
+    a1, a2, c0, c1 : Number
+        The coefficients (c0 and c1 in V per rad/s, written without the unit).
+    K : Number
+        The position gain, 1/s (written with its unit).
+    """
+
+    a1: Number
+    a2: Number
+    c0: Number
+    c1: Number
+    K: Number
+
+
+def typed_numbers(checklist: Any) -> TypedNumbers:
+    """The five numbers of a checklist (:attr:`labkit.checklist.Checklist.typed`) as they are typed.
 
     Parameters
     ----------
@@ -34,12 +50,10 @@ def typed_table(checklist: Any) -> Table:
 
     Returns
     -------
-    Table
-        Columns: number (with unit), type (the typed value), decimals.
+    TypedNumbers
     """
-    rows = [(_TYPED_LABELS[t.name], Number(t.typed, Format(sig=None, decimals=t.decimals)), t.decimals)
-            for t in checklist.typed]
-    return table(("number", "type", "decimals"), rows)
+    return TypedNumbers(**{t.name: Number(t.typed, Format(sig=None, decimals=t.decimals, unit="1/s" if t.name == "K"
+                                                          else "")) for t in checklist.typed})
 
 
 def record_state(item: Any) -> str:
