@@ -13,4 +13,5 @@ chapters:
   - file: book/07_part_b
   - file: book/08_audit
   - file: book/09_your_lab
+  - file: book/10_explore
   - file: book/11_checklist
