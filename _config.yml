@@ -68,6 +68,8 @@ sphinx:
     cell_figures: book/_ext
     # the student's report: numbered on its own, its sections still to write listed (make pdf prints it)
     handin: book/_ext
+    # long lines of code and listings wrap instead of running off the page
+    wrap_code: book/_ext
   recursive_update: true
   config:
     html_theme_options:

@@ -21,6 +21,7 @@ pass them through here. The package's modules:
 - :mod:`~labkit.display.tables`: tables, listings and admonitions;
 - :mod:`~labkit.display.figures`: a figure as PNG;
 - :mod:`~labkit.display.steps`: set-point steps measured, paired and tabled;
+- :mod:`~labkit.display.checklist`: the lab checklist's numbers as typed and its table of files (chapter 11);
 - :mod:`~labkit.display.files`: the lab's files, the rig's scales, the lab file and its commands;
 - :mod:`~labkit.display.plant`: the tables of the step fits and the zero-order hold's terms (chapters 1-2);
 - :mod:`~labkit.display.loops`: the root locus's numbers, the rig's inputs, the drive's table (chapters 3-5);
@@ -87,11 +88,20 @@ from labkit.display.steps import (
     ties,
     time_cell,
 )
+from labkit.display.checklist import (
+    RECORD_STATES,
+    record_state,
+    record_table,
+    TypedNumbers,
+    typed_numbers,
+)
 from labkit.display.files import (
+    changed_values,
     commands,
     data_origin,
     files_table,
     lab_file,
+    LINE_CHARACTERS,
     path,
     Scales,
     scales,
@@ -155,7 +165,8 @@ from labkit.display.report import (
     audit_table,
     audit_values,
     AuditValues,
-    comparison_text,
+    CAUSE_WORDS,
+    inputs_table,
     lab_audit_table,
     printed_format,
     report_plant_note,
@@ -180,10 +191,11 @@ __all__ = [
     "audit_values",
     "AuditValues",
     "Block",
+    "changed_values",
     "clip_table",
     "commands",
     "compare_steps",
-    "comparison_text",
+    "CAUSE_WORDS",
     "complex_text",
     "controller_equation",
     "data_origin",
@@ -214,8 +226,10 @@ __all__ = [
     "gap_table",
     "gap_usable",
     "how_many",
+    "inputs_table",
     "lab_audit_table",
     "lab_file",
+    "LINE_CHARACTERS",
     "LEFT_SIDES",
     "listing",
     "locus_equations",
@@ -259,6 +273,9 @@ __all__ = [
     "student_lines",
     "sweep_text",
     "SWITCH_LABELS",
+    "RECORD_STATES",
+    "record_state",
+    "record_table",
     "Table",
     "table",
     "Text",
@@ -268,6 +285,8 @@ __all__ = [
     "together",
     "transfer_function",
     "twice",
+    "TypedNumbers",
+    "typed_numbers",
     "Values",
     "values",
     "verdict_note",

@@ -1,0 +1,95 @@
+"""The lab checklist (chapter 11): the numbers to type as they are typed, and the table of files to record."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from labkit.display.files import path
+from labkit.display.numbers import Format, Number, number
+from labkit.display.tables import Table, table
+
+__all__ = [
+    "RECORD_STATES",
+    "record_state",
+    "record_table",
+    "TypedNumbers",
+    "typed_numbers",
+]
+
+
+#: The state words of :func:`record_table` (chapter 11 says what each means).
+RECORD_STATES = ("done", "not made", "mismatch", "to record", "recorded")
+
+
+@dataclass(frozen=True)
+class TypedNumbers:
+    """The five numbers to type into the rig, each a :class:`Number` with exactly the decimals it is typed with.
+
+    Attributes
+    ----------
+    a1, a2, c0, c1 : Number
+        The coefficients (c0 and c1 in V per rad/s, written without the unit).
+    K : Number
+        The position gain, 1/s (written with its unit).
+    """
+
+    a1: Number
+    a2: Number
+    c0: Number
+    c1: Number
+    K: Number
+
+
+def typed_numbers(checklist: Any) -> TypedNumbers:
+    """The five numbers of a checklist (:attr:`labkit.checklist.Checklist.typed`) as they are typed.
+
+    Parameters
+    ----------
+    checklist : labkit.checklist.Checklist
+
+    Returns
+    -------
+    TypedNumbers
+    """
+    return TypedNumbers(**{t.name: Number(t.typed, Format(sig=None, decimals=t.decimals, unit="1/s" if t.name == "K"
+                                                          else "")) for t in checklist.typed})
+
+
+def record_state(item: Any) -> str:
+    """The state word of a run (:class:`labkit.checklist.RunItem`) or step test (:class:`~labkit.checklist.StepTestItem`).
+
+    ``"to record"`` (not there yet), ``"recorded"`` (a step test that is there), and for a
+    recorded run ``"mismatch"`` (another sample time or other set points than the lab's),
+    ``"not made"`` (the verdict: not made with the design) or ``"done"``.
+    """
+    if hasattr(item, "recorded"):
+        if not item.recorded:
+            return "to record"
+        if not item.run_ok:
+            return "mismatch"
+        return "done" if item.made_with_design else "not made"
+    return "recorded" if item.exists else "to record"
+
+
+def record_table(checklist: Any) -> Table:
+    """The files a lab session records: the step tests, then Part A's and Part B's runs.
+
+    Parameters
+    ----------
+    checklist : labkit.checklist.Checklist
+
+    Returns
+    -------
+    Table
+        Columns: file (as the lab names it, or the course's name of a step test the lab
+        does not name yet), key (the lab file's key that names it, or would), arm (mm),
+        state (:func:`record_state`).
+    """
+    rows = []
+    for s in checklist.step_tests:
+        shown = path(s.path) if s.path is not None else s.course_file
+        rows.append((shown, f"`{s.key}`", None if s.arm_mm is None else number(s.arm_mm, "arm"), record_state(s)))
+    for r in checklist.runs:
+        rows.append((path(r.path), f"`{r.key}`", number(r.arm_mm, "arm"), record_state(r)))
+    return table(("file", "key", "arm (mm)", "state"), rows)
