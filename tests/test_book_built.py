@@ -142,3 +142,40 @@ def test_every_chapter_has_a_download_button(built):
     for page in PAGES:
         assert f'_sources/{page}.ipynb"' in page_source(built, page), f"{page}: no notebook download link"
         assert (built / "_sources" / f"{page}.ipynb").is_file()
+
+
+def tables_without_a_sentence(source: str) -> list[str]:
+    """The tables of a page's main content that are not followed by a paragraph about them.
+
+    The first block after a table (a paragraph, another table, a heading, a figure or a code
+    listing, in document order) must be a paragraph of at least a few words: the sentence that
+    reads the table. Returns the start of each offending table's text.
+    """
+    from bs4 import BeautifulSoup
+
+    main = BeautifulSoup(_main(source) + "</main>", "html.parser")
+    bad = []
+    for table in main.find_all("table"):
+        after = next((el for el in table.find_all_next(["p", "table", "h1", "h2", "h3", "h4", "figure", "pre"])
+                      if table not in el.parents), None)
+        words = len(after.get_text(" ", strip=True).split()) if after is not None else 0
+        if after is None or after.name != "p" or words < 5:
+            bad.append(" ".join(table.get_text(" ", strip=True).split())[:60])
+    return bad
+
+
+@pytest.mark.parametrize(("html_text", "n_bad"), [
+    ("<main><table><tr><td>1</td></tr></table><p>The table shows one number, read here.</p></main>", 0),
+    ("<main><table><tr><td>1</td></tr></table><h2>Next</h2><p>A paragraph of the next section.</p></main>", 1),
+    ("<main><div><table><tr><td>1</td></tr></table></div></main>", 1),
+    ("<main><table><tr><td>1</td></tr></table><p>Too short.</p></main>", 1),
+    ("<main><table><tr><td>1</td></tr></table><table><tr><td>2</td></tr></table><p>Both tables are read in this sentence.</p></main>", 1),
+])
+def test_the_table_check_finds_a_table_left_unread(html_text, n_bad):
+    assert len(tables_without_a_sentence(html_text)) == n_bad
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_every_table_is_followed_by_a_sentence_about_it(built, page):
+    """Issue 15: each table on a page is read in the text directly below it."""
+    assert tables_without_a_sentence(page_source(built, page)) == [], f"{page}: tables not read in the text"
