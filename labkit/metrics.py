@@ -26,10 +26,15 @@ import numpy as np
 from labkit.errors import LabkitError, finite, positive
 from labkit.units import PWM_LIMIT
 
-__all__ = ["StepMetrics", "first_crossing", "limit_time_s", "overshoot_counts", "segment_metrics", "step_metrics"]
+__all__ = ["OVERSHOOT_RESOLUTION_COUNTS", "StepMetrics", "first_crossing", "largest_overshoot", "limit_time_s",
+           "overshoot_counts", "seen_overshoot_pct", "segment_metrics", "step_metrics"]
 
 #: Settling band, fraction of the step.
 SETTLING_BAND = 0.02
+#: The smallest overshoot the output encoder can show, output counts: a response that never gets
+#: half a count past its set point reads the set point itself (a linear simulation's 10⁻¹¹ % of
+#: rounding is no overshoot).
+OVERSHOOT_RESOLUTION_COUNTS = 0.5
 
 
 @dataclass(frozen=True)
@@ -238,6 +243,36 @@ def overshoot_counts(m: StepMetrics) -> float:
     float
     """
     return m.overshoot_pct / 100.0 * abs(m.setpoint_to_counts - m.setpoint_from_counts)
+
+
+def seen_overshoot_pct(m: StepMetrics) -> float:
+    """A step's overshoot as the encoder can show it, % of the step: 0 below :data:`OVERSHOOT_RESOLUTION_COUNTS`.
+
+    Parameters
+    ----------
+    m : StepMetrics
+
+    Returns
+    -------
+    float
+    """
+    return 0.0 if overshoot_counts(m) < OVERSHOOT_RESOLUTION_COUNTS else m.overshoot_pct
+
+
+def largest_overshoot(measures) -> StepMetrics | None:
+    """The step of a signal that overshoots most (in counts), or None when none overshoots by the encoder's resolution.
+
+    Parameters
+    ----------
+    measures : sequence of StepMetrics
+
+    Returns
+    -------
+    StepMetrics or None
+        None also for no steps.
+    """
+    worst = max(measures, key=overshoot_counts, default=None)
+    return None if worst is None or overshoot_counts(worst) < OVERSHOOT_RESOLUTION_COUNTS else worst
 
 
 def limit_time_s(time_s: Any, setpoint: Any, pwm: Any, limit: float = PWM_LIMIT, initial: float = 0.0) -> tuple[float, ...]:
