@@ -253,3 +253,107 @@ def test_evidence_of_a_run_at_rest_has_no_fit(report_design) -> None:
                           "output_counts": 0.0, "error_counts": 0.0, "motor_speed_counts_per_s": 0.0, "pwm": 0.0})
     ev = evidence(still, report_design)
     assert math.isnan(ev.gain_error) and math.isnan(ev.two_K_error) and not ev.kept.any()
+
+
+# ----------------------------------------------------------------------------- how sure the verdict is
+
+
+def test_the_standard_errors_are_the_spread_of_rounding_alone(virtual_runs, report_design) -> None:
+    """A Monte Carlo of the rounding itself on a virtual run's samples: δ(k) independent and uniform over ±½ unit.
+
+    d(k) = δ(k) − a1·δ(k−1) − a2·δ(k−2), so neighbouring residuals are correlated; the verdict's
+    standard errors must be the spread of the fit over many such draws. Counting the residuals
+    as independent instead would make δK's twice too large (its regressor w is smooth, and the
+    weights of d sum to 1 − a1 − a2 = 0).
+    """
+    from labkit.law import run_arrays
+    from labkit.verdict import evidence, rounding_covariance
+
+    c = report_design
+    ev = evidence(virtual_runs["A"], c)
+    _, _, _, _, p = run_arrays(virtual_runs["A"])
+    X = np.column_stack([ev.increment_pwm, ev.position_pwm])[ev.kept]
+    k = ev.sample[ev.kept]
+    rng = np.random.default_rng(7)
+    fits = []
+    for _ in range(2000):
+        delta = np.where(np.abs(p) >= 126, 0.0, rng.uniform(-0.5, 0.5, p.size))
+        d = delta[k] - c.a1 * delta[k - 1] - c.a2 * delta[k - 2]
+        fits.append(np.linalg.lstsq(X, d, rcond=None)[0])
+    spread = np.std(fits, axis=0, ddof=1)
+    se = np.sqrt(np.diag(rounding_covariance(X, k, p, c.a1, c.a2)))
+    assert se == pytest.approx(spread, rel=0.06)
+    v = judge_run(virtual_runs["A"], c, sample_time_s=T)
+    assert (v.gain_error_stderr, v.two_K_error_stderr) == pytest.approx(tuple(se), rel=1e-12)
+    iid = np.sqrt((1 + c.a1**2 + c.a2**2) / 12 * np.diag(np.linalg.inv(X.T @ X)))
+    assert iid[1] > 1.5 * spread[1]  # what the independent-residual formula said
+
+
+def test_the_standard_errors_match_virtual_runs_that_differ_only_in_their_encoders(report_design) -> None:
+    """Runs of the virtual rig with the report's design, each with other sub-count phases of its encoders."""
+    from labkit.rig import course_profile, load_params, round_controller, simulate_runs_batch
+
+    n = 48
+    off = np.random.default_rng(3).uniform(0.0, 1.0, (2, n))
+    b = simulate_runs_batch([load_params()] * n, 445.0, course_profile(), report_design, encoder_offsets=off, warn=False)
+    typed = round_controller(report_design)  # the rig runs the coefficients as typed
+    verdicts = [judge_run(run_frame(b.setpoint_counts - b.output_counts[:, j], b.motor_speed_counts_per_s[:, j],
+                                    b.pwm[:, j]), typed, sample_time_s=T) for j in range(n)]
+    assert all(v.made_with_design for v in verdicts)
+    for name in ("gain_error", "two_K_error"):
+        spread = np.std([getattr(v, name) for v in verdicts], ddof=1)
+        se = np.mean([getattr(v, f"{name}_stderr") for v in verdicts])
+        assert 0.6 < spread / se < 1.5, (name, spread, se)
+
+
+def test_a_design_whose_plant_is_off_by_less_than_the_tolerance_passes_too(virtual_runs, report_design) -> None:
+    """Honest about the price of 1.5 %: A 1 % off passes, 3 % off does not (c0 ∝ 1/A; 2K does not depend on A)."""
+    from labkit.verdict import plant_tolerance
+
+    pt = plant_tolerance(11667.0, 0.143, **{"T": T, "tau": 0.041, "gear_ratio": 38.4})
+    assert pt.A_rel == pytest.approx(1 - 1 / (1 + TOLERANCE))
+    assert 0.012 < pt.B_rel < 0.02
+    for shift, made in ((0.01, True), (-0.01, True), (0.03, False)):
+        other = design_chain(A=11667.0 * (1 + shift), B=0.143, **REPORT_CHAIN).controller()
+        assert other.c0 / report_design.c0 == pytest.approx(1 / (1 + shift))
+        assert judge_run(virtual_runs["A"], other, sample_time_s=T).made_with_design is made
+
+
+def test_the_separation_of_two_designs_is_the_verdict_of_one_against_the_other(virtual_runs, report_design,
+                                                                               book_design) -> None:
+    from labkit.verdict import separation
+
+    s = separation(virtual_runs["A"], report_design, book_design, sample_time_s=T)
+    assert s.c0_rel_diff == pytest.approx(book_design.c0 / report_design.c0 - 1)
+    assert s.verdict == judge_run(virtual_runs["A"], book_design, sample_time_s=T)
+    assert not s.verdict.made_with_design and s.stderrs > 10
+
+
+def test_a_virtual_run_leaves_no_sample_out(virtual_runs, report_design) -> None:
+    v = judge_run(virtual_runs["B"], report_design, sample_time_s=T)
+    assert v.n_dropped == v.n_dropped_reversing == 0 and math.isnan(v.dropped_nearer_zero_pwm)
+    assert not any("left out" in r for r in v.reasons)
+
+
+@pytest.mark.realdata
+@pytest.mark.parametrize("name", ["A", "B"])
+def test_the_samples_a_real_run_leaves_out_are_reversals_of_its_drive(real_runs, report_design, name) -> None:
+    """On the course's runs every sample left out is one where the drive changes sign, logged nearer zero than the law.
+
+    The law is evaluated on the logged speed and position error themselves, so a jitter of the
+    logged speed cannot be why a sample is left out.
+    """
+    from labkit.verdict import evidence
+
+    run = real_runs[name]
+    v = judge_run(run, report_design, sample_time_s=T)
+    ev = evidence(run, report_design)
+    assert v.n_dropped > 0 and v.n_dropped_reversing == v.n_dropped
+    assert 1.0 < v.dropped_nearer_zero_pwm < 2.5
+    dropped = ~ev.kept
+    logged = ev.law_pwm + ev.fitted_residual_pwm
+    assert np.all(np.abs(logged[dropped]) < np.abs(ev.law_pwm[dropped]))  # every one of them nearer zero
+    # elsewhere the logged drive is not nearer zero than the law's on average
+    same_sign = ~ev.reverses & (np.abs(ev.increment_pwm) > 0.5)
+    assert abs(np.mean(np.abs(ev.law_pwm[same_sign]) - np.abs(logged[same_sign]))) < 0.1
+    assert any("the drive reverses" in r for r in v.reasons)
