@@ -18,7 +18,7 @@ from labkit.errors import LabkitError
 from labkit.law import RigController, run_arrays, verify_run
 from labkit.units import PWM_LIMIT, PWM_PER_VOLT, RAD_PER_COUNT
 
-__all__ = ["Identification", "identify_run"]
+__all__ = ["COEFFICIENTS", "CoefficientDifference", "Identification", "identify_run", "law_difference"]
 
 #: Largest one-step residual the rounding alone can cause, in PWM units:
 #: |δ(k)| + a1|δ(k−1)| + a2|δ(k−2)| ≤ 0.5·(1 + a1 + a2) = 1 with |δ| ≤ 0.5.
@@ -224,3 +224,82 @@ def identify_run(run: Any, max_iter: int = 20) -> Identification:
         n_rejected=int(k_all.size - y.size),
         residual_rms_pwm=float(np.sqrt(np.mean(r**2))),
     )
+
+
+#: The law's numbers :func:`law_difference` compares (a1 = 1 − a2 is not compared apart from a2).
+COEFFICIENTS = ("a2", "c0", "c1", "two_K")
+#: How many standard errors apart an identified number must be from the design's to be "off".
+OFF_STDERRS = 3.0
+
+
+@dataclass(frozen=True)
+class CoefficientDifference:
+    """One number of the law identified from a run, against the design's.
+
+    Attributes
+    ----------
+    name : str
+        ``"a2"``, ``"c0"``, ``"c1"`` or ``"two_K"`` (:data:`COEFFICIENTS`).
+    design : float
+        The design's value (a2 dimensionless, c0 and c1 in V per rad/s, 2K in 1/s).
+    identified : float
+        The value identified from the run, same unit.
+    stderr : float
+        Its standard error (:attr:`Identification.stderr`), same unit.
+    off : bool
+        The identified value is more than :data:`OFF_STDERRS` standard errors from the
+        design's and differs from it by more than the verdict's tolerance
+        (:data:`labkit.verdict.TOLERANCE`): the run's law has another value there.
+    """
+
+    name: str
+    design: float
+    identified: float
+    stderr: float
+    off: bool
+
+    @property
+    def rel_diff(self) -> float:
+        """(identified − design)/|design|, a fraction (0.01 = 1 % larger)."""
+        return (self.identified - self.design) / abs(self.design)
+
+    @property
+    def rel_stderr(self) -> float:
+        """The standard error over |design|, a fraction."""
+        return self.stderr / abs(self.design)
+
+    @property
+    def stderrs(self) -> float:
+        """(identified − design)/stderr: how many standard errors apart (inf for a zero standard error)."""
+        diff = self.identified - self.design
+        return math.copysign(math.inf, diff) if self.stderr == 0.0 else diff / self.stderr
+
+
+def law_difference(identified: Identification, design: RigController) -> tuple[CoefficientDifference, ...]:
+    """The law identified from a run set against a design's, number by number: which of them is off.
+
+    The verdict (:func:`labkit.verdict.judge_run`) fits only a common scale of c0 and c1
+    and one of 2K; a design with another plant or time constant differs in the
+    controller's zero and in a2 too, which those two corrections cannot say. This
+    compares each number of the law with its standard error.
+
+    Parameters
+    ----------
+    identified : Identification
+        The law identified from the run (:func:`identify_run`).
+    design : RigController
+        The design's controller.
+
+    Returns
+    -------
+    tuple of CoefficientDifference
+        In the order of :data:`COEFFICIENTS`.
+    """
+    from labkit.verdict import TOLERANCE
+
+    out = []
+    for name in COEFFICIENTS:
+        d, i, se = float(getattr(design, name)), float(getattr(identified, name)), float(identified.stderr[name])
+        off = abs(i - d) > OFF_STDERRS * se and abs(i - d) > TOLERANCE * abs(d)
+        out.append(CoefficientDifference(name, d, i, se, off))
+    return tuple(out)

@@ -525,6 +525,13 @@ class Part:
         return identify_run(self.run)
 
     @cached_property
+    def law_difference(self):
+        """The law identified from the run against the design's, number by number (:func:`labkit.identify.law_difference`)."""
+        from labkit.identify import law_difference
+
+        return law_difference(self.identification, self.lab.controller)
+
+    @cached_property
     def controller(self) -> RigController:
         """The controller the simulations run: the design's, unless a recorded run was not made with it (then the run's own)."""
         if not self.recorded or self.made_with_design:
@@ -1358,4 +1365,39 @@ def design_on(part: Part) -> Lab:
                            gear_ratio=lab.gear_ratio, arm_mm=part.arm_mm)
 
 
-__all__ += ["changed_in_code", "design_arm_mm", "design_on"]
+def rival_designs(lab: Lab) -> Mapping[str, Any]:
+    """Other plausible designs of this lab, to set the verdict's tolerance against (chapter 6).
+
+    The other readings of the step test the design plant comes from: the design's own step
+    test (:func:`plant_choices`), or, for A and B given, the step test they match
+    (:attr:`Lab.plant_match`); with neither, the report's plant (A = 11667 counts/s/V,
+    B = 0.143 s) at this lab's sample time, τ and gear ratio, unless that is this design.
+
+    Parameters
+    ----------
+    lab : Lab
+
+    Returns
+    -------
+    mapping of str to labkit.design.Design
+        ``"graphical"``, ``"lsq"`` or ``"report"``: each with the lab's T, τ and gear ratio.
+    """
+    from labkit.rig import REPORT_DESIGN
+
+    choices = dict(plant_choices(lab))
+    first = next(iter(choices))
+    rivals = {m: d for m, d in choices.items() if m != first}
+    matched = lab.plant_match.matched if lab.plant_given else None
+    if not rivals and matched is not None:
+        step = read_step_test(matched.path)
+        for m in FIT_METHODS:
+            f = fit_step(step, method=m)
+            rivals[m] = design_chain(A=f.A_counts_per_s_per_V, B=f.B_s, T=lab.T_s, tau=lab.tau_s,
+                                     gear_ratio=lab.gear_ratio, fit=f)
+    if not rivals and (lab.A, lab.B) != (REPORT_DESIGN["A"], REPORT_DESIGN["B"]):
+        rivals["report"] = design_chain(A=REPORT_DESIGN["A"], B=REPORT_DESIGN["B"], T=lab.T_s, tau=lab.tau_s,
+                                        gear_ratio=lab.gear_ratio)
+    return MappingProxyType(rivals)
+
+
+__all__ += ["changed_in_code", "design_arm_mm", "design_on", "rival_designs"]

@@ -35,7 +35,7 @@ import pandas as pd
 from labkit.errors import LabkitError, positive
 from labkit.units import RAD_PER_COUNT
 
-__all__ = ["LinearSim", "LoopPoles", "loop_poles", "loop_transfer_functions", "simulate_linear"]
+__all__ = ["DIPOLE_FRACTION", "LinearSim", "LoopPoles", "Mode", "loop_poles", "loop_transfer_functions", "simulate_linear"]
 
 
 
@@ -249,6 +249,95 @@ def _tidy(roots: Any) -> tuple[complex, ...]:
     return tuple(sorted(out, key=lambda r: (-round(abs(r), 12), -r.imag)))
 
 
+#: A pole forms a dipole with a zero nearer to it than this fraction of its distance to the nearest
+#: other pole (its own complex conjugate aside) and to z = 1: the zero all but cancels its mode.
+DIPOLE_FRACTION = 0.25
+#: Real poles this close are one pole counted twice (a double root splits by rounding).
+_SAME_POLE = 1e-6
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One pole of the loop (a complex pair once, a repeated real pole once), and what it does.
+
+    Attributes
+    ----------
+    pole : complex
+        The pole (of a pair, the one with the positive imaginary part).
+    multiplicity : int
+        2 for a real pole counted twice (the breakaway point of the design), else 1.
+    time_constant_s : float
+        The time constant of its envelope, −T/ln|z|, s (0 for a pole at the origin).
+    damping_ratio : float
+        Its damping ratio read in the s-plane (s = ln z / T); 1 for a real pole.
+    zero : complex or None
+        The closed-loop zero nearest to it (None: the loop has no zero).
+    zero_distance : float
+        How far that zero is, in the z-plane (inf without one).
+    role : str
+        ``"dipole"``: a zero lies nearer to it than :data:`DIPOLE_FRACTION` of its distance to the
+        nearest other pole and to 1, so the zero all but cancels its mode; ``"fast"``: its time
+        constant is under one sample, so it is over within a sample; ``"dominant"``: the slowest
+        of the others, which sets how fast the loop settles; ``"other"``: the rest.
+    """
+
+    pole: complex
+    multiplicity: int
+    time_constant_s: float
+    damping_ratio: float
+    zero: complex | None
+    zero_distance: float
+    role: str
+
+    @property
+    def pair(self) -> bool:
+        """A complex pair."""
+        return self.pole.imag != 0.0
+
+
+def _modes(poles: tuple[complex, ...], zeros: tuple[complex, ...], T: float) -> tuple[Mode, ...]:
+    found: list[list] = []  # [pole, multiplicity]
+    for p in poles:
+        if p.imag < 0:
+            continue
+        same = next((m for m in found if p.imag == 0 and m[0].imag == 0 and abs(m[0] - p) <= _SAME_POLE), None)
+        if same is not None:
+            same[1] += 1
+        else:
+            found.append([p, 1])
+    rows = []
+    for p, mult in found:
+        others = [q for q in poles if abs(q - p) > _SAME_POLE and abs(q - p.conjugate()) > _SAME_POLE]
+        room = min([abs(q - p) for q in others] + [abs(1.0 - p)])
+        tau = 0.0 if abs(p) == 0.0 else -T / math.log(abs(p))
+        zeta = 1.0 if p.imag == 0.0 else float(-np.log(complex(p)).real / abs(np.log(complex(p))))
+        rows.append({"pole": p, "multiplicity": mult, "time_constant_s": tau, "damping_ratio": zeta, "room": room,
+                     "role": "fast" if tau < T else "other"})
+    # each zero cancels one pole at most: the closest pole–zero pairs (against the pole's room) first
+    free = list(zeros)
+    pairs = sorted(((abs(z - r["pole"]) / r["room"] if r["room"] > 0 else math.inf, i, j)
+                    for i, r in enumerate(rows) for j, z in enumerate(zeros)), key=lambda x: x[0])
+    used_z: set[int] = set()
+    for ratio, i, j in pairs:
+        r = rows[i]
+        if r["role"] == "other" and r["multiplicity"] == 1 and ratio < DIPOLE_FRACTION and j not in used_z:
+            r["role"], r["zero_index"] = "dipole", j
+            used_z.add(j)
+    for r in rows:  # the zero beside each pole: its own dipole's, else the nearest one no dipole has taken
+        j = r.get("zero_index")
+        if j is None:
+            candidates = [z for k, z in enumerate(zeros) if k not in used_z] or free
+            zero = min(candidates, key=lambda z: abs(z - r["pole"]), default=None)
+        else:
+            zero = zeros[j]
+        r["zero"], r["zero_distance"] = zero, (math.inf if zero is None else abs(zero - r["pole"]))
+    slow = [r for r in rows if r["role"] == "other"]
+    if slow:
+        max(slow, key=lambda r: r["time_constant_s"])["role"] = "dominant"
+    keys = ("pole", "multiplicity", "time_constant_s", "damping_ratio", "zero", "zero_distance", "role")
+    return tuple(Mode(*(r[k] for k in keys)) for r in sorted(rows, key=lambda r: -r["time_constant_s"]))
+
+
 @dataclass(frozen=True)
 class LoopPoles:
     """Poles and zeros of the linear position loop (set point → output), common factors cancelled.
@@ -267,6 +356,55 @@ class LoopPoles:
     poles: tuple[complex, ...]
     zeros: tuple[complex, ...]
     T_s: float
+
+    @property
+    def modes(self) -> tuple[Mode, ...]:
+        """Each pole once (a pair once, a double pole once), slowest first, with its role (:class:`Mode`)."""
+        return _modes(self.poles, self.zeros, self.T_s)
+
+    @property
+    def dominant(self) -> Mode | None:
+        """The dominant pole: the slowest that is neither in a dipole nor over within a sample (None: no such pole)."""
+        return next((m for m in self.modes if m.role == "dominant"), None)
+
+    @property
+    def dipoles(self) -> tuple[Mode, ...]:
+        """The poles that a zero all but cancels."""
+        return tuple(m for m in self.modes if m.role == "dipole")
+
+    def without(self, mode: Mode) -> float:
+        """How much the unit-step response changes when a real pole and the zero beside it are taken out, fraction of the step.
+
+        The loop's transfer function is rebuilt from its poles and zeros with unit gain at
+        z = 1 (a position loop follows a constant set point exactly), once as it is and once
+        without ``mode.pole`` and ``mode.zero``; the result is the largest difference of the
+        two step responses. For a dipole it says how little the pair shows.
+
+        Parameters
+        ----------
+        mode : Mode
+            A real pole with a zero (:attr:`Mode.zero`), typically a dipole.
+
+        Returns
+        -------
+        float
+        """
+        from scipy.signal import lfilter
+
+        if mode.pair or mode.zero is None:
+            raise LabkitError("without: expected a real pole with a zero beside it")
+
+        def step(poles, zeros):
+            num, den = np.real(np.poly(zeros)), np.real(np.poly(poles))
+            num = np.concatenate([np.zeros(den.size - num.size), num]) * (np.polyval(den, 1.0) / np.polyval(num, 1.0))
+            return lfilter(num, den, np.ones(n))
+
+        slowest = max((m.time_constant_s for m in self.modes), default=self.T_s)
+        n = int(min(20_000, max(50, math.ceil(10.0 * slowest / self.T_s))))
+        poles, zeros = list(self.poles), list(self.zeros)
+        poles.pop(int(np.argmin([abs(p - mode.pole) for p in poles])))
+        zeros.pop(int(np.argmin([abs(z - mode.zero) for z in zeros])))
+        return float(np.max(np.abs(step(self.poles, self.zeros) - step(poles, zeros))))
 
     def time_constant_s(self, pole: complex) -> float:
         """The time constant of a pole's envelope, −T/ln|z|, s."""

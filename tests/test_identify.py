@@ -76,3 +76,44 @@ def test_identification_of_noise_fails_only_with_labkit_error(seed):
         assert str(exc).startswith("run DataFrame: ") and "\n" not in str(exc)
     else:
         assert isinstance(ident, Identification) and ident.two_K > 0
+
+
+# ----------------------------------------------------------------------------- which number of a law is off
+
+
+def _ident(**values) -> Identification:
+    base = dict(T_s=0.008, a1=0.912, a2=0.088, c0=0.364, c1=-0.344, two_K=222.8, K=111.4,
+                stderr={"a1": 0.002, "a2": 0.002, "c0": 0.0007, "c1": 0.0007, "two_K": 3.0, "K": 1.5},
+                match_within_1_pwm=0.99, n_used=1900, n_rejected=0, residual_rms_pwm=0.4)
+    return Identification(**{**base, **values})
+
+
+def test_a_number_is_off_when_it_is_beyond_three_standard_errors_and_the_tolerance():
+    from labkit.identify import law_difference
+
+    design = RigController(a1=0.912, a2=0.088, c0=0.364, c1=-0.344, two_K=222.8)
+    # c0 1 % off at 5 standard errors (A_MORRIS.M's case): more than noise, less than the tolerance: not off
+    # c1 2 % off at 10 standard errors: off; 2K 2 % off but within 3 standard errors: not off
+    found = {d.name: d for d in law_difference(_ident(c0=0.364 * 0.99, c1=-0.344 * 1.02, two_K=222.8 * 1.02), design)}
+    assert list(found) == ["a2", "c0", "c1", "two_K"]
+    assert [found[n].off for n in found] == [False, False, True, False]
+    assert found["c0"].rel_diff == pytest.approx(-0.01) and found["c0"].stderrs == pytest.approx(-0.00364 / 0.0007)
+    assert found["c1"].rel_diff == pytest.approx(-0.02)  # c1 is negative: larger in magnitude is a negative change
+    assert found["two_K"].rel_stderr == pytest.approx(3.0 / 222.8)
+
+
+def test_the_books_design_has_its_c0_and_c1_off_and_its_2K_right(virtual_run):
+    """The graphical fit of the virtual ROT445.M changes c0 and c1 by 2.3 % and K hardly: the law names them, not 2K."""
+    from pathlib import Path
+
+    from labkit.design import design_chain
+    from labkit.fit import fit_step
+    from labkit.identify import law_difference
+    from labkit.io import read_step_test
+
+    fit = fit_step(read_step_test(Path(__file__).resolve().parents[1] / "data" / "ROT445.M"), method="graphical")
+    book = design_chain(A=fit.A_counts_per_s_per_V, B=fit.B_s, T=0.008, tau=0.041, gear_ratio=38.4).controller()
+    ident = identify_run(virtual_run)
+    off = {d.name: d.off for d in law_difference(ident, book)}
+    assert off == {"a2": False, "c0": True, "c1": True, "two_K": False}
+    assert not any(d.off for d in law_difference(ident, rig.report_controller()))

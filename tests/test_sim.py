@@ -220,3 +220,56 @@ def test_time_constant_and_damping_ratio_of_a_sampled_pole(zeta, wn, T):
     poles = LoopPoles((z, z.conjugate()), (), T)
     assert poles.damping_ratio(z) == pytest.approx(zeta, rel=1e-9)
     assert poles.time_constant_s(z) == pytest.approx(1.0 / (zeta * wn), rel=1e-9)
+
+
+# --- chapter 7: which pole dominates, and which are dipoles
+
+
+def _loop(zeros, poles, T=0.008):
+    """The poles and zeros of a loop built by hand: unit gain at z = 1, as a position loop has."""
+    num, den = np.poly(zeros), np.poly(poles)
+    tf = control.tf(num * np.polyval(den, 1.0) / np.polyval(num, 1.0), den, T)
+    return tf, LoopPoles(tuple(complex(p) for p in poles), tuple(complex(z) for z in zeros), T)
+
+
+def test_a_pole_beside_a_zero_is_a_dipole_and_the_slowest_other_pole_dominates():
+    # 0.95 sits 0.003 from the zero 0.947; the other poles are 0.8 and 0.02 (faster than a sample: e^-1 = 0.37)
+    tf, lp = _loop([0.947, -0.9], [0.95, 0.8, 0.02])
+    roles = {round(m.pole.real, 3): m.role for m in lp.modes}
+    assert roles == {0.95: "dipole", 0.8: "dominant", 0.02: "fast"}
+    assert lp.dominant.pole == 0.8 and lp.dominant.time_constant_s == pytest.approx(-0.008 / math.log(0.8))
+    assert [m.pole for m in lp.dipoles] == [0.95] and lp.dipoles[0].zero == 0.947
+    # the dipole hardly shows: taken out with its zero, the step response moves by a few % of the step,
+    # against the whole step for the dominant pole; checked against python-control's own step response
+    k = np.arange(400)
+    y = control.step_response(tf, T=k * 0.008).outputs.ravel()
+    without, _ = _loop([-0.9], [0.8, 0.02])
+    y2 = control.step_response(without, T=k * 0.008).outputs.ravel()
+    assert lp.without(lp.dipoles[0]) == pytest.approx(np.max(np.abs(y - y2)), rel=1e-6)
+    assert lp.without(lp.dipoles[0]) < 0.05
+
+
+def test_a_zero_far_from_its_pole_makes_no_dipole_and_each_zero_pairs_with_its_own_pole():
+    _, lp = _loop([0.9], [0.95, 0.8])   # 0.05 from 0.95, against 0.15 to the other pole and 0.05 to 1
+    assert [m.role for m in lp.modes] == ["dominant", "other"]
+    _, lp = _loop([0.95, 0.7], [0.951, 0.702, 0.8])
+    assert {round(m.pole.real, 3): m.role for m in lp.modes} == {0.951: "dipole", 0.702: "dipole", 0.8: "dominant"}
+    assert {round(m.pole.real, 3): m.zero for m in lp.dipoles} == {0.951: 0.95, 0.702: 0.7}
+
+
+def test_the_breakaway_double_pole_is_one_dominant_mode_counted_twice(design):
+    lp = loop_poles(design.inner, design.controller().two_K, 38.4)
+    (m,) = [x for x in lp.modes if x.role != "fast"]
+    assert m.role == "dominant" and m.multiplicity == 2 and not m.pair
+    assert m.pole.real == pytest.approx(design.outer.z_break, abs=1e-6)
+
+
+def test_a_mismatched_loop_names_its_pair_and_the_dipole_of_the_controllers_zero(design, report):
+    """The design's controller on a lighter arm's plant (B = 0.104 s): its zero no longer cancels the plant's pole."""
+    c = design.controller()
+    lp = loop_poles(c, c.two_K, 38.4, velocity_plant(report["A"], 0.104, 0.008))
+    dom = lp.dominant
+    assert dom.pair and 0.9 < dom.damping_ratio < 1.0
+    assert dom.time_constant_s == max(m.time_constant_s for m in lp.modes if m.role not in ("dipole", "fast"))
+    own = loop_poles(design.inner, c.two_K, 38.4)  # on its own plant the zero cancels exactly: no dipole is left
+    assert own.dipoles == ()

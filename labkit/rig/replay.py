@@ -261,6 +261,24 @@ class GapShares:
     full_output_counts: np.ndarray
     slip_phase_counts: float
 
+    @property
+    def usable(self) -> bool:
+        """True when the full model is closer to the run than the linear one, so that the shares mean something."""
+        values = [self.linear_rms_counts, self.full_rms_counts, *self.share.values()]
+        return self.linear_rms_counts > self.full_rms_counts and all(np.isfinite(values))
+
+    @property
+    def order(self) -> tuple[str, ...]:
+        """The switches, largest share first; when the shares mean nothing (:attr:`usable` False), closest alone first."""
+        if self.usable:
+            return tuple(sorted(self.names, key=lambda n: -self.share[n]))
+        return tuple(sorted(self.names, key=lambda n: self.alone_rms_counts[n]))
+
+    @property
+    def costs(self) -> tuple[str, ...]:
+        """The switches whose absence moves the full model furthest from the run first (:attr:`without_rms_counts`)."""
+        return tuple(sorted(self.names, key=lambda n: -self.without_rms_counts[n]))
+
 
 def gap_shares(
     run: "LabFile | pd.DataFrame",

@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from labkit.errors import LabkitError
-from labkit.metrics import StepMetrics, overshoot_counts, segment_metrics
+from labkit.metrics import StepMetrics, largest_overshoot, overshoot_counts, segment_metrics
 from labkit.rig.params import ARM_RANGE_MM, FULL, RigParams, Switches, check_arm, load_params
 from labkit.rig.replay import _logged, estimate_slip_phase
 from labkit.rig.simulate import as_controller, simulate_runs_batch
@@ -25,7 +25,7 @@ from labkit.rig.simulate import as_controller, simulate_runs_batch
 if TYPE_CHECKING:  # pragma: no cover
     from labkit.io import LabFile
 
-__all__ = ["ROBUSTNESS_ARMS_MM", "ROBUSTNESS_PLAY", "Sweep", "robustness_arms", "sweep"]
+__all__ = ["ROBUSTNESS_ARMS_MM", "ROBUSTNESS_PLAY", "Member", "Sweep", "robustness_arms", "sweep"]
 
 #: The arm lengths of the robustness sweep: five, evenly over the calibrated range, mm.
 ROBUSTNESS_ARMS_MM = tuple(float(a) for a in np.linspace(ARM_RANGE_MM[0], ARM_RANGE_MM[1], 5))
@@ -46,6 +46,35 @@ def robustness_arms(arm_mm: float) -> tuple[float, ...]:
     tuple of float
     """
     return tuple(sorted(set(ROBUSTNESS_ARMS_MM) | {float(arm_mm)}))
+
+
+@dataclass(frozen=True)
+class Member:
+    """One run of a sweep: its arm, its gear play and its step measures.
+
+    Attributes
+    ----------
+    arm_mm : float
+        Arm length, mm.
+    play : float
+        Gear play, in multiples of the calibrated play.
+    steps : tuple of StepMetrics
+        Its set-point steps measured (:func:`labkit.metrics.segment_metrics`).
+    """
+
+    arm_mm: float
+    play: float
+    steps: tuple[StepMetrics, ...]
+
+    @property
+    def settles(self) -> bool:
+        """Every step enters the ±2 % band for good before the next one."""
+        return all(m.settling_time_s is not None for m in self.steps)
+
+    @property
+    def settling_s(self) -> float | None:
+        """Its longest settling time over the steps, s (None when a step never settles)."""
+        return max(m.settling_time_s for m in self.steps) if self.settles and self.steps else None
 
 
 @dataclass(frozen=True)
@@ -123,6 +152,27 @@ class Sweep:
         """Longest settling time over each member's steps, s; NaN where a step never settles."""
         return self._grid(lambda ms: np.nan if any(m.settling_time_s is None for m in ms)
                           else max(m.settling_time_s for m in ms))
+
+    def members(self, switches: Switches = FULL) -> tuple[Member, ...]:
+        """The runs with these switches, arm by arm within each amount of play."""
+        i = self.switches.index(switches)
+        return tuple(Member(a, k, self.steps[i][j][n]) for j, k in enumerate(self.play_factors)
+                     for n, a in enumerate(self.arms_mm))
+
+    def unsettled(self, switches: Switches = FULL) -> tuple[Member, ...]:
+        """The runs that do not settle at some step."""
+        return tuple(m for m in self.members(switches) if not m.settles)
+
+    def slowest(self, switches: Switches = FULL) -> Member | None:
+        """Of the runs that settle at every step, the one with the longest settling time (None: none settles)."""
+        return max((m for m in self.members(switches) if m.settles and m.steps), key=lambda m: m.settling_s,
+                   default=None)
+
+    def largest_overshoot(self, switches: Switches = FULL) -> tuple[Member, StepMetrics] | None:
+        """The run and step that overshoot most, in counts; None when none overshoots by the encoder's half count."""
+        found = [(m, largest_overshoot(m.steps)) for m in self.members(switches)]
+        found = [(m, s) for m, s in found if s is not None]
+        return max(found, key=lambda f: overshoot_counts(f[1]), default=None)
 
     @property
     def final_error_counts(self) -> np.ndarray:
