@@ -108,7 +108,7 @@ def test_before_the_session_the_part_chapters_show_the_prediction(before, monkey
     typed = [display.number(x, kind).bare for x, kind in ((r.a1, "a1"), (r.a2, "a2"), (r.c0, "c0"), (r.c1, "c1"),
                                                           (r.K, "K"))]
     tables = output_text(cells)
-    assert all(t in tables for t in typed), typed
+    assert all(t in shown for t in typed), typed  # a sentence or a table: chapter 5's table is not printed again
     # the prediction: its figure, and the step measures of the linear simulation and the virtual rig
     assert any("image/png" in o.get("data", {}) for o in figure_outputs(cells, figure))
     steps = p.prediction.steps

@@ -11,6 +11,7 @@ from labkit import Lab, rig
 from labkit.metrics import (OVERSHOOT_RESOLUTION_COUNTS, StepMetrics, largest_overshoot, overshoot_counts,
                             seen_overshoot_pct)
 from labkit.rig import GapShares, Switches
+from test_lab_parts import lab_file
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 NAMES = Switches.names()
@@ -73,24 +74,6 @@ def test_the_shipped_sweep_agrees_with_its_arrays():
     assert worst in member.steps
 
 
-def _lab(tmp_path, design: str) -> Lab:
-    path = tmp_path / "lab.toml"
-    path.write_text(f"""[design]
-{design}
-sample_time = 0.008
-tau = 0.041
-gear_ratio = 38.4
-[part_a]
-run_file = "{DATA}/A_VIRTUAL.M"
-arm_mm = 445
-[part_b]
-run_file = "{DATA}/B_VIRTUAL.M"
-step_file = "{DATA}/ROT335.M"
-arm_mm = 335
-""", encoding="utf-8")
-    return Lab.load(path)
-
-
 def test_the_rival_designs_are_the_other_readings_of_the_step_test_the_plant_comes_from(tmp_path):
     from labkit.fit import fit_step
     from labkit.lab import rival_designs
@@ -100,7 +83,8 @@ def test_the_rival_designs_are_the_other_readings_of_the_step_test_the_plant_com
     assert list(rivals) == ["lsq"] and rivals["lsq"].plant.B_s == shipped.fits["lsq"].B_s
     # A and B read off ROT335.M: the rivals are both readings of the step test they match
     f = fit_step(shipped.part_b.step, method="graphical")
-    given = _lab(tmp_path, f"A = {f.A_counts_per_s_per_V * 1.01}\nB = {f.B_s}")
+    given = Lab.load(lab_file(tmp_path, f"A = {f.A_counts_per_s_per_V * 1.01}\nB = {f.B_s}",
+                              f'step_file = "{DATA}/ROT335.M"\narm_mm = 335'))
     assert given.plant_match.matched.path.name == "ROT335.M"
     assert set(rival_designs(given)) == {"graphical", "lsq"}
     # a plant that matches no step test: the report's plant, at this lab's sample time and τ

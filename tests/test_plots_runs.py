@@ -11,11 +11,15 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.colors import to_hex  # noqa: E402
 
+import re  # noqa: E402
+from pathlib import Path  # noqa: E402
+
 from labkit import Lab, display, plots  # noqa: E402
 from labkit.rig import GapShares, Switches  # noqa: E402
 from labkit.verdict import TOLERANCE, evidence  # noqa: E402
 
 NAMES = Switches.names()
+DATA = Path(__file__).resolve().parents[1] / "data"
 
 
 @pytest.fixture(scope="module")
@@ -31,34 +35,49 @@ def _legend_above(fig, ax) -> bool:
 
 
 def _zoom_ends_at_the_first_step(part, zoom):
-    """The lower panel runs from the first set-point step to 1.5 settling times after it, before the next step."""
+    """The middle panel runs from the first set-point step to 1.5 settling times after it, before the next step."""
     t = zoom.get_lines()[0].get_xdata()
     first, second = part.steps.experiment[:2]
     assert t[0] == pytest.approx(first.t_step_s) and t[-1] < second.t_step_s  # the next step is not in the zoom
     assert t[-1] <= first.t_step_s + 1.5 * first.settling_time_s + 1e-9
 
 
-def test_the_overlay_of_part_a_keeps_its_legend_off_the_data_and_zooms_on_the_first_step(part_a):
+def _differences_are_against(reference, panel, models):
+    """The bottom panel: each simulation minus the reference (the run), over the whole run, on a symlog scale."""
+    lines = panel.get_lines()[:len(models)]
+    assert [ln.get_label() for ln in lines] == list(models)
+    for line, model in zip(lines, models.values()):
+        np.testing.assert_allclose(line.get_ydata(), np.asarray(model) - np.asarray(reference))
+    assert panel.get_yscale() == "symlog"
+
+
+def test_the_overlay_of_part_a_keeps_its_legend_off_the_data_and_shows_the_run_apart_from_the_rig(part_a):
     fig = plots.run_overlay(part_a)
-    top, zoom = fig.axes
-    assert tuple(fig.get_size_inches()) == plots.FIGSIZE_TALL
-    assert _legend_above(fig, top) and zoom.get_legend() is None
+    top, zoom, diff = fig.axes
+    assert tuple(fig.get_size_inches()) == plots.OVERLAY_SIZE
+    assert _legend_above(fig, top) and zoom.get_legend() is None and diff.get_legend() is None
     labels = [line.get_label() for line in top.get_lines()]
     assert labels == ["set point", f"run ({part_a.config.run_file.name})", "linear simulation", "virtual rig"]
     np.testing.assert_array_equal(top.get_lines()[2].get_ydata(), part_a.linear.output_counts)
     _zoom_ends_at_the_first_step(part_a, zoom)
+    _differences_are_against(part_a.run.data["output_counts"].to_numpy(), diff,
+                             {"linear simulation": part_a.linear.output_counts, "virtual rig": part_a.virtual})
+    assert all(ax.get_xlabel() == "time (s)" for ax in fig.axes)
     plt.close(fig)
 
 
 def test_the_overlay_of_part_b_shows_the_run_and_the_three_models(part_b):
     fig = plots.run_overlay(part_b, design_plant=True)
-    top, zoom = fig.axes
-    assert tuple(fig.get_size_inches()) == plots.FIGSIZE_TALL
+    top, zoom, diff = fig.axes
     labels = [ln.get_label() for ln in top.get_lines()]
     assert labels == ["set point", "run (B_VIRTUAL.M)", "linear, Part B's plant", "linear, design plant", "virtual rig"]
     np.testing.assert_array_equal(top.get_lines()[1].get_ydata(), part_b.run.data["output_counts"].to_numpy())
     np.testing.assert_array_equal(top.get_lines()[3].get_ydata(), part_b.linear_design_plant.output_counts)
     _zoom_ends_at_the_first_step(part_b, zoom)
+    _differences_are_against(part_b.run.data["output_counts"].to_numpy(), diff,
+                             {"linear, Part B's plant": part_b.linear.output_counts,
+                              "linear, design plant": part_b.linear_design_plant.output_counts,
+                              "virtual rig": part_b.virtual})
     assert _legend_above(fig, top) and zoom.get_legend() is None
     plt.close(fig)
 
@@ -73,6 +92,33 @@ def test_the_evidence_draws_the_fitted_slopes_and_the_accepted_band(part_a):
         assert (y[1] - y[0]) / (x[1] - x[0]) == pytest.approx(slope)
         band = ax.collections[0].get_paths()[0].vertices
         assert np.abs(band[:, 1]).max() == pytest.approx(TOLERANCE * np.abs(x).max())
+        legend = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert not any(re.search(r"-\d", t) for t in legend), legend  # the equations' minus sign, "−"
+        assert ax.get_ylabel() == "residual d(k) (PWM units)"
+    assert "fitted: δc = \u2212" in fig.axes[0].get_legend().get_texts()[-1].get_text()  # the book's fit: 2.4 % weaker
+    plt.close(fig)
+
+
+def test_before_the_session_the_overlay_sets_the_linear_model_against_the_prediction(tmp_path):
+    lab = tmp_path / "lab.toml"
+    lab.write_text(f'''[design]
+step_file = "{DATA}/ROT445.M"
+sample_time = 0.008
+tau = 0.041
+gear_ratio = 38.4
+[part_a]
+run_file = "A_MINE.M"
+arm_mm = 445
+[part_b]
+run_file = "B_MINE.M"
+step_file = "{DATA}/ROT335.M"
+arm_mm = 335
+''', encoding="utf-8")
+    part = Lab.load(lab).part_a
+    fig = plots.run_overlay(part)
+    top, _, diff = fig.axes
+    assert [ln.get_label() for ln in top.get_lines()] == ["set point", "linear simulation", "virtual rig"]
+    _differences_are_against(part.virtual, diff, {"linear simulation": part.linear.output_counts})
     plt.close(fig)
 
 
@@ -84,17 +130,20 @@ def _gaps(linear, full, alone):
 
 def test_the_gap_bars_show_negative_shares_grey_and_label_every_bar():
     gs = _gaps(243.3, 59.2, [41.6, 247.0, 244.6, 240.6, 243.3, 243.4, 243.3, 247.5])  # a share past 100 %
-    fig = plots.gap_share_bars(gs)
+    labels = {n: n.replace("_", " ") for n in NAMES}
+    fig = plots.gap_share_bars(gs, labels)
     ax = fig.axes[0]
     bars = ax.patches
-    order = display.gap_order(gs)
-    assert [t.get_text() for t in ax.get_yticklabels()] == [display.SWITCH_LABELS[n] for n in order]
+    order = gs.order
+    assert [t.get_text() for t in ax.get_yticklabels()] == [labels[n] for n in order]
     for bar, n in zip(bars, order):
         assert bar.get_width() == pytest.approx(100 * gs.share[n])
         grey = to_hex(bar.get_facecolor()) == plots.COLORS["setpoint"]
         assert grey == (gs.share[n] <= 0)
     texts = {t.get_text() for t in ax.texts}
-    assert {display.Number(gs.share[n], display.SHARE).bare for n in order} <= texts
+    # every bar's share as the table writes it, with the minus sign of the equations
+    assert {display.Number(gs.share[n], display.SHARE).bare.replace("-", "\u2212") for n in order} <= texts
+    assert not any(t.startswith("-") for t in texts)
     lo, hi = ax.get_xlim()
     assert lo < 100 * min(gs.share.values()) and hi > 100 * max(gs.share.values()) > 100
     plt.close(fig)
@@ -102,7 +151,7 @@ def test_the_gap_bars_show_negative_shares_grey_and_label_every_bar():
 
 def test_the_gap_bars_say_so_when_there_is_no_gap_to_share():
     gs = _gaps(10.0, 12.0, [11.0] * len(NAMES))
-    fig = plots.gap_share_bars(gs)
+    fig = plots.gap_share_bars(gs, {})
     ax = fig.axes[0]
     assert not ax.patches and any("no gap to share" in t.get_text() for t in ax.texts)
     plt.close(fig)

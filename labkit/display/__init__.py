@@ -20,12 +20,12 @@ pass them through here. The package's modules:
 - :mod:`~labkit.display.equations`: LaTeX of transfer functions and of the design's equations;
 - :mod:`~labkit.display.tables`: tables, listings and admonitions;
 - :mod:`~labkit.display.figures`: a figure as PNG;
-- :mod:`~labkit.display.steps`: set-point steps measured, paired and tabled;
+- :mod:`~labkit.display.steps`: set-point steps labelled and tabled;
 - :mod:`~labkit.display.files`: the lab's files, the rig's scales, the lab file and its commands;
 - :mod:`~labkit.display.plant`: the step fits and the zero-order hold (chapters 1-2);
 - :mod:`~labkit.display.loops`: the law, the root locus, the rig's inputs, the drive (chapters 3-5);
-- :mod:`~labkit.display.runs`: a Part's run, its verdict, plant, controller and steps (chapters 6-7);
-- :mod:`~labkit.display.virtual`: the virtual rig beside a run (chapters 6-7);
+- :mod:`~labkit.display.runs`: a Part's plant and controller, and the tables of its checks and comparisons (chapters 6-7);
+- :mod:`~labkit.display.virtual`: the table of the virtual rig's gap shares (chapter 6);
 - :mod:`~labkit.display.report`: the published report's audit (chapters 7-9).
 
 Everything public is imported here, so a chapter writes ``display.number(...)``. Nothing here
@@ -71,16 +71,10 @@ from labkit.display.figures import (
     figure,
 )
 from labkit.display.steps import (
-    how_many,
-    overshoot,
-    OVERSHOOT_NOISE_COUNTS,
-    paired_steps,
-    rises_faster,
+    span,
     step_label,
-    step_overshoot,
     step_table,
-    STEP_TABLE_HEADER,
-    ties,
+    STEP_HEADER,
     time_cell,
 )
 from labkit.display.files import (
@@ -120,30 +114,18 @@ from labkit.display.loops import (
 )
 from labkit.display.runs import (
     arm_plant,
-    arm_plant_text,
-    arm_range,
     arm_table,
-    arm_text,
     clip_table,
-    compare_steps,
     controller_equation,
-    drive_limit_note,
+    law_table,
     pole_table,
-    rise_against_linear,
+    pole_text,
+    rival_table,
     run_check_table,
-    run_origin,
-    verdict_note,
 )
 from labkit.display.virtual import (
-    gap_note,
-    gap_order,
-    gap_summary,
     gap_table,
-    gap_usable,
-    replay_note,
     SHARE,
-    sweep_text,
-    SWITCH_LABELS,
 )
 from labkit.display.report import (
     audit_label,
@@ -161,10 +143,7 @@ from labkit.display.report import (
 __all__ = [
     "and_list",
     "arm_plant",
-    "arm_plant_text",
-    "arm_range",
     "arm_table",
-    "arm_text",
     "audit_label",
     "AUDIT_LABELS",
     "audit_table",
@@ -173,17 +152,15 @@ __all__ = [
     "Block",
     "clip_table",
     "commands",
-    "compare_steps",
     "comparison_text",
     "complex_text",
     "controller_equation",
     "data_origin",
     "demand_table",
     "design_of",
-    "drive_limit_note",
     "Equation",
-    "Equations",
     "equations",
+    "Equations",
     "factors_latex",
     "Figure",
     "figure",
@@ -193,12 +170,7 @@ __all__ = [
     "format_latex",
     "format_text",
     "FORMATS",
-    "gap_note",
-    "gap_order",
-    "gap_summary",
     "gap_table",
-    "gap_usable",
-    "how_many",
     "lab_audit_table",
     "lab_file",
     "law_table",
@@ -213,9 +185,6 @@ __all__ = [
     "Note",
     "Number",
     "number",
-    "overshoot",
-    "OVERSHOOT_NOISE_COUNTS",
-    "paired_steps",
     "path",
     "plant_choice_summary",
     "plant_choice_table",
@@ -225,41 +194,35 @@ __all__ = [
     "plant_source",
     "POLE",
     "pole_table",
+    "pole_text",
     "poly_latex",
     "printed_format",
-    "replay_note",
     "report_plant_note",
     "rig_error",
     "rig_inputs_table",
-    "rise_against_linear",
-    "rises_faster",
+    "rival_table",
     "routes_table",
     "run_check_table",
-    "run_origin",
     "saturation_text",
-    "Scales",
     "scales",
+    "Scales",
     "setpoint_source",
     "SHARE",
+    "span",
+    "STEP_HEADER",
     "step_label",
-    "step_overshoot",
     "step_table",
-    "STEP_TABLE_HEADER",
     "step_test",
-    "sweep_text",
-    "SWITCH_LABELS",
     "Table",
     "table",
     "Text",
     "tf_latex",
-    "ties",
     "time_cell",
     "together",
     "transfer_function",
     "twice",
     "Values",
     "values",
-    "verdict_note",
     "zoh_agreement",
     "zoh_terms",
 ]

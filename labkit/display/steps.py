@@ -1,57 +1,28 @@
-"""Set-point steps: the step-measures table, and the pieces that pair and compare steps."""
+"""Set-point steps as the chapters show them: a step's label, its times, the step-measures table."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-import numpy as np
-
 from labkit.display.numbers import Number, Text, number
 from labkit.display.tables import Table, table
 
 __all__ = [
-    "OVERSHOOT_NOISE_COUNTS",
-    "step_overshoot",
-    "STEP_TABLE_HEADER",
-    "step_table",
+    "STEP_HEADER",
+    "span",
     "step_label",
+    "step_table",
     "time_cell",
-    "paired_steps",
-    "rises_faster",
-    "how_many",
-    "ties",
-    "overshoot",
 ]
 
 
-#: An overshoot smaller than this, output counts, is none: the encoder cannot show it (a linear
-#: model's rounding, 10⁻¹¹ %, would otherwise be printed).
-OVERSHOOT_NOISE_COUNTS = 0.5
+#: Columns of :func:`step_table` (a chapter may pass its own).
+STEP_HEADER = ("step (counts)", "signal", "rise (ms)", "settling (ms)", "overshoot (%)", "error (counts)")
 
 
-def step_overshoot(m: Any) -> Number:
-    """A step's overshoot in %, as the book shows it: 0 when it is below :data:`OVERSHOOT_NOISE_COUNTS`.
-
-    Parameters
-    ----------
-    m : labkit.metrics.StepMetrics
-
-    Returns
-    -------
-    Number
-    """
-    from labkit.metrics import overshoot_counts
-
-    return number(0.0 if overshoot_counts(m) < OVERSHOOT_NOISE_COUNTS else m.overshoot_pct, "percent")
-
-
-#: Columns of :func:`step_table`.
-STEP_TABLE_HEADER = ("step (counts)", "signal", "rise time (ms)", "settling time (ms)", "overshoot (%)",
-                     "final error (counts)")
-
-
-def step_table(signals: Mapping[str, Sequence[Any]], steps: int | None = None) -> Table:
+def step_table(signals: Mapping[str, Sequence[Any]], steps: int | None = None,
+               header: Sequence[str] = STEP_HEADER) -> Table:
     """The step-measures table: for each set-point step, one row per signal.
 
     The same step of different signals is found by its time, not by its place in the list,
@@ -65,14 +36,18 @@ def step_table(signals: Mapping[str, Sequence[Any]], steps: int | None = None) -
         order the rows should take.
     steps : int, optional
         Only the first ``steps`` set-point steps.
+    header : sequence of str
+        The six column titles: step, signal, rise time, settling time, overshoot, final error.
 
     Returns
     -------
     Table
         Times in ms to 3 significant figures (– where the window does not reach the
-        measure), overshoot in % to 2 significant figures (:func:`step_overshoot`), final error in
-        whole counts.
+        measure), overshoot in % to 2 significant figures, 0 below the encoder's half count
+        (:func:`labkit.metrics.seen_overshoot_pct`), final error in whole counts.
     """
+    from labkit.metrics import seen_overshoot_pct
+
     by_time: dict[float, dict[str, Any]] = {}
     for name, measures in signals.items():
         for m in measures:
@@ -81,17 +56,21 @@ def step_table(signals: Mapping[str, Sequence[Any]], steps: int | None = None) -
     rows = []
     for when in times:
         found = by_time[when]
-        first = next(iter(found.values()))
-        step = step_label(first)
+        step = step_label(next(iter(found.values())))
         for name in signals:
             m = found.get(name)
             if m is None:
-                rows.append((step, name, "–", "–", "–", "–"))
+                rows.append((step, name, None, None, None, None))
                 continue
             rows.append((step, name, time_cell(m.rise_time_s), time_cell(m.settling_time_s),
-                         step_overshoot(m).bare,
-                         f"{int(round(m.steady_state_error_counts)) + 0:d}"))
-    return table(STEP_TABLE_HEADER, rows)
+                         number(seen_overshoot_pct(m), "percent"), _whole(m.steady_state_error_counts)))
+    return table(header, rows)
+
+
+def _whole(x: float) -> str:
+    """Whole counts with the minus sign of the equations (``−1``), never a negative zero."""
+    n = int(round(x))
+    return f"\u2212{-n}" if n < 0 else f"{n}"
 
 
 def step_label(m: Any) -> str:
@@ -106,7 +85,7 @@ def step_label(m: Any) -> str:
     -------
     str
     """
-    return f"{m.setpoint_from_counts:.0f} → {m.setpoint_to_counts:.0f}"
+    return f"{_whole(m.setpoint_from_counts)} → {_whole(m.setpoint_to_counts)}"
 
 
 def time_cell(x: float | None) -> Number | None:
@@ -125,95 +104,22 @@ def time_cell(x: float | None) -> Number | None:
     return None if x is None else number(x, "time_ms")
 
 
-def paired_steps(a: Sequence[Any], b: Sequence[Any]) -> list[tuple[Any, Any, int, int]]:
-    """The steps of two signals that are the same step (same time and set points).
+def span(values: Sequence[float] | tuple[float, float] | None, kind: str = "time_ms") -> Text:
+    """The range of some values as a sentence writes it: ``354–518 ms``, or ``311 ms`` when both ends show the same.
 
     Parameters
     ----------
-    a, b : sequences of labkit.metrics.StepMetrics
-
-    Returns
-    -------
-    list of (StepMetrics, StepMetrics, int, int)
-        The step of ``a``, the same step of ``b``, and their indices, in the order of ``b``.
-    """
-    key = {(round(m.t_step_s, 9), m.setpoint_from_counts, m.setpoint_to_counts): i for i, m in enumerate(a)}
-    out = []
-    for j, m in enumerate(b):
-        i = key.get((round(m.t_step_s, 9), m.setpoint_from_counts, m.setpoint_to_counts))
-        if i is not None:
-            out.append((a[i], m, i, j))
-    return out
-
-
-def rises_faster(a: Any, b: Any) -> bool | None:
-    """Whether step ``b`` rises faster than step ``a``, at the digits the book shows.
-
-    Parameters
-    ----------
-    a, b : labkit.metrics.StepMetrics
-
-    Returns
-    -------
-    bool or None
-        None for a tie to the digits shown, or when either has no rise time.
-    """
-    if a.rise_time_s is None or b.rise_time_s is None:
-        return None
-    ta, tb = (float(number(m.rise_time_s, "time_ms").bare) for m in (a, b))
-    return None if ta == tb else tb < ta
-
-
-def how_many(k: int, n: int) -> str:
-    """``every step``, ``no step`` or ``k of the n steps``.
-
-    Parameters
-    ----------
-    k, n : int
-        How many steps, of how many.
-
-    Returns
-    -------
-    str
-    """
-    return "every step" if k == n else ("no step" if k == 0 else f"{k} of the {n} steps")
-
-
-def ties(pairs: Sequence[Any]) -> str:
-    """`` (and as fast, to the digits shown, on 1)`` for paired steps whose rise times show the same, else ``""``.
-
-    Parameters
-    ----------
-    pairs : sequence of tuples
-        Pairs of steps, as :func:`paired_steps` gives them.
-
-    Returns
-    -------
-    str
-    """
-    n = sum(1 for a, b, *_ in pairs
-            if a.rise_time_s is not None and b.rise_time_s is not None and rises_faster(a, b) is None)
-    return f" (and as fast, to the digits shown, on {n})" if n else ""
-
-
-def overshoot(measures: Sequence[Any]) -> Text:
-    """The largest overshoot of a signal's steps, as a phrase: ``overshoots by up to 0.22 % (6.8 counts)``.
-
-    Parameters
-    ----------
-    measures : sequence of labkit.metrics.StepMetrics
+    values : sequence of float
+        The values (their smallest and largest are written), in the unit the format scales from.
+    kind : str
+        The format (:data:`labkit.display.FORMATS`).
 
     Returns
     -------
     Text
-        "does not overshoot by as much as half a count" when no step overshoots by that much.
+        "–" for no values.
     """
-    from labkit.metrics import overshoot_counts
-
-    counts = [overshoot_counts(m) for m in measures]
-    i = int(np.argmax(counts))
-    if counts[i] < OVERSHOOT_NOISE_COUNTS:
-        return Text("does not overshoot by as much as half a count")
-    return Text(f"overshoots by up to {number(measures[i].overshoot_pct, 'percent')} "
-                f"({number(counts[i], 'counts')}, step {step_label(measures[i])})")
-
+    if not values:
+        return Text("–")
+    lo, hi = number(min(values), kind), number(max(values), kind)
+    return Text(str(lo) if lo.bare == hi.bare else f"{lo.bare}–{hi}")

@@ -46,6 +46,7 @@ from labkit.plots.loops import (
 )
 from labkit.plots.runs import (
     gap_share_bars,
+    OVERLAY_SIZE,
     robustness_sweep,
     run_overlay,
     verdict_evidence,
@@ -74,6 +75,7 @@ __all__ = [
     "linear_simulation",
     "LINESTYLES",
     "LOCUS_SIZE",
+    "OVERLAY_SIZE",
     "plot_signal",
     "pole_zero",
     "pole_zero_maps",
