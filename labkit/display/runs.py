@@ -153,10 +153,15 @@ def rival_table(rivals: Mapping[str, tuple[Any, Any]], header: Sequence[str], na
     for key, (design, sep) in rivals.items():
         v, c = sep.verdict, design.controller()
         rows.append((names.get(key, key), number(design.plant.A_counts_per_s_per_V, "A"), number(design.plant.B_s, "B"),
-                     f"{number(c.c0, 'c0').bare} ({number(100 * sep.c0_rel_diff, 'change')})",
-                     f"{number(c.two_K, 'K').bare} ({number(100 * sep.two_K_rel_diff, 'change')})",
+                     _against(c.c0, sep.c0_rel_diff, "c0"), _against(c.two_K, sep.two_K_rel_diff, "K"),
                      _fitted(v.gain_error, v.gain_error_stderr), _fitted(v.two_K_error, v.two_K_error_stderr)))
     return table(header, rows)
+
+
+def _against(x: float, rel: float, kind: str) -> str:
+    """A rival's number and its change from this design's, 0 when both are written alike in ``kind``'s format."""
+    same = number(x, kind).bare == number(x / (1.0 + rel), kind).bare
+    return f"{number(x, kind).bare} ({number(0.0 if same else 100 * rel, 'change')})"
 
 
 def _fitted(x: float, se: float) -> str:
