@@ -41,7 +41,7 @@ RULES = {
 }
 
 #: (chapter, rule) pairs still broken by chapters another work package is converting.
-NOT_YET: set[tuple[str, str]] = {("06_part_a", "g is the plant gain, not PWM per volt")}
+NOT_YET: set[tuple[str, str]] = set()
 
 
 def markdown(path: Path) -> str:
