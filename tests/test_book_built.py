@@ -144,12 +144,18 @@ def test_every_chapter_has_a_download_button(built):
         assert (built / "_sources" / f"{page}.ipynb").is_file()
 
 
+def _folded(el) -> bool:
+    """Whether an element is a folded code cell's source or its "Show code cell source" toggle."""
+    return any(p.name == "details" or "cell_input" in (p.get("class") or []) for p in el.parents)
+
+
 def tables_without_a_sentence(source: str) -> list[str]:
     """The tables of a page's main content that are not followed by a paragraph about them.
 
     The first block after a table (a paragraph, another table, a heading, a figure or a code
     listing, in document order) must be a paragraph of at least a few words: the sentence that
-    reads the table. Returns the start of each offending table's text.
+    reads the table. A folded code cell between them (its toggle) is not read, so it is skipped.
+    Returns the start of each offending table's text.
     """
     from bs4 import BeautifulSoup
 
@@ -157,7 +163,7 @@ def tables_without_a_sentence(source: str) -> list[str]:
     bad = []
     for table in main.find_all("table"):
         after = next((el for el in table.find_all_next(["p", "table", "h1", "h2", "h3", "h4", "figure", "pre"])
-                      if table not in el.parents), None)
+                      if table not in el.parents and not _folded(el)), None)
         words = len(after.get_text(" ", strip=True).split()) if after is not None else 0
         if after is None or after.name != "p" or words < 5:
             bad.append(" ".join(table.get_text(" ", strip=True).split())[:60])
@@ -168,6 +174,8 @@ def tables_without_a_sentence(source: str) -> list[str]:
     ("<main><table><tr><td>1</td></tr></table><p>The table shows one number, read here.</p></main>", 0),
     ("<main><table><tr><td>1</td></tr></table><h2>Next</h2><p>A paragraph of the next section.</p></main>", 1),
     ("<main><div><table><tr><td>1</td></tr></table></div></main>", 1),
+    ("<main><table><tr><td>1</td></tr></table><details><summary><p>Show code cell source</p></summary>"
+     "<pre>x = 1</pre></details><p>The table shows one number, read here.</p></main>", 0),
     ("<main><table><tr><td>1</td></tr></table><p>Too short.</p></main>", 1),
     ("<main><table><tr><td>1</td></tr></table><table><tr><td>2</td></tr></table><p>Both tables are read in this sentence.</p></main>", 1),
 ])

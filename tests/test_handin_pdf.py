@@ -101,9 +101,12 @@ def test_the_report_holds_the_rigs_numbers_the_verdicts_and_numbered_captions(sh
     lab = Lab.load()
     text = pdf_text(shipped.path, 1, shipped.report_pages)
     typed = display.values(lab)
+    def plain(name: str) -> str:  # as pdf_text writes it: the minus sign plain
+        return getattr(typed, name).bare.replace("\u2212", "-")
+
     for name in ("a1", "a2", "c0", "c1"):
-        assert getattr(typed, name).bare in text, f"{name} = {getattr(typed, name).bare} is not in the report"
-    row = " ".join(getattr(typed, name).bare for name in ("a1", "a2", "c0", "c1", "K"))
+        assert plain(name) in text, f"{name} = {plain(name)} is not in the report"
+    row = " ".join(plain(name) for name in ("a1", "a2", "c0", "c1", "K"))
     assert row in text, f"the numbers typed into the rig ({row}) are not in the report's table"
     for part in (lab.part_a, lab.part_b):
         verdict = f"The run was {'' if part.made_with_design else 'not '}made with this design."
