@@ -431,7 +431,7 @@ def _cmd_identify(args: argparse.Namespace) -> None:
         print(f"{args.run_file}: T = {number(ident.T_s, 'T')}, from {ident.n_used} unsaturated samples")
         print(f"  {_law_text(ident.a1, ident.a2, ident.c0, ident.c1)}")
         print(f"  2K = {number(ident.two_K, 'K')} (K = {number(ident.K, 'K')}); gives the logged PWM within ±1 unit"
-              f" on {_samples(ident.match_within_1_pwm, len(run.data))}")
+              f" on {_samples(ident.match_within_1_pwm, run.n_rows)}")
 
     _emit(args, summary, text)
 

@@ -54,12 +54,13 @@ Plausibility
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 
 from labkit.errors import LabkitError, LabkitWarning, finite
@@ -73,7 +74,9 @@ from labkit.units import (
     VOLT_LIMIT,
 )
 
-if TYPE_CHECKING:  # pragma: no cover
+if TYPE_CHECKING:  # pragma: no cover; python-control is imported when a transfer function is first asked for
+    import control
+
     from labkit.law import RigController
 
 __all__ = [
@@ -115,10 +118,24 @@ def double_pole_time(fraction: float) -> float:
     return float(-1.0 - lambertw(-(1.0 - f) / math.e, -1).real)
 
 
-#: The 10–90 % rise time of a double pole's step response, in its time constants (3.358).
-DOUBLE_POLE_RISE_TAUS = double_pole_time(0.9) - double_pole_time(0.1)
-#: When a double pole's step response enters the ±2 % band for good, in its time constants (5.834).
-DOUBLE_POLE_SETTLING_TAUS = double_pole_time(0.98)
+@functools.cache
+def _double_pole_taus() -> dict[str, float]:
+    """The double pole's rise and settling times in its time constants (scipy's Lambert W, on first use)."""
+    return {"DOUBLE_POLE_RISE_TAUS": double_pole_time(0.9) - double_pole_time(0.1),
+            "DOUBLE_POLE_SETTLING_TAUS": double_pole_time(0.98)}
+
+
+def __getattr__(name: str) -> float:
+    """The module's two constants, computed on first use (scipy is imported only then).
+
+    ``DOUBLE_POLE_RISE_TAUS``: the 10–90 % rise time of a double pole's step response, in its
+    time constants (3.358). ``DOUBLE_POLE_SETTLING_TAUS``: when that response enters the ±2 %
+    band for good, in its time constants (5.834).
+    """
+    if name in ("DOUBLE_POLE_RISE_TAUS", "DOUBLE_POLE_SETTLING_TAUS"):
+        return _double_pole_taus()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 # A typed value that differs from the design by more than this fraction draws a warning.
 _TYPED_TOLERANCE = 0.01
@@ -148,18 +165,31 @@ class InnerDesign:
         Coefficients of m(k−1) and m(k−2) in the difference equation (a1 + a2 = 1).
     c0, c1 : float
         Coefficients of e(k) and e(k−1), volts per rad/s.
+
+    F and Gc are made from the numbers on first use (the numbers need no python-control).
     """
 
     plant: VelocityPlant
     tau_s: float
     zp: float
     b0: float
-    F: control.TransferFunction
-    Gc: control.TransferFunction
     a1: float
     a2: float
     c0: float
     c1: float
+
+    @cached_property
+    def F(self) -> control.TransferFunction:  # noqa: D102 - documented in the class's Attributes
+        import control
+
+        b0, z1 = self.b0, self.plant.z1
+        return control.tf([b0, b0 * z1], [1.0, -self.zp, 0.0], self.plant.T_s)
+
+    @cached_property
+    def Gc(self) -> control.TransferFunction:  # noqa: D102
+        import control
+
+        return control.tf([self.c0, self.c1, 0.0], [1.0, -self.a1, -self.a2], self.plant.T_s)
 
 
 @dataclass(frozen=True)
@@ -175,7 +205,7 @@ class OuterLoop:
     k_outer : float
         k = 2·b0·T/gear, the forward-path gain per unit K (rad/rad per unit K).
     G : control.TransferFunction
-        Forward path per unit K, k (z + z1)/((z − 1)(z − zp)).
+        Forward path per unit K, k (z + z1)/((z − 1)(z − zp)), made on first use.
     z_break : float
         Breakaway point of the real-axis locus between zp and 1.
     K_break : float
@@ -190,21 +220,27 @@ class OuterLoop:
     inner: InnerDesign
     gear_ratio: float
     k_outer: float
-    G: control.TransferFunction
     z_break: float
     K_break: float
     closed_loop_poles: tuple[complex, ...]
     closed_loop_tau_s: float
 
+    @cached_property
+    def G(self) -> control.TransferFunction:  # noqa: D102 - documented in the class's Attributes
+        import control
+
+        k, z1, zp = self.k_outer, self.inner.plant.z1, self.inner.zp
+        return control.tf([k, k * z1], [1.0, -(1.0 + zp), zp], self.inner.plant.T_s)
+
     @property
     def double_pole_rise_s(self) -> float:
         """The 10–90 % rise time of a continuous double pole of time constant ``closed_loop_tau_s``, s."""
-        return DOUBLE_POLE_RISE_TAUS * self.closed_loop_tau_s
+        return _double_pole_taus()["DOUBLE_POLE_RISE_TAUS"] * self.closed_loop_tau_s
 
     @property
     def double_pole_settling_s(self) -> float:
         """When that double pole's step response enters the ±2 % band for good, s."""
-        return DOUBLE_POLE_SETTLING_TAUS * self.closed_loop_tau_s
+        return _double_pole_taus()["DOUBLE_POLE_SETTLING_TAUS"] * self.closed_loop_tau_s
 
 
 @dataclass(frozen=True)
@@ -259,6 +295,8 @@ def cancellation(inner: InnerDesign) -> Cancellation:
     Cancellation
         The transfer functions in closed form (see the module docstring).
     """
+    import control
+
     p, T = inner.plant, inner.plant.T_s
     a, zp, z1, g, b0, a2 = p.a, inner.zp, p.z1, p.gv, inner.b0, inner.a2
     drive = control.tf([b0 / g, -a * b0 / g], [1.0, -zp], T)
@@ -368,9 +406,7 @@ def ragazzini(plant: VelocityPlant, tau_s: float) -> InnerDesign:
         raise LabkitError(
             f"plant g={g!r}: the controller gain c0 = b0/g overflows (expected a finite gain; is A or B absurd?)"
         )
-    F = control.tf([b0, b0 * z1], [1.0, -zp, 0.0], T)
-    Gc = control.tf([c0, c1, 0.0], [1.0, -a1, -a2], T)
-    return InnerDesign(plant=plant, tau_s=tau, zp=zp, b0=b0, F=F, Gc=Gc, a1=a1, a2=a2, c0=c0, c1=c1)
+    return InnerDesign(plant=plant, tau_s=tau, zp=zp, b0=b0, a1=a1, a2=a2, c0=c0, c1=c1)
 
 
 def coefficient_gap(tf: control.TransferFunction, reference: control.TransferFunction) -> float:
@@ -534,12 +570,10 @@ def outer_loop(inner: InnerDesign, gear_ratio: float) -> OuterLoop:
         raise LabkitError(f"no breakaway point between zp={zp!r} and 1 in floating point (got {z_break!r})")
     if not (math.isfinite(K_break) and K_break > 0.0):
         raise LabkitError(f"outer loop: the breakaway gain K = {K_break!r} is outside the floating-point range")
-    G = control.tf([k, k * z1], [1.0, -(1.0 + zp), zp], T)
     return OuterLoop(
         inner=inner,
         gear_ratio=gear,
         k_outer=k,
-        G=G,
         z_break=z_break,
         K_break=K_break,
         closed_loop_poles=(complex(z_break), complex(z_break)),

@@ -78,10 +78,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import pandas as pd
-from scipy.optimize import least_squares
 
 from labkit.errors import LabkitError, finite, positive
+from labkit.io import is_frame, table_columns
 from labkit.metrics import first_crossing
 from labkit.units import REPORT_DRIVE_VOLTS, STEP_DRIVE_PWM, VOLTS_PER_PWM
 
@@ -259,7 +258,7 @@ def _source_name(step: Any) -> str:
     path = getattr(step, "path", None)
     if path is not None:
         return str(path)
-    if isinstance(step, pd.DataFrame) and step.attrs.get("path"):
+    if is_frame(step) and step.attrs.get("path"):
         return str(step.attrs["path"])
     return "<step-test DataFrame>"
 
@@ -267,18 +266,19 @@ def _source_name(step: Any) -> str:
 def _drive_rows(step: Any) -> tuple[str, np.ndarray, np.ndarray, int, int]:
     """(name, time_s, speed, first, last) with first..last the +127 rows of the first drive segment."""
     name = _source_name(step)
-    df = step if isinstance(step, pd.DataFrame) else getattr(step, "data", None)
-    if not isinstance(df, pd.DataFrame):
+    table = table_columns(step) or table_columns(getattr(step, "data", None))
+    if table is None:
         raise LabkitError(f"{name}: expected a step test (LabFile or DataFrame), got {type(step).__name__}")
+    columns, column, _ = table
     needed = ("time_s", "motor_speed_counts_per_s", "drive_pwm")
-    missing = [c for c in needed if c not in df.columns]
+    missing = [c for c in needed if c not in columns]
     if missing:
         raise LabkitError(
             f"{name}: not a step test, columns {missing} are missing (expected {list(needed)})"
         )
-    t = df["time_s"].to_numpy(dtype=float)
-    v = df["motor_speed_counts_per_s"].to_numpy(dtype=float)
-    pwm = df["drive_pwm"].to_numpy(dtype=float)
+    t = column("time_s")
+    v = column("motor_speed_counts_per_s")
+    pwm = column("drive_pwm")
     on = np.flatnonzero(pwm == STEP_DRIVE_PWM)
     if on.size == 0:
         raise LabkitError(f"{name}: no +{STEP_DRIVE_PWM} PWM drive step found in column drive_pwm")
@@ -334,6 +334,7 @@ def _lsq(
     name: str, t: np.ndarray, T: np.ndarray, v: np.ndarray, volts: float, start: tuple[float, float], lag: int
 ) -> tuple[float, float, float, float]:
     """Fit v̄ to (t, T, v), from ``start`` = (A, B); return A, B and their Newey–West errors."""
+    from scipy.optimize import least_squares  # here: the graphical reading (the usual design) needs no scipy
 
     def resid(p: np.ndarray) -> np.ndarray:
         return first_order_logged_speed(t, p[0], p[1], T, volts) - v

@@ -19,20 +19,27 @@ import csv
 import math
 import os
 import re
-import tempfile
+import sys
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
 from labkit.errors import LabkitError
+
+if TYPE_CHECKING:  # pandas is imported when a file's DataFrame is first asked for (LabFile.data)
+    import pandas as pd
 
 __all__ = [
     "STEP_COLUMNS",
     "RUN_COLUMNS",
     "PROFILE_COLUMNS",
     "LabFile",
+    "is_frame",
+    "table_columns",
     "read_matrix_text",
     "read_step_test",
     "read_run",
@@ -65,13 +72,16 @@ _RUN_FORMAT = (("%7d", 7), ("%7d", 7), ("%9d", 9), ("%7d", 7), ("%9d", 9), ("%14
 _PROFILE_FORMAT = (("%6d", 6),)
 
 _START = re.compile(r"^\s*([A-Za-z]\w*)\s*=\s*\[")
-_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z")
+_NUMBER_TEXT = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
+_NUMBER = re.compile(_NUMBER_TEXT + r"\Z")
+#: A row of numbers and nothing else (the usual row: read at once, each cell checked by _cells otherwise).
+_ROW = re.compile(rf"{_NUMBER_TEXT}(?:[\s,]+{_NUMBER_TEXT})*")
 _NANINF = re.compile(r"[+-]?(?:nan|inf|infinity)\Z", re.IGNORECASE)
 _SPLIT = re.compile(r"[\s,]+")
 _SUFFIXES = (".m", ".txt", ".csv")
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, init=False)
 class LabFile:
     """One lab file, parsed.
 
@@ -84,6 +94,7 @@ class LabFile:
     data : pandas.DataFrame
         Columns :data:`STEP_COLUMNS`, :data:`RUN_COLUMNS` or :data:`PROFILE_COLUMNS`
         (float64): time in s, positions in counts, speed in counts/s, drive in PWM units.
+        Made on first use from the parsed table (:meth:`column` reads a column without pandas).
     sample_time_s : float or None
         Sample time in s (None for a profile).
     matrix_name : str or None
@@ -92,9 +103,69 @@ class LabFile:
 
     path: Path
     kind: str
-    data: pd.DataFrame
     sample_time_s: float | None
     matrix_name: str | None
+
+    def __init__(self, path: Path, kind: str, data: pd.DataFrame | None = None, sample_time_s: float | None = None,
+                 matrix_name: str | None = None, *, table: np.ndarray | None = None) -> None:
+        """A file's contents as ``data`` (a DataFrame) or as ``table`` (2-D, the kind's columns in order)."""
+        if (data is None) == (table is None):
+            raise TypeError("LabFile: give data (a DataFrame) or table (an array of the kind's columns), not both")
+        for name, value in (("path", path), ("kind", kind), ("sample_time_s", sample_time_s),
+                            ("matrix_name", matrix_name)):
+            object.__setattr__(self, name, value)
+        if data is not None:
+            object.__setattr__(self, "data", data)  # in place of the cached_property below
+        else:
+            object.__setattr__(self, "_table", table)
+
+    @cached_property
+    def data(self) -> pd.DataFrame:  # noqa: D102 - documented in the class's Attributes
+        import pandas as pd
+
+        return pd.DataFrame(self._table, columns=list(_COLUMNS[self.kind]))
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """The names of the columns."""
+        if "data" in self.__dict__:
+            return tuple(self.data.columns)
+        return _COLUMNS[self.kind]
+
+    @property
+    def n_rows(self) -> int:
+        """The number of rows (samples)."""
+        return len(self.data) if "data" in self.__dict__ else int(self._table.shape[0])
+
+    def column(self, name: str) -> np.ndarray:
+        """One column as a float array, as ``data[name].to_numpy(dtype=float)`` gives it (without pandas).
+
+        Raises
+        ------
+        KeyError
+            No such column.
+        """
+        if "data" in self.__dict__:
+            return self.data[name].to_numpy(dtype=float)
+        columns = _COLUMNS[self.kind]
+        if name not in columns:
+            raise KeyError(name)
+        return self._table[:, columns.index(name)]
+
+
+def is_frame(x: Any) -> bool:
+    """True when ``x`` is a pandas DataFrame (asked without importing pandas: a frame means it is imported)."""
+    pd = sys.modules.get("pandas")
+    return pd is not None and isinstance(x, pd.DataFrame)
+
+
+def table_columns(x: Any) -> tuple[tuple[str, ...], Callable[[str], np.ndarray], int] | None:
+    """(column names, a float-array getter by name, row count) of a LabFile or a DataFrame; None for others."""
+    if isinstance(x, LabFile):
+        return x.columns, x.column, x.n_rows
+    if is_frame(x):
+        return tuple(x.columns), lambda name: x[name].to_numpy(dtype=float), len(x)
+    return None
 
 
 # ----------------------------------------------------------------------------- reading
@@ -135,6 +206,17 @@ def _cells(path: Path, lineno: int, tokens: list[str]) -> list[float]:
             raise LabkitError(f"{path}: line {lineno}: {tok!r} overflows to Inf (expected a finite number)")
         values.append(value)
     return values
+
+
+def _row(path: Path, lineno: int, text: str) -> list[float] | None:
+    """The numbers of one row's text (None when it holds none); a bad cell raises :func:`_cells`' error."""
+    text = text.strip()
+    if _ROW.fullmatch(text):
+        values = [float(tok) for tok in _SPLIT.split(text)]
+        if all(map(math.isfinite, values)):
+            return values
+    tokens = [t for t in _SPLIT.split(text) if t]
+    return _cells(path, lineno, tokens) if tokens else None
 
 
 def _table(path: Path, rows: list[tuple[int, list[float]]]) -> tuple[np.ndarray, list[int]]:
@@ -185,9 +267,9 @@ def _parse_matrix(path: Path, text: str) -> tuple[str, np.ndarray, list[int]]:
         end = code.find("]")
         body = code if end < 0 else code[:end]
         for segment in body.split(";"):
-            tokens = [t for t in _SPLIT.split(segment.strip()) if t]
-            if tokens:
-                rows.append((i + 1, _cells(path, i + 1, tokens)))
+            row = _row(path, i + 1, segment)
+            if row is not None:
+                rows.append((i + 1, row))
         if end >= 0:
             if not re.fullmatch(r"\s*;?\s*", code[end + 1:]):
                 raise LabkitError(f"{path}: line {i + 1}: unexpected text after ']' (expected '];')")
@@ -208,9 +290,9 @@ def _parse_matrix(path: Path, text: str) -> tuple[str, np.ndarray, list[int]]:
 def _parse_plain(path: Path, text: str) -> tuple[np.ndarray, list[int]]:
     rows = []
     for i, line in enumerate(_lines(text)):
-        tokens = [t for t in _SPLIT.split(_strip_comment(line).strip()) if t]
-        if tokens:
-            rows.append((i + 1, _cells(path, i + 1, tokens)))
+        row = _row(path, i + 1, _strip_comment(line))
+        if row is not None:
+            rows.append((i + 1, row))
     return _table(path, rows)
 
 
@@ -355,8 +437,7 @@ def read_lab_file(path: str | os.PathLike, kind: str | None = None) -> LabFile:
             sample_time = round(step_ms / 1000.0, 12)
         else:
             sample_time = round(_check_time(path, data[:, 0], where, "s"), 12)
-    frame = pd.DataFrame(data, columns=list(columns))
-    return LabFile(path=path, kind=kind, data=frame, sample_time_s=sample_time, matrix_name=name)
+    return LabFile(path=path, kind=kind, table=data, sample_time_s=sample_time, matrix_name=name)
 
 
 def read_step_test(path: str | os.PathLike) -> LabFile:
@@ -478,6 +559,8 @@ def atomic_write(path: str | os.PathLike, data: bytes) -> None:
     folder = path.parent
     if not folder.is_dir():
         raise LabkitError(f"{path}: cannot write: folder {folder} does not exist")
+    import tempfile
+
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
     try:
         with os.fdopen(fd, "wb") as fh:
@@ -586,6 +669,8 @@ def write_profile(path: str | os.PathLike, values, newline: str = "\r\n") -> Non
     LabkitError
         Empty, non-finite, not whole, or not one-dimensional values.
     """
+    import pandas as pd
+
     path = Path(path)
     if isinstance(values, (pd.DataFrame, LabFile)):
         df = values

@@ -238,10 +238,10 @@ class Lab:
 
     @cached_property
     def fits(self) -> Mapping[str, StepFit]:
-        """Both fits of the design's step test, by method (empty without a step test)."""
+        """Both fits of the design's step test, by method (empty without a step test); each made when first read."""
         if self.step is None:
             return MappingProxyType({})
-        return MappingProxyType({m: fit_step(self.step, method=m) for m in FIT_METHODS})
+        return _Fits(self.step)
 
     @property
     def fit(self) -> StepFit | None:
@@ -329,7 +329,7 @@ class Lab:
 
         given = self.config.design.setpoint_file
         profile = read_profile(given if given is not None else SHIPPED_PROFILE)
-        return Setpoints(counts=_read_only(profile.data["setpoint_counts"].to_numpy(dtype=float)),
+        return Setpoints(counts=_read_only(profile.column("setpoint_counts")),
                          path=given if given is not None else SHIPPED_PROFILE, shipped=given is None)
 
     # --- which arm the design plant belongs to, and the lab's inputs checked against each other
@@ -479,7 +479,7 @@ class Part:
         """The set points of the Part's simulations, output counts: the run's own once recorded, else the lab's profile."""
         if not self.recorded:
             return self.lab.setpoints.counts
-        return _read_only(self.run.data["setpoint_counts"].to_numpy(dtype=float))
+        return _read_only(self.run.column("setpoint_counts"))
 
     @cached_property
     def virtual_run(self) -> bool:
@@ -1049,10 +1049,10 @@ def _run_check(part: Part) -> RunCheck:
         return RunCheck(recorded=False)
     run, lab = part.run, part.lab
     T = float(run.sample_time_s)
-    sp, profile = run.data["setpoint_counts"].to_numpy(dtype=float), lab.setpoints.counts
+    sp, profile = run.column("setpoint_counts"), lab.setpoints.counts
     same_length = sp.size == profile.size
     differ = np.flatnonzero(sp != profile) if same_length else np.array([], dtype=int)
-    first = float(run.data["time_s"].iloc[differ[0]]) if differ.size else None
+    first = float(run.column("time_s")[differ[0]]) if differ.size else None
     arm = shipped_run_arm_mm(part.config.run_file)
     return RunCheck(recorded=True, sample_time_s=T, sample_time_ok=math.isclose(T, lab.T_s, rel_tol=1e-6),
                     setpoints_ok=same_length and not differ.size, setpoint_difference_s=first,
@@ -1179,6 +1179,32 @@ def _step_file_arm(lab: Lab, path: Path) -> float | None:
 def _read_only(a):
     a.setflags(write=False)
     return a
+
+
+class _Fits(Mapping):
+    """Both fits of a step test by method (:data:`labkit.fit.FIT_METHODS`), each computed when first read.
+
+    The graphical reading, the usual design's, needs no least squares (nor scipy).
+    """
+
+    def __init__(self, step: LabFile) -> None:
+        self._step, self._fits = step, {}
+
+    def __getitem__(self, method: str) -> StepFit:
+        if method not in FIT_METHODS:
+            raise KeyError(method)
+        if method not in self._fits:
+            self._fits[method] = fit_step(self._step, method=method)
+        return self._fits[method]
+
+    def __iter__(self):
+        return iter(FIT_METHODS)
+
+    def __len__(self) -> int:
+        return len(FIT_METHODS)
+
+    def __repr__(self) -> str:
+        return f"<the fits of {self._step.path}: {', '.join(FIT_METHODS)}>"
 
 
 @dataclass(frozen=True, eq=False)

@@ -36,11 +36,16 @@ What the logged runs say about the details (A_MORRIS.M, B_MORRIS.M)
       ±1 unit; with K alone the replay misses by tens of units.
 
 One law
-    :func:`law_sample` is the law for one sample, compiled by numba. The virtual
-    rig's kernel (:mod:`labkit.rig.kernel`) calls it inside its simulation loop,
-    and :func:`replay_law` and :func:`verify_run` run it in a compiled loop over a
-    logged run. The elementwise helpers (:func:`velocity_error_rad_s`,
-    :func:`round_half_away`, :func:`pwm_from_volts`) call the same compiled pieces.
+    :func:`law_sample` is the law for one sample, written once in Python that numba
+    compiles (:func:`compiled`: the same source, compiled on first use). The virtual
+    rig's kernel (:mod:`labkit.rig.kernel`) calls the compiled one inside its
+    simulation loop, and :func:`replay_law` and :func:`verify_run` run it in a loop over
+    a logged run: compiled when the process has numba already (the rig, the book),
+    plain Python otherwise (a command-line check, which would spend longer importing
+    numba than replaying a run); the two give the same floats (IEEE arithmetic in the
+    same order: numba compiles without fast-math). The elementwise helpers
+    (:func:`velocity_error_rad_s`, :func:`round_half_away`, :func:`pwm_from_volts`) run
+    the same pieces on numpy arrays.
 
 Replaying a logged run (:func:`replay_law`, :func:`verify_run`)
     The law is an integrator (a1 + a2 = 1): run open loop on the logged signals
@@ -57,20 +62,23 @@ Replaying a logged run (:func:`replay_law`, :func:`verify_run`)
 
 from __future__ import annotations
 
+import functools
 import math
+import sys
+import types
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
 from labkit.errors import LabkitError, finite
-from labkit.numba_cache import cached_njit
+from labkit.io import LabFile, is_frame, table_columns
 from labkit.units import PWM_PER_VOLT, RAD_PER_COUNT, VOLT_LIMIT
 
 __all__ = [
     "RigController",
     "Verification",
+    "compiled",
     "law_sample",
     "pwm_from_volts",
     "replay_law",
@@ -125,35 +133,35 @@ class RigController:
         return self.two_K / 2.0
 
 
-# ----------------------------------------------------------------------------- compiled pieces
+# ----------------------------------------------------------------------------- the law's pieces
 #
 # Each works on floats and, elementwise, on float arrays; the public helpers below call
-# them on arrays, the law calls them on the floats of one sample.
+# them on arrays, the law calls them on the floats of one sample. compiled() gives them
+# compiled by numba, with these options (in this order: a piece is compiled before its callers).
+
+_COMPILED = (("_velocity_error", {"inline": "always"}), ("_round_half_away", {"inline": "always"}),
+             ("_clip_volts", {"inline": "always"}), ("_pwm_from_volts", {"inline": "always"}),
+             ("law_sample", {"inline": "always"}), ("_replay_loop", {}))
 
 
-@cached_njit(inline="always")
 def _velocity_error(err, speed, two_K):
     return err * (two_K * RAD_PER_COUNT) - speed * RAD_PER_COUNT
 
 
-@cached_njit(inline="always")
 def _round_half_away(x):
     return np.copysign(np.floor(np.abs(x) + 0.5), x)
 
 
-@cached_njit(inline="always")
 def _clip_volts(m):
     return np.minimum(np.maximum(m, -VOLT_LIMIT), VOLT_LIMIT)
 
 
-@cached_njit(inline="always")
 def _pwm_from_volts(m):
     return _round_half_away(_clip_volts(m) * PWM_PER_VOLT)
 
 
-@cached_njit(inline="always")
 def law_sample(err, speed, m1, m2, e1, a1, a2, c0, c1, two_K, quantise, saturate):
-    """The rig software's law for one sample (compiled; callable from numba code and Python).
+    """The rig software's law for one sample (plain Python; ``compiled().law_sample`` in numba code).
 
     Parameters
     ----------
@@ -186,7 +194,6 @@ def law_sample(err, speed, m1, m2, e1, a1, a2, c0, c1, two_K, quantise, saturate
     return pwm, m, e
 
 
-@cached_njit
 def _replay_loop(err, speed, logged, a1, a2, c0, c1, two_K, mode):
     """The law over a logged run; mode 0 reconstructed, 1 logged, 2 free feedback."""
     out = np.empty(err.size)
@@ -202,8 +209,30 @@ def _replay_loop(err, speed, logged, a1, a2, c0, c1, two_K, mode):
     return out
 
 
+@functools.cache
+def compiled() -> types.SimpleNamespace:
+    """The law's pieces compiled by numba (:func:`labkit.numba_cache.cached_njit`), on first use.
+
+    Returns
+    -------
+    types.SimpleNamespace
+        ``law_sample`` (which :mod:`labkit.rig.kernel` calls in its loop) and the pieces it
+        calls, by the names of this module. Each is this module's function, its globals
+        pointing at the compiled pieces.
+    """
+    from labkit.numba_cache import cached_njit
+
+    space = dict(globals())
+    for name, options in _COMPILED:
+        f = globals()[name]
+        g = types.FunctionType(f.__code__, space, f.__name__, f.__defaults__, f.__closure__)
+        g.__qualname__, g.__module__, g.__doc__ = f.__qualname__, f.__module__, f.__doc__
+        space[name] = cached_njit(g, **options)
+    return types.SimpleNamespace(**{name.lstrip("_"): space[name] for name, _ in _COMPILED})
+
+
 def _elementwise(fn: Any, *values: Any) -> Any:
-    """A compiled elementwise piece on broadcast float arrays; the input's shape (a scalar for scalars)."""
+    """An elementwise piece of the law on broadcast float arrays; the input's shape (a scalar for scalars)."""
     arrays = [np.asarray(v, dtype=float) for v in values]
     shape = np.broadcast_shapes(*(a.shape for a in arrays))
     flat = [np.ascontiguousarray(np.broadcast_to(a, shape)).ravel() for a in arrays]
@@ -286,30 +315,32 @@ def run_arrays(run: Any, T_s: float | None = None) -> tuple[str, float, np.ndarr
     LabkitError
         Not a run, missing columns, too few samples, no sample time.
     """
-    if isinstance(run, pd.DataFrame):
-        name, df, T = "run DataFrame", run, T_s
-    elif hasattr(run, "data") and isinstance(getattr(run, "data"), pd.DataFrame):
+    if is_frame(run):
+        name, table, T = "run DataFrame", table_columns(run), T_s
+    elif isinstance(run, LabFile) or is_frame(getattr(run, "data", None)):
         name = str(getattr(run, "path", "run"))
         kind = getattr(run, "kind", "run")
         if kind != "run":
             raise LabkitError(f"{name}: a closed-loop run (7 columns) is needed, got a {kind!r} file")
-        df, T = run.data, (T_s if T_s is not None else run.sample_time_s)
+        table = table_columns(run if isinstance(run, LabFile) else run.data)
+        T = T_s if T_s is not None else run.sample_time_s
     else:
         raise LabkitError(f"expected a run (LabFile from read_run or a DataFrame), got {type(run).__name__}")
-    missing = [c for c in _RUN_NEEDS if c not in df.columns]
+    columns, column, n_rows = table
+    missing = [c for c in _RUN_NEEDS if c not in columns]
     if missing:
         raise LabkitError(f"{name}: missing column(s) {', '.join(missing)}; a run needs {', '.join(_RUN_NEEDS)}")
-    if len(df) < 3:
-        raise LabkitError(f"{name}: {len(df)} samples; a run needs at least 3")
+    if n_rows < 3:
+        raise LabkitError(f"{name}: {n_rows} samples; a run needs at least 3")
     if T is None:
-        if "time_s" not in df.columns:
+        if "time_s" not in columns:
             raise LabkitError(f"{name}: no sample time given and no time_s column")
-        t = df["time_s"].to_numpy(dtype=float)
+        t = column("time_s")
         T = float(np.median(np.diff(t)))
     T = float(T)
     if not (math.isfinite(T) and T > 0.0):
         raise LabkitError(f"{name}: sample time {T!r} s is not positive")
-    cols = [df[c].to_numpy(dtype=float) for c in _RUN_NEEDS]
+    cols = [column(c) for c in _RUN_NEEDS]
     for c, v in zip(_RUN_NEEDS, cols):
         if not np.all(np.isfinite(v)):
             raise LabkitError(f"{name}: column {c} holds NaN or Inf")
@@ -324,7 +355,8 @@ def _replay(controller: Any, run: Any, feedback: str) -> tuple[float, np.ndarray
         raise LabkitError(f"feedback={feedback!r}: expected one of {', '.join(_FEEDBACKS)}")
     _, T, err, spd, logged = run_arrays(run)
     c = controller
-    pwm = _replay_loop(err, spd, logged, c.a1, c.a2, c.c0, c.c1, c.two_K, _FEEDBACKS.index(feedback))
+    loop = compiled().replay_loop if "numba" in sys.modules else _replay_loop  # the same floats (module docstring)
+    pwm = loop(err, spd, logged, c.a1, c.a2, c.c0, c.c1, c.two_K, _FEEDBACKS.index(feedback))
     return T, pwm, logged
 
 

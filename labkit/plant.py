@@ -25,13 +25,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 
 from labkit.errors import LabkitError, positive
 from labkit.fit import first_order_logged_speed
 from labkit.units import RAD_PER_COUNT
+
+if TYPE_CHECKING:  # python-control is imported when a transfer function is first asked for
+    import control
 
 __all__ = ["VelocityPlant", "VelocityStep", "ZohCheck", "ZohConsistency", "motor_plant",
            "velocity_plant", "velocity_step", "zoh_check", "zoh_consistency"]
@@ -57,6 +61,8 @@ def motor_plant(A: float, B: float) -> control.TransferFunction:
     control.TransferFunction
         Gp(s).
     """
+    import control
+
     A = positive("A", A)
     B = positive("B", B)
     return control.tf([A * RAD_PER_COUNT], [B, 1.0, 0.0])
@@ -119,6 +125,9 @@ class VelocityPlant:
         ZOH Gp(z) = g·T (z + z1)/((z − 1)(z − a)), rad per volt, from the closed form.
     Gv_z : control.TransferFunction
         Gv(z) = g (z + z1)/(z (z − a)), rad/s per volt.
+
+    The transfer functions are made from the numbers above on first use (the numbers need
+    no python-control).
     """
 
     A_counts_per_s_per_V: float
@@ -128,9 +137,24 @@ class VelocityPlant:
     gv: float
     z1: float
     a: float
-    Gp_s: control.TransferFunction
-    Gp_z: control.TransferFunction
-    Gv_z: control.TransferFunction
+
+    @cached_property
+    def Gp_s(self) -> control.TransferFunction:  # noqa: D102 - documented in the class's Attributes
+        return motor_plant(self.A_counts_per_s_per_V, self.B_s)
+
+    @cached_property
+    def Gp_z(self) -> control.TransferFunction:  # noqa: D102
+        import control
+
+        gT, z1, a = self.gv * self.T_s, self.z1, self.a
+        return control.tf([gT, gT * z1], [1.0, -(1.0 + a), a], self.T_s)
+
+    @cached_property
+    def Gv_z(self) -> control.TransferFunction:  # noqa: D102
+        import control
+
+        gv, z1, a = self.gv, self.z1, self.a
+        return control.tf([gv, gv * z1], [1.0, -a, 0.0], self.T_s)
 
     @property
     def gp_z_gain(self) -> float:
@@ -185,9 +209,6 @@ def velocity_plant(A: float, B: float, T: float) -> VelocityPlant:
         gv=gv,
         z1=z1,
         a=a,
-        Gp_s=motor_plant(A, B),
-        Gp_z=control.tf([gT, gT * z1], [1.0, -(1.0 + a), a], T),
-        Gv_z=control.tf([gv, gv * z1], [1.0, -a, 0.0], T),
     )
 
 
@@ -234,6 +255,8 @@ def zoh_check(plant: VelocityPlant) -> ZohCheck:
         The gaps are rounding-sized when T/B is a fair fraction; ``c2d`` loses
         digits (and the gaps grow) as T/B goes to zero, the closed form does not.
     """
+    import control
+
     c2d = control.c2d(plant.Gp_s, plant.T_s, "zoh")
     num = np.trim_zeros(np.asarray(c2d.num_array[0, 0], dtype=float), "f")
     den = np.trim_zeros(np.asarray(c2d.den_array[0, 0], dtype=float), "f")
@@ -295,6 +318,8 @@ def velocity_step(plant: VelocityPlant, seconds: float | None = None) -> Velocit
     span = positive("seconds", seconds) if seconds is not None else 5.0 * B
     n = max(10, int(round(span / T)))
     t = np.arange(n + 1) * T
+    import control
+
     gv = np.asarray(control.forced_response(plant.Gv_z, T=t, U=np.ones(t.size)).outputs, dtype=float).reshape(-1)
     mean = first_order_logged_speed(t, plant.A_counts_per_s_per_V, B, T, volts=1.0) * RAD_PER_COUNT
     fine = np.linspace(0.0, t[-1], 400)

@@ -592,3 +592,24 @@ def test_each_commands_help_says_what_it_prints_and_its_exit_status(capsys, comm
     assert "Exit status: 0 on success; 2 for a mistake" in text, command
     if command[0] in ("design", "verify-run"):  # the one-plant-source rule
         assert "The plant comes from exactly one place" in text and "--A and --B" in text and "--config" in text
+
+
+def test_design_verify_run_and_identify_import_only_what_they_need() -> None:
+    """The closed forms, the graphical reading and the law's replay need neither python-control, numba,
+    matplotlib nor pandas: one fresh interpreter runs the three commands and lists what they imported."""
+    script = (
+        "import contextlib, io, sys\n"
+        "from labkit.cli import main\n"
+        "heavy = ('control', 'numba', 'matplotlib', 'pandas', 'scipy.signal', 'IPython')\n"
+        "for argv in sys.argv[1:]:\n"
+        "    with contextlib.redirect_stdout(io.StringIO()):\n"
+        "        status = main(argv.split('|'))\n"
+        "    print(status, argv.split('|')[0], *sorted(m for m in heavy if m in sys.modules))\n"
+    )
+    commands = [["design", "--config", str(DATA / "lab.toml")],
+                ["verify-run", str(DATA / "A_VIRTUAL.M"), "--config", str(DATA / "lab.toml")],
+                ["identify", str(DATA / "B_VIRTUAL.M")]]
+    proc = subprocess.run([sys.executable, "-c", script, *("|".join(c) for c in commands)], capture_output=True,
+                          text=True, timeout=120, env={**os.environ, "PYTHONWARNINGS": "error"})
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines() == ["0 design", "0 verify-run", "0 identify"], proc.stdout

@@ -423,3 +423,25 @@ def test_writer_errors(tmp_path):
     with pytest.raises(LabkitError, match=re.escape(str(missing)) + r": cannot write: folder .* does not exist"):
         io.write_step_test(missing, step_frame())
     assert not out.exists()
+
+
+@pytest.mark.parametrize("name", ["ROT445.M", "A_VIRTUAL.M", "INPUT.TXT"])
+def test_a_files_columns_are_its_dataframes_columns(name) -> None:
+    """LabFile.column reads the parsed table without pandas: the same numbers as the DataFrame made on first use."""
+    path = Path(__file__).resolve().parents[1] / "data" / name
+    before = io.read_lab_file(path)
+    columns, n_rows = before.columns, before.n_rows
+    values = {c: before.column(c).copy() for c in columns}
+    assert "data" not in vars(before)  # nothing has asked for the DataFrame yet
+    frame = before.data
+    assert columns == tuple(frame.columns) == io._COLUMNS[before.kind] and n_rows == len(frame)
+    for c in columns:
+        assert np.array_equal(values[c], frame[c].to_numpy(dtype=float)), c
+        assert np.array_equal(before.column(c), values[c]), c
+    with pytest.raises(KeyError):
+        before.column("no_such_column")
+    given = io.LabFile(path=path, kind=before.kind, data=frame, sample_time_s=before.sample_time_s,
+                       matrix_name=before.matrix_name)
+    assert given.columns == columns and given.n_rows == n_rows and given.data is frame
+    with pytest.raises(TypeError):
+        io.LabFile(path=path, kind=before.kind, sample_time_s=None, matrix_name=None)

@@ -501,8 +501,9 @@ def test_every_compiled_module_keys_the_cache():
     from labkit.numba_cache import COMPILED_MODULES
 
     package = Path(rig.__file__).resolve().parents[1]
+    # compiled by the decorator, or by a call (labkit.law.compiled compiles the law's plain functions)
     users = {p.relative_to(package).as_posix() for p in package.rglob("*.py")
-             if re.search(r"^@cached_njit", p.read_text(encoding="utf-8"), re.MULTILINE)}
+             if re.search(r"^@cached_njit|= cached_njit\(", p.read_text(encoding="utf-8"), re.MULTILINE)}
     assert users == set(COMPILED_MODULES)
 
 

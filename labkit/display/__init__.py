@@ -31,133 +31,38 @@ pass them through here. The package's modules:
 - :mod:`~labkit.display.explorer`: the explorer of τ and T, live and on the page (chapter 10);
 - :mod:`~labkit.display.handin`: the hand-in report's title page.
 
-Everything public is imported here, so a chapter writes ``display.number(...)``. Nothing here
-imports IPython or matplotlib (the command line uses :func:`number` and :func:`values`).
+Everything public is a name of this package, so a chapter writes ``display.number(...)``; each
+is imported from its module on first use. Nothing here imports IPython or matplotlib (the
+command line uses :func:`number` and :func:`values`).
 """
 
-from labkit.display.numbers import (
-    and_list,
-    change,
-    Format,
-    format_latex,
-    format_text,
-    FORMATS,
-    Markdown,
-    Number,
-    number,
-    POLE,
-    same,
-    Text,
-    twice,
-)
-from labkit.display.equations import (
-    design_of,
-    Equation,
-    Equations,
-    equations,
-    factors_latex,
-    LEFT_SIDES,
-    poly_latex,
-    tf_latex,
-    together,
-    transfer_function,
-    Values,
-    values,
-)
-from labkit.display.tables import (
-    Block,
-    listing,
-    Note,
-    Table,
-    table,
-)
-from labkit.display.figures import (
-    Figure,
-    figure,
-)
-from labkit.display.steps import (
-    span,
-    step_label,
-    step_table,
-    STEP_HEADER,
-    time_cell,
-)
-from labkit.display.checklist import (
-    RECORD_STATES,
-    record_state,
-    record_table,
-    TypedNumbers,
-    typed_numbers,
-)
-from labkit.display.files import (
-    changed_values,
-    commands,
-    data_origin,
-    files_table,
-    lab_file,
-    LINE_CHARACTERS,
-    path,
-    Scales,
-    scales,
-)
-from labkit.display.plant import (
-    fit_table,
-    plant_choice_table,
-    plant_match_table,
-    plant_name,
-    zoh_terms,
-)
-from labkit.display.loops import (
-    complex_text,
-    demand_table,
-    locus_equations,
-    locus_values,
-    LocusEquations,
-    LocusValues,
-    rig_error,
-    rig_inputs_table,
-)
-from labkit.display.runs import (
-    arm_plant,
-    arm_table,
-    clip_table,
-    controller_equation,
-    law_table,
-    pole_table,
-    pole_text,
-    rival_table,
-    run_check_table,
-)
-from labkit.display.virtual import (
-    gap_table,
-    SHARE,
-)
-from labkit.display.explorer import (
-    EXPLORER_CLASS,
-    Explorer,
-    explorer,
-    explorer_readouts,
-    explorer_values,
-    ExplorerValues,
-    slider_labels,
-)
-from labkit.display.report import (
-    audit_label,
-    AUDIT_LABELS,
-    audit_table,
-    audit_values,
-    AuditValues,
-    CAUSE_WORDS,
-    inputs_table,
-    lab_audit_table,
-    printed_format,
-    report_plant_note,
-    routes_table,
-)
-from labkit.display.handin import (
-    STUDENT_LABELS,
-    student_lines,
-)
+from labkit._lazy import lazy_package
+
+# Each name is imported from its submodule on first use (labkit._lazy): the command line, which
+# uses number and values, imports numbers and equations only.
+lazy_package(__name__, {
+    **dict.fromkeys(("and_list", "change", "Format", "format_latex", "format_text", "FORMATS", "Markdown",
+                     "Number", "number", "POLE", "same", "Text", "twice"), "numbers"),
+    **dict.fromkeys(("design_of", "Equation", "Equations", "equations", "factors_latex", "LEFT_SIDES",
+                     "poly_latex", "tf_latex", "together", "transfer_function", "Values", "values"), "equations"),
+    **dict.fromkeys(("Block", "listing", "Note", "Table", "table"), "tables"),
+    **dict.fromkeys(("Figure", "figure"), "figures"),
+    **dict.fromkeys(("span", "step_label", "step_table", "STEP_HEADER", "time_cell"), "steps"),
+    **dict.fromkeys(("RECORD_STATES", "record_state", "record_table", "TypedNumbers", "typed_numbers"), "checklist"),
+    **dict.fromkeys(("changed_values", "commands", "data_origin", "files_table", "lab_file", "LINE_CHARACTERS",
+                     "path", "Scales", "scales"), "files"),
+    **dict.fromkeys(("fit_table", "plant_choice_table", "plant_match_table", "plant_name", "zoh_terms"), "plant"),
+    **dict.fromkeys(("complex_text", "demand_table", "locus_equations", "locus_values", "LocusEquations",
+                     "LocusValues", "rig_error", "rig_inputs_table"), "loops"),
+    **dict.fromkeys(("arm_plant", "arm_table", "clip_table", "controller_equation", "law_table", "pole_table",
+                     "pole_text", "rival_table", "run_check_table"), "runs"),
+    **dict.fromkeys(("gap_table", "SHARE"), "virtual"),
+    **dict.fromkeys(("EXPLORER_CLASS", "Explorer", "explorer", "explorer_readouts", "explorer_values",
+                     "ExplorerValues", "slider_labels"), "explorer"),
+    **dict.fromkeys(("audit_label", "AUDIT_LABELS", "audit_table", "audit_values", "AuditValues", "CAUSE_WORDS",
+                     "inputs_table", "lab_audit_table", "printed_format", "report_plant_note", "routes_table"), "report"),
+    **dict.fromkeys(("STUDENT_LABELS", "student_lines"), "handin"),
+})
 
 __all__ = [
     "and_list",

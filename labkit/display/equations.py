@@ -306,7 +306,7 @@ def design_parts(x: Any) -> tuple[Any, Any, Any]:
         return x.inner.plant, x.inner, x
     if hasattr(x, "zp") and hasattr(x, "plant"):  # an InnerDesign
         return x.plant, x, None
-    if hasattr(x, "Gv_z"):  # a VelocityPlant
+    if hasattr(x, "gv") and hasattr(x, "z1"):  # a VelocityPlant (asked without making its transfer functions)
         return x, None, None
     raise TypeError(f"expected a lab, a design, a loop or a plant, got {type(x).__name__}")
 

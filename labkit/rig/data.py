@@ -7,7 +7,6 @@ in ``data/`` (the course's own measured files may not be redistributed).
 from __future__ import annotations
 
 from pathlib import Path
-from types import MappingProxyType
 
 import numpy as np
 
@@ -17,7 +16,13 @@ from labkit.io import atomic_write, write_profile, write_run, write_step_test
 from labkit.law import RigController
 from labkit.printed import INPUTS
 from labkit.rig.params import RigParams, load_params
-from labkit.rig.simulate import simulate_run, simulate_step_test
+from labkit.rig.shipped import (  # noqa: F401 - which file is shipped, where it was defined before
+    SHIPPED_FILES,
+    SHIPPED_RUN_ARMS_MM,
+    is_virtual,
+    shipped_file,
+    shipped_run_arm_mm,
+)
 
 #: The course's set-point profile: these levels, output counts, each held this many samples.
 PROFILE_LEVELS = (3072, 1024, 2048, 2560, 0)
@@ -25,8 +30,6 @@ PROFILE_HOLD = 400
 #: The report's design (A = 11667, B = 0.143, T = 8 ms, tau = 41 ms, gear 38.4): the report's
 #: inputs as printed, :data:`labkit.printed.INPUTS`.
 REPORT_DESIGN = INPUTS
-#: The shipped closed-loop runs and the arm the virtual rig made each on, mm.
-SHIPPED_RUN_ARMS_MM = MappingProxyType({"A_VIRTUAL.M": 445.0, "B_VIRTUAL.M": 335.0})
 #: Seed of the encoders' sub-count phases in the shipped files.
 DATA_SEED = 20240607
 
@@ -87,6 +90,7 @@ def make_data(out_dir: str | Path, params: RigParams | str | Path | None = None)
         The files written (lab.toml only when it was absent and so written).
     """
     from labkit.rig.params import DEFAULT_PARAMS_PATH, params_text
+    from labkit.rig.simulate import simulate_run, simulate_step_test  # here: which file is shipped needs no numba
 
     if params is None or not isinstance(params, RigParams):
         source = Path(params) if params is not None else DEFAULT_PARAMS_PATH
@@ -129,68 +133,3 @@ def make_data(out_dir: str | Path, params: RigParams | str | Path | None = None)
         atomic_write(path, SHIPPED_LAB_TOML.encode("ascii"))
         written.append(path)
     return written
-
-
-
-#: The files :func:`make_data` writes for the lab (besides lab.toml).
-SHIPPED_FILES = ("ROT225.M", "ROT335.M", "ROT445.M", "A_VIRTUAL.M", "B_VIRTUAL.M", "INPUT.TXT")
-
-
-def is_virtual(path: str | Path) -> bool:
-    """True when ``path`` holds one of the virtual rig's shipped files, byte for byte.
-
-    A shipped file copied elsewhere still counts; a real measurement, or a file made by the
-    virtual rig with other parameters, does not.
-
-    Parameters
-    ----------
-    path : str or Path
-
-    Returns
-    -------
-    bool
-    """
-    return shipped_file(path) is not None
-
-
-# --- chapter 7: which shipped file a file is, and the arm of a shipped run
-
-
-def shipped_file(path: str | Path) -> str | None:
-    """The name of the shipped virtual-rig file that ``path`` holds byte for byte, or None.
-
-    Parameters
-    ----------
-    path : str or Path
-
-    Returns
-    -------
-    str or None
-        One of :data:`SHIPPED_FILES` (a copy elsewhere counts), or None for any other file.
-    """
-    from importlib import resources
-
-    p = Path(path)
-    if not p.is_file():
-        return None
-    size = p.stat().st_size
-    shipped = resources.files("labkit.shipped")
-    for name in SHIPPED_FILES:
-        ref = shipped / name
-        if ref.is_file() and len(ref.read_bytes()) == size and ref.read_bytes() == p.read_bytes():
-            return name
-    return None
-
-
-def shipped_run_arm_mm(path: str | Path) -> float | None:
-    """The arm the virtual rig made a shipped run on, mm; None when ``path`` is not a shipped run.
-
-    Parameters
-    ----------
-    path : str or Path
-
-    Returns
-    -------
-    float or None
-    """
-    return SHIPPED_RUN_ARMS_MM.get(shipped_file(path) or "")

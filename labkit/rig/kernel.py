@@ -17,10 +17,13 @@ import math
 import numpy as np
 
 from labkit.errors import LabkitError
-from labkit.law import law_sample
+from labkit.law import compiled
 from labkit.numba_cache import cached_njit
 from labkit.rig.params import RigParams, Switches, arm_inertia_kg_m2
 from labkit.units import COUNTS_PER_REV, VOLTS_PER_PWM
+
+#: The rig software's law for one sample, compiled (:func:`labkit.law.compiled`): the kernel's loop calls it.
+law_sample = compiled().law_sample
 
 #: Stiffness multiplier that stands for a rigid shaft (compliance switched off).
 _RIGID_FACTOR = 1.0e4
