@@ -52,18 +52,28 @@ pdf: $(STAMP)
 lab: $(STAMP)
 	$(VENV)/bin/jupyter lab book/
 
+# pytest keeps its assertion-rewritten test modules, and Python its bytecode, in __pycache__ folders
+# (ignored by git), even where the environment sets PYTHONDONTWRITEBYTECODE: otherwise each worker
+# would rewrite every test module, and compile labkit, at every run (half of the collection's time).
+# labkit is compiled first, so that no test sees a new file appear in the package while it runs.
+PYTEST := PYTHONDONTWRITEBYTECODE= $(PY) -m pytest
+COMPILE := $(PY) -m compileall -q labkit book/_ext
+
 # The fast suite: every test but those marked `book` (executing notebooks, opening the built book
-# in a browser); no book build. Under 30 s on two cores (worksteal: the few slow tests, which start
-# processes, do not end up queued behind each other on one worker).
+# in a browser, installing the package, compiling the rig into an empty cache); no book build, and
+# without nbmake's plugin (whose import alone takes a second). Under 30 s on two cores (worksteal:
+# the few slow tests, which start processes, do not end up queued behind each other on one worker).
 check: $(STAMP)
-	$(PY) -m pytest -n 2 --dist worksteal -m "not book" tests
+	@$(COMPILE)
+	$(PYTEST) -n 2 --dist worksteal -p no:nbmake -m "not book" tests
 
 # The whole suite: unit, property, real-data and nbmake tests, the checks of the built pages in
 # Chromium and of every chapter in JupyterLab, for the shipped lab and another student's. The
 # book is built first (from clean) so that the page checks read this very tree; tests that
 # share a build or a JupyterLab run stay on one worker (--dist loadgroup).
 test: book
-	$(PY) -m pytest -n 2 --dist loadgroup --nbmake tests book
+	@$(COMPILE)
+	$(PYTEST) -n 2 --dist loadgroup --nbmake tests book
 
 # Regenerate the shipped data files from the virtual rig (byte-identical for the same parameters).
 data: $(STAMP)

@@ -463,7 +463,8 @@ def _cmd_rig(args: argparse.Namespace) -> None:
     params = rig.load_params(args.params) if args.params else None
     from labkit.io import read_run
 
-    result = rig.replay(read_run(args.run_file), args.arm, controller=controller, params=params)
+    run = read_run(args.run_file)  # a mistake in the file is found before the rig's model is imported
+    result = rig.replay(run, args.arm, controller=controller, params=params)
     summary = {"rms_counts": float(result.rms_counts), "pwm_match_within_2": float(result.pwm_match_within_2)}
 
     def text():

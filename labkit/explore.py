@@ -31,7 +31,6 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import cached_property
 
-import control
 import numpy as np
 
 from labkit.design import Design
@@ -289,6 +288,8 @@ class Exploration:
         for w in caught:  # anything else is not ours to swallow
             if not issubclass(w.category, LabkitWarning):
                 warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        import control
+
         T, inner = choice.T_s, design.inner
         t_speed = np.arange(int(round(self.speed_window_s / T)) + 1) * T
         speed = np.asarray(control.forced_response(inner.F, T=t_speed, U=np.ones(t_speed.size)).outputs,

@@ -12,7 +12,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from labkit.errors import LabkitError
 from labkit.law import RigController, run_arrays, verify_run
@@ -125,6 +124,8 @@ def identify_run(run: Any, max_iter: int = 20) -> Identification:
         Too few unsaturated samples, or a run that does not excite the law
         (e.g. the rig at rest throughout).
     """
+    from scipy.optimize import least_squares  # here: importing labkit.identify costs no scipy
+
     name, T, err, spd, p = run_arrays(run)
     n = p.size
     k_all = np.arange(4, n)

@@ -366,6 +366,12 @@ def _check_time(path: Path, t: np.ndarray, where: list[str], unit: str) -> float
     return (t[-1] - t[0]) / (len(t) - 1)
 
 
+#: The files read so far in this process, by their text (and suffix and kind asked): the lab's few files
+#: are read again and again (a lab's checks, each Part, the chapters), and a text gives the same table.
+_READ: dict[tuple[str, str, str | None], tuple[str, np.ndarray, float | None, str | None]] = {}
+_READ_KEPT = 32
+
+
 def read_lab_file(path: str | os.PathLike, kind: str | None = None) -> LabFile:
     """Read a step test, closed-loop run or set-point profile.
 
@@ -396,6 +402,10 @@ def read_lab_file(path: str | os.PathLike, kind: str | None = None) -> LabFile:
     if suffix not in _SUFFIXES:
         raise LabkitError(f"{path}: unsupported extension {path.suffix!r} (expected .M, .TXT or .CSV)")
     text = _read_text(path)
+    key = (text, suffix, kind)
+    if key in _READ:  # the same text read before, in this process: the same table, without parsing it again
+        kind, table, sample_time, name = _READ[key]
+        return LabFile(path=path, kind=kind, table=table.copy(), sample_time_s=sample_time, matrix_name=name)
     name = header = None
     if suffix == ".m":
         name, data, linenos = _parse_matrix(path, text)
@@ -437,6 +447,9 @@ def read_lab_file(path: str | os.PathLike, kind: str | None = None) -> LabFile:
             sample_time = round(step_ms / 1000.0, 12)
         else:
             sample_time = round(_check_time(path, data[:, 0], where, "s"), 12)
+    _READ[key] = (kind, data.copy(), sample_time, name)
+    while len(_READ) > _READ_KEPT:
+        del _READ[next(iter(_READ))]  # the oldest
     return LabFile(path=path, kind=kind, table=data, sample_time_s=sample_time, matrix_name=name)
 
 

@@ -26,14 +26,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import control
 import numpy as np
-import pandas as pd
 
 from labkit.errors import LabkitError, positive
+from labkit.io import LabFile, is_frame, table_columns
 from labkit.units import RAD_PER_COUNT
+
+if TYPE_CHECKING:  # python-control is imported by the functions that build transfer functions
+    import control
 
 __all__ = ["DIPOLE_FRACTION", "LinearSim", "LoopPoles", "Mode", "loop_poles", "loop_transfer_functions", "simulate_linear"]
 
@@ -83,6 +85,8 @@ class LinearSim:
 
 
 def _plant_tf(plant: Any, T: float) -> control.TransferFunction:
+    import control
+
     gv = getattr(plant, "Gv_z", plant)
     if not isinstance(gv, control.TransferFunction):
         raise LabkitError(f"plant: expected a VelocityPlant or a discrete control.TransferFunction, got {type(plant).__name__}")
@@ -92,6 +96,8 @@ def _plant_tf(plant: Any, T: float) -> control.TransferFunction:
 
 
 def _controller_tf(inner: Any, plant: Any) -> control.TransferFunction:
+    import control
+
     """Gc(z) of an InnerDesign, or of a RigController's coefficients at the plant's sample time."""
     Gc = getattr(inner, "Gc", None)
     if isinstance(Gc, control.TransferFunction):
@@ -135,6 +141,8 @@ def loop_transfer_functions(
     Gc = _controller_tf(inner, plant)
     T = float(Gc.dt)
     Gv = _plant_tf(inner.plant if plant is None else plant, T)
+    import control
+
     to_rad = control.tf([RAD_PER_COUNT], [1.0], T)
     to_counts = control.tf([1.0 / RAD_PER_COUNT], [1.0], T)
     gain = control.tf([two_K], [1.0], T)
@@ -152,14 +160,15 @@ def loop_transfer_functions(
 
 
 def _setpoint(setpoint_counts: Any, T_s: float | None) -> tuple[np.ndarray, float | None]:
-    if hasattr(setpoint_counts, "data") and isinstance(getattr(setpoint_counts, "data"), pd.DataFrame):
-        f = setpoint_counts
-        if "setpoint_counts" not in f.data.columns:
+    f = setpoint_counts
+    if isinstance(f, LabFile) or (not is_frame(f) and is_frame(getattr(f, "data", None))):
+        columns, column, _ = table_columns(f if isinstance(f, LabFile) else f.data)
+        if "setpoint_counts" not in columns:
             raise LabkitError(f"{getattr(f, 'path', 'file')}: no setpoint_counts column (a run or profile is needed)")
-        r = f.data["setpoint_counts"].to_numpy(dtype=float)
+        r = column("setpoint_counts")
         T = T_s if T_s is not None else getattr(f, "sample_time_s", None)
         return r, T
-    if isinstance(setpoint_counts, pd.DataFrame):
+    if is_frame(setpoint_counts):
         if "setpoint_counts" not in setpoint_counts.columns:
             raise LabkitError("set point DataFrame: no setpoint_counts column")
         return setpoint_counts["setpoint_counts"].to_numpy(dtype=float), T_s
@@ -215,6 +224,8 @@ def simulate_linear(
     if T_given is not None and not math.isclose(float(T_given), T, rel_tol=1e-9):
         raise LabkitError(f"sample time T_s={T_given!r} s differs from the controller's T = {T:g} s")
     t = np.arange(r.size) * T
+
+    import control
 
     def run(sys: control.TransferFunction) -> np.ndarray:
         y = np.asarray(control.forced_response(sys, T=t, U=r).outputs, dtype=float).reshape(-1)
@@ -429,5 +440,7 @@ def loop_poles(inner: Any, two_K: float, gear_ratio: float, plant: Any = None) -
     LoopPoles
     """
     tf = loop_transfer_functions(inner, two_K, gear_ratio, plant)["output"]
+    import control
+
     reduced = control.minreal(tf, tol=1e-9, verbose=False)
     return LoopPoles(_tidy(control.poles(reduced)), _tidy(control.zeros(reduced)), float(tf.dt))

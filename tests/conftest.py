@@ -7,6 +7,9 @@ from pathlib import Path
 
 import pytest
 
+# Figures are drawn off-screen, in every test and in the processes they start (set before matplotlib loads).
+os.environ.setdefault("MPLBACKEND", "Agg")
+
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_REAL_DATA = ROOT.parent / "shared" / "rig-data"
 

@@ -8,6 +8,7 @@ container with its output's MIME bundle, then the figure.
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 from pathlib import Path
 
@@ -19,21 +20,21 @@ from docutils.parsers.rst import Parser, directives
 from docutils.utils import new_document
 
 
-def _load(path: Path):
-    """The extension's module, loaded from its file (book/_ext is not a package)."""
+@functools.cache
+def cell_figures():
+    """The extension's module, loaded from its file (book/_ext is not a package) when a test first needs it:
+    it imports Sphinx."""
+    path = Path(__file__).resolve().parents[1] / "book" / "_ext" / "cell_figures.py"
     spec = importlib.util.spec_from_file_location("cell_figures", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
 
 
-cell_figures = _load(Path(__file__).resolve().parents[1] / "book" / "_ext" / "cell_figures.py")
-
-
 @pytest.fixture()
 def figure_directive(monkeypatch):
     """docutils' ``figure`` replaced by the extension's, for this test only."""
-    monkeypatch.setitem(directives._directives, "figure", cell_figures.CellFigure)
+    monkeypatch.setitem(directives._directives, "figure", cell_figures().CellFigure)
 
 
 def parse(rst: str) -> nodes.document:
@@ -43,7 +44,7 @@ def parse(rst: str) -> nodes.document:
 def test_a_figure_without_an_image_waits_for_the_output_above(figure_directive):
     doc = parse(".. figure::\n   :name: fig-x\n\n   The caption, *with* emphasis.\n\n   A legend.\n")
     (figure,) = doc.findall(nodes.figure)
-    assert figure.get(cell_figures.PENDING) is True
+    assert figure.get(cell_figures().PENDING) is True
     assert figure["names"] == ["fig-x"] and figure["ids"] == ["fig-x"]
     assert [type(c) for c in figure.children] == [nodes.caption, nodes.legend]
     assert figure[0].astext() == "The caption, with emphasis." and figure[1].astext() == "A legend."
@@ -53,7 +54,7 @@ def test_a_figure_without_an_image_waits_for_the_output_above(figure_directive):
 def test_a_figure_with_an_image_is_sphinxs_own(figure_directive):
     doc = parse(".. figure:: picture.png\n   :name: fig-y\n\n   Its caption.\n")
     (figure,) = doc.findall(nodes.figure)
-    assert cell_figures.PENDING not in figure.attributes
+    assert cell_figures().PENDING not in figure.attributes
     assert figure["names"] == ["fig-y"]
     assert [type(c) for c in figure.children] == [nodes.image, nodes.caption]
 
@@ -87,7 +88,7 @@ def code_cell(*bundles: list[str], metadata: dict | None = None) -> nodes.contai
 
 def pending_figure(name: str = "fig-a") -> nodes.figure:
     figure = nodes.figure(names=[name], ids=[name])
-    figure[cell_figures.PENDING] = True
+    figure[cell_figures().PENDING] = True
     figure += nodes.caption("", "", nodes.Text("The caption."))
     return figure
 
@@ -103,13 +104,13 @@ def page(*children: nodes.Node) -> nodes.document:
 def test_the_output_above_goes_into_the_figure_where_the_output_was():
     cell, figure = code_cell(["image/png", "text/plain"]), pending_figure()
     doc = page(nodes.paragraph(text="Before."), cell, figure, nodes.paragraph(text="After."))
-    cell_figures.PlaceCellFigures(doc).apply()
+    cell_figures().PlaceCellFigures(doc).apply()
     section = doc[0]
     assert [type(c) for c in section.children] == [nodes.paragraph, nodes.container, nodes.paragraph]
     output = cell[1]
     assert output.children == [figure] and figure.parent is output
     assert [c.get("nb_element") for c in figure.children[:1]] == ["mime_bundle"]
-    assert isinstance(figure[1], nodes.caption) and cell_figures.PENDING not in figure.attributes
+    assert isinstance(figure[1], nodes.caption) and cell_figures().PENDING not in figure.attributes
 
 
 @pytest.mark.parametrize(("before", "problem"), [
@@ -123,11 +124,11 @@ def test_a_figure_that_cannot_take_the_output_above_is_a_build_warning(before, p
     figure = pending_figure()
     doc = page(before, figure)
     with caplog.at_level("WARNING"):
-        cell_figures.PlaceCellFigures(doc).apply()
+        cell_figures().PlaceCellFigures(doc).apply()
     assert figure.parent is doc[0], "the figure stays where it was"
     assert any(problem in r.getMessage() and "'fig-a'" in r.getMessage() for r in caplog.records), caplog.text
 
 
 def test_a_figure_first_on_its_page_has_no_cell_above():
     figure = pending_figure()
-    assert cell_figures._problem(cell_figures._code_cell_before(page(figure)[0][0])) is not None
+    assert cell_figures()._problem(cell_figures()._code_cell_before(page(figure)[0][0])) is not None

@@ -279,19 +279,26 @@ def test_the_shipped_lab_designs_before_its_runs_exist(capsys, tmp_path) -> None
 # ----------------------------------------------------------------------------- pipes, commands, version
 
 
-def test_a_closed_pipe_ends_quietly() -> None:
-    """The reader is gone before anything is written: status 141, nothing on stderr."""
+def test_a_closed_pipe_ends_quietly(monkeypatch) -> None:
+    """The reader is gone before anything is written: status 141, nothing on stderr (in process, on a real pipe)."""
+    import io
+
     read_end, write_end = os.pipe()
     os.close(read_end)
+    stdout = open(write_end, "w", encoding="utf-8")  # noqa: SIM115 - closed below, after main left it quiet
+    stderr = io.StringIO()
+    monkeypatch.setattr(sys, "stdout", stdout)
+    monkeypatch.setattr(sys, "stderr", stderr)
     try:
-        proc = subprocess.run([*LABKIT, "identify", str(DATA / "A_VIRTUAL.M"), "--json"], stdout=write_end,
-                              stderr=subprocess.PIPE, timeout=120)
+        status = main(["identify", str(DATA / "A_VIRTUAL.M"), "--json"])
     finally:
-        os.close(write_end)
-    assert (proc.returncode, proc.stderr) == (141, b"")
+        monkeypatch.undo()
+        stdout.close()  # its file now points at the null device: the last flush writes nothing anywhere
+    assert (status, stderr.getvalue()) == (141, "")
 
 
 def test_piped_into_head_nothing_is_said() -> None:
+    """The command as a child process (the smoke test of identify): its reader leaves after 10 bytes."""
     producer = subprocess.Popen([*LABKIT, "identify", str(DATA / "A_VIRTUAL.M"), "--json"],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     head = subprocess.run(["head", "-c", "10"], stdin=producer.stdout, capture_output=True, timeout=120)
@@ -565,9 +572,13 @@ def test_a_terminal_without_the_books_characters_gets_them_spelled_out(monkeypat
 
 
 def test_the_formats_need_neither_ipython_nor_matplotlib() -> None:
-    """labkit.display (and the command line that uses it) imports without IPython and matplotlib."""
+    """labkit.display (and the command line that uses it) imports without IPython and matplotlib; design and
+    verify-run import neither python-control, numba, matplotlib nor pandas (the closed forms, the graphical
+    reading and the law's replay need none of them). One fresh interpreter, which refuses IPython and
+    matplotlib, runs both commands and lists the heavy libraries they imported (identify's smoke test is
+    test_piped_into_head_nothing_is_said; it imports scipy.optimize, for its least squares)."""
     script = (
-        "import sys, importlib.abc\n"
+        "import contextlib, io, sys, importlib.abc\n"
         "class Block(importlib.abc.MetaPathFinder):\n"
         "    def find_spec(self, name, path, target=None):\n"
         "        if name.split('.')[0] in ('IPython', 'matplotlib'):\n"
@@ -575,12 +586,21 @@ def test_the_formats_need_neither_ipython_nor_matplotlib() -> None:
         "sys.meta_path.insert(0, Block())\n"
         "import labkit.cli, labkit.display as d\n"
         "print(d.number(3.72747e-5, 'k'), d.number(111.3989, 'K'), d.number(0.0878061, 'a2'))\n"
+        "heavy = ('control', 'numba', 'matplotlib', 'pandas', 'scipy.signal', 'IPython')\n"
+        "for argv in sys.argv[1:]:\n"
+        "    with contextlib.redirect_stdout(io.StringIO()):\n"
+        "        status = labkit.cli.main(argv.split('|'))\n"
+        "    print(status, argv.split('|')[0], *sorted(m for m in heavy if m in sys.modules))\n"
     )
-    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, timeout=120,
-                          env={**os.environ, "PYTHONIOENCODING": "utf-8"})
+    commands = [["design", "--config", str(DATA / "lab.toml")],
+                ["verify-run", str(DATA / "A_VIRTUAL.M"), "--config", str(DATA / "lab.toml")]]
+    proc = subprocess.run([sys.executable, "-c", script, *("|".join(c) for c in commands)], capture_output=True,
+                          timeout=120, env={**os.environ, "PYTHONIOENCODING": "utf-8"})
     assert proc.returncode == 0, proc.stderr
+    formats, *imported = proc.stdout.decode("utf-8").splitlines()
     # the book's formats: k as a power of ten, K to 5 figures, a2 to the rig's 5 decimals (the report's)
-    assert proc.stdout.decode("utf-8") == "3.727 × 10⁻⁵ s 111.40 1/s 0.08781\n"
+    assert formats == "3.727 × 10⁻⁵ s 111.40 1/s 0.08781"
+    assert imported == ["0 design", "0 verify-run"], imported
 
 
 @pytest.mark.parametrize("command", [["design"], ["verify-run"], ["identify"], ["rig", "make-data"], ["rig", "replay"],
@@ -593,23 +613,3 @@ def test_each_commands_help_says_what_it_prints_and_its_exit_status(capsys, comm
     if command[0] in ("design", "verify-run"):  # the one-plant-source rule
         assert "The plant comes from exactly one place" in text and "--A and --B" in text and "--config" in text
 
-
-def test_design_verify_run_and_identify_import_only_what_they_need() -> None:
-    """The closed forms, the graphical reading and the law's replay need neither python-control, numba,
-    matplotlib nor pandas: one fresh interpreter runs the three commands and lists what they imported."""
-    script = (
-        "import contextlib, io, sys\n"
-        "from labkit.cli import main\n"
-        "heavy = ('control', 'numba', 'matplotlib', 'pandas', 'scipy.signal', 'IPython')\n"
-        "for argv in sys.argv[1:]:\n"
-        "    with contextlib.redirect_stdout(io.StringIO()):\n"
-        "        status = main(argv.split('|'))\n"
-        "    print(status, argv.split('|')[0], *sorted(m for m in heavy if m in sys.modules))\n"
-    )
-    commands = [["design", "--config", str(DATA / "lab.toml")],
-                ["verify-run", str(DATA / "A_VIRTUAL.M"), "--config", str(DATA / "lab.toml")],
-                ["identify", str(DATA / "B_VIRTUAL.M")]]
-    proc = subprocess.run([sys.executable, "-c", script, *("|".join(c) for c in commands)], capture_output=True,
-                          text=True, timeout=120, env={**os.environ, "PYTHONWARNINGS": "error"})
-    assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.splitlines() == ["0 design", "0 verify-run", "0 identify"], proc.stdout

@@ -6,8 +6,6 @@ import dataclasses
 import math
 import warnings
 
-import control
-import mpmath
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -93,6 +91,8 @@ def test_controller_factored_form(design):
 
 
 def test_gc_from_control_algebra_matches_closed_form(design):
+    import control
+
     i, p = design.inner, design.plant
     one = control.tf([1.0], [1.0], p.T_s)
     gc_algebra = control.minreal(i.F / (p.Gv_z * (one - i.F)), tol=1e-7, verbose=False)
@@ -106,6 +106,8 @@ def test_gc_from_control_algebra_matches_closed_form(design):
 
 
 def test_closed_inner_loop_equals_F_polynomials(design):
+    import control
+
     i, p = design.inner, design.plant
     cl = control.minreal(control.feedback(i.Gc * p.Gv_z, 1), tol=1e-7, verbose=False)
     num = np.asarray(cl.num[0][0], float)
@@ -162,6 +164,8 @@ def test_gain_at_reproduces_a_pole_of_that_gain(design):
 
 
 def test_closed_loop_poles_match_control_feedback(design):
+    import control
+
     o = design.outer
     K = 150.0
     cl = control.feedback(K * o.G, 1)
@@ -341,6 +345,8 @@ def test_extreme_inputs_give_a_design_or_a_labkit_error(inputs):
 
 def _breakaway_50_digits(T: float, tau: float, z1: float, k: float) -> tuple[float, float]:
     """z_break and K_break from the textbook formulas, evaluated with 50 digits."""
+    import mpmath
+
     with mpmath.workdps(50):
         zp = mpmath.exp(-mpmath.mpf(T) / mpmath.mpf(tau))
         z1 = mpmath.mpf(z1)
@@ -352,6 +358,8 @@ def _breakaway_50_digits(T: float, tau: float, z1: float, k: float) -> tuple[flo
 @pytest.mark.parametrize("tau", [0.01, 0.041, 1.0, 41.0, 1e4, 1e9, 1e12])
 def test_breakaway_gain_keeps_its_digits_when_zp_is_near_one(tau):
     """At tau = 1e9 s, zp = 1 - 8e-12: (1 - z)(z - zp) cancels to a few digits in floating point."""
+    import mpmath
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", LabkitWarning)
         o = design_chain(**(REPORT_INPUTS | dict(tau=tau))).outer

@@ -14,15 +14,13 @@ from __future__ import annotations
 
 import math
 
-import control
 import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from labkit.config import DEFAULT_LAB
-from labkit.design import (DOUBLE_POLE_RISE_TAUS, DOUBLE_POLE_SETTLING_TAUS, cancellation, design_chain,
-                           double_pole_time, outer_loop, ragazzini)
+from labkit.design import cancellation, design_chain, double_pole_time, outer_loop, ragazzini
 from labkit.errors import LabkitError
 from labkit.fit import fit_difference, fit_step
 from labkit.lab import Lab
@@ -47,6 +45,8 @@ inners = st.builds(_inner, A=st.floats(2000.0, 40000.0), B=st.floats(0.03, 0.5),
 
 
 def _step(H, n):
+    import control
+
     t = np.arange(n) * float(H.dt)
     return np.asarray(control.forced_response(H, T=t, U=np.ones(n)).outputs, dtype=float).reshape(-1)
 
@@ -63,6 +63,8 @@ def _modes(y, poles, start):
 @settings(deadline=None, max_examples=40)
 @given(inners)
 def test_a_set_point_step_excites_the_cancelled_mode_in_neither_the_drive_nor_the_speed(inner):
+    import control
+
     Gc, Gv, a, zp = inner.Gc, inner.plant.Gv_z, inner.plant.a, inner.zp
     assume(abs(a - zp) > 0.02)  # two modes the fit can tell apart
     n = 400
@@ -79,6 +81,8 @@ def test_a_set_point_step_excites_the_cancelled_mode_in_neither_the_drive_nor_th
 @settings(deadline=None, max_examples=40)
 @given(inners)
 def test_the_cancelled_mode_shows_in_the_speed_after_a_disturbance_and_dies_away_with_B(inner):
+    import control
+
     hidden = cancellation(inner)
     Gc, Gv, a, zp = inner.Gc, inner.plant.Gv_z, inner.plant.a, inner.zp
     assume(abs(a - zp) > 0.02)
@@ -101,6 +105,8 @@ def test_tau_equal_to_B_makes_one_double_pole_and_no_two_modes():
 
 
 def test_the_reports_cancelled_mode_is_three_and_a_half_times_slower_than_tau(report):
+    import control
+
     hidden = cancellation(report.inner)
     assert hidden.slower == pytest.approx(0.143 / 0.041)
     assert np.all(np.abs(control.poles(hidden.drive_per_request) - report.inner.zp) < 1e-12)
@@ -108,9 +114,15 @@ def test_the_reports_cancelled_mode_is_three_and_a_half_times_slower_than_tau(re
 
 # ---------------------------------------------------------------- chapter 4: K, 2K and the double pole
 def test_the_double_pole_times_against_a_simulation():
+    from labkit.design import DOUBLE_POLE_RISE_TAUS, DOUBLE_POLE_SETTLING_TAUS
+
+    import control
+
     tau = 0.1
     H = control.tf([1.0], [tau * tau, 2 * tau, 1.0])  # 1/(1 + τs)²
-    t = np.linspace(0.0, 20 * tau, 200_001)
+    # step_metrics interpolates its crossings: 20 001 samples already put both times within 2e-7 τc of
+    # the closed form (200 001 took seven times as long for 1e-9), far inside the 1e-3 asked here
+    t = np.linspace(0.0, 20 * tau, 20_001)
     y = np.asarray(control.step_response(H, T=t).outputs).reshape(-1)
     m = step_metrics(t, y, 0.0, 1.0, 0.0)
     assert m.rise_time_s / tau == pytest.approx(DOUBLE_POLE_RISE_TAUS, abs=1e-3)
@@ -126,6 +138,8 @@ def test_the_double_pole_times_against_a_simulation():
 @settings(deadline=None, max_examples=30)
 @given(inners, st.floats(10.0, 80.0))
 def test_the_designed_loop_rises_and_settles_as_its_double_pole_says_within_a_sample(inner, gear):
+    import control
+
     outer = outer_loop(inner, gear)
     T = inner.plant.T_s
     closed = control.feedback(outer.K_break * outer.G, 1)
@@ -140,6 +154,8 @@ def test_the_designed_loop_rises_and_settles_as_its_double_pole_says_within_a_sa
 
 def test_the_reports_design_with_2K_typed(report):
     """The issue's numbers: ζ ≈ 0.69 and about 5 % overshoot; the chapter's 283 and 491 ms."""
+    import control
+
     loc = root_locus(report.outer)
     doubled = loc.closed_loop(2 * report.outer.K_break)
     assert doubled.complex_pair and doubled.damping == pytest.approx(0.689, abs=0.001)
@@ -160,6 +176,8 @@ def test_the_reports_design_with_2K_typed(report):
 @settings(deadline=None, max_examples=40)
 @given(inners, st.floats(10.0, 80.0))
 def test_K_max_bounds_the_stable_gains_of_the_linear_loop(inner, gear):
+    import control
+
     outer = outer_loop(inner, gear)
     loc = root_locus(outer)
     assert loc.K_limit == min(loc.K_pair_limit, loc.K_real_limit)

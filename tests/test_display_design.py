@@ -11,7 +11,6 @@ import math
 import re
 from decimal import Decimal
 
-import control
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -202,6 +201,8 @@ def test_transfer_function_zpk_reads_back(report):
 
 
 def test_a_double_pole_split_by_rounding_is_written_as_a_square(report):
+    import control
+
     closed = control.feedback(report.outer.K_break * report.outer.G, 1)
     assert abs(np.roots(closed.den_array[0, 0]).imag).max() > 0  # np.roots splits it
     tex = display.transfer_function(closed, "Y/R", form="zpk", gain="k").latex
@@ -209,6 +210,8 @@ def test_a_double_pole_split_by_rounding_is_written_as_a_square(report):
 
 
 def test_left_sides_are_named_not_written():
+    import control
+
     with pytest.raises(ValueError, match="lhs="):
         display.transfer_function(control.tf([1.0], [1.0, 0.5], 0.1), lhs="\\frac{a}{b}")
 

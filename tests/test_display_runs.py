@@ -15,7 +15,7 @@ import pytest
 from labkit import Lab, display
 from labkit.compare import compare_steps
 from labkit.metrics import StepMetrics
-from labkit.rig import GapShares, Switches
+from labkit.rig import Switches
 from labkit.sim import LoopPoles
 
 DATA = Path(__file__).resolve().parents[1] / "data"
@@ -103,6 +103,8 @@ def test_the_arm_table_shows_each_steps_group_in_rise_and_settling():
 
 
 def _gaps(linear, full, alone):
+    from labkit.rig import GapShares
+
     alone = dict(zip(NAMES, alone))
     gap = linear - full
     share = {n: (linear - a) / gap if gap != 0 else float("nan") for n, a in alone.items()}

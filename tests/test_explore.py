@@ -22,7 +22,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from labkit import display, explore, plots
+from labkit import display, explore
 from labkit.errors import LabkitError, LabkitWarning
 from labkit.explore import Choice
 from labkit.lab import Lab
@@ -185,6 +185,8 @@ def _payload(html: str) -> dict:
 
 
 def test_the_static_explorer_holds_every_frame_and_starts_at_the_labs_own(small, small_frames):
+    from labkit import plots
+
     out = display.explorer(small, plots.explorer_figure(small), small_frames, live=False)
     html = out.html
     assert html.startswith('<div class="labkit-explorer">')
@@ -208,6 +210,8 @@ def test_the_static_explorer_holds_every_frame_and_starts_at_the_labs_own(small,
 
 
 def test_each_frame_draws_a_figure_of_its_own(small, small_frames):
+    from labkit import plots
+
     fig = plots.explorer_figure(small)
     svgs = [fig.svg(f) for f in small_frames[:4]]
     for s in svgs:
@@ -219,6 +223,8 @@ def test_each_frame_draws_a_figure_of_its_own(small, small_frames):
 
 
 def test_the_output_carries_the_live_view_and_the_page(lab, small, small_frames):
+    from labkit import plots
+
     pytest.importorskip("ipywidgets")
     out = display.explorer(small, plots.explorer_figure(small), small_frames)
     bundle = out._repr_mimebundle_()

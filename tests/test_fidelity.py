@@ -20,7 +20,6 @@ from hypothesis import strategies as st
 from labkit import rig
 from labkit.cli import main
 from labkit.errors import LabkitError
-from labkit.rig.fidelity import SIGNIFICANT_FIGURES, Fidelity, RunFigures, StepTestFigures, params_file_text
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "data" / "rig_params.toml"
@@ -63,6 +62,8 @@ def test_the_shares_follow_from_the_rms_figures_in_the_same_table(shipped, name)
 
 
 def test_the_figures_are_kept_to_their_significant_figures(shipped):
+    from labkit.rig.fidelity import SIGNIFICANT_FIGURES
+
     values = [v for s in shipped.step_tests.values() for v in (s.drive_pct, s.whole_pct, s.first_50ms_pct)]
     for r in shipped.runs.values():
         values += [r.replay_rms_counts, r.pwm_within_2, r.linear_rms_counts, r.full_rms_counts]
@@ -76,6 +77,8 @@ finite = st.floats(min_value=-1e4, max_value=1e4, allow_nan=False).filter(lambda
 
 @st.composite
 def fidelities(draw):
+    from labkit.rig.fidelity import Fidelity, RunFigures, StepTestFigures
+
     def switches():
         return MappingProxyType({n: draw(finite) for n in NAMES})
 
@@ -89,12 +92,16 @@ def fidelities(draw):
 
 
 def _rounded(x: float) -> float:
+    from labkit.rig.fidelity import SIGNIFICANT_FIGURES
+
     return float(f"{x:.{SIGNIFICANT_FIGURES}g}") + 0.0
 
 
 @settings(deadline=None, max_examples=30)
 @given(fid=fidelities())
 def test_the_file_reads_back_what_was_written_rounded(tmp_path_factory, fid):
+    from labkit.rig.fidelity import params_file_text
+
     path = tmp_path_factory.mktemp("fid") / "p.toml"
     params = rig.load_params()
     path.write_text(params_file_text(params, fid), encoding="utf-8")

@@ -6,7 +6,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -37,6 +36,8 @@ def course_step(A: float, B: float, *, n_on: int = 500, n_off: int = 220, t_star
                 pwm_on: float = 127.0, whole_counts: bool = False, phase: float = 0.0) -> pd.DataFrame:
     """A step test written the way the rig logs it: the counts at each row, and the speed as the
     count change over the sample that ends there (so a mean speed, not the speed at the row)."""
+    import pandas as pd
+
     k = np.arange(n_on + n_off)
     x = exact_position(k * DT, A, B, n_on)
     counts = np.floor(x + phase) - math.floor(phase) if whole_counts else x
@@ -296,6 +297,8 @@ def test_share_before_is_a_fraction_that_grows_with_the_window(early, B):
 
 
 def test_model_curve_refuses_what_is_not_a_step_test():
+    import pandas as pd
+
     with pytest.raises(LabkitError, match="not a step test"):
         model_curve(pd.DataFrame({"time_s": [0.0, 0.002]}), 1.0, 0.1, logged=True)
     with pytest.raises(LabkitError, match="B="):

@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-import pandas as pd
 import pytest
 
 from labkit import rig
@@ -19,6 +18,8 @@ MADE_WITH = RigController(0.912193529, 0.087806471, 0.364093610, -0.344284017, 2
 
 @pytest.fixture(scope="module")
 def virtual_run() -> pd.DataFrame:
+    import pandas as pd
+
     sim = rig.simulate_run(rig.load_params(), 445, rig.course_profile(), MADE_WITH,
                            switches=replace(rig.FULL, coefficient_rounding=False), seed=7)
     return sim.frame()
@@ -42,6 +43,8 @@ def test_identify_is_deterministic(virtual_run):
 
 
 def test_identify_refuses_a_run_at_rest():
+    import pandas as pd
+
     n = 200
     df = pd.DataFrame({"time_s": np.arange(n) * 0.008, "error_counts": np.zeros(n),
                        "motor_speed_counts_per_s": np.zeros(n), "pwm": np.zeros(n)})
@@ -51,6 +54,8 @@ def test_identify_refuses_a_run_at_rest():
 
 def _two_error_spikes(seed: int) -> pd.DataFrame:
     """68 samples of noise PWM and speed; the position error is zero except at two samples."""
+    import pandas as pd
+
     rng = np.random.default_rng(seed)
     n = 68
     err = np.zeros(n)

@@ -6,7 +6,6 @@ import re
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -38,6 +37,8 @@ def put(tmp_path: Path, name: str, text: str | bytes) -> Path:
 
 
 def step_frame(n: int = 10, T: float = 0.002) -> pd.DataFrame:
+    import pandas as pd
+
     k = np.arange(n)
     motor = (k**2 * 7).astype(float)
     speed = np.r_[0.0, np.diff(motor) / T]
@@ -53,6 +54,8 @@ def step_frame(n: int = 10, T: float = 0.002) -> pd.DataFrame:
 
 
 def run_frame(n: int = 12, T: float = 0.008) -> pd.DataFrame:
+    import pandas as pd
+
     k = np.arange(n)
     setpoint = np.where(k < n // 2, 3072.0, 1024.0)
     output = np.minimum(k * 300.0, 2000.0)
@@ -318,6 +321,8 @@ def test_profile_writer_layout(tmp_path):
 
 @pytest.mark.parametrize("suffix", [".M", ".csv", ".TXT"])
 def test_round_trip_step_and_run(tmp_path, suffix):
+    import pandas as pd
+
     for frame, write, read in ((step_frame(), io.write_step_test, io.read_step_test),
                                (run_frame(), io.write_run, io.read_run)):
         path = tmp_path / ("f" + suffix)
@@ -342,6 +347,8 @@ def test_round_trip_profile(tmp_path, suffix):
     t_ms=st.integers(2, 50),
 )
 def test_round_trip_property(tmp_path_factory, counts, t_ms):
+    import pandas as pd
+
     n = len(counts)
     motor = np.array(counts, dtype=float)
     frame = pd.DataFrame(

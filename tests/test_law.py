@@ -6,7 +6,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pandas as pd
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -42,6 +41,8 @@ def _reference_law(ctrl: RigController, err, spd):
 
 
 def _frame(err, spd, pwm, T=0.008) -> pd.DataFrame:
+    import pandas as pd
+
     n = len(err)
     return pd.DataFrame({"time_s": np.arange(n) * T, "error_counts": np.asarray(err, float),
                          "motor_speed_counts_per_s": np.asarray(spd, float), "pwm": np.asarray(pwm, float)})
@@ -53,6 +54,8 @@ def _closed_loop_run(ctrl: RigController, setpoints, n_per_step=250, T=0.008, ge
     The motor speed follows g(z + z1)/(z(z − a)) in rad/s per volt (the report's plant
     numbers), encoders count whole counts; a small random load torque adds variety.
     """
+    import pandas as pd
+
     rng = np.random.default_rng(seed)
     g, z1, a = 0.24570, 0.98153, 0.94559
     n = n_per_step * len(setpoints)
@@ -83,6 +86,8 @@ def _closed_loop_run(ctrl: RigController, setpoints, n_per_step=250, T=0.008, ge
 
 @pytest.fixture(scope="module")
 def synthetic_run() -> pd.DataFrame:
+    import pandas as pd
+
     return _closed_loop_run(REPORT_LAW, [3072, 1024, 2048, 2560, 0, 1536])
 
 
@@ -241,6 +246,8 @@ def test_verify_detects_wrong_gain(synthetic_run):
 
 
 def test_run_without_needed_columns():
+    import pandas as pd
+
     df = pd.DataFrame({"time_s": [0.0, 0.008, 0.016], "error_counts": [1.0, 1.0, 1.0],
                        "motor_speed_counts_per_s": [0.0, 0.0, 0.0]})
     with pytest.raises(LabkitError, match="pwm"):
@@ -255,6 +262,8 @@ def test_bad_feedback_and_controller(synthetic_run):
 
 
 def test_step_file_is_not_a_run(tmp_path):
+    import pandas as pd
+
     from labkit.io import LabFile
 
     step = LabFile(path=tmp_path / "ROT445.M", kind="step", data=pd.DataFrame({"time_s": [0.0, 0.002]}),

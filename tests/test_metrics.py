@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.optimize import brentq
 
 from labkit.errors import LabkitError
 from labkit.metrics import segment_metrics, step_metrics
@@ -37,6 +36,8 @@ def test_first_order_closed_forms():
 
 
 def test_second_order_closed_forms():
+    from scipy.optimize import brentq
+
     zeta, wn = 0.3, 10.0
     t = np.arange(0.0, 3.0, DT)
     m = step_metrics(t, second_order(t, zeta, wn), 0.0, 1.0, 0.0)

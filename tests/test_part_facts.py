@@ -10,7 +10,7 @@ import pytest
 from labkit import Lab, rig
 from labkit.metrics import (OVERSHOOT_RESOLUTION_COUNTS, StepMetrics, largest_overshoot, overshoot_counts,
                             seen_overshoot_pct)
-from labkit.rig import GapShares, Switches
+from labkit.rig import Switches
 from test_lab_parts import lab_file
 
 DATA = Path(__file__).resolve().parents[1] / "data"
@@ -31,6 +31,8 @@ def test_an_overshoot_under_half_a_count_is_none():
 
 
 def _gaps(linear, full, alone, without):
+    from labkit.rig import GapShares
+
     alone, without = dict(zip(NAMES, alone)), dict(zip(NAMES, without))
     gap = linear - full
     share = {n: (linear - a) / gap if gap else float("nan") for n, a in alone.items()}

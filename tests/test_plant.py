@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import math
 
-import control
-import mpmath
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -30,6 +28,8 @@ def report_plant():
 
 
 def test_motor_plant_is_Kv_over_s_1_plus_Bs(report):
+    import control
+
     gp = motor_plant(report["A"], report["B"])
     assert isinstance(gp, control.TransferFunction)
     assert gp.dt == 0 or gp.dt is None
@@ -55,6 +55,8 @@ def test_report_numbers(report, report_plant):
 
 def test_gp_z_is_the_zoh_of_gp_s(report_plant):
     """Against python-control's numeric ZOH of Gp(s), accurate at the report's magnitudes."""
+    import control
+
     p = report_plant
     ref = control.c2d(p.Gp_s, 0.008, "zoh")
     assert p.Gp_z.dt == pytest.approx(0.008)
@@ -63,6 +65,8 @@ def test_gp_z_is_the_zoh_of_gp_s(report_plant):
 
 
 def test_gv_is_gp_times_z_minus_1_over_Tz(report_plant):
+    import control
+
     p = report_plant
     T = p.T_s
     product = control.minreal(p.Gp_z * control.tf([1.0, -1.0], [T, 0.0], T), tol=1e-8, verbose=False)
@@ -95,6 +99,8 @@ def log_uniform(lo: float, hi: float):
 
 def closed_form_50_digits(A: float, B: float, T: float) -> tuple[float, float, float]:
     """z1, g and a of the ZOH of A·2π/8192/(s(1 + Bs)) at T, evaluated with 50 digits."""
+    import mpmath
+
     with mpmath.workdps(50):
         x = mpmath.mpf(T) / mpmath.mpf(B)
         e = mpmath.exp(-x)
@@ -133,6 +139,8 @@ def test_former_c2d_failures(A, B, T):
 @given(A=st.floats(2000.0, 30000.0), B=st.floats(0.05, 0.5), T=st.floats(0.002, 0.020))
 def test_python_control_c2d_agrees_where_it_is_accurate(A, B, T):
     """control.c2d (numeric ZOH) as the oracle of Gp(z), for the course's magnitudes."""
+    import control
+
     p = velocity_plant(A, B, T)
     ref = control.c2d(motor_plant(A, B), T, "zoh")
     num = np.trim_zeros(np.asarray(ref.num[0][0], float), "f")
@@ -218,6 +226,8 @@ def test_the_reports_part_b_zero_is_not_the_one_its_pole_implies(report):
 @settings(deadline=None, max_examples=60)
 @given(st.floats(5000.0, 20000.0), st.floats(0.02, 0.5), st.floats(0.001, 0.02))
 def test_zoh_consistency_gives_back_a_zoh_plant_and_agrees_with_c2d(A, B, T):
+    import control
+
     p = velocity_plant(A, B, T)
     c = zoh_consistency(p.gv, p.z1, p.a, T)
     assert c.B_s == pytest.approx(B, rel=1e-9)

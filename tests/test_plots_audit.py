@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from labkit import Lab, plots, report
+from labkit import Lab, report
 
 
 # --- chapters 8-9: the report's root locus at its K, and the cancellations of Ragazzini's controller
@@ -15,6 +14,9 @@ def _lines(fig, label):
 
 
 def test_audit_locus_marks_the_three_gains_where_the_poles_are():
+    import matplotlib.pyplot as plt
+    from labkit import plots
+
     from labkit.design import closed_loop_poles
 
     outer = report.audit().design.outer
@@ -36,6 +38,9 @@ def test_audit_locus_marks_the_three_gains_where_the_poles_are():
 
 
 def test_cancellations_put_the_controllers_zeros_on_the_plants_poles():
+    import matplotlib.pyplot as plt
+    from labkit import plots
+
     lab = Lab.load()
     fig = plots.cancellations(lab.plant, lab.inner)
     try:

@@ -4,17 +4,12 @@ from __future__ import annotations
 
 import itertools
 
-import matplotlib
+import numpy as np
+import pytest
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-
-from labkit import display, plots  # noqa: E402
-from labkit.config import DEFAULT_LAB  # noqa: E402
-from labkit.lab import Lab  # noqa: E402
+from labkit import display
+from labkit.config import DEFAULT_LAB
+from labkit.lab import Lab
 
 
 @pytest.fixture(scope="module")
@@ -23,7 +18,7 @@ def shipped():
 
 
 # --- chapters 0-2: the rig, the step test and its fits, the discrete plant
-from labkit.plant import velocity_plant, velocity_step  # noqa: E402
+from labkit.plant import velocity_plant, velocity_step
 
 
 def _text_boxes(fig):
@@ -33,6 +28,9 @@ def _text_boxes(fig):
 
 
 def test_rig_schematic_lettering_is_12_pt_and_nothing_collides(shipped):
+    import matplotlib.pyplot as plt
+    from labkit import plots
+
     v, s = display.values(shipped), display.scales()
     fig = plots.rig_schematic(v.gear, v.T, s.counts_per_rev, s.pwm_full, s.volts_full)
     try:
@@ -58,6 +56,9 @@ def test_rig_schematic_lettering_is_12_pt_and_nothing_collides(shipped):
 
 
 def test_step_test_fits_has_a_residual_panel_per_model(shipped, tmp_path):
+    import matplotlib.pyplot as plt
+    from labkit import plots
+
     fig = plots.step_test_fits(shipped.step, shipped.fits)
     try:
         top, *res = fig.axes
@@ -88,6 +89,9 @@ def test_step_test_fits_has_a_residual_panel_per_model(shipped, tmp_path):
 
 
 def test_pole_zero_maps_show_every_marker_apart(shipped):
+    import matplotlib.pyplot as plt
+    from labkit import plots
+
     fig = plots.pole_zero_maps(shipped.plant)
     try:
         main, near1, near_m1 = fig.axes
@@ -107,6 +111,9 @@ def test_pole_zero_maps_show_every_marker_apart(shipped):
 
 
 def test_velocity_plant_step_draws_both_panels():
+    import matplotlib.pyplot as plt
+    from labkit import plots
+
     fig = plots.velocity_plant_step(velocity_step(velocity_plant(11667.0, 0.143, 0.008)))
     try:
         assert len(fig.axes) == 2 and fig.legends

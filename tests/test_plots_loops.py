@@ -2,24 +2,19 @@
 
 from __future__ import annotations
 
-import matplotlib
+import numpy as np
+import pytest
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.text import Text  # noqa: E402
-
-from labkit import Lab, plots  # noqa: E402
-from labkit.design import outer_loop, ragazzini  # noqa: E402
-from labkit.locus import root_locus  # noqa: E402
-from labkit.plant import velocity_plant  # noqa: E402
+from labkit import Lab
+from labkit.design import outer_loop, ragazzini
+from labkit.locus import root_locus
+from labkit.plant import velocity_plant
 
 
 def _texts(fig) -> list[Text]:
     """Every text a figure draws: labels, legends, annotations, and the tick labels inside the axes' limits."""
+    from matplotlib.text import Text
+
     ticks, drawn = set(), []
     for ax in fig.axes:
         for axis, (lo, hi) in ((ax.xaxis, sorted(ax.get_xlim())), (ax.yaxis, sorted(ax.get_ylim()))):
@@ -61,6 +56,9 @@ LOCI = {
 
 @pytest.fixture(scope="module", params=sorted(LOCI))
 def locus_figure(request):
+    import matplotlib.pyplot as plt
+    from labkit import plots
+
     loc = _loop(*LOCI[request.param])
     fig = plots.root_locus(loc)
     fig.canvas.draw()
@@ -80,6 +78,8 @@ def test_locus_legend_names_one_zero_and_sits_off_the_data(locus_figure):
 
 
 def test_locus_lettering_stays_on_the_canvas(locus_figure):
+    from labkit import plots
+
     _, fig = locus_figure
     assert _outside(fig) == []
     assert min(t.get_fontsize() for t in _texts(fig)) >= plots.FONT_PT
@@ -94,6 +94,8 @@ def test_locus_panels_scale_both_axes_alike(locus_figure):
 
 
 def test_locus_is_drawn_whole_and_exactly(locus_figure):
+    from labkit import plots
+
     loc, fig = locus_figure
     whole, near = fig.axes
     lines = [ln for ln in whole.get_lines() if ln.get_color() == plots.COLORS["linear"]]
@@ -113,6 +115,9 @@ def test_locus_is_drawn_whole_and_exactly(locus_figure):
 
 @pytest.fixture(scope="module")
 def diagram():
+    import matplotlib.pyplot as plt
+    from labkit import plots
+
     fig = plots.block_diagram()
     fig.canvas.draw()
     yield fig
@@ -120,6 +125,8 @@ def diagram():
 
 
 def test_diagram_is_page_wide_and_lettered_at_body_size(diagram):
+    from labkit import plots
+
     assert tuple(diagram.get_size_inches()) == pytest.approx((6.7, plots.DIAGRAM_SIZE[1]))
     assert diagram.dpi == plots.DPI
     sizes = [t.get_fontsize() for t in _texts(diagram)]
@@ -129,6 +136,8 @@ def test_diagram_is_page_wide_and_lettered_at_body_size(diagram):
 
 def _outline(artist) -> np.ndarray:
     """The points of a drawn outline, pixels (a patch's path or a line's vertices)."""
+    from matplotlib.lines import Line2D
+
     if isinstance(artist, Line2D):
         return artist.get_transform().transform(artist.get_xydata())
     return artist.get_transform().transform(artist.get_path().vertices)
@@ -178,6 +187,10 @@ def lab():
 
 
 def test_linear_and_demand_figures(lab):
+    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+    from labkit import plots
+
     fig = plots.linear_simulation(lab.linear)
     assert _outside(fig) == []
     assert {t.get_text() for t in fig.axes[0].get_legend().get_texts()} == {"set point", "linear simulation"}

@@ -2,21 +2,15 @@
 
 from __future__ import annotations
 
-import matplotlib
+import numpy as np
+import pytest
 
-matplotlib.use("Agg")
+import re
+from pathlib import Path
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-from matplotlib.colors import to_hex  # noqa: E402
-
-import re  # noqa: E402
-from pathlib import Path  # noqa: E402
-
-from labkit import Lab, display, plots  # noqa: E402
-from labkit.rig import GapShares, Switches  # noqa: E402
-from labkit.verdict import TOLERANCE, evidence  # noqa: E402
+from labkit import Lab, display
+from labkit.rig import Switches
+from labkit.verdict import TOLERANCE, evidence
 
 NAMES = Switches.names()
 DATA = Path(__file__).resolve().parents[1] / "data"
@@ -52,6 +46,9 @@ def _differences_are_against(reference, panel, models):
 
 
 def test_the_overlay_of_part_a_keeps_its_legend_off_the_data_and_shows_the_run_apart_from_the_rig(part_a):
+    import matplotlib.pyplot as plt
+    from labkit import plots
+
     fig = plots.run_overlay(part_a)
     top, zoom, diff = fig.axes
     assert tuple(fig.get_size_inches()) == plots.OVERLAY_SIZE
@@ -67,6 +64,9 @@ def test_the_overlay_of_part_a_keeps_its_legend_off_the_data_and_shows_the_run_a
 
 
 def test_the_overlay_of_part_b_shows_the_run_and_the_three_models(part_b):
+    import matplotlib.pyplot as plt
+    from labkit import plots
+
     fig = plots.run_overlay(part_b, design_plant=True)
     top, zoom, diff = fig.axes
     labels = [ln.get_label() for ln in top.get_lines()]
@@ -83,6 +83,9 @@ def test_the_overlay_of_part_b_shows_the_run_and_the_three_models(part_b):
 
 
 def test_the_evidence_draws_the_fitted_slopes_and_the_accepted_band(part_a):
+    import matplotlib.pyplot as plt
+    from labkit import plots
+
     ev = evidence(part_a.run, part_a.lab.controller)
     fig = plots.verdict_evidence(part_a)
     for ax, slope in zip(fig.axes, (ev.gain_error, ev.two_K_error)):
@@ -100,6 +103,9 @@ def test_the_evidence_draws_the_fitted_slopes_and_the_accepted_band(part_a):
 
 
 def test_before_the_session_the_overlay_sets_the_linear_model_against_the_prediction(tmp_path):
+    import matplotlib.pyplot as plt
+    from labkit import plots
+
     lab = tmp_path / "lab.toml"
     lab.write_text(f'''[design]
 step_file = "{DATA}/ROT445.M"
@@ -123,12 +129,18 @@ arm_mm = 335
 
 
 def _gaps(linear, full, alone):
+    from labkit.rig import GapShares
+
     alone = dict(zip(NAMES, alone))
     share = {n: (linear - a) / (linear - full) for n, a in alone.items()}
     return GapShares(NAMES, linear, full, alone, share, {n: full for n in NAMES}, np.zeros(2), 0.0)
 
 
 def test_the_gap_bars_show_negative_shares_grey_and_label_every_bar():
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import to_hex
+    from labkit import plots
+
     gs = _gaps(243.3, 59.2, [41.6, 247.0, 244.6, 240.6, 243.3, 243.4, 243.3, 247.5])  # a share past 100 %
     labels = {n: n.replace("_", " ") for n in NAMES}
     fig = plots.gap_share_bars(gs, labels)
@@ -150,6 +162,9 @@ def test_the_gap_bars_show_negative_shares_grey_and_label_every_bar():
 
 
 def test_the_gap_bars_say_so_when_there_is_no_gap_to_share():
+    import matplotlib.pyplot as plt
+    from labkit import plots
+
     gs = _gaps(10.0, 12.0, [11.0] * len(NAMES))
     fig = plots.gap_share_bars(gs, {})
     ax = fig.axes[0]
@@ -164,6 +179,8 @@ def part_b():
 
 @pytest.mark.parametrize("n", [1, 2, 4, 6])
 def test_family_styles_are_all_different(n):
+    from labkit import plots
+
     styles = plots.family_styles(n)
     assert len(styles) == n
     for key in ("color", "marker", "linestyle"):
@@ -172,11 +189,16 @@ def test_family_styles_are_all_different(n):
 
 
 def test_family_styles_refuse_too_many():
+    from labkit import plots
+
     with pytest.raises(ValueError, match="1 to 6 curves, got 7"):
         plots.family_styles(7)
 
 
 def test_robustness_sweep_plots_every_run(part_b):
+    import matplotlib.pyplot as plt
+    from labkit import plots
+
     s = part_b.robustness
     fig = plots.robustness_sweep(s, part_b.arm_mm)
     top, bottom = fig.axes
@@ -192,6 +214,9 @@ def test_robustness_sweep_plots_every_run(part_b):
 
 def test_robustness_sweep_marks_runs_that_never_settle(part_b):
     """A run without a settling time is a cross on the lower panel, not a silent gap."""
+    import matplotlib.pyplot as plt
+    from labkit import plots
+
     from dataclasses import replace
 
     from labkit.metrics import StepMetrics

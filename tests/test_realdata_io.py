@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pandas as pd
 import pytest
 
 from labkit import io
@@ -54,6 +53,8 @@ def test_input_profile_is_the_runs_setpoint(real_data_dir):
 
 @pytest.mark.parametrize("name", STEPS + RUNS + PROFILES)
 def test_writer_round_trip(real_data_dir, tmp_path, name):
+    import pandas as pd
+
     src = real_data_dir / name
     lab = io.read_lab_file(src)
     write = {"step": io.write_step_test, "run": io.write_run, "profile": io.write_profile}[lab.kind]
@@ -81,6 +82,8 @@ def test_smalstep_layout_quirk(real_data_dir, tmp_path):
 
 @pytest.mark.parametrize("suffix", [".csv", ".CSV"])
 def test_csv_round_trip_of_real_run(real_data_dir, tmp_path, suffix):
+    import pandas as pd
+
     lab = io.read_run(real_data_dir / "A_MORRIS.M")
     out = tmp_path / ("A_MORRIS" + suffix)
     io.write_run(out, lab)

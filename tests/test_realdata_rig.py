@@ -16,8 +16,6 @@ from labkit import rig
 from labkit.cli import main
 from labkit.errors import LabkitError
 from labkit.io import read_run, read_step_test
-from labkit.rig.calibrate import FIT_NAMES, ROBUST_JITTER, load_measurements
-from labkit.rig.fidelity import measure_fidelity
 
 pytestmark = pytest.mark.realdata
 
@@ -88,6 +86,8 @@ JITTER_COPIES = 64
 @pytest.fixture(scope="module")
 def jitter_spread(real_data_dir, params, replays):
     """Per run: the output RMS of the replay for each jittered copy of the parameters (counts)."""
+    from labkit.rig.calibrate import FIT_NAMES, ROBUST_JITTER
+
     rng = np.random.default_rng(2024)
     factors = 1.0 + ROBUST_JITTER * rng.standard_normal((JITTER_COPIES, len(FIT_NAMES)))
     copies = [replace(params, **{n: getattr(params, n) * f for n, f in zip(FIT_NAMES, row)}) for row in factors]
@@ -177,6 +177,8 @@ def test_quick_calibration_writes_nothing_without_out(real_data_dir, capsys, tmp
 
 
 def test_a_ragged_stack_of_step_tests_is_named(real_data_dir, tmp_path, capsys):
+    from labkit.rig.calibrate import load_measurements
+
     for name in ("ROT225.M", "ROT445.M", "A_MORRIS.M"):
         (tmp_path / name).write_bytes((real_data_dir / name).read_bytes())
     lines = (real_data_dir / "ROT335.M").read_text().splitlines()
@@ -193,6 +195,8 @@ def test_a_ragged_stack_of_step_tests_is_named(real_data_dir, tmp_path, capsys):
 
 def test_the_shipped_figures_are_what_the_calibration_measures(real_data_dir):
     """Every figure of data/rig_params.toml's [fidelity] table, recomputed from the course's files."""
+    from labkit.rig.fidelity import measure_fidelity
+
     shipped = rig.fidelity()
     measured = measure_fidelity(rig.load_params(), real_data_dir, fitted_runs=("A",))
     close = {"rel": 6e-4}  # the file keeps 4 significant figures

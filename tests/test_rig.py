@@ -22,7 +22,6 @@ from labkit.errors import LabkitError
 from labkit.fit import fit_step
 from labkit.io import read_profile, read_run, read_step_test
 from labkit.law import RigController, replay_law, verify_run
-from labkit.rig.simulate import STEP_ROWS, STEP_T_S
 from labkit.sim import simulate_linear
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -136,6 +135,8 @@ def test_arm_inertia_follows_its_law(params):
 
 
 def test_without_non_idealities_the_step_test_is_first_order(params):
+    from labkit.rig.simulate import STEP_ROWS, STEP_T_S
+
     A, B = params.first_order(445, viscous=False)
     t = np.arange(STEP_ROWS) * STEP_T_S
     volts = 24.0 * 127 / 128
@@ -416,11 +417,23 @@ def test_make_data_needs_out(capsys, tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_make_data_prints_each_file_it_wrote(capsys, tmp_path):
+def test_make_data_prints_each_file_it_wrote(capsys, tmp_path, monkeypatch):
+    """From another folder, in process: it prints each file it wrote, into --out, and nothing else anywhere."""
+    package = Path(rig.__file__).resolve().parents[1]
+    before = {**_snapshot(package), **_snapshot(ROOT, skip=(".git", ".venv", "_build", ".hypothesis"))}
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    assert main(["rig", "replay", str(DATA / "B_VIRTUAL.M"), "--arm", "335", "--controller",
+                 ",".join(map(str, PRINTED))]) == 0
+    capsys.readouterr()
     assert main(["rig", "make-data", "--out", str(tmp_path / "d")]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines == [f"wrote {tmp_path / 'd' / name}" for name in SHIPPED_ORDER]
     assert sorted(p.name for p in (tmp_path / "d").iterdir()) == sorted(SHIPPED)
+    after = {**_snapshot(package), **_snapshot(ROOT, skip=(".git", ".venv", "_build", ".hypothesis"))}
+    assert after == before
+    assert list(work.iterdir()) == []
 
 
 def test_calibrate_needs_the_course_files_named(capsys, monkeypatch):
@@ -448,8 +461,13 @@ def _snapshot(root: Path, skip: tuple[str, ...] = ()) -> dict[str, tuple[int, in
     return out
 
 
+@pytest.mark.book  # two fresh interpreters compiling the rig's kernel into an empty cache: make test runs it
 def test_the_command_line_writes_only_where_told(tmp_path):
-    """From another folder: nothing new in the package or the repository, numba's cache in the user's."""
+    """From another folder: nothing new in the package or the repository, numba's cache in the user's.
+
+    make check runs the same commands in process (test_make_data_prints_each_file_it_wrote) and
+    compiles into a user's cache folder (test_numba_cache_folder_follows_the_users_settings).
+    """
     package = Path(rig.__file__).resolve().parents[1]
     before = {**_snapshot(package), **_snapshot(ROOT, skip=(".git", ".venv", "_build", ".hypothesis"))}
     env = {"XDG_CACHE_HOME": str(tmp_path / "cache"), "NUMBA_CACHE_DIR": ""}
@@ -468,7 +486,7 @@ def test_the_command_line_writes_only_where_told(tmp_path):
 
 
 def test_numba_cache_folder_follows_the_users_settings(monkeypatch, tmp_path):
-    from labkit.numba_cache import cache_dir
+    from labkit.numba_cache import cache_dir, cached_njit
 
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "mine"))
     assert cache_dir().parent == tmp_path / "mine"
@@ -478,6 +496,17 @@ def test_numba_cache_folder_follows_the_users_settings(monkeypatch, tmp_path):
     monkeypatch.delenv("XDG_CACHE_HOME")
     monkeypatch.setenv("HOME", str(tmp_path / "home"))
     assert cache_dir().parent == tmp_path / "home" / ".cache" / "labkit" / "numba"
+    # and numba writes its cache there, not beside the sources
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    twice = cached_njit(_double)
+    assert twice(21.0) == 42.0
+    assert [p.name.split("-")[0] for p in cache_dir().rglob("*.nbi")] == ["test_rig._double"]
+    assert not list(Path(__file__).parent.rglob("*.nbi"))
+
+
+def _double(x):
+    """A function for numba to compile and cache (test_numba_cache_folder_follows_the_users_settings)."""
+    return 2.0 * x
 
 
 def test_the_rigs_scales_are_defined_in_units_only():
@@ -507,6 +536,27 @@ def test_every_compiled_module_keys_the_cache():
     assert users == set(COMPILED_MODULES)
 
 
+def test_pyproject_installs_every_subpackage_and_the_shipped_files():
+    """Without installing (make check): what a non-editable install takes, as pyproject.toml names it.
+
+    test_installed_package_reads_its_shipped_parameters (make test) installs the package and reads it.
+    """
+    import tomllib
+
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["tool"]["setuptools"]
+    package = ROOT / "labkit"
+    subpackages = {".".join(("labkit", *p.parent.relative_to(package).parts)) for p in package.rglob("__init__.py")}
+    assert set(config["packages"]) == subpackages | {"labkit.shipped"}
+    assert config["package-dir"] == {"labkit.shipped": "data"}
+    patterns = config["package-data"]
+    shipped = {p.name for p in DATA.iterdir() if p.is_file() and p.name != "__init__.py"}
+    assert shipped == {name for name in shipped if any(Path(name).match(pat) for pat in patterns["labkit.shipped"])}
+    assert set(SHIPPED) <= shipped
+    display = {p.name for p in (package / "display").iterdir() if p.suffix in (".js", ".css")}
+    assert display == set(patterns["labkit.display"])
+
+
+@pytest.mark.book  # pip and three fresh interpreters (one compiling the rig's kernel): make test runs it
 def test_installed_package_reads_its_shipped_parameters(tmp_path):
     """A non-editable install (pip, into a folder) finds rig_params.toml as package data."""
     src = tmp_path / "src"

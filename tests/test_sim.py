@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 
-import control
 import numpy as np
 import pytest
 
@@ -63,6 +62,8 @@ def _num_den(gv):
 
 @pytest.mark.parametrize("K", [None, 40.0, 250.0])
 def test_outer_closed_loop_has_the_design_poles(design, K):
+    import control
+
     K = design.outer.K_break if K is None else K
     sim = simulate_linear(design.inner, 2 * K, design.outer.gear_ratio, PROFILE[:50])
     reduced = control.minreal(sim.closed_loop, tol=1e-7, verbose=False)
@@ -92,6 +93,8 @@ def test_simulation_matches_difference_equations(design):
 
 
 def test_part_b_plant_swap_matches_difference_equations(design, report):
+    import control
+
     two_K = 2 * design.outer.K_break
     gv_b = control.tf([report["partB_gv"], report["partB_gv"] * report["partB_z1"]], [1, -report["partB_a"], 0], 0.008)
     sim = simulate_linear(design.inner, two_K, 38.4, PROFILE, plant=gv_b)
@@ -101,6 +104,8 @@ def test_part_b_plant_swap_matches_difference_equations(design, report):
 
 
 def test_steady_state_equals_set_point_and_dc_gain_one(design):
+    import control
+
     for plant in (None, velocity_plant(11686.0, 0.1039, 0.008)):
         sim = simulate_linear(design.inner, 2 * design.outer.K_break, 38.4, PROFILE, plant=plant)
         assert control.dcgain(sim.closed_loop) == pytest.approx(1.0, abs=1e-9)
@@ -227,6 +232,8 @@ def test_time_constant_and_damping_ratio_of_a_sampled_pole(zeta, wn, T):
 
 def _loop(zeros, poles, T=0.008):
     """The poles and zeros of a loop built by hand: unit gain at z = 1, as a position loop has."""
+    import control
+
     num, den = np.poly(zeros), np.poly(poles)
     tf = control.tf(num * np.polyval(den, 1.0) / np.polyval(num, 1.0), den, T)
     return tf, LoopPoles(tuple(complex(p) for p in poles), tuple(complex(z) for z in zeros), T)
@@ -234,6 +241,8 @@ def _loop(zeros, poles, T=0.008):
 
 def test_a_pole_beside_a_zero_is_a_dipole_and_the_slowest_other_pole_dominates():
     # 0.95 sits 0.003 from the zero 0.947; the other poles are 0.8 and 0.02 (faster than a sample: e^-1 = 0.37)
+    import control
+
     tf, lp = _loop([0.947, -0.9], [0.95, 0.8, 0.02])
     roles = {round(m.pole.real, 3): m.role for m in lp.modes}
     assert roles == {0.95: "dipole", 0.8: "dominant", 0.02: "fast"}

@@ -14,7 +14,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -94,6 +93,8 @@ def test_another_sample_time_is_refused(virtual_runs, report_design) -> None:
 
 
 def run_frame(error, speed, pwm, T_s=T) -> pd.DataFrame:
+    import pandas as pd
+
     n = len(pwm)
     return pd.DataFrame({
         "time_s": T_s * np.arange(n),
@@ -145,6 +146,8 @@ def step(controller: RigController, state: tuple[float, float, float], err: floa
 
 def synthetic_run(controller: RigController, seed: int, n: int = 600) -> pd.DataFrame:
     """A run made by the law: noisy speed that follows the drive a little (so the PWM stays off the clip)."""
+    import pandas as pd
+
     rng = np.random.default_rng(seed)
     g = RAD_PER_COUNT * PWM_PER_VOLT * controller.c0
     S = 20.0 / g  # a speed change that moves the PWM by about 20 units
@@ -246,6 +249,8 @@ def test_evidence_is_the_residual_of_the_rigs_law_written_out(virtual_runs, repo
 
 
 def test_evidence_of_a_run_at_rest_has_no_fit(report_design) -> None:
+    import pandas as pd
+
     from labkit.verdict import evidence
 
     n = 50
