@@ -6,6 +6,13 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+# labkit compiled to bytecode once (as pip compiles an installed package), not in every process where
+# the environment sets PYTHONDONTWRITEBYTECODE; and pytest keeping its assertion-rewritten test modules
+# (__pycache__ folders, ignored by git): otherwise each of its workers would rewrite every test module
+# at every run (half of the collection's time). labkit is compiled before the tests, so that no test
+# sees a new file appear in the package while it runs.
+COMPILE := $(PY) -m compileall -q labkit book/_ext
+PYTEST  := PYTHONDONTWRITEBYTECODE= $(PY) -m pytest
 
 all: book
 
@@ -18,6 +25,7 @@ $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	@{ $(PY) -m pip install --upgrade pip && $(PY) -m pip install -e '.[book,test]'; } > $(INSTALL_LOG) 2>&1 \
 	  || { tail -n 25 $(INSTALL_LOG); echo "The installation failed: the whole log is $(INSTALL_LOG)"; exit 1; }
+	@$(COMPILE)
 	@touch $(STAMP)
 
 # The lab the book is built from ($LABKIT_CONFIG, else the shipped one) and the chapters, checked
@@ -52,13 +60,6 @@ pdf: $(STAMP)
 lab: $(STAMP)
 	$(VENV)/bin/jupyter lab book/
 
-# pytest keeps its assertion-rewritten test modules, and Python its bytecode, in __pycache__ folders
-# (ignored by git), even where the environment sets PYTHONDONTWRITEBYTECODE: otherwise each worker
-# would rewrite every test module, and compile labkit, at every run (half of the collection's time).
-# labkit is compiled first, so that no test sees a new file appear in the package while it runs.
-PYTEST := PYTHONDONTWRITEBYTECODE= $(PY) -m pytest
-COMPILE := $(PY) -m compileall -q labkit book/_ext
-
 # The fast suite: every test but those marked `book` (executing notebooks, opening the built book
 # in a browser, installing the package, compiling the rig into an empty cache); no book build, and
 # without nbmake's plugin (whose import alone takes a second). Under 30 s on two cores (worksteal:
@@ -67,13 +68,15 @@ check: $(STAMP)
 	@$(COMPILE)
 	$(PYTEST) -n 2 --dist worksteal -p no:nbmake -m "not book" tests
 
-# The whole suite: unit, property, real-data and nbmake tests, the checks of the built pages in
-# Chromium and of every chapter in JupyterLab, for the shipped lab and another student's. The
-# book is built first (from clean) so that the page checks read this very tree; tests that
-# share a build or a JupyterLab run stay on one worker (--dist loadgroup).
+# The whole suite: unit, property and real-data tests, the checks of the built pages in Chromium and
+# of every chapter in JupyterLab, for the shipped lab and another student's. The book is built first
+# (from clean) so that the page checks read this very tree; tests that share a build or a JupyterLab
+# run stay on one worker (--dist loadgroup). Every chapter is executed by the book build and again,
+# in an ordinary kernel, by the JupyterLab check, which fails on any error output: nbmake, which would
+# execute each a third time for that same check, is not run (`$(PY) -m pytest --nbmake book` runs it).
 test: book
 	@$(COMPILE)
-	$(PYTEST) -n 2 --dist loadgroup --nbmake tests book
+	$(PYTEST) -n 2 --dist loadgroup -p no:nbmake tests
 
 # Regenerate the shipped data files from the virtual rig (byte-identical for the same parameters).
 data: $(STAMP)
@@ -85,6 +88,8 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_rig.py
 	$(PY) benchmarks/bench_book.py
 	$(PY) benchmarks/bench_explore.py
+	$(PY) benchmarks/bench_cli.py
+	$(PY) benchmarks/bench_suite.py
 
 clean:
 	rm -rf _build

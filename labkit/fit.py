@@ -296,9 +296,20 @@ def _drive_rows(step: Any) -> tuple[str, np.ndarray, np.ndarray, int, int]:
     return name, t, v, first, last
 
 
+def _median(x: np.ndarray) -> float:
+    """``float(np.median(x))`` of finite numbers, the same float, without importing numpy.ma.
+
+    np.median imports numpy.ma (for its check of NaN) the first time, which takes longer than the
+    whole graphical reading; the middle value, or the mean of the two middle values, is what it gives.
+    """
+    s = np.sort(np.asarray(x, dtype=float))
+    m = s.size // 2
+    return float(s[m]) if s.size % 2 else float((s[m - 1] + s[m]) / 2.0)
+
+
 def _graphical(name: str, t: np.ndarray, v: np.ndarray, volts: float, plateau_s: float) -> tuple[float, float]:
     tt = t - t[0]
-    dt = float(np.median(np.diff(tt)))
+    dt = _median(np.diff(tt))
     n_plateau = max(1, min(tt.size // 2, int(round(plateau_s / dt))))
     plateau = v[-n_plateau:]
     final = float(np.mean(plateau))
@@ -407,7 +418,7 @@ def fit_step(
     name, t, v, first, last = _drive_rows(step)
     on = slice(first, last + 1)
     A, B = _graphical(name, t[on], v[on], volts, plateau_s)
-    T_median = float(np.median(np.diff(t[on])))
+    T_median = _median(np.diff(t[on]))
     t0 = float(t[first])
     if method == "graphical":
         tt = t[on] - t0

@@ -219,6 +219,32 @@ def _row(path: Path, lineno: int, text: str) -> list[float] | None:
     return _cells(path, lineno, tokens) if tokens else None
 
 
+#: Deletes the characters a row of plain numbers is written with (ASCII digits, signs, points, exponents, blanks).
+_PLAIN_ROW_CHARACTERS = str.maketrans("", "", "0123456789.+-eE \t")
+
+
+def _plain_rows(lines: list[str]) -> list[list[float]] | None:
+    """The numbers of ``lines`` when each is a row of plain numbers, as many as the first's; else None.
+
+    A faster reading of what :func:`_row` reads line by line: within these characters ``float`` takes
+    exactly the numbers :data:`_NUMBER` matches. None for anything else (a blank line, a comment, a
+    comma, another character, a cell that is not a number or not finite, ragged rows): the line by
+    line reading then reads it, or names the problem.
+    """
+    if not lines or "".join(lines).translate(_PLAIN_ROW_CHARACTERS):
+        return None
+    try:
+        rows = [[float(tok) for tok in line.split()] for line in lines]
+    except ValueError:
+        return None
+    width = len(rows[0])
+    if not width or any(len(row) != width for row in rows):
+        return None
+    if not all(map(math.isfinite, (x for row in rows for x in row))):
+        return None
+    return rows
+
+
 def _table(path: Path, rows: list[tuple[int, list[float]]]) -> tuple[np.ndarray, list[int]]:
     if not rows:
         raise LabkitError(f"{path}: no data rows (expected at least one row of numbers)")
@@ -259,8 +285,17 @@ def _parse_matrix(path: Path, text: str) -> tuple[str, np.ndarray, list[int]]:
         _outside_matrix(path, j, lines[j], "before")
     name = m.group(1)
     rows: list[tuple[int, list[float]]] = []
+    first = start
+    if not _strip_comment(lines[start])[m.end():].strip():
+        # the usual layout, read at once: '[' ends its line, then rows of plain numbers up to the line with ']'
+        close = start + 1
+        while close < len(lines) and not ("]" in lines[close] or ";" in lines[close] or "%" in lines[close]):
+            close += 1
+        block = _plain_rows(lines[start + 1:close])
+        if block is not None:
+            rows, first = [(start + 2 + k, row) for k, row in enumerate(block)], close
     closed = None
-    for i in range(start, len(lines)):
+    for i in range(first, len(lines)):  # line by line: whatever the block above did not read
         code = _strip_comment(lines[i])
         if i == start:
             code = code[m.end():]
@@ -288,8 +323,15 @@ def _parse_matrix(path: Path, text: str) -> tuple[str, np.ndarray, list[int]]:
 
 
 def _parse_plain(path: Path, text: str) -> tuple[np.ndarray, list[int]]:
+    lines = _lines(text)
+    n = len(lines)
+    while n and not lines[n - 1].strip():
+        n -= 1  # the blank lines the file ends with
+    block = _plain_rows(lines[:n]) if "%" not in text else None
+    if block is not None:  # one row of plain numbers per line (the usual profile), read at once
+        return _table(path, [(k + 1, row) for k, row in enumerate(block)])
     rows = []
-    for i, line in enumerate(_lines(text)):
+    for i, line in enumerate(lines):
         row = _row(path, i + 1, _strip_comment(line))
         if row is not None:
             rows.append((i + 1, row))
@@ -410,7 +452,7 @@ def read_lab_file(path: str | os.PathLike, kind: str | None = None) -> LabFile:
     if suffix == ".m":
         name, data, linenos = _parse_matrix(path, text)
     elif suffix == ".txt":
-        if any(_START.match(_strip_comment(line)) for line in _lines(text)):
+        if "[" in text and any(_START.match(_strip_comment(line)) for line in _lines(text)):
             name, data, linenos = _parse_matrix(path, text)
         else:
             data, linenos = _parse_plain(path, text)
@@ -534,21 +576,40 @@ def _fixed_width(path: Path, values: np.ndarray, formats, columns) -> list[str]:
                     f"{path}: cannot write row {r}, column {columns[col]}: {float(values[r, col])!r} "
                     "is not a whole number (the course's format stores whole units)"
                 )
+    # Each row at once, with one format for the row; the field by field writing below for the rows that
+    # need its care: a value that does not fit its field, or a small negative number that would print as -0.0.
+    line_format = "".join(fmt for fmt, _ in formats)
+    width = sum(w for _, w in formats)
+    starts = np.cumsum([0] + [w for _, w in formats])[1:-1].tolist()  # where the fields after the first begin
+    cells = [np.round(values[:, col]).astype(np.int64).tolist() if fmt.endswith("d") else (values[:, col] + 0.0).tolist()
+             for col, (fmt, _) in enumerate(formats)]
+    near_zero = np.zeros(len(values), dtype=bool)
+    for col, (fmt, _) in enumerate(formats):
+        if fmt.endswith("f"):
+            near_zero |= (values[:, col] < 0.0) & (values[:, col] > -1.0)
     lines = []
-    for r, row in enumerate(values):
-        fields = []
-        for col, ((fmt, width), v) in enumerate(zip(formats, row)):
-            field = fmt % (int(round(v)) if fmt.endswith("d") else float(v) + 0.0)
-            if fmt.endswith("f") and field.lstrip().startswith("-") and float(field) == 0.0:
-                field = fmt % 0.0  # no "-0.0" in the file
-            if len(field) > width or (col > 0 and len(field) == width and not field.startswith(" ")):
-                raise LabkitError(
-                    f"{path}: cannot write row {r}, column {columns[col]}: {float(v)!r} does not fit the course's "
-                    f"{width}-character field"
-                )
-            fields.append(field)
-        lines.append("".join(fields))
+    for r, row in enumerate(zip(*cells)):
+        line = line_format % row
+        if near_zero[r] or len(line) != width or any(line[i] != " " for i in starts):
+            line = _fixed_width_row(path, r, values[r], formats, columns)
+        lines.append(line)
     return lines
+
+
+def _fixed_width_row(path: Path, r: int, row: np.ndarray, formats, columns) -> str:
+    """Row ``r`` field by field: no "-0.0", and a value too wide for its field refused by name."""
+    fields = []
+    for col, ((fmt, width), v) in enumerate(zip(formats, row)):
+        field = fmt % (int(round(v)) if fmt.endswith("d") else float(v) + 0.0)
+        if fmt.endswith("f") and field.lstrip().startswith("-") and float(field) == 0.0:
+            field = fmt % 0.0  # no "-0.0" in the file
+        if len(field) > width or (col > 0 and len(field) == width and not field.startswith(" ")):
+            raise LabkitError(
+                f"{path}: cannot write row {r}, column {columns[col]}: {float(v)!r} does not fit the course's "
+                f"{width}-character field"
+            )
+        fields.append(field)
+    return "".join(fields)
 
 
 def atomic_write(path: str | os.PathLike, data: bytes) -> None:

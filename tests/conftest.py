@@ -44,6 +44,43 @@ REPORT = {
 
 
 @pytest.fixture(scope="session")
+def configured_lab():
+    """``Lab.load()``, once per session: a pure object, each of whose results is computed on first use, so
+    that the test files which read the configured lab share its fits, simulations and sweeps."""
+    from labkit.lab import Lab
+
+    return Lab.load()
+
+
+@pytest.fixture(scope="session")
+def shipped_lab():
+    """``Lab.load(DEFAULT_LAB)``, the shipped lab, once per session (as :func:`configured_lab`)."""
+    from labkit.config import DEFAULT_LAB
+    from labkit.lab import Lab
+
+    return Lab.load(DEFAULT_LAB)
+
+
+@pytest.fixture(scope="session")
+def given_335(tmp_path_factory) -> Path:
+    """A lab giving A and B as read off ROT335.M (graphical), with the shipped runs: Part A on the 445 mm arm
+    (with its step test), Part B on the 335 mm arm. The chapters executed for it are executed once
+    (tests/test_lab_stages_chapters.py, tests/test_chapters_design.py)."""
+    from labkit.fit import fit_step
+    from labkit.io import read_step_test
+
+    data = ROOT / "data"
+    f = fit_step(read_step_test(data / "ROT335.M"), method="graphical")
+    path = tmp_path_factory.mktemp("given") / "lab.toml"
+    path.write_text(f"[design]\nA = {round(f.A_counts_per_s_per_V)}\nB = {round(f.B_s, 4)}\nsample_time = 0.008\n"
+                    "tau = 0.041\ngear_ratio = 38.4\n\n"
+                    f'[part_a]\nrun_file = "{data}/A_VIRTUAL.M"\nstep_file = "{data}/ROT445.M"\narm_mm = 445\n\n'
+                    f'[part_b]\nrun_file = "{data}/B_VIRTUAL.M"\nstep_file = "{data}/ROT335.M"\narm_mm = 335\n',
+                    encoding="utf-8")
+    return path
+
+
+@pytest.fixture(scope="session")
 def report() -> dict[str, float]:
     """The report's numbers (a copy, so a test cannot change them for another)."""
     return dict(REPORT)

@@ -70,21 +70,6 @@ def test_chapter_4_quantifies_what_it_asserts():
 
 
 # ---------------------------------------------------------------- executed for a lab that gives A and B
-@pytest.fixture(scope="module")
-def given_335(tmp_path_factory) -> Path:
-    from labkit.fit import fit_step
-    from labkit.io import read_step_test
-
-    f = fit_step(read_step_test(DATA / "ROT335.M"), method="graphical")
-    path = tmp_path_factory.mktemp("given") / "lab.toml"
-    path.write_text(f"[design]\nA = {round(f.A_counts_per_s_per_V)}\nB = {round(f.B_s, 4)}\nsample_time = 0.008\n"
-                    "tau = 0.041\ngear_ratio = 38.4\n\n"
-                    f'[part_a]\nrun_file = "{DATA}/A_VIRTUAL.M"\nstep_file = "{DATA}/ROT445.M"\narm_mm = 445\n\n'
-                    f'[part_b]\nrun_file = "{DATA}/B_VIRTUAL.M"\nstep_file = "{DATA}/ROT335.M"\narm_mm = 335\n',
-                    encoding="utf-8")
-    return path
-
-
 @pytest.mark.book
 @pytest.mark.xdist_group("stages")
 def test_chapter_1_with_A_and_B_given_reads_the_step_test_they_match(given_335, monkeypatch):

@@ -45,8 +45,8 @@ arm_mm = 225
 
 
 @pytest.fixture(scope="module")
-def shipped():
-    return checklist(Lab.load())
+def shipped(configured_lab):
+    return checklist(configured_lab)
 
 
 @pytest.fixture(scope="module")

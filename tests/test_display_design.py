@@ -41,8 +41,8 @@ def report():
 
 
 @pytest.fixture(scope="module")
-def shipped():
-    return Lab.load(DEFAULT_LAB)
+def shipped(shipped_lab):
+    return shipped_lab
 
 
 def _write_lab(folder, design: str, run_a: str = "A_VIRTUAL.M", step_b: str = "ROT335.M") -> Lab:

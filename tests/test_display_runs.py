@@ -29,8 +29,8 @@ def step(t, r0, r1, rise, settle=None, overshoot=0.0, error=-0.2):
 
 
 @pytest.fixture(scope="module")
-def shipped():
-    return Lab.load()
+def shipped(configured_lab):
+    return configured_lab
 
 
 def test_step_table_pairs_steps_by_time_not_by_place():

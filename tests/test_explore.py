@@ -30,8 +30,8 @@ from labkit.units import PWM_PER_VOLT, RAD_PER_COUNT
 
 
 @pytest.fixture(scope="module")
-def lab() -> Lab:
-    return Lab.load()
+def lab(configured_lab) -> Lab:
+    return configured_lab
 
 
 @pytest.fixture(scope="module")

@@ -303,3 +303,16 @@ def test_model_curve_refuses_what_is_not_a_step_test():
         model_curve(pd.DataFrame({"time_s": [0.0, 0.002]}), 1.0, 0.1, logged=True)
     with pytest.raises(LabkitError, match="B="):
         model_curve(course_step(1000.0, 0.1), 1000.0, -0.1, logged=True)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(-1e6, 1e6, allow_nan=False), min_size=1, max_size=40))
+def test_the_median_is_numpys(values) -> None:
+    """labkit.fit._median (which spares the command line numpy.ma's import) gives np.median's very float."""
+    from labkit.fit import _median
+
+    x = np.array(values)
+    assert _median(x) == float(np.median(x))
+    steps = np.diff(np.round(np.cumsum(np.abs(x)) + 1.0, 3))  # time steps, as the fits take them
+    if steps.size:
+        assert _median(steps) == float(np.median(steps))

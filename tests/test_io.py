@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 
@@ -452,3 +453,62 @@ def test_a_files_columns_are_its_dataframes_columns(name) -> None:
     assert given.columns == columns and given.n_rows == n_rows and given.data is frame
     with pytest.raises(TypeError):
         io.LabFile(path=path, kind=before.kind, sample_time_s=None, matrix_name=None)
+
+
+_NUMBERS = st.one_of(st.integers(-10**6, 10**6).map(str), st.floats(-1e6, 1e6, allow_nan=False).map(repr),
+                     st.floats(allow_nan=False, allow_infinity=False).map(lambda x: f"{x:.6e}"))
+_CELLS = st.one_of(_NUMBERS, _NUMBERS, st.text(alphabet="0123456789.+-eE", min_size=1, max_size=6))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.lists(_CELLS, min_size=1, max_size=4), min_size=1, max_size=5),
+       st.sampled_from([" ", "  ", "\t", " \t "]))
+def test_a_block_of_plain_rows_reads_as_each_row_alone(rows, blank) -> None:
+    """io._plain_rows reads a matrix's rows at once: it reads exactly the blocks whose every line the
+    line-by-line reading (io._row) reads, as many numbers on each, and gives the same numbers."""
+    lines = [blank + blank.join(cells) for cells in rows]
+    block = io._plain_rows(lines)
+    alone = []
+    for k, line in enumerate(lines):
+        try:
+            alone.append(io._row(Path("M.M"), k + 1, line))
+        except LabkitError:
+            alone.append(None)
+    if block is not None:
+        assert block == alone
+    else:  # a cell that is not a number, or not finite, or ragged rows: left to the line-by-line reading
+        assert None in alone or len({len(row) for row in alone}) > 1, lines
+
+
+@pytest.mark.parametrize("edit", [
+    lambda t: t,                                                     # as shipped: read at once
+    lambda t: t.replace("\n", " % a comment\n", 3),                  # comments: line by line
+    lambda t: re.sub(r"(\d) +(?=[-\d])", r"\1, ", t),                # commas between the cells
+    lambda t: t.replace("\n", ";\n", 5),                             # rows ended by semicolons
+    lambda t: t.replace("\n", "\n\n", 4),                            # blank lines
+    lambda t: t.replace("\n", "\t \n"),                              # trailing blanks
+    lambda t: t.replace("0", "O", 1),                                # a cell that is not a number
+])
+@pytest.mark.parametrize("name", ["ROT445.M", "A_VIRTUAL.M", "INPUT.TXT"])
+def test_a_file_reads_the_same_at_once_and_line_by_line(tmp_path, monkeypatch, name, edit) -> None:
+    """The usual layout is read at once (io._plain_rows), anything else line by line: the same table, or the
+    same error naming the same line."""
+    text = edit((Path(__file__).resolve().parents[1] / "data" / name).read_text(encoding="utf-8"))
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+
+    def read():
+        try:
+            f = io.read_lab_file(path)
+        except LabkitError as exc:
+            return str(exc)
+        return f._table, f.sample_time_s, f.kind
+
+    at_once = read()
+    monkeypatch.setattr(io, "_plain_rows", lambda lines: None)
+    monkeypatch.setattr(io, "_READ", {})
+    alone = read()
+    if isinstance(alone, str):
+        assert at_once == alone
+    else:
+        assert np.array_equal(at_once[0], alone[0]) and at_once[1:] == alone[1:]

@@ -28,8 +28,8 @@ def write_lab(tmp_path: Path, design: str, part_a: str = 'run_file = "{d}/A_VIRT
 
 
 @pytest.fixture(scope="module")
-def shipped() -> Lab:
-    return Lab.load(DATA / "lab.toml")
+def shipped(shipped_lab) -> Lab:
+    return shipped_lab
 
 
 def test_the_design_is_the_chain_on_the_fitted_step(shipped):

@@ -18,8 +18,8 @@ DATA = Path(__file__).resolve().parents[1] / "data"
 
 
 @pytest.fixture(scope="module")
-def lab():
-    return Lab.load()
+def lab(configured_lab):
+    return configured_lab
 
 
 def test_the_simulations_distance_is_the_linear_simulations_not_the_rigs_linear_model(lab):

@@ -39,8 +39,8 @@ run_file = "{DATA}/B_VIRTUAL.M"
 
 
 @pytest.fixture(scope="module")
-def shipped():
-    return Lab.load()
+def shipped(configured_lab):
+    return configured_lab
 
 
 def test_the_other_part(shipped):

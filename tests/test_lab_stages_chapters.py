@@ -29,8 +29,23 @@ DATA = ROOT / "data"
 EVAL = re.compile(r"\{eval\}`([^`]*)`")
 
 
+#: Each chapter executed for a lab, once per session (test_chapters_design executes chapter 1 for given_335 too).
+_EXECUTED: dict[tuple[str, str, str], tuple[str, list[dict]]] = {}
+
+
 def execute(chapter: str, lab: Path, monkeypatch) -> tuple[str, list[dict]]:
-    """(the chapter's Markdown with its {eval}s rendered, each code cell's metadata and outputs)."""
+    """(the chapter's Markdown with its {eval}s rendered, each code cell's metadata and outputs).
+
+    A chapter is executed once per lab file (its path and its text) in a session; the callers only read what
+    it gives.
+    """
+    key = (chapter, str(lab), lab.read_text(encoding="utf-8"))
+    if key not in _EXECUTED:
+        _EXECUTED[key] = _execute(chapter, lab, monkeypatch)
+    return _EXECUTED[key]
+
+
+def _execute(chapter: str, lab: Path, monkeypatch) -> tuple[str, list[dict]]:
     import nbclient
     import nbformat
 
@@ -127,35 +142,6 @@ def test_before_the_session_the_part_chapters_show_the_prediction(before, monkey
     rise = display.time_cell(steps.virtual[0].rise_time_s)
     assert "virtual rig" in tables and f"| {rise.bare} |" in tables
     assert len(steps.linear) == len(steps.virtual) == 5
-
-
-@pytest.fixture(scope="module")
-def given_335(tmp_path_factory) -> Path:
-    from labkit.fit import fit_step
-    from labkit.io import read_step_test
-
-    f = fit_step(read_step_test(DATA / "ROT335.M"), method="graphical")
-    folder = tmp_path_factory.mktemp("given")
-    path = folder / "lab.toml"
-    path.write_text(f"""\
-[design]
-A = {round(f.A_counts_per_s_per_V)}
-B = {round(f.B_s, 4)}
-sample_time = 0.008
-tau = 0.041
-gear_ratio = 38.4
-
-[part_a]
-run_file = "{DATA}/A_VIRTUAL.M"
-step_file = "{DATA}/ROT445.M"
-arm_mm = 445
-
-[part_b]
-run_file = "{DATA}/B_VIRTUAL.M"
-step_file = "{DATA}/ROT335.M"
-arm_mm = 335
-""", encoding="utf-8")
-    return path
 
 
 def _sentences(text: str) -> list[str]:

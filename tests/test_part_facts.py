@@ -68,19 +68,19 @@ def test_the_sweep_names_its_slowest_run_the_ones_that_never_settle_and_its_larg
     assert len(s.members()) == s.n_runs == 2
 
 
-def test_the_shipped_sweep_agrees_with_its_arrays():
-    s = Lab.load().part_b.robustness
+def test_the_shipped_sweep_agrees_with_its_arrays(configured_lab):
+    s = configured_lab.part_b.robustness
     assert s.slowest().settling_s == pytest.approx(np.nanmax(s.settling_s[0]))
     member, worst = s.largest_overshoot()
     assert overshoot_counts(worst) == pytest.approx(s.overshoot_counts[0].max())
     assert worst in member.steps
 
 
-def test_the_rival_designs_are_the_other_readings_of_the_step_test_the_plant_comes_from(tmp_path):
+def test_the_rival_designs_are_the_other_readings_of_the_step_test_the_plant_comes_from(tmp_path, configured_lab):
     from labkit.fit import fit_step
     from labkit.lab import rival_designs
 
-    shipped = Lab.load()
+    shipped = configured_lab
     rivals = rival_designs(shipped)
     assert list(rivals) == ["lsq"] and rivals["lsq"].plant.B_s == shipped.fits["lsq"].B_s
     # A and B read off ROT335.M: the rivals are both readings of the step test they match

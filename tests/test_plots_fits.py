@@ -13,8 +13,8 @@ from labkit.lab import Lab
 
 
 @pytest.fixture(scope="module")
-def shipped():
-    return Lab.load(DEFAULT_LAB)
+def shipped(shipped_lab):
+    return shipped_lab
 
 
 # --- chapters 0-2: the rig, the step test and its fits, the discrete plant

@@ -182,8 +182,8 @@ def test_no_two_diagram_labels_overlap(diagram):
 
 
 @pytest.fixture(scope="module")
-def lab():
-    return Lab.load()
+def lab(configured_lab):
+    return configured_lab
 
 
 def test_linear_and_demand_figures(lab):

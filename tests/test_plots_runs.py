@@ -17,8 +17,8 @@ DATA = Path(__file__).resolve().parents[1] / "data"
 
 
 @pytest.fixture(scope="module")
-def part_a():
-    return Lab.load().part_a
+def part_a(configured_lab):
+    return configured_lab.part_a
 
 
 def _legend_above(fig, ax) -> bool:
@@ -173,8 +173,8 @@ def test_the_gap_bars_say_so_when_there_is_no_gap_to_share():
 
 
 @pytest.fixture(scope="module")
-def part_b():
-    return Lab.load().part_b
+def part_b(configured_lab):
+    return configured_lab.part_b
 
 
 @pytest.mark.parametrize("n", [1, 2, 4, 6])

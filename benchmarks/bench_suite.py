@@ -1,0 +1,91 @@
+"""How long the fast suite takes: `make check`'s wall and CPU, and its collection (issue 23, item 1).
+
+Runs, in this order and in one run:
+
+- ``collect``: ``pytest --collect-only`` of the tests ``make check`` runs, in one process, as
+  ``make check`` starts pytest (its environment, without nbmake's plugin);
+- ``check``: ``make check`` itself, twice by default (the first may write the bytecode and
+  assertion-rewriting caches that later runs read, and compile the rig's kernel into an empty
+  numba cache); the figures are those of the last run, the first's are printed too;
+- with ``--test``, ``make test`` once (the book build, nbmake and the page checks included).
+
+Each is a whole process tree: its wall time, and its CPU as the operating system accounts the
+processes it waited for (user + system of every process of the tree,
+``resource.getrusage(RUSAGE_CHILDREN)``): pytest's two workers and every process a test starts.
+
+Run from the project folder with the project environment::
+
+    .venv/bin/python benchmarks/bench_suite.py [--checks N] [--test]
+
+Prints ``collect_s=`` (and the count of tests pytest collected), ``check_wall_s=`` and
+``check_cpu_s=`` (and ``first_check_*``), with ``--test`` ``test_wall_s=`` and
+``test_cpu_s=``, each with ``load_before=``/``load_after=`` around the run (figures measured under
+load are not the project's). The issue asks for ``make check`` in at most 30 s of wall and 45 s
+of CPU, collection in at most 3 s and ``make test`` in at most 4 minutes, on an idle machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _tree(cmd: list[str], env: dict[str, str] | None = None) -> tuple[float, float, str]:
+    """(wall s, CPU s of the whole process tree, output) of ``cmd`` run from the project folder."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if proc.returncode != 0:
+        sys.stdout.write(proc.stdout[-3000:] + proc.stderr[-3000:])
+        raise SystemExit(f"{' '.join(cmd)} failed with status {proc.returncode}")
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu, proc.stdout + proc.stderr
+
+
+def _load() -> str:
+    return f"{os.getloadavg()[0]:.2f}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--checks", type=int, default=2, help="runs of make check; the last one's figures (default 2)")
+    parser.add_argument("--test", action="store_true", help="also time make test once (the book build included)")
+    args = parser.parse_args(argv)
+    make = os.environ.get("MAKE", "make")
+
+    # collection, as make check starts pytest (the same environment and options)
+    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": ""}
+    print(f"load_before={_load()}")
+    wall, _, out = _tree([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:nbmake", "-m", "not book",
+                          "tests"], env)
+    collected = re.search(r"(\d+)(?:/\d+)? tests? collected", out)
+    print(f"collect_s={wall:.2f} ({collected.group(1) if collected else '?'} tests)")
+
+    for i in range(args.checks):
+        wall, cpu, out = _tree([make, "check"])
+        passed = re.search(r"(\d+) passed", out)
+        prefix = "check" if i == args.checks - 1 else "first_check" if i == 0 else f"check_{i + 1}"
+        print(f"{prefix}_wall_s={wall:.1f}")
+        print(f"{prefix}_cpu_s={cpu:.1f} ({passed.group(1) if passed else '?'} passed, load {_load()})")
+
+    if args.test:
+        wall, cpu, out = _tree([make, "test"])
+        passed = re.search(r"(\d+) passed", out)
+        print(f"test_wall_s={wall:.1f}")
+        print(f"test_cpu_s={cpu:.1f} ({passed.group(1) if passed else '?'} passed)")
+    print(f"load_after={_load()}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
