@@ -71,12 +71,14 @@ check: $(STAMP)
 # The whole suite: unit, property and real-data tests, the checks of the built pages in Chromium and
 # of every chapter in JupyterLab, for the shipped lab and another student's. The book is built first
 # (from clean) so that the page checks read this very tree; tests that share a build or a JupyterLab
-# run stay on one worker (--dist loadgroup). Every chapter is executed by the book build and again,
-# in an ordinary kernel, by the JupyterLab check, which fails on any error output: nbmake, which would
-# execute each a third time for that same check, is not run (`$(PY) -m pytest --nbmake book` runs it).
+# run stay on one worker (--dist loadgroup), the longest groups first (tests/conftest.py: FIRST_GROUPS;
+# --no-loadscope-reorder keeps that order rather than ordering the groups by their count of tests).
+# Every chapter is executed by the book build and again, in an ordinary kernel, by the JupyterLab
+# check, which fails on any error output: nbmake, which would execute each a third time for that
+# same check, is not run (`$(PY) -m pytest --nbmake book` runs it).
 test: book
 	@$(COMPILE)
-	$(PYTEST) -n 2 --dist loadgroup -p no:nbmake tests
+	$(PYTEST) -n 2 --dist loadgroup --no-loadscope-reorder -p no:nbmake tests
 
 # Regenerate the shipped data files from the virtual rig (byte-identical for the same parameters).
 data: $(STAMP)

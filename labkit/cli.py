@@ -40,7 +40,6 @@ from __future__ import annotations
 
 import argparse
 import codecs
-import json
 import math
 import numbers
 import os
@@ -346,6 +345,8 @@ def _print_design(lab) -> None:
 def _emit(args: argparse.Namespace, summary: dict[str, object], text) -> None:
     """Print ``summary`` as JSON with --json, else call ``text()``."""
     if args.json:
+        import json  # here: the text output needs no json
+
         print(json.dumps(summary, indent=2))
     else:
         text()

@@ -36,9 +36,9 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
+import importlib.util
 import os
 import tomllib
-from importlib import resources
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -69,10 +69,14 @@ step_file = "ROT335.M"
 arm_mm = 335
 """
 
+#: The folder of the shipped files, the package data ``labkit.shipped`` (``data/`` in the project), found by
+#: the import system (importlib.resources would import zipfile and tempfile for it, a tenth of the command
+#: line's start-up).
+SHIPPED_DIR = Path(importlib.util.find_spec("labkit.shipped").submodule_search_locations[0])
 #: The shipped lab file (virtual-rig data, package data ``labkit.shipped``), used when nothing else is named.
-DEFAULT_LAB = Path(str(resources.files("labkit.shipped") / "lab.toml"))
+DEFAULT_LAB = SHIPPED_DIR / "lab.toml"
 #: The shipped set-point profile (the course's INPUT.TXT levels), the default ``[design] setpoint_file``.
-SHIPPED_PROFILE = Path(str(resources.files("labkit.shipped") / "INPUT.TXT"))
+SHIPPED_PROFILE = SHIPPED_DIR / "INPUT.TXT"
 
 
 @dataclass(frozen=True)

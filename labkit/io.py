@@ -16,6 +16,7 @@ file, the line and what was expected.
 from __future__ import annotations
 
 import csv
+import itertools
 import math
 import os
 import re
@@ -254,7 +255,9 @@ def _table(path: Path, rows: list[tuple[int, list[float]]]) -> tuple[np.ndarray,
             raise LabkitError(
                 f"{path}: line {lineno}: ragged rows: {len(row)} values, expected {len(first)} as on line {first_line}"
             )
-    return np.array([r for _, r in rows], dtype=float), [n for n, _ in rows]
+    cells = itertools.chain.from_iterable(r for _, r in rows)
+    data = np.fromiter(cells, dtype=float, count=len(rows) * len(first)).reshape(len(rows), len(first))
+    return data, [n for n, _ in rows]
 
 
 def _strip_comment(line: str) -> str:

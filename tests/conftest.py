@@ -43,6 +43,22 @@ REPORT = {
 }
 
 
+#: make test's longest groups of tests (pytest-xdist's --dist loadgroup), first: each worker starts on one
+#: of them while the other takes the rest, instead of the longest starting last (the student's lab builds the
+#: whole book and runs every chapter in JupyterLab; the shipped lab's JupyterLab run comes next).
+FIRST_GROUPS = ("student", "jupyterlab")
+
+
+def pytest_collection_modifyitems(config, items) -> None:
+    """Put the tests of FIRST_GROUPS first, in that order (the others keep their order)."""
+    def rank(item) -> int:
+        marker = item.get_closest_marker("xdist_group")
+        name = (marker.args[0] if marker.args else marker.kwargs.get("name")) if marker else None
+        return FIRST_GROUPS.index(name) if name in FIRST_GROUPS else len(FIRST_GROUPS)
+
+    items.sort(key=rank)
+
+
 @pytest.fixture(scope="session")
 def configured_lab():
     """``Lab.load()``, once per session: a pure object, each of whose results is computed on first use, so

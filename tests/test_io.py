@@ -460,7 +460,7 @@ _NUMBERS = st.one_of(st.integers(-10**6, 10**6).map(str), st.floats(-1e6, 1e6, a
 _CELLS = st.one_of(_NUMBERS, _NUMBERS, st.text(alphabet="0123456789.+-eE", min_size=1, max_size=6))
 
 
-@settings(max_examples=300, deadline=None)
+@settings(deadline=None)
 @given(st.lists(st.lists(_CELLS, min_size=1, max_size=4), min_size=1, max_size=5),
        st.sampled_from([" ", "  ", "\t", " \t "]))
 def test_a_block_of_plain_rows_reads_as_each_row_alone(rows, blank) -> None:

@@ -50,16 +50,15 @@ def shipped_file(path: str | Path) -> str | None:
     str or None
         One of :data:`SHIPPED_FILES` (a copy elsewhere counts), or None for any other file.
     """
-    from importlib import resources
+    from labkit.config import SHIPPED_DIR
 
     p = Path(path)
     if not p.is_file():
         return None
     size = p.stat().st_size
-    shipped = resources.files("labkit.shipped")
     for name in SHIPPED_FILES:
-        ref = shipped / name
-        if ref.is_file() and len(ref.read_bytes()) == size and ref.read_bytes() == p.read_bytes():
+        ref = SHIPPED_DIR / name
+        if ref.is_file() and ref.stat().st_size == size and ref.read_bytes() == p.read_bytes():
             return name
     return None
 
