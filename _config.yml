@@ -70,6 +70,8 @@ sphinx:
     handin: book/_ext
     # long lines of code and listings wrap instead of running off the page
     wrap_code: book/_ext
+    # a Markdown cell opening with a marker of labkit.display.only is shown only in its case
+    stages: book/_ext
   recursive_update: true
   config:
     html_theme_options:

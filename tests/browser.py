@@ -187,16 +187,21 @@ _NOTEBOOK_JS = """
 () => {
   const notebook = window.jupyterapp.shell.currentWidget.content;
   const nb = notebook.node;
+  // the elements the reader sees: none in a cell that a marker of labkit.display.only hides
+  const all = sel => Array.from(nb.querySelectorAll(sel)).filter(e => {
+    const cell = e.closest('.jp-Cell');
+    return !cell || getComputedStyle(cell).display !== 'none';
+  });
   const cells = Array.from(nb.querySelectorAll('.jp-CodeCell'));
   const models = notebook.widgets.filter(w => w.model.type === 'code').map(w => w.model);
   // what the reader sees: rendered Markdown and the outputs (not the code cells' source)
-  const shown = Array.from(nb.querySelectorAll(
-    '.jp-MarkdownCell .jp-InputArea > .myst, .jp-MarkdownCell .jp-RenderedMarkdown, .jp-OutputArea'));
+  const shown = all(
+    '.jp-MarkdownCell .jp-InputArea > .myst, .jp-MarkdownCell .jp-RenderedMarkdown, .jp-OutputArea');
   return {
     text: shown.map(e => e.innerText).join('\\n'),
     // formulas: jupyterlab-myst typesets Markdown with KaTeX, JupyterLab typesets outputs with MathJax
-    formulas: nb.querySelectorAll('.katex').length + nb.querySelectorAll('mjx-container').length,
-    images: nb.querySelectorAll('.jp-OutputArea-output img').length,
+    formulas: all('.katex').length + all('mjx-container').length,
+    images: all('.jp-OutputArea-output img').length,
     errors: Array.from(nb.querySelectorAll(
       '.jp-OutputArea-output[data-mime-type="application/vnd.jupyter.stderr"], ' +
       '.jp-OutputArea-output[data-mime-type="application/vnd.jupyter.error"], .myst-RenderedExpressionError'
@@ -205,7 +210,7 @@ _NOTEBOOK_JS = """
     // number ("Figure 2.1:"), its caption without the formulas, and whether the code cell right
     // above it shows a loaded image (the figure's image is that cell's output); jupyterlab-myst
     // renders a numbered table directive as a <figure> too, which the book does not: not counted
-    figures: Array.from(nb.querySelectorAll('.jp-MarkdownCell figure')).filter(f => !f.querySelector('table')).map(f => {
+    figures: all('.jp-MarkdownCell figure').filter(f => !f.querySelector('table')).map(f => {
       const all = Array.from(nb.querySelectorAll('.jp-Cell'));
       const above = all[all.indexOf(f.closest('.jp-Cell')) - 1];
       const img = above && above.classList.contains('jp-CodeCell') ? above.querySelector('.jp-OutputArea-output img') : null;
@@ -217,9 +222,9 @@ _NOTEBOOK_JS = """
               image: !!(img && img.complete && img.naturalWidth > 0)};
     }),
     // cross-references jupyterlab-myst resolved ([target, text]), and those it could not (a warning sign)
-    references: Array.from(nb.querySelectorAll('.jp-MarkdownCell a.hover-link[href^="#"]'))
+    references: all('.jp-MarkdownCell a.hover-link[href^="#"]')
       .map(a => [a.getAttribute('href').slice(1), a.innerText]),
-    unresolved: Array.from(nb.querySelectorAll('.jp-MarkdownCell [title="Cross Reference Not Found"]'))
+    unresolved: all('.jp-MarkdownCell [title="Cross Reference Not Found"]')
       .map(e => e.innerText.slice(0, 80)),
     // each code cell: collapsed (its source behind a placeholder) or not, and its first line
     code: cells.map(c => {

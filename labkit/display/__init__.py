@@ -27,6 +27,7 @@ pass them through here. The package's modules:
 - :mod:`~labkit.display.loops`: the root locus's numbers, the rig's inputs, the drive's table (chapters 3-5);
 - :mod:`~labkit.display.runs`: a Part's plant and controller, and the tables of its checks and comparisons (chapters 6-7);
 - :mod:`~labkit.display.virtual`: the table of the virtual rig's gap shares (chapter 6);
+- :mod:`~labkit.display.stages`: the markers that show a Markdown cell only in its case (``only``);
 - :mod:`~labkit.display.report`: the published report's audit (chapters 7-9);
 - :mod:`~labkit.display.explorer`: the explorer of τ and T, live and on the page (chapter 10);
 - :mod:`~labkit.display.handin`: the hand-in report's title page.
@@ -132,6 +133,9 @@ from labkit.display.virtual import (
     gap_table,
     SHARE,
 )
+from labkit.display.stages import (
+    only,
+)
 from labkit.display.explorer import (
     EXPLORER_CLASS,
     Explorer,
@@ -213,6 +217,7 @@ __all__ = [
     "Note",
     "Number",
     "number",
+    "only",
     "path",
     "plant_choice_table",
     "plant_match_table",
