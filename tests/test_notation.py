@@ -11,6 +11,8 @@
 | chapter 3's (zp + z1)/(1 + z1) | γ |
 | the locus circle's radius | R |
 | PWM command | p(k) |
+| the outer loop's gain per unit K, 2 b0 T/N (k is the sample index) | κ |
+| 1 − zp and √(1 − (1 − zp)/(1 + z1)) in chapter 10 (d is a disturbance, s the Laplace variable) | h, ρ |
 
 Each rule is a pattern that writes the old symbol for one of these meanings; none may appear in a
 chapter's Markdown. Chapters that another work package is still converting are expected to fail
@@ -38,6 +40,8 @@ RULES = {
     "the ZOH terms are n1, n0": (r"\bp\s*=\s*x\s*-\s*1\s*\+|\bq\s*=\s*1\s*-\s*e\^\{-x\}|z_1\s*=\s*q/p"),
     "R is the locus circle's radius": (r"\|z \+ z_1\| = r\b|\br = \\sqrt\{\(1 \+ z_1\)"),
     "p(k) is the PWM command": (r"\\text\{PWM\}\(k\)"),
+    "κ, not k, is the outer loop's gain per unit K": (r"\$k\s*=\s*\\?\{?(?:\\frac\{)?2\s*\\?,?\s*b_0|K\\?,?\s*k\b(?!_)|\bk\\,K\b"),
+    "h and ρ, not d and s, in the breakaway point's closed form": (r"\$d = 1 - z_p\$|\$s = \\sqrt"),
 }
 
 #: (chapter, rule) pairs still broken by chapters another work package is converting.
@@ -63,6 +67,8 @@ def _cases() -> list:
     ("a = e^{-x}, \\qquad p = x - 1 + e^{-x}", "the ZOH terms are n1, n0"),
     ("|z + z_1| = r, \\qquad r = \\sqrt{(1 + z_1)\\,(z_p + z_1)}", "R is the locus circle's radius"),
     ("\\text{PWM}(k) = \\operatorname{clip}", "p(k) is the PWM command"),
+    ("with $k = 2 b_0 T/N$ the gain", "κ, not k, is the outer loop's gain per unit K"),
+    ("Write $d = 1 - z_p$ and $s = \\sqrt{1 - d/(1 + z_1)}$", "h and ρ, not d and s, in the breakaway point's closed form"),
 ])
 def test_each_rule_catches_the_old_symbol(text, rule):
     assert re.search(RULES[rule], text)

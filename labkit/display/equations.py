@@ -428,6 +428,6 @@ def equations(lab: Any) -> Equations:
         eqs.update({
             "G": f"G(z) = \\frac{{{v.k.latex}\\,(z {z1})}}{{(z - 1)\\,(z {zp})}}",
             "zb": f"z_b = -z_1 + \\sqrt{{(1 + z_1)(z_p + z_1)}} = {v.zb.latex}",
-            "K": f"K = \\frac{{(1 - z_b)(z_b - z_p)}}{{k\\,(z_b + z_1)}} = {v.K.latex}",
+            "K": f"K = \\frac{{(1 - z_b)(z_b - z_p)}}{{\\kappa\\,(z_b + z_1)}} = {v.K.latex}",
         })
     return Equations(**{name: Equation(tex) for name, tex in eqs.items()})

@@ -144,7 +144,7 @@ def locus_equations(locus: Any, tau_s: float) -> LocusEquations:
         R=Equation(f"R = \\sqrt{{(1 + z_1)(z_p + z_1)}} = \\sqrt{{(1 + {z1})({zp} + {z1})}} = {lv.R.latex}"),
         zr=Equation(f"z_r = -z_1 - R = -{z1} - {lv.R.latex} = {lv.zr.latex}"),
         K_limit=Equation(
-            "K_{\\max} = \\min\\left(\\frac{1 - z_p}{k\\,z_1},\\; \\frac{2\\,(1 + z_p)}{k\\,(1 - z_1)}\\right)"
+            "K_{\\max} = \\min\\left(\\frac{1 - z_p}{\\kappa\\,z_1},\\; \\frac{2\\,(1 + z_p)}{\\kappa\\,(1 - z_1)}\\right)"
             f" = \\min\\left({lv.K_pair.latex},\\; {lv.K_real.latex}\\right) = {lv.K_limit.latex}"),
     )
 
