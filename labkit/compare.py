@@ -153,6 +153,21 @@ class StepComparison:
         """Paired steps."""
         return len(self.pairs)
 
+    @property
+    def sides(self) -> tuple[str | None, ...]:
+        """How ``b`` does against ``a`` on each paired step, rise and settling taken together.
+
+        ``"ahead"``: faster in one, slower in neither; ``"behind"``: slower in one, faster in
+        neither; ``"tied"``: tied in both; ``"mixed"``: faster in one and slower in the other;
+        None: a step where neither measure is compared.
+        """
+        out = []
+        for i in range(self.n_steps):
+            groups = {g for mc in (self.rise, self.settling) for g in GROUPS if i in mc._group(g)}
+            out.append(None if not groups else "mixed" if {"faster", "slower"} <= groups else
+                       "ahead" if "faster" in groups else "behind" if "slower" in groups else "tied")
+        return tuple(out)
+
 
 def _measure(pairs, measure: str, resolution: float) -> MeasureComparison:
     attr = MEASURES[measure]

@@ -77,10 +77,12 @@ from labkit.display.figures import (
     figure,
 )
 from labkit.display.steps import (
+    counts_text,
     span,
     step_label,
     step_table,
     STEP_HEADER,
+    tally,
     time_cell,
 )
 from labkit.display.checklist import (
@@ -123,11 +125,15 @@ from labkit.display.runs import (
     arm_table,
     clip_table,
     controller_equation,
+    DESIGN_SYMBOLS,
+    design_table,
+    design_values,
     law_table,
     pole_table,
     pole_text,
     rival_table,
     run_check_table,
+    with_error,
 )
 from labkit.display.virtual import (
     gap_table,
@@ -180,9 +186,13 @@ __all__ = [
     "commands",
     "complex_text",
     "controller_equation",
+    "counts_text",
     "data_origin",
     "demand_table",
     "design_of",
+    "DESIGN_SYMBOLS",
+    "design_table",
+    "design_values",
     "Equation",
     "equations",
     "Equations",
@@ -249,6 +259,7 @@ __all__ = [
     "student_lines",
     "Table",
     "table",
+    "tally",
     "Text",
     "tf_latex",
     "time_cell",
@@ -259,5 +270,6 @@ __all__ = [
     "TypedNumbers",
     "Values",
     "values",
+    "with_error",
     "zoh_terms",
 ]

@@ -19,7 +19,9 @@ __all__ = [
 
 
 #: The state words of :func:`record_table` (chapter 11 says what each means).
-RECORD_STATES = ("done", "not made", "mismatch", "to record", "recorded")
+RECORD_STATES = ("made", "not made", "mismatch", "to record", "not found", "recorded")
+#: A run's word for each :attr:`labkit.lab.Part.state` (a recorded run off the lab's terms is a "mismatch").
+_RUN_STATES = {"made": "made", "not made": "not made", "not recorded": "to record", "file missing": "not found"}
 
 
 @dataclass(frozen=True)
@@ -59,16 +61,16 @@ def typed_numbers(checklist: Any) -> TypedNumbers:
 def record_state(item: Any) -> str:
     """The state word of a run (:class:`labkit.checklist.RunItem`) or step test (:class:`~labkit.checklist.StepTestItem`).
 
-    ``"to record"`` (not there yet), ``"recorded"`` (a step test that is there), and for a
-    recorded run ``"mismatch"`` (another sample time or other set points than the lab's),
-    ``"not made"`` (the verdict: not made with the design) or ``"done"``.
+    A step test: ``"recorded"`` (there) or ``"to record"``. A run, from its state
+    (:attr:`labkit.lab.Part.state`): ``"to record"`` (the lab file names none yet), ``"not found"``
+    (it names a file that is not there), ``"mismatch"`` (recorded at another sample time or with
+    other set points than the lab's), ``"not made"`` (the verdict: not made with the design) or
+    ``"made"``.
     """
-    if hasattr(item, "recorded"):
-        if not item.recorded:
-            return "to record"
-        if not item.run_ok:
+    if hasattr(item, "state"):
+        if item.recorded and not item.run_ok:
             return "mismatch"
-        return "done" if item.made_with_design else "not made"
+        return _RUN_STATES[item.state]
     return "recorded" if item.exists else "to record"
 
 
@@ -83,7 +85,7 @@ def record_table(checklist: Any) -> Table:
     -------
     Table
         Columns: file (as the lab names it, or the course's name of a step test the lab
-        does not name yet), key (the lab file's key that names it, or would), arm (mm),
+        does not name yet; "–" for a run it names none for yet), key (the lab file's key that names it, or would), arm (mm),
         state (:func:`record_state`).
     """
     rows = []
@@ -91,5 +93,6 @@ def record_table(checklist: Any) -> Table:
         shown = path(s.path) if s.path is not None else s.course_file
         rows.append((shown, f"`{s.key}`", None if s.arm_mm is None else number(s.arm_mm, "arm"), record_state(s)))
     for r in checklist.runs:
-        rows.append((path(r.path), f"`{r.key}`", number(r.arm_mm, "arm"), record_state(r)))
+        shown = path(r.path) if r.path is not None else "–"
+        rows.append((shown, f"`{r.key}`", number(r.arm_mm, "arm"), record_state(r)))
     return table(("file", "key", "arm (mm)", "state"), rows)

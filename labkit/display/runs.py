@@ -11,8 +11,10 @@ from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from typing import Any
 
+import math
+
 from labkit.display.equations import Equation, tf_latex
-from labkit.display.numbers import FORMATS, POLE, Format, format_text, number
+from labkit.display.numbers import FORMATS, POLE, Format, Text, and_list, format_text, number, twice
 from labkit.display.steps import step_label, time_cell
 from labkit.display.tables import Table, table
 
@@ -21,7 +23,11 @@ __all__ = [
     "arm_table",
     "clip_table",
     "controller_equation",
+    "DESIGN_SYMBOLS",
+    "design_table",
+    "design_values",
     "law_table",
+    "with_error",
     "pole_table",
     "pole_text",
     "rival_table",
@@ -119,10 +125,107 @@ def law_table(differences: Sequence[Any], header: Sequence[str]) -> Table:
     rows = []
     for d in differences:
         kind, name = kinds[d.name]
-        rows.append((f"${name}$", number(d.design, kind), f"{number(d.identified, kind).bare} ± {_se(d.stderr, kind)}",
+        # the book's 2K is twice the K it writes (display.twice), as the rig forms it from the typed K
+        design = twice(number(d.design / 2.0, kind)) if d.name == "two_K" else number(d.design, kind)
+        rows.append((f"${name}$", design, f"{number(d.identified, kind).bare} ± {_se(d.stderr, kind)}",
                      f"{number(100 * d.rel_diff, 'change').bare} ± {number(100 * d.rel_stderr, 'percent').bare}",
                      "yes" if d.off else "no"))
     return table(header, rows)
+
+
+#: The numbers of a design (:data:`labkit.ran_design.DESIGN_NUMBERS`): their symbol and format.
+DESIGN_SYMBOLS = {"A": ("A", "A"), "B": ("B", "B"), "tau": ("τ", "tau"), "sample_time": ("T", "T"), "K": ("K", "K")}
+#: The same symbols in LaTeX, with the unit of the design table's row.
+_LATEX = {"A": "$A$ (counts/s/V)", "B": "$B$ (s)", "tau": "$\\tau$ (ms)", "sample_time": "$T$ (ms)", "K": "$K$ (1/s)"}
+
+
+def with_error(x: float, stderr: float, kind: str, error: bool = True, unit: bool = True) -> Text:
+    """A value known to a standard error, written to the decimal of the error's first figure: ``0.1097 ± 0.0004 s``.
+
+    Parameters
+    ----------
+    x, stderr : float
+        In the unit the format ``kind`` scales from (s for ``"tau"``, written in ms).
+    kind : str
+        The quantity's format (:data:`labkit.display.FORMATS`), for its unit and scale; an exact
+        value (a zero or non-finite error) is written in it as it is.
+    error : bool
+        Write the ``± error`` (False: the value alone, to the same decimal).
+    unit : bool
+        Write the format's unit after it.
+
+    Returns
+    -------
+    Text
+    """
+    f = FORMATS[kind]
+    se = abs(stderr) * f.scale
+    if not (se > 0.0 and math.isfinite(se)):
+        n = number(x, kind)
+        return Text(str(n) if unit else n.bare)
+    place = -math.floor(math.log10(float(f"{se:.0e}")))   # the decimal of the error's first figure
+    plain = Format(sig=None, decimals=max(0, place), small=0.0, large=math.inf)
+
+    def written(v: float) -> str:                        # rounded to that decimal (tens, hundreds too)
+        return format_text(round(v * f.scale, place), plain, unit=False)
+
+    text = written(x) + (f" ± {written(abs(stderr))}" if error else "")
+    return Text(f"{text} {f.unit}" if unit and f.unit else text)
+
+
+def design_table(differences: Sequence[Any], header: Sequence[str]) -> Table:
+    """The design a run's law is (:func:`labkit.ran_design.design_differences`) against the lab file's.
+
+    Parameters
+    ----------
+    differences : sequence of labkit.ran_design.DesignDifference
+    header : sequence of str
+        Five column titles: the number, the lab file's, the run's (± its standard error), the
+        difference (± its standard error), and whether it differs.
+
+    Returns
+    -------
+    Table
+        One row per number (A, B, τ, T, K), its unit in its first cell.
+    """
+    rows = []
+    for d in differences:
+        kind = DESIGN_SYMBOLS[d.key][1]
+        exact = not d.stderr > 0.0
+        change = number(100 * d.rel_diff, "change")
+        rows.append((_LATEX[d.key], number(d.lab, kind), with_error(d.ran, d.stderr, kind, unit=False),
+                     change.bare if exact else f"{change.bare} ± {number(100 * d.stderr / d.lab, 'percent').bare}",
+                     "yes" if d.differs else "no"))
+    return table(header, rows)
+
+
+def design_values(differences: Sequence[Any], side: str = "ran", errors: bool = False) -> Text:
+    """The numbers of a design that differ from the lab file's, as a sentence names them: ``B = 0.1097 s``.
+
+    Parameters
+    ----------
+    differences : sequence of labkit.ran_design.DesignDifference
+        Those that differ are named (all of them when none does).
+    side : {"ran", "lab"}
+        The run's design (to its standard error), or the lab file's (the book's format).
+    errors : bool
+        Write the run's numbers with their standard errors (``B = 0.1108 ± 0.0004 s``).
+
+    Returns
+    -------
+    Text
+        ``B = 0.1097 s and τ = 46.5 ms``; the lab file's side without the symbols when it
+        names one number (``0.1039 s``: "not the lab file's 0.1039 s"); empty for no differences.
+    """
+    named = [d for d in differences if d.differs] or list(differences)
+    if not named:
+        return Text("")
+    parts = []
+    for d in named:
+        symbol, kind = DESIGN_SYMBOLS[d.key]
+        value = with_error(d.ran, d.stderr, kind, error=errors) if side == "ran" else number(d.lab, kind)
+        parts.append(str(value) if side == "lab" and len(named) == 1 else f"{symbol} = {value}")
+    return Text(and_list(parts))
 
 
 def _se(x: float, kind: str) -> str:

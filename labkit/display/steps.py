@@ -10,9 +10,11 @@ from labkit.display.tables import Table, table
 
 __all__ = [
     "STEP_HEADER",
+    "counts_text",
     "span",
     "step_label",
     "step_table",
+    "tally",
     "time_cell",
 ]
 
@@ -123,3 +125,35 @@ def span(values: Sequence[float] | tuple[float, float] | None, kind: str = "time
         return Text("–")
     lo, hi = number(min(values), kind), number(max(values), kind)
     return Text(str(lo) if lo.bare == hi.bare else f"{lo.bare}–{hi}")
+
+
+def counts_text(x: float) -> Text:
+    """Whole output counts as a sentence writes them: ``1 count``, ``3 counts``, ``0 counts``."""
+    n = int(round(x))
+    return Text(f"{_whole(n)} count" + ("" if abs(n) == 1 else "s"))
+
+
+def tally(comparison: Any, words: Mapping[str, str]) -> Text:
+    """How one signal's steps do against another's in one measure: ``more slowly on 3 of the 5 steps, ...``.
+
+    Parameters
+    ----------
+    comparison : labkit.compare.MeasureComparison
+    words : mapping of str to str
+        The word of each group, in the order to name them (``{"slower": "more slowly",
+        "faster": "faster", "tied": "as fast"}``); a group with no step is not named.
+
+    Returns
+    -------
+    Text
+        ``more slowly on all 5 steps``; ``more slowly on 3 of the 5 steps, faster on 1 and as
+        fast on 1``; "–" when no step is compared.
+    """
+    n = comparison.n_compared
+    found = [(word, comparison.count(group)) for group, word in words.items() if comparison.count(group)]
+    if not found:
+        return Text("–")
+    first_word, first = found[0]
+    head = f"{first_word} on " + (f"all {n} steps" if first == n else f"{first} of the {n} steps")
+    rest = [f"{word} on {k}" for word, k in found[1:]]
+    return Text(", ".join([head, *rest[:-1]]) + (f" and {rest[-1]}" if rest else ""))
