@@ -3,8 +3,8 @@
 Chapter 11 of the book is regenerated from :func:`checklist` for each lab: the five numbers to
 type into the rig with the decimals they are typed with (K, not 2K: the rig software forms 2K
 itself), the set-point profile the runs follow, which arm each Part runs on, the files to
-record and where the lab file expects them, and, once runs are recorded, whether each was made
-with the design (:attr:`labkit.lab.Part.made_with_design`).
+record and where the lab file expects them, and each run's state (:attr:`labkit.lab.Part.state`):
+made with the design, not made with it, not recorded, or named but not found.
 
 The course names its files ``ROT<arm>.M`` (a step test of the arm of that length in mm) and
 ``A_<name>.M``, ``B_<name>.M`` (the Part A and Part B runs of a student): :data:`STEP_TEST_NAME`
@@ -106,16 +106,19 @@ class ProfileFacts:
 
 @dataclass(frozen=True)
 class RunItem:
-    """A Part's run: where the lab file expects it, its arm, and whether it is recorded and made with the design.
+    """A Part's run: where the lab file expects it, its arm, and its state.
 
     Attributes
     ----------
     part : str
         ``"A"`` or ``"B"``.
     key : str
-        The lab file's key that names it (``"[part_a] run_file"``).
-    path : Path
-        The file the lab expects (absolute).
+        The lab file's key that names it, or would (``"[part_a] run_file"``).
+    path : Path or None
+        The file the lab expects (absolute); None when the lab file names none yet.
+    state : str
+        :attr:`labkit.lab.Part.state`: ``"made"``, ``"not made"``, ``"not recorded"`` or
+        ``"file missing"`` (:data:`labkit.lab.PART_STATES`).
     arm_mm : float
         The arm the run is made on, mm.
     course_name : bool
@@ -131,7 +134,8 @@ class RunItem:
 
     part: str
     key: str
-    path: Path
+    path: Path | None
+    state: str
     arm_mm: float
     course_name: bool
     recorded: bool
@@ -141,7 +145,12 @@ class RunItem:
     @property
     def done(self) -> bool:
         """Recorded, at the design's sample time and on the lab's profile, and made with the design."""
-        return bool(self.recorded and self.run_ok and self.made_with_design)
+        return bool(self.state == "made" and self.run_ok)
+
+    @property
+    def file_missing(self) -> bool:
+        """The lab file names the run, and it is not there (the name may be mistyped: :attr:`labkit.lab.RunCheck.close_name`)."""
+        return self.state == "file missing"
 
 
 @dataclass(frozen=True)
@@ -231,8 +240,13 @@ class Checklist:
 
     @property
     def to_record(self) -> tuple[RunItem, ...]:
-        """The runs not recorded yet."""
+        """The runs not recorded yet (named or not: the named ones not found are :attr:`missing` too)."""
         return tuple(r for r in self.runs if not r.recorded)
+
+    @property
+    def missing(self) -> tuple[RunItem, ...]:
+        """The runs the lab file names that are not there (``"file missing"``)."""
+        return tuple(r for r in self.runs if r.file_missing)
 
     @property
     def done(self) -> tuple[RunItem, ...]:
@@ -263,12 +277,12 @@ def _levels(counts: Any) -> tuple[float, ...]:
 
 def _run_item(part: Part) -> RunItem:
     path = part.config.run_file
-    named = RUN_NAME.match(path.name)
+    named = RUN_NAME.match(path.name) if path is not None else None
     recorded = part.recorded
-    return RunItem(part=part.name, key=f"[{part.config.section}] run_file", path=path, arm_mm=part.arm_mm,
-                   course_name=bool(named and named.group(1).upper() == part.name), recorded=recorded,
-                   run_ok=part.run_check.ok if recorded else None,
-                   made_with_design=part.made_with_design if recorded else None)
+    return RunItem(part=part.name, key=f"[{part.config.section}] run_file", path=path, state=part.state,
+                   arm_mm=part.arm_mm, course_name=bool(named and named.group(1).upper() == part.name),
+                   recorded=recorded, run_ok=part.run_check.ok if recorded else None,
+                   made_with_design=part.made_with_design)
 
 
 def _step_items(lab: Lab) -> tuple[StepTestItem, ...]:

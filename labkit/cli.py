@@ -95,9 +95,12 @@ run against its Part) is also printed as one warning line on stderr.
 
 _VERIFY_HELP = f"""Was this run made with this design? Prints "The run was made with this design" or "The
 run was not made with this design", the reasons (the run's sample time against the
-design's, the fitted change of the law's gain and of 2K, each against the tolerance
-the test allows), and the share of samples whose logged PWM the design's law gives within
-±1 unit. --json prints made_with_design, reasons and the numbers behind them. With
+design's; a2, c0, c1 and 2K of the law identified from the run, each against the design's:
+off when beyond three standard errors and the tolerance the test allows), the design the
+rig ran (the plant and choices whose design that law is, and which of them differ from
+this design's), and the share of samples whose logged PWM the design's law gives within
+±1 unit. --json prints made_with_design, the reasons (each a code and its numbers),
+ran_design (A, B, tau, sample_time, K and their stderr) and ran_design_differs. With
 --config, the lab's own checks are printed as warning lines on stderr, as for design.
 A run that was not made with the design still exits with status 0.
 
@@ -106,8 +109,10 @@ A run that was not made with the design still exits with status 0.
 {_EXIT}"""
 
 _IDENTIFY_HELP = f"""Estimate, from a logged run alone, the controller it was made with: prints the run's
-sample time, the difference equation (a1, a2, c0, c1), 2K and K, and how many samples
-that law reproduces within ±1 PWM unit. --json adds the standard errors. Needs no
+sample time, the difference equation (a1, a2, c0, c1), 2K and K, how many samples that
+law reproduces within ±1 PWM unit, and the design it is (the plant A, B and the choices
+tau, T, K whose Ragazzini design the law is, with their standard errors). --json adds the
+standard errors and ran_design (keys A, B, tau, sample_time, K and stderr). Needs no
 plant and no lab file.
 
 {_EXIT}"""
@@ -363,27 +368,124 @@ def _samples(share: float, n: int) -> str:
     return f"{round(share * n)} of {n} samples"
 
 
+#: The law's numbers as the text output names them.
+_LAW_NAMES = {"a2": "a2", "c0": "c0", "c1": "c1", "two_K": "2K"}
+#: Why a run determines no law (labkit.identify.NotIdentifiable.cause), in words.
+_NOT_IDENTIFIED = {
+    "few_samples": "fewer than 20 of its samples have the drive and its two predecessors below the clip",
+    "not_excited": "its error, speed and drive are too uniform (at rest, or nearly)",
+    "disagree": "fewer than 20 of its samples agree with any law within rounding",
+    "singular": "the samples that agree with a law within rounding do not determine it",
+    "gain_not_positive": "the law it fits has a 2K that is not positive",
+}
+#: Why a law is the design of no plant (labkit.ran_design.NotADesign.cause), in words.
+_NOT_A_DESIGN = {
+    "not_identified": "the run determines no law",
+    "not_integrating": "a1 + a2 = {value} is not 1",
+    "zero_outside": "its zero -c1/c0 = {value} is not between 0 and 1",
+    "a2_not_positive": "a2 = {value} is not positive",
+    "pole_outside": "its speed-loop pole 1 - a2(1 + z1)/z1 = {value} is not between 0 and 1",
+    "c0_not_positive": "c0 = {value} is not positive",
+}
+#: The ran design's numbers: their names in the text and their display formats.
+_DESIGN_WORDS = {"A": ("A", "A"), "B": ("B", "B"), "tau": ("tau", "tau"), "sample_time": ("T", "T"), "K": ("K", "K")}
+
+
+def _reason_text(r) -> str:
+    """One reason of a verdict (labkit.verdict.Verdict.reasons), worded."""
+    from labkit.display import number
+
+    if r.code == "sample_time":
+        if r.same:
+            return f"The run's sample time is the design's, {number(r.design_T_s, 'T')}."
+        return f"The run's sample time is {number(r.run_T_s, 'T')}, the design's {number(r.design_T_s, 'T')}."
+    if r.code == "not_identified":
+        return f"The run determines no law: {_NOT_IDENTIFIED.get(r.cause, r.cause)}; it cannot tell one controller from another."
+    if r.code == "moves_too_little":
+        return (f"The run moves too little to tell: it leaves {_LAW_NAMES[r.name]} uncertain by"
+                f" ±{number(100 * r.rel_stderr, 'percent')}; the test needs ±{number(100 * r.limit, 'percent')} or less.")
+    if r.code == "coefficient":
+        kind = "K" if r.name == "two_K" else r.name
+        verdict = "off" if r.off else "not off"
+        return (f"{_LAW_NAMES[r.name]}: the run's law has {number(r.identified, kind)} ± {number(r.stderr, kind)},"
+                f" the design's {number(r.design, kind)} ({number(100 * r.rel_diff, 'change')}): {verdict}.")
+    if r.code == "shape":
+        same = "the design's within three standard errors" if r.matches else "not the design's"
+        return (f"Its zero -c1/c0 is {number(r.zero_identified, 'a')} ± {number(r.zero_stderr, 'a')} (the design's"
+                f" {number(r.zero_design, 'a')}) and a2 {number(r.a2_identified, 'a2')} (the design's"
+                f" {number(r.a2_design, 'a2')}): {same}.")
+    raise LabkitError(f"a verdict's reason of unknown kind {r.code!r}")  # pragma: no cover
+
+
+def _reason_json(r) -> dict[str, object]:
+    """One reason as a JSON object: its code and its numbers."""
+    from dataclasses import asdict
+
+    out = {"code": r.code, **{k: _plain(v) for k, v in asdict(r).items()}}
+    for name in ("same", "matches"):
+        if hasattr(r, name):
+            out[name] = bool(getattr(r, name))
+    return out
+
+
+def _ran_design_json(ran) -> dict[str, object]:
+    """``ran_design`` (keys A, B, tau, sample_time, K and stderr), or ``null`` and ``ran_design_cause``."""
+    from labkit.ran_design import RanDesign
+
+    if not isinstance(ran, RanDesign):
+        return {"ran_design": None, "ran_design_cause": ran.cause}
+    values = {k: _plain(v) for k, v in ran.values().items()}
+    return {"ran_design": {**values, "stderr": {k: _plain(v) for k, v in ran.stderr.items()}}}
+
+
+def _ran_design_text(ran, differs: tuple[str, ...] | None = None) -> str:
+    """The design the rig ran, in one line (and, given the lab's, where it differs)."""
+    from labkit.display import number
+    from labkit.ran_design import RanDesign
+
+    if not isinstance(ran, RanDesign):
+        value = "" if ran.value is None else number(ran.value, "a").bare
+        return f"  Its law is the Ragazzini design of no plant: {_NOT_A_DESIGN[ran.cause].format(value=value)}."
+    parts = []
+    for key, (name, kind) in _DESIGN_WORDS.items():
+        se = ran.stderr[key]
+        parts.append(f"{name} = {number(ran.value(key), kind)}" + (f" ± {number(se, kind)}" if se else ""))
+    line = "  It is the design for " + ", ".join(parts)
+    if differs is None:
+        return line + "."
+    names = [_DESIGN_WORDS[k][0] for k in differs]
+    return line + ("; it differs from this design in " + ", ".join(names) + "." if names
+                   else "; no number of it differs from this design's beyond its error.")
+
+
 def _cmd_verify(args: argparse.Namespace) -> None:
     from labkit.display import number
+    from labkit.identify import NotIdentifiable, identify_run
     from labkit.io import read_run
     from labkit.law import verify_run
-    from labkit.verdict import judge_run
+    from labkit.ran_design import RanDesign, design_differences, ran_design
+    from labkit.verdict import judge_law
 
     run = read_run(args.run_file)
     lab = _lab(args, args.step_file, "--step-file")
     if args.config is not None:
         lab.warn()
     v = verify_run(run, lab.controller)
-    verdict = judge_run(run, lab.controller, sample_time_s=lab.T_s)  # the test Part.verdict runs
+    try:  # the test Part.verdict runs, on the law identified from the run
+        ident = identify_run(run)
+    except NotIdentifiable as exc:
+        ident = exc
+    verdict = judge_law(ident, lab.controller, sample_time_s=lab.T_s, run_T_s=float(run.sample_time_s))
+    ran = ran_design(verdict.identification)
+    differences = design_differences(ran, lab.design_numbers) if isinstance(ran, RanDesign) else ()
+    differs = tuple(d.key for d in differences if d.differs)
     summary = {
         "made_with_design": verdict.made_with_design,
-        "reasons": list(verdict.reasons),
+        "reasons": [_reason_json(r) for r in verdict.reasons],
         "T": v.T_s,
         "design_T": verdict.design_T_s,
-        "gain_error": verdict.gain_error,
-        "two_K_error": verdict.two_K_error,
-        "gain_error_stderr": verdict.gain_error_stderr,
-        "two_K_error_stderr": verdict.two_K_error_stderr,
+        "tells": verdict.tells,
+        "off": list(verdict.off),
         "tolerance": verdict.tolerance,
         "n_unsaturated": verdict.n_unsaturated,
         "n_used": verdict.n_used,
@@ -392,27 +494,33 @@ def _cmd_verify(args: argparse.Namespace) -> None:
         "n_samples": v.n_samples,
         "K": lab.outer.K_break,
     }
+    summary = {k: value if k == "reasons" else _plain(value) for k, value in summary.items()}
+    summary.update(_ran_design_json(ran))
+    summary["ran_design_differs"] = list(differs)
 
     def text():
         made = "was" if verdict.made_with_design else "was not"
         print(f"{args.run_file}: The run {made} made with this design.")
         for reason in verdict.reasons:
-            print(f"  - {reason}")
+            print(f"  - {_reason_text(reason)}")
+        print(_ran_design_text(ran, differs if differences else None))
         reproduced = _samples(v.match_within_1_pwm, v.n_samples)
         print(f"  (The design's law gives the logged PWM within ±1 unit on {reproduced},"
               f" the largest difference being {number(v.max_abs_pwm_error, 'pwm')}; on its own that share"
               " cannot tell near controllers apart.)")
 
-    _emit(args, {k: _plain(value) for k, value in summary.items()}, text)
+    _emit(args, summary, text)
 
 
 def _cmd_identify(args: argparse.Namespace) -> None:
     from labkit.display import number
     from labkit.identify import identify_run
     from labkit.io import read_run
+    from labkit.ran_design import ran_design
 
     run = read_run(args.run_file)
     ident = identify_run(run)
+    ran = ran_design(ident)
     summary = {
         "T": ident.T_s,
         "a1": ident.a1,
@@ -426,12 +534,14 @@ def _cmd_identify(args: argparse.Namespace) -> None:
     }
     summary = {k: _plain(value) for k, value in summary.items()}
     summary["stderr"] = {k: _plain(value) for k, value in ident.stderr.items()}
+    summary.update(_ran_design_json(ran))
 
     def text():
         print(f"{args.run_file}: T = {number(ident.T_s, 'T')}, from {ident.n_used} unsaturated samples")
         print(f"  {_law_text(ident.a1, ident.a2, ident.c0, ident.c1)}")
         print(f"  2K = {number(ident.two_K, 'K')} (K = {number(ident.K, 'K')}); gives the logged PWM within ±1 unit"
               f" on {_samples(ident.match_within_1_pwm, len(run.data))}")
+        print(_ran_design_text(ran))
 
     _emit(args, summary, text)
 

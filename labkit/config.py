@@ -23,9 +23,12 @@ of the hand-in (``make pdf``): ``name``, ``student_number``, ``group``, ``bench`
 ``date``, each a string (``date`` may also be a TOML date, ``2026-05-14``); what it
 leaves out is left off the title page.
 
-The run files may be missing: a lab is designed before it is run. The paths are
-kept, and :meth:`PartConfig.existing_run_file` names the file and its key when
-something needs the run. Every other named file must exist.
+The run files may be missing: a lab is designed before it is run. A ``run_file`` may be
+left out of ``[part_a]`` and ``[part_b]`` (the run is not recorded yet), or name a file that
+is not there yet; the path is kept, :class:`labkit.lab.Lab` warns about a named file that is
+not there (:attr:`labkit.lab.Part.state` ``"file missing"``), and
+:meth:`PartConfig.existing_run_file` names the file and its key when something needs the run.
+Every other named file must exist.
 
 Paths are relative to the folder of the file, or absolute. The environment
 variable ``LABKIT_CONFIG`` points to another file. The shipped file
@@ -143,8 +146,8 @@ _PART_KEYS = {"run_file": str, "step_file": str, "arm_mm": float}
 _STUDENT_KEYS = ("name", "student_number", "group", "bench", "date")
 _REQUIRED = {
     "design": {"sample_time", "tau", "gear_ratio"},
-    "part_a": {"run_file", "arm_mm"},
-    "part_b": {"run_file", "step_file", "arm_mm"},
+    "part_a": {"arm_mm"},
+    "part_b": {"step_file", "arm_mm"},
 }
 
 
@@ -194,9 +197,9 @@ class PartConfig:
 
     Attributes
     ----------
-    run_file : Path
-        Logged closed-loop run (absolute). It may not exist yet: read it through
-        :meth:`existing_run_file`.
+    run_file : Path or None
+        Logged closed-loop run (absolute); None when the section names none (the run is
+        not recorded yet). It may not exist yet: read it through :meth:`existing_run_file`.
     step_file : Path or None
         Step test of this part's arm (None: the design's step test).
     arm_mm : float
@@ -207,11 +210,21 @@ class PartConfig:
         The lab file the section came from, for messages.
     """
 
-    run_file: Path
+    run_file: Path | None
     step_file: Path | None
     arm_mm: float
     section: str
     lab_path: Path
+
+    @property
+    def run_named(self) -> bool:
+        """The section names a run file (it may not exist yet)."""
+        return self.run_file is not None
+
+    @property
+    def run_exists(self) -> bool:
+        """The section names a run file and it is there."""
+        return self.run_file is not None and self.run_file.is_file()
 
     def existing_run_file(self) -> Path:
         """The run file, checked to exist.
@@ -224,8 +237,10 @@ class PartConfig:
         ------
         LabkitError
             The run has not been recorded yet: the message names the file and the
-            lab file's key.
+            lab file's key (or says the section names none).
         """
+        if self.run_file is None:
+            raise LabkitError(f"{self.lab_path}: [{self.section}] names no run_file; record the run and name it there")
         if not self.run_file.is_file():
             raise LabkitError(
                 f"{self.lab_path}: [{self.section}] run_file: no such file ({self.run_file});"
@@ -459,7 +474,7 @@ def load_lab(path: str | os.PathLike | None = None) -> LabConfig:
         p = _section(file, doc, section)
         parts.append(
             PartConfig(
-                run_file=_path(file, p["run_file"]),
+                run_file=_path(file, p["run_file"]) if "run_file" in p else None,
                 step_file=_file(file, section, "step_file", p["step_file"]) if "step_file" in p else None,
                 arm_mm=p["arm_mm"],
                 section=section,

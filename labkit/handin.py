@@ -166,7 +166,8 @@ def _built_from(report: Path) -> Path | None:
 def _runs_to_come(lab: LabConfig) -> tuple[str, ...]:
     """The runs the lab file names that are not recorded yet, as ``Part A (A_MINE.M)``."""
     parts = (("A", lab.part_a), ("B", lab.part_b))
-    return tuple(f"Part {name} ({p.run_file.name})" for name, p in parts if p is not None and not p.run_file.is_file())
+    return tuple(f"Part {name} ({p.run_file.name})" if p.run_named else f"Part {name}"
+                 for name, p in parts if p is not None and not p.run_exists)
 
 
 def _chromium() -> str:

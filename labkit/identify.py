@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -18,7 +18,8 @@ from labkit.errors import LabkitError
 from labkit.law import RigController, run_arrays, verify_run
 from labkit.units import PWM_LIMIT, PWM_PER_VOLT, RAD_PER_COUNT
 
-__all__ = ["COEFFICIENTS", "CoefficientDifference", "Identification", "identify_run", "law_difference"]
+__all__ = ["COEFFICIENTS", "CoefficientDifference", "Identification", "LawComparison", "NotIdentifiable",
+           "compare_laws", "identify_run", "is_off", "law_difference"]
 
 #: Largest one-step residual the rounding alone can cause, in PWM units:
 #: |δ(k)| + a1|δ(k−1)| + a2|δ(k−2)| ≤ 0.5·(1 + a1 + a2) = 1 with |δ| ≤ 0.5.
@@ -43,8 +44,8 @@ class Identification:
         two_K/2.
     stderr : dict
         Standard errors of ``a1``, ``a2``, ``c0``, ``c1``, ``two_K``, ``K`` (same units),
-        from the (two-stage) least-squares Jacobian with a Newey–West (2-lag) covariance, since
-        the rounding makes neighbouring residuals correlated.
+        from the (two-stage) least-squares Jacobian with a sandwich covariance whose residuals
+        are correlated over two samples, as the rounding of three outputs makes them.
     match_within_1_pwm : float
         Fraction of the run's samples the estimated law reproduces within ±1 unit
         (replay as in :func:`verify_run`).
@@ -54,6 +55,18 @@ class Identification:
         Unsaturated samples dropped because their residual exceeded what rounding can cause (1 unit).
     residual_rms_pwm : float
         RMS one-step residual of the used samples, PWM units.
+    covariance : tuple of tuple of float, or None
+        The full covariance of (a2, c0, c1, two_K), in the order of :data:`COEFFICIENTS`
+        (units of each pair multiplied), the same estimate the standard errors come from;
+        None for an Identification built by hand, whose numbers are then taken as
+        uncorrelated (:meth:`covariance_matrix`).
+    n_rejected_reversing : int
+        Of the samples dropped, those where the estimated law reverses the drive (its output
+        has the other sign than the logged PWM of the sample before, or that PWM was 0). On
+        the course's measured runs nearly all of them are (A_MORRIS.M: 50 samples).
+    rejected_nearer_zero_pwm : float
+        On the samples dropped, how much nearer zero the logged PWM is than the estimated
+        law's, on average, PWM units (negative: further from zero); NaN when none is dropped.
     """
 
     T_s: float
@@ -68,21 +81,70 @@ class Identification:
     n_used: int
     n_rejected: int
     residual_rms_pwm: float
+    covariance: tuple[tuple[float, ...], ...] | None = None
+    n_rejected_reversing: int = 0
+    rejected_nearer_zero_pwm: float = math.nan
 
     def controller(self) -> RigController:
         """The estimate as a :class:`RigController`."""
         return RigController(a1=self.a1, a2=self.a2, c0=self.c0, c1=self.c1, two_K=self.two_K)
 
+    @property
+    def values(self) -> np.ndarray:
+        """(a2, c0, c1, two_K) as an array, in the order of :data:`COEFFICIENTS`."""
+        return np.array([self.a2, self.c0, self.c1, self.two_K])
+
+    def covariance_matrix(self) -> np.ndarray:
+        """The covariance of (a2, c0, c1, two_K) as a 4 × 4 array (diagonal from :attr:`stderr` when not given)."""
+        if self.covariance is None:
+            return np.diag([float(self.stderr[n]) ** 2 for n in COEFFICIENTS])
+        return np.array(self.covariance, dtype=float)
+
+    @property
+    def zero(self) -> float:
+        """The controller's zero −c1/c0: the plant pole e^(−T/B) a Ragazzini design cancels (dimensionless)."""
+        return -self.c1 / self.c0
+
+    @property
+    def zero_stderr(self) -> float:
+        """The standard error of :attr:`zero`, by the delta method from :meth:`covariance_matrix`."""
+        J = np.array([0.0, self.c1 / self.c0**2, -1.0 / self.c0, 0.0])
+        return float(np.sqrt(max(0.0, J @ self.covariance_matrix() @ J)))
+
+
+class NotIdentifiable(LabkitError):
+    """A run the law cannot be identified from; :attr:`cause` says why, as a code.
+
+    Attributes
+    ----------
+    cause : str
+        ``"few_samples"`` (fewer than 20 unsaturated samples), ``"not_excited"`` (error,
+        speed and PWM too uniform), ``"disagree"`` (fewer than 20 samples agree with any
+        law within rounding), ``"singular"`` (the samples kept do not determine the law) or
+        ``"gain_not_positive"`` (the estimated 2K is not positive).
+    """
+
+    def __init__(self, message: str, cause: str) -> None:
+        super().__init__(message)
+        self.cause = cause
+
 
 def _hac_cov(J: np.ndarray, r: np.ndarray, k: np.ndarray, n_total: int, lags: int = 2) -> np.ndarray:
-    """Newey–West sandwich covariance of least-squares parameters; k are the sample indices."""
+    """Sandwich covariance of least-squares parameters with residuals correlated over ``lags`` samples.
+
+    The residual is a moving sum of three roundings (δ(k) − a1·δ(k−1) − a2·δ(k−2)), so its
+    autocovariance ends after two samples: the truncated kernel (weight 1 up to ``lags``)
+    is its exact form, where Newey–West's tapering weights (2/3, 1/3) would leave much of the
+    negative correlation out and overstate the error of the smooth regressors (2K, the zero)
+    about twofold (the spread over virtual runs that differ only in their encoders). Should
+    the truncated form not be positive semi-definite, Newey–West's is used. k are the sample indices.
+    """
     s = np.zeros((n_total, J.shape[1]))
     s[k] = J * r[:, None]
-    meat = s.T @ s
-    for lag in range(1, lags + 1):
-        w = 1.0 - lag / (lags + 1.0)
-        g = s[lag:].T @ s[:-lag]
-        meat += w * (g + g.T)
+    gammas = [s[lag:].T @ s[:-lag] for lag in range(1, lags + 1)]
+    meat = s.T @ s + sum(g + g.T for g in gammas)
+    if np.linalg.eigvalsh(0.5 * (meat + meat.T)).min() < 0.0:
+        meat = s.T @ s + sum((1.0 - lag / (lags + 1.0)) * (g + g.T) for lag, g in enumerate(gammas, 1))
     bread = np.linalg.inv(J.T @ J)  # LinAlgError when the fit does not determine the law
     return bread @ meat @ bread
 
@@ -131,7 +193,8 @@ def identify_run(run: Any, max_iter: int = 20) -> Identification:
     free = (np.abs(p[k_all]) < PWM_LIMIT) & (np.abs(p[k_all - 1]) < PWM_LIMIT) & (np.abs(p[k_all - 2]) < PWM_LIMIT)
     k_all = k_all[free]
     if k_all.size < 20:
-        raise LabkitError(f"{name}: only {k_all.size} samples with the PWM and its two predecessors unsaturated; need 20")
+        raise NotIdentifiable(f"{name}: only {k_all.size} samples with the PWM and its two predecessors unsaturated;"
+                              " need 20", "few_samples")
     g = RAD_PER_COUNT * PWM_PER_VOLT
     y_all = p[k_all] - p[k_all - 1]
     d_all = p[k_all - 2] - p[k_all - 1]
@@ -144,7 +207,8 @@ def identify_run(run: Any, max_iter: int = 20) -> Identification:
 
     # Unconstrained linear fit: y = b0 d + b1 err + b2 spd + b3 err1 + b4 spd1.
     if np.linalg.matrix_rank(X_all) < 5 or np.linalg.matrix_rank(Z_all) < 7:
-        raise LabkitError(f"{name}: the run does not excite the law (error, speed and PWM too uniform to identify it)")
+        raise NotIdentifiable(f"{name}: the run does not excite the law (error, speed and PWM too uniform to identify it)",
+                              "not_excited")
     beta, *_ = np.linalg.lstsq(X_all, y_all, rcond=None)
     c0 = -beta[2] / g
     c1 = -beta[4] / g
@@ -170,8 +234,8 @@ def identify_run(run: Any, max_iter: int = 20) -> Identification:
         refits = max(1, int(max_iter))
         for refit in range(refits):
             if np.count_nonzero(keep) < 20:
-                raise LabkitError(
-                    f"{name}: fewer than 20 samples agree with the law within rounding; cannot identify it"
+                raise NotIdentifiable(
+                    f"{name}: fewer than 20 samples agree with the law within rounding; cannot identify it", "disagree"
                 )
             # two-stage least squares: d replaced by its projection on the instruments
             coef, *_ = np.linalg.lstsq(Z_all[keep], d_all[keep], rcond=None)
@@ -191,17 +255,25 @@ def identify_run(run: Any, max_iter: int = 20) -> Identification:
         J = jac(theta, Xh)
         dof = max(1, y.size - 4)
         cov = _hac_cov(J, r, k_used, n) * (y.size / dof)
+        cov = 0.5 * (cov + cov.T)  # symmetric to the last digit
     except np.linalg.LinAlgError:  # e.g. the kept samples leave one coefficient without data
-        raise LabkitError(
+        raise NotIdentifiable(
             f"{name}: the samples that agree with the law within rounding do not determine it"
-            " (singular least-squares problem); cannot identify the law from this run"
+            " (singular least-squares problem); cannot identify the law from this run", "singular"
         ) from None
     se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     a2, c0, c1, two_K = (float(v) for v in theta)
     if not (two_K > 0.0 and math.isfinite(two_K)):
-        raise LabkitError(f"{name}: the estimated 2K = {two_K!r} is not positive; the run does not determine the law")
+        raise NotIdentifiable(f"{name}: the estimated 2K = {two_K!r} is not positive; the run does not determine the law",
+                              "gain_not_positive")
     ctrl = RigController(a1=1.0 - a2, a2=a2, c0=c0, c1=c1, two_K=two_K)
     v = verify_run(run, ctrl)
+    # the samples left out: where the law's output (the logged PWM less what the fit leaves over) reverses the drive
+    out = ~keep
+    k_out = k_all[out]
+    law_out = p[k_out] - (y_all[out] - model(theta, X_all[out]))
+    reversing = int(np.count_nonzero((np.sign(law_out) != np.sign(p[k_out - 1])) & (law_out != 0.0)))
+    nearer = float(np.mean(np.abs(law_out) - np.abs(p[k_out]))) if k_out.size else math.nan
     stderr = {
         "a1": float(se[0]),
         "a2": float(se[0]),
@@ -223,6 +295,9 @@ def identify_run(run: Any, max_iter: int = 20) -> Identification:
         n_used=int(y.size),
         n_rejected=int(k_all.size - y.size),
         residual_rms_pwm=float(np.sqrt(np.mean(r**2))),
+        covariance=tuple(tuple(float(x) for x in row) for row in cov),
+        n_rejected_reversing=reversing,
+        rejected_nearer_zero_pwm=nearer,
     )
 
 
@@ -232,9 +307,30 @@ COEFFICIENTS = ("a2", "c0", "c1", "two_K")
 OFF_STDERRS = 3.0
 
 
+def is_off(difference: float, stderr: float, reference: float, tolerance: float) -> bool:
+    """The one rule for "off": beyond :data:`OFF_STDERRS` standard errors *and* beyond ``tolerance``·|reference|.
+
+    Parameters
+    ----------
+    difference : float
+        The two values' difference, in their unit.
+    stderr : float
+        The difference's standard error, same unit.
+    reference : float
+        The value the tolerance is a fraction of.
+    tolerance : float
+        Fraction (0.015 = 1.5 %).
+
+    Returns
+    -------
+    bool
+    """
+    return abs(difference) > OFF_STDERRS * stderr and abs(difference) > tolerance * abs(reference)
+
+
 @dataclass(frozen=True)
 class CoefficientDifference:
-    """One number of the law identified from a run, against the design's.
+    """One number of the law identified from a run, against the design's (a reason of the verdict: ``code``).
 
     Attributes
     ----------
@@ -251,6 +347,8 @@ class CoefficientDifference:
         design's and differs from it by more than the verdict's tolerance
         (:data:`labkit.verdict.TOLERANCE`): the run's law has another value there.
     """
+
+    code: ClassVar[str] = "coefficient"
 
     name: str
     design: float
@@ -278,11 +376,6 @@ class CoefficientDifference:
 def law_difference(identified: Identification, design: RigController) -> tuple[CoefficientDifference, ...]:
     """The law identified from a run set against a design's, number by number: which of them is off.
 
-    The verdict (:func:`labkit.verdict.judge_run`) fits only a common scale of c0 and c1
-    and one of 2K; a design with another plant or time constant differs in the
-    controller's zero and in a2 too, which those two corrections cannot say. This
-    compares each number of the law with its standard error.
-
     Parameters
     ----------
     identified : Identification
@@ -300,6 +393,67 @@ def law_difference(identified: Identification, design: RigController) -> tuple[C
     out = []
     for name in COEFFICIENTS:
         d, i, se = float(getattr(design, name)), float(getattr(identified, name)), float(identified.stderr[name])
-        off = abs(i - d) > OFF_STDERRS * se and abs(i - d) > TOLERANCE * abs(d)
-        out.append(CoefficientDifference(name, d, i, se, off))
+        out.append(CoefficientDifference(name=name, design=d, identified=i, stderr=se, off=is_off(i - d, se, d, TOLERANCE)))
     return tuple(out)
+
+
+# ----------------------------------------------------------------------------- two runs' laws against each other
+
+
+@dataclass(frozen=True)
+class LawComparison:
+    """Two runs' identified laws, number by number: did they run the same controller?
+
+    Attributes
+    ----------
+    names : tuple of str
+        :data:`COEFFICIENTS`.
+    first, second : tuple of float
+        The two laws' numbers, in that order (a2 dimensionless, c0 and c1 V per rad/s, 2K 1/s).
+    stderr : tuple of float
+        The standard error of each difference, sqrt(se₁² + se₂²) (the runs are independent).
+    differ : tuple of bool
+        Each difference off by the verdict's rule (:func:`is_off`, the tolerance a fraction
+        of the first law's value).
+    """
+
+    names: tuple[str, ...]
+    first: tuple[float, ...]
+    second: tuple[float, ...]
+    stderr: tuple[float, ...]
+    differ: tuple[bool, ...]
+
+    @property
+    def same(self) -> bool:
+        """No number differs: the two runs ran the same controller, as far as they can tell."""
+        return not any(self.differ)
+
+    @property
+    def differing(self) -> tuple[str, ...]:
+        """The names of the numbers that differ."""
+        return tuple(n for n, d in zip(self.names, self.differ) if d)
+
+    def rel_diff(self, name: str) -> float:
+        """(second − first)/|first| for one number, a fraction."""
+        i = self.names.index(name)
+        return (self.second[i] - self.first[i]) / abs(self.first[i])
+
+
+def compare_laws(first: Identification, second: Identification) -> LawComparison:
+    """Whether two runs ran the same controller: each number of their identified laws, by the verdict's rule.
+
+    Parameters
+    ----------
+    first, second : Identification
+
+    Returns
+    -------
+    LawComparison
+    """
+    from labkit.verdict import TOLERANCE
+
+    a, b = first.values, second.values
+    se = np.sqrt([float(first.stderr[n]) ** 2 + float(second.stderr[n]) ** 2 for n in COEFFICIENTS])
+    differ = tuple(is_off(float(y - x), float(s), float(x), TOLERANCE) for x, y, s in zip(a, b, se))
+    return LawComparison(names=COEFFICIENTS, first=tuple(float(x) for x in a), second=tuple(float(x) for x in b),
+                         stderr=tuple(float(s) for s in se), differ=differ)

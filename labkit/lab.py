@@ -10,9 +10,13 @@ The book's chapters, the command line and the tests all ask this one object::
     lab.rig_inputs                            # what the student types into the rig
     lab.design_arm, lab.plant_match           # which arm the design plant belongs to, and which step test it matches
     lab.checks                                # the lab's inputs checked against each other
-    lab.part_a.recorded                       # has the Part A run been recorded yet?
+    lab.part_a.recorded, lab.part_a.state     # has the Part A run been recorded? made / not made / not recorded / file missing
+    lab.part_a.measured_on                    # "run" or "prediction": what its measures are measured on
+    lab.part_a.steps, lab.part_a.gap_shares   # its measures: the run's once recorded, the prediction's before
     lab.part_a.prediction                     # what the design predicts for it (before and after the session)
-    lab.part_a.verdict                        # was the Part A run made with this design?
+    lab.part_a.verdict                        # was the Part A run made with this design? (None before the run)
+    lab.part_a.ran_design                     # the design the rig ran, read back from the run (None before it)
+    lab.same_controller                       # did Parts A and B run the same controller?
     lab.part_a.linear, lab.part_a.virtual     # the linear simulation and the virtual rig beside the run
 
 Values changed in code take the lab file's own names (:data:`labkit.config.DESIGN_KEYS`):
@@ -48,7 +52,8 @@ from labkit.plant import VelocityPlant, velocity_plant
 if TYPE_CHECKING:  # the law (and numba, which compiles it) is imported only when a run is used
     from labkit.law import RigController
 
-__all__ = ["Check", "DesignArm", "Lab", "NamedFile", "Part", "PlantMatch", "Prediction", "PredictedSteps", "RigInputs",
+__all__ = ["MEASURED_ON", "PART_STATES", "Check", "DesignArm", "Lab", "NamedFile", "Part", "PlantMatch", "Prediction",
+           "PredictedSteps", "RigInputs",
            "RunCheck", "Setpoints", "StepSignals", "StepTestMatch", "lab_files", "plant_choices"]
 
 
@@ -291,7 +296,27 @@ class Lab:
         i = self.inner
         return RigInputs(a1=i.a1, a2=i.a2, c0=i.c0, c1=i.c1, K=self.outer.K_break)
 
+    @property
+    def design_numbers(self) -> Mapping[str, float]:
+        """The design's A, B, τ, T and K by :data:`labkit.ran_design.DESIGN_NUMBERS`, to set a ran design against.
+
+        ``"A"`` counts/s per volt, ``"B"``, ``"tau"`` and ``"sample_time"`` s, ``"K"`` 1/s (the breakaway gain).
+        """
+        return MappingProxyType({"A": self.A, "B": self.B, "tau": self.tau_s, "sample_time": self.T_s,
+                                 "K": self.outer.K_break})
+
     # ------------------------------------------------------------------ the parts
+
+    @cached_property
+    def same_controller(self):
+        """Did Parts A and B run the same controller? (:class:`labkit.identify.LawComparison` of their identified laws).
+
+        None unless both runs are recorded and each determines a law.
+        """
+        from labkit.identify import compare_laws
+
+        a, b = self.part_a.identification, self.part_b.identification
+        return None if a is None or b is None else compare_laws(a, b)
 
     def _part(self, name: str) -> Part:
         config = getattr(self.config, f"part_{name.lower()}")
@@ -429,16 +454,27 @@ class Lab:
         return drive_demand(self.linear, self.controller)
 
 
+#: A Part's state (:attr:`Part.state`): its run made with the design, made with another, not recorded, or named but not there.
+PART_STATES = ("made", "not made", "not recorded", "file missing")
+#: What a Part's measures are measured on (:attr:`Part.measured_on`).
+MEASURED_ON = ("run", "prediction")
+
+
 @dataclass(frozen=True, eq=False)
 class Part:
-    """One Part of the lab: its run, the verdict on it, and the simulations beside it.
+    """One Part of the lab: its run, the verdict on it, and the simulations beside it, alike before and after the run.
 
-    Before the lab session the run may not be recorded yet (:attr:`recorded` False). Then
-    :attr:`run` and what is measured on it (:attr:`verdict`, :attr:`steps`, :attr:`gap_shares`
-    ...) raise the LabkitError that names the file and its key, while the Part's plant, the
-    simulations (:attr:`linear`, :attr:`virtual`, :attr:`poles`, :attr:`clip_check`,
-    :attr:`robustness`) and :attr:`prediction` are those of the design's controller on the
-    Part's arm, for the lab's set-point profile at the design's sample time.
+    Before the lab session the run may not be recorded yet (:attr:`recorded` False). Every
+    measure of the Part is then the prediction's (:attr:`measured_on` ``"prediction"``): the
+    virtual rig's predicted run (:attr:`prediction`, the design's controller on the Part's
+    arm, for the lab's set-point profile at the design's sample time) stands where the run
+    will be, and the same names give its numbers: :attr:`run_frame`, :attr:`steps`,
+    :attr:`limit_s`, :attr:`gap_shares`, :attr:`replay_rms_counts`, :attr:`saturated_fraction`,
+    :attr:`linear_peak_volts`, :attr:`simulation_rms_counts`, :attr:`linear`, :attr:`virtual`,
+    :attr:`robustness`, :attr:`clip_check`. Once the run is recorded they are the run's
+    (``"run"``). What only a run can say is None before it: :attr:`identification`,
+    :attr:`verdict`, :attr:`ran_design`, :attr:`made_with_design`; :attr:`state` says which of
+    :data:`PART_STATES` the Part is in. Only :attr:`run` (the file itself) raises before the run.
 
     Attributes
     ----------
@@ -461,13 +497,36 @@ class Part:
 
     @property
     def recorded(self) -> bool:
-        """True when the run file exists (the run has been recorded)."""
-        return self.config.run_file.is_file()
+        """True when the lab file names the run file and it exists (the run has been recorded)."""
+        return self.config.run_exists
+
+    @property
+    def file_missing(self) -> bool:
+        """True when the lab file names a run file that is not there (a warning: :attr:`Lab.checks`)."""
+        return self.config.run_named and not self.config.run_exists
+
+    @property
+    def measured_on(self) -> str:
+        """``"run"`` once the run is recorded, else ``"prediction"``: what the Part's measures are measured on."""
+        return "run" if self.recorded else "prediction"
+
+    @property
+    def state(self) -> str:
+        """One of :data:`PART_STATES`: ``"made"`` or ``"not made"`` (the verdict on the recorded run),
+        ``"not recorded"`` (the lab file names no run file) or ``"file missing"`` (it names one that is not there)."""
+        if self.recorded:
+            return "made" if self.verdict.made_with_design else "not made"
+        return "file missing" if self.file_missing else "not recorded"
 
     @cached_property
     def run(self) -> LabFile:
         """The logged run (a LabkitError names the file and the lab.toml key when it is missing)."""
         return read_run(self.config.existing_run_file())
+
+    @property
+    def run_frame(self):
+        """The run in the course's columns (:data:`labkit.io.RUN_COLUMNS`): the logged run, else the predicted one."""
+        return self.run.data if self.recorded else self.prediction.run_frame
 
     @property
     def T_s(self) -> float:
@@ -486,7 +545,7 @@ class Part:
         """True when the run is one of the virtual rig's shipped files (a model's output, not a measurement)."""
         from labkit.rig import is_virtual
 
-        return is_virtual(self.config.existing_run_file())
+        return self.recorded and is_virtual(self.config.run_file)
 
     @cached_property
     def step(self) -> LabFile | None:
@@ -518,38 +577,87 @@ class Part:
         """The run file set against its Part: its sample time, set points and arm (:class:`RunCheck`)."""
         return _run_check(self)
 
-    @cached_property
-    def verdict(self):
-        """Was the run made with this design? (:class:`labkit.verdict.Verdict`, with its reasons)."""
-        from labkit.verdict import judge_run
-
-        return judge_run(self.run, self.lab.controller, sample_time_s=self.lab.T_s)
-
-    @property
-    def made_with_design(self) -> bool:
-        """The verdict's answer."""
-        return self.verdict.made_with_design
+    # --- what only a run can say: None before it is recorded
 
     @cached_property
     def identification(self):
-        """The controller estimated from the run alone (:class:`labkit.identify.Identification`)."""
-        from labkit.identify import identify_run
+        """The law estimated from the run alone (:class:`labkit.identify.Identification`).
 
-        return identify_run(self.run)
+        None before the run is recorded, and for a run that determines no law (the verdict's
+        :attr:`labkit.verdict.Verdict.not_identified` says why).
+        """
+        from labkit.identify import Identification
+
+        found = self._identified
+        return found if isinstance(found, Identification) else None
 
     @cached_property
-    def law_difference(self):
-        """The law identified from the run against the design's, number by number (:func:`labkit.identify.law_difference`)."""
-        from labkit.identify import law_difference
+    def _identified(self):
+        """The identification of the run, or the NotIdentifiable error that says why there is none (None: no run)."""
+        from labkit.identify import NotIdentifiable, identify_run
 
-        return law_difference(self.identification, self.lab.controller)
+        if not self.recorded:
+            return None
+        try:
+            return identify_run(self.run)
+        except NotIdentifiable as exc:
+            return exc
+
+    @cached_property
+    def verdict(self):
+        """Was the run made with this design? (:class:`labkit.verdict.Verdict`, its reasons as codes); None before the run."""
+        from labkit.verdict import judge_law
+
+        if not self.recorded:
+            return None
+        return judge_law(self._identified, self.lab.controller, sample_time_s=self.lab.T_s,
+                         run_T_s=float(self.run.sample_time_s))
+
+    @property
+    def made_with_design(self) -> bool | None:
+        """The verdict's answer (None before the run is recorded)."""
+        return None if self.verdict is None else self.verdict.made_with_design
+
+    @property
+    def law_difference(self) -> tuple:
+        """The identified law against the design's, number by number (:attr:`labkit.verdict.Verdict.differences`).
+
+        Empty before the run is recorded and for a run that determines no law.
+        """
+        return () if self.verdict is None else self.verdict.differences
+
+    @cached_property
+    def ran_design(self):
+        """The design the rig ran (:class:`labkit.ran_design.RanDesign`), or why the run's law is none
+        (:class:`labkit.ran_design.NotADesign`); None before the run is recorded."""
+        from labkit.ran_design import ran_design
+
+        return ran_design(self.identification) if self.recorded else None
+
+    @property
+    def ran_design_differences(self) -> tuple:
+        """The ran design against the lab file's, number by number (:func:`labkit.ran_design.design_differences`).
+
+        Empty before the run is recorded and when the run's law is the design of no plant.
+        """
+        from labkit.ran_design import RanDesign, design_differences
+
+        ran = self.ran_design
+        return design_differences(ran, self.lab.design_numbers) if isinstance(ran, RanDesign) else ()
+
+    @property
+    def ran_design_differs(self) -> tuple[str, ...]:
+        """The keys (``"A"``, ``"B"``, ``"tau"``, ``"sample_time"``, ``"K"``) in which the ran design differs from the lab file's."""
+        return tuple(d.key for d in self.ran_design_differences if d.differs)
 
     @cached_property
     def controller(self) -> RigController:
         """The controller the simulations run: the design's, unless a recorded run was not made with it (then the run's own)."""
-        if not self.recorded or self.made_with_design:
+        if not self.recorded or self.made_with_design or self.identification is None:
             return self.lab.controller
         return self.identification.controller()
+
+    # --- the Part's plant
 
     def plant_at(self, T_s: float) -> VelocityPlant:
         """This arm's plant at the sample time ``T_s`` (s): its own step test's fit, else the design plant."""
@@ -580,6 +688,8 @@ class Part:
         """What the design predicts for this Part's run (:class:`Prediction`); needs no run."""
         return _predict(self)
 
+    # --- the simulations beside the run (or the prediction)
+
     @cached_property
     def linear(self):
         """The linear simulation of :attr:`setpoints` with :attr:`controller` on :attr:`plant` (the prediction's until the run is recorded)."""
@@ -602,10 +712,21 @@ class Part:
 
     @cached_property
     def gap_shares(self):
-        """The virtual rig on this run, each non-ideality switched on alone (:class:`labkit.rig.GapShares`)."""
+        """The virtual rig on this run, each non-ideality switched on alone (:class:`labkit.rig.GapShares`).
+
+        Before the run, on the predicted run (:attr:`Prediction.gap_shares`): there the full
+        model is the prediction itself, so its distance is zero.
+        """
+        if not self.recorded:
+            return self.prediction.gap_shares
         from labkit.rig import gap_shares
 
         return gap_shares(self.run, self.arm_mm, self.controller, warn=False, dt_s=_physics_step(self.T_s))
+
+    @property
+    def replay_rms_counts(self) -> float:
+        """RMS of the virtual rig's output position minus the run's, output counts (0 for the prediction, its own run)."""
+        return float(self.gap_shares.full_rms_counts)
 
     @property
     def virtual(self):
@@ -641,10 +762,10 @@ class Part:
 
     @cached_property
     def steps(self) -> StepSignals:
-        """The step measures of the run and of the simulations beside it (:class:`StepSignals`)."""
+        """The step measures of the run (the predicted run before it) and of the simulations beside it (:class:`StepSignals`)."""
         from labkit.metrics import segment_metrics
 
-        d = self.run.data
+        d = self.run_frame
         t, sp = d["time_s"].to_numpy(), d["setpoint_counts"].to_numpy()
         return StepSignals(*(segment_metrics(t, sp, y) for y in (
             d["output_counts"].to_numpy(), self.linear.output_counts, self.linear_design_plant.output_counts,
@@ -652,10 +773,10 @@ class Part:
 
     @cached_property
     def limit_s(self) -> tuple[float, ...]:
-        """Time the run's drive sits at the ±126 limit in each set-point step, s (pairs with :attr:`steps`)."""
+        """Time the run's drive (the predicted run's before it) sits at the ±126 limit in each set-point step, s (pairs with :attr:`steps`)."""
         from labkit.metrics import limit_time_s
 
-        d = self.run.data
+        d = self.run_frame
         return limit_time_s(d["time_s"], d["setpoint_counts"], d["pwm"])
 
     def _sweep_basis(self):
@@ -664,7 +785,7 @@ class Part:
             return self.run, self.gap_shares.slip_phase_counts
         from labkit.rig import load_params
 
-        return self.prediction.virtual.frame(), load_params().encoder_slip_phase_counts
+        return self.prediction.run_frame, load_params().encoder_slip_phase_counts
 
     @cached_property
     def robustness(self):
@@ -698,12 +819,12 @@ class Part:
 
     @cached_property
     def saturated_fraction(self) -> float:
-        """Fraction of the run's samples whose logged drive sits at the rig's ±126 PWM clip."""
+        """Fraction of the run's samples (the predicted run's before it) whose drive sits at the rig's ±126 PWM clip."""
         import numpy as np
 
         from labkit.units import PWM_LIMIT
 
-        return float(np.mean(np.abs(self.run.data["pwm"].to_numpy(dtype=float)) >= PWM_LIMIT))
+        return float(np.mean(np.abs(self.run_frame["pwm"].to_numpy(dtype=float)) >= PWM_LIMIT))
 
     @cached_property
     def linear_peak_volts(self) -> float:
@@ -714,10 +835,10 @@ class Part:
 
     @cached_property
     def simulation_rms_counts(self) -> float:
-        """RMS of the linear simulation (:attr:`linear`) minus the logged output position, output counts."""
+        """RMS of the linear simulation (:attr:`linear`) minus the run's output position (the predicted run's before it), output counts."""
         import numpy as np
 
-        logged = self.run.data["output_counts"].to_numpy(dtype=float)
+        logged = self.run_frame["output_counts"].to_numpy(dtype=float)
         return float(np.sqrt(np.mean((self.linear.output_counts - logged) ** 2)))
 
 
@@ -814,6 +935,20 @@ class Prediction:
         from labkit.verdict import evidence
 
         return evidence(self.run_frame, self.controller)
+
+    @cached_property
+    def identification(self):
+        """The law identified from the predicted run (:class:`labkit.identify.Identification`): what a run made with the design gives."""
+        from labkit.identify import identify_run
+
+        return identify_run(self.run_frame)
+
+    @cached_property
+    def verdict(self):
+        """The verdict on the predicted run against the design (:class:`labkit.verdict.Verdict`): the test on a run made with it."""
+        from labkit.verdict import judge_law
+
+        return judge_law(self.identification, self.controller, sample_time_s=self.T_s, run_T_s=self.T_s)
 
     @cached_property
     def gap_shares(self):
@@ -978,16 +1113,26 @@ class DesignArm:
 class RunCheck:
     """A Part's run file set against its Part.
 
-    What can be checked: its sample time against the design's, and its set points against
-    the lab's profile (both are in the file). Its arm only for the virtual rig's shipped runs,
-    which are known to have been made on a given arm (:func:`labkit.rig.shipped_run_arm_mm`):
-    a run file records no arm, and its response cannot name one either, since it depends as
-    much on the controller that made it as on the arm.
+    What can be checked: that the named file is there (else a file of a close name in its
+    folder is looked for), its sample time against the design's, and its set points against
+    the lab's profile (both are in the file). Its arm only for the files the book knows, which
+    are known to have been made on a given arm: the virtual rig's shipped runs
+    (:func:`labkit.rig.shipped_run_arm_mm`) and the course's measured runs, told by their
+    content (:meth:`labkit.rig.Fidelity.find`). A run file records no arm, and its response
+    cannot name one either, since it depends as much on the controller that made it as on the arm.
 
     Attributes
     ----------
     recorded : bool
-        False: the run does not exist yet, and nothing else is known (the rest None).
+        False: the run does not exist yet, and nothing else is known (the rest None, but
+        ``named``, ``file_missing`` and ``close_name``).
+    named : bool
+        The lab file names a run file.
+    file_missing : bool
+        It names one that is not there.
+    close_name : str or None
+        For a missing file, the name of a file in the same folder whose name is close
+        (:func:`difflib.get_close_matches`), else None.
     sample_time_s : float or None
         The run's sample time, s.
     sample_time_ok : bool or None
@@ -999,12 +1144,21 @@ class RunCheck:
     n_samples, n_profile : int or None
         The run's samples and the profile's.
     made_on_arm_mm : float or None
-        The arm the virtual rig made a shipped run on, mm (None for any other file).
+        The arm a known file was made on, mm (None for any other file).
+    known_as : str or None
+        The known file's name: ``"A_VIRTUAL.M"`` (the virtual rig's) or ``"A_MORRIS.M"``
+        (the course's measured run), wherever it lies and whatever it is called; None for
+        any other file.
+    known_kind : str or None
+        ``"virtual"`` or ``"measured"`` (None for any other file).
     arm_ok : bool or None
         ``made_on_arm_mm`` is the Part's arm (None: the file cannot tell).
     """
 
     recorded: bool
+    named: bool = False
+    file_missing: bool = False
+    close_name: str | None = None
     sample_time_s: float | None = None
     sample_time_ok: bool | None = None
     setpoints_ok: bool | None = None
@@ -1012,12 +1166,14 @@ class RunCheck:
     n_samples: int | None = None
     n_profile: int | None = None
     made_on_arm_mm: float | None = None
+    known_as: str | None = None
+    known_kind: str | None = None
     arm_ok: bool | None = None
 
     @property
     def ok(self) -> bool:
-        """No check failed (an unrecorded run, or one whose arm cannot be told, is not a failure)."""
-        return False not in (self.sample_time_ok, self.setpoints_ok, self.arm_ok)
+        """No check failed (an unrecorded run, or one whose arm cannot be told, is not a failure; a missing file is)."""
+        return not self.file_missing and False not in (self.sample_time_ok, self.setpoints_ok, self.arm_ok)
 
 
 @dataclass(frozen=True)
@@ -1040,24 +1196,52 @@ class Check:
     message: str
 
 
+def _close_name(path: Path) -> str | None:
+    """The name of a file beside ``path`` whose name is close to its own (difflib), None when there is none."""
+    import difflib
+
+    folder = path.parent
+    if not folder.is_dir():
+        return None
+    names = sorted(p.name for p in folder.iterdir() if p.is_file())
+    close = difflib.get_close_matches(path.name, names, n=1, cutoff=0.75)
+    if not close:  # the same name in another case (a_morris.m)
+        close = [n for n in names if n.lower() == path.name.lower()][:1]
+    return close[0] if close else None
+
+
+def _known_run(path: Path) -> tuple[str | None, str | None, float | None]:
+    """(name, "virtual" or "measured", arm mm) of a run file the book knows by its content, else Nones."""
+    from labkit.rig import fidelity, shipped_file, shipped_run_arm_mm
+
+    arm = shipped_run_arm_mm(path)
+    if arm is not None:
+        return shipped_file(path), "virtual", arm
+    found = fidelity().find(path)
+    if found is not None and found.file in fidelity().runs:
+        return found.file, "measured", float(found.arm_mm)
+    return None, None, None
+
+
 def _run_check(part: Part) -> RunCheck:
     import numpy as np
 
-    from labkit.rig import shipped_run_arm_mm
-
+    cfg = part.config
     if not part.recorded:
-        return RunCheck(recorded=False)
+        missing = cfg.run_named
+        return RunCheck(recorded=False, named=missing, file_missing=missing,
+                        close_name=_close_name(cfg.run_file) if missing else None)
     run, lab = part.run, part.lab
     T = float(run.sample_time_s)
     sp, profile = run.data["setpoint_counts"].to_numpy(dtype=float), lab.setpoints.counts
     same_length = sp.size == profile.size
     differ = np.flatnonzero(sp != profile) if same_length else np.array([], dtype=int)
     first = float(run.data["time_s"].iloc[differ[0]]) if differ.size else None
-    arm = shipped_run_arm_mm(part.config.run_file)
-    return RunCheck(recorded=True, sample_time_s=T, sample_time_ok=math.isclose(T, lab.T_s, rel_tol=1e-6),
+    known, kind, arm = _known_run(cfg.run_file)
+    return RunCheck(recorded=True, named=True, sample_time_s=T, sample_time_ok=math.isclose(T, lab.T_s, rel_tol=1e-6),
                     setpoints_ok=same_length and not differ.size, setpoint_difference_s=first,
-                    n_samples=int(sp.size), n_profile=int(profile.size), made_on_arm_mm=arm,
-                    arm_ok=None if arm is None else math.isclose(arm, part.arm_mm, rel_tol=1e-9))
+                    n_samples=int(sp.size), n_profile=int(profile.size), made_on_arm_mm=arm, known_as=known,
+                    known_kind=kind, arm_ok=None if arm is None else math.isclose(arm, part.arm_mm, rel_tol=1e-9))
 
 
 def _mm(arm: float | None) -> str:
@@ -1126,6 +1310,10 @@ def _checks(lab: Lab):
             continue
         p = getattr(lab, part.section)
         rc = p.run_check
+        if rc.file_missing:
+            hint = f"; did you mean {rc.close_name}?" if rc.close_name else ""
+            yield Check(f"{part.section} run", False, f"{where}[{part.section}] run_file {part.run_file.name}: no such"
+                                                      f" file in {part.run_file.parent}{hint}")
         if not rc.recorded:
             continue
         run = f"{where}[{part.section}] run_file {part.run_file.name}"
@@ -1140,8 +1328,9 @@ def _checks(lab: Lab):
             yield Check(f"{part.section} run", False, f"{run} does not follow the lab's set-point profile {profile}"
                                                       f" ({how}; [design] setpoint_file)")
         if rc.arm_ok is False:
-            yield Check(f"{part.section} run", False, f"{run} is the virtual rig's run on the {rc.made_on_arm_mm:g} mm"
-                                                      f" arm, but [{part.section}] arm_mm = {part.arm_mm:g}")
+            whose = "the virtual rig's" if rc.known_kind == "virtual" else "the course's measured"
+            yield Check(f"{part.section} run", False, f"{run} is {whose} run {rc.known_as} on the {rc.made_on_arm_mm:g}"
+                                                      f" mm arm, but [{part.section}] arm_mm = {part.arm_mm:g}")
 
 
 def _named_step_tests(lab: Lab):
@@ -1258,8 +1447,9 @@ def lab_files(lab: Lab) -> tuple[NamedFile, ...]:
     -------
     tuple of NamedFile
         The design's step test (when there is one), its set-point profile (when the lab
-        file names one: else the shipped profile is used), then each Part's run and its own
-        step test (when it names one). A lab given by its values alone has none.
+        file names one: else the shipped profile is used), then each Part's run (when the
+        lab file names one) and its own step test (when it names one). A lab given by its
+        values alone has none.
 
     Raises
     ------
@@ -1279,7 +1469,8 @@ def lab_files(lab: Lab) -> tuple[NamedFile, ...]:
         if part is None:
             continue
         p = getattr(lab, part.section)
-        out.append(_named(f"Part {p.name} run", f"[{part.section}] run_file", part.run_file, lambda p=p: p.run))
+        if part.run_file is not None:  # a lab file may name no run yet
+            out.append(_named(f"Part {p.name} run", f"[{part.section}] run_file", part.run_file, lambda p=p: p.run))
         if part.step_file is not None:
             out.append(_named(f"Part {p.name} step test", f"[{part.section}] step_file", part.step_file,
                               lambda p=p: p.step))

@@ -33,7 +33,7 @@ from labkit.errors import LabkitError, positive
 from labkit.fit import first_order_logged_speed
 from labkit.units import RAD_PER_COUNT
 
-__all__ = ["VelocityPlant", "VelocityStep", "ZohCheck", "ZohConsistency", "motor_plant",
+__all__ = ["VelocityPlant", "VelocityStep", "ZohCheck", "ZohConsistency", "motor_plant", "zoh_terms",
            "velocity_plant", "velocity_step", "zoh_check", "zoh_consistency"]
 
 #: Below this x = T/B the ZOH terms come from their series (see the module docstring).
@@ -91,6 +91,25 @@ def _zoh_zero_and_gain(x: float) -> tuple[float, float]:
     q = -math.expm1(-x) - xe
     p_over_x = 1.0 + math.expm1(-x) / x
     return q / (x * p_over_x), p_over_x
+
+
+def zoh_terms(T_over_B: float) -> tuple[float, float]:
+    """The ZOH zero z1 and the relative gain g/Kv of the plant for x = T/B: what depends on x alone.
+
+    Gv(z) = g (z + z1)/(z (z − a)) with g = Kv·(g/Kv); :func:`velocity_plant` and the
+    inverse of the design chain (:mod:`labkit.ran_design`) both use this one function.
+
+    Parameters
+    ----------
+    T_over_B : float
+        Sample time over time constant (> 0).
+
+    Returns
+    -------
+    (z1, gain) : tuple of float
+        The zero sits at z = −z1 (0 < z1 < 1); gain = g/Kv = p/x, dimensionless.
+    """
+    return _zoh_zero_and_gain(positive("T/B", T_over_B))
 
 
 @dataclass(frozen=True)

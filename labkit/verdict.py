@@ -1,95 +1,202 @@
-"""Was a logged run made with a given design? A verdict from the law and its rounding.
+"""Was a logged run made with a given design? A verdict from the law identified from the run.
 
-The rig logs the PWM it sent, so the law it ran can be checked sample by sample.
-The test asks one question: by how much would the design's law have to be changed
-to produce the logged PWM?
+The rig logs the PWM it sent, so the law it ran can be read back from the log
+(:func:`labkit.identify.identify_run`: a2, c0, c1 and 2K with their full covariance) and set
+against the design's, number by number.
 
 How it works
-    1. *Pin the law to the log.* For each sample k whose PWM p(k) is not saturated,
-       take the logged PWM of the two samples before as the law's past outputs and
-       compute what the design adds in this sample, its increment
+    1. *The sample time.* The run file's sample time against the design's (the law at
+       another T is another law, whatever its coefficients).
+    2. *Identify the law.* a2, c0, c1 and 2K with their covariance, from the samples the law
+       explains within its rounding (:mod:`labkit.identify`). A run at rest, or one too
+       uniform to determine the law, has none: the verdict says why
+       (:class:`NotIdentified`, its cause a code).
+    3. *Each number against the design's.* A number is off when it is more than three
+       standard errors from the design's *and* differs from it by more than the
+       tolerance, 1.5 % (:func:`labkit.identify.is_off`, :class:`labkit.identify.CoefficientDifference`).
+    4. *Decide.* Made with the design when the sample time is the design's, the run moves
+       enough to tell (c0 and c1 known to a third of the tolerance, a2 and 2K to a third of
+       10 %: :class:`TooLittleMotion` otherwise), and no number is off. A number off tells on
+       its own, however poorly the others are known. The law's shape, its
+       zero −c1/c0 and a2, is set against the design's beside it (:class:`ShapeCheck`): a
+       fact for the page, which the four numbers decide.
 
-           u(k) = k_pwm·(c0·e(k) + c1·e(k−1)),  k_pwm = 128/24 PWM units per volt,
-
-       with e the velocity error from the logged position error and speed. The
-       one-step residual is d(k) = p(k) − a1·p(k−1) − a2·p(k−2) − u(k). If the run
-       was made with this law, d(k) is the rounding of three outputs to whole PWM
-       units and no more: d(k) = δ(k) − a1·δ(k−1) − a2·δ(k−2), δ the rounding of each
-       output, so |d(k)| ≤ ½(1 + |a1| + |a2|) = 1 unit, exactly. (A past output at the
-       ±126 clip counts as exactly ±126: the rig feeds back its clipped value.)
-    2. *Fit two corrections.* A law whose gain (c0 and c1 together) is larger by a
-       fraction δc, and whose 2K is larger by a fraction δK, adds δc·u(k) + δK·w(k) to
-       the residual, w(k) being the part of u(k) that comes from the position error.
-       δc and δK are fitted by least squares. At rest u and w are zero, so those
-       samples do not count; the samples that decide are those where the motor
-       moves and the law's increment is tens of units, so that a 2 % stronger
-       controller changes the PWM by a unit or more. Samples the fitted law still
-       misses by more than the rounding bound are dropped and the fit repeated
-       until the kept set stops changing. On the course's measured runs these are
-       samples where the drive reverses (:attr:`Evidence.reverses`): there the rig
-       logged a drive 1 to 2.5 units nearer zero than the law gives from the logged
-       inputs (A_MORRIS.M: 50 samples, 1.7 units on average), which the law as
-       written has no term for. The virtual rig's runs have none.
-    3. *Decide.* The run was made with the design when its sample time is the
-       design's, it moves enough that rounding alone leaves δc and δK uncertain by
-       at most a third of the tolerance (so that a law off by the tolerance is
-       three standard errors away), and |δc| and |δK| are within the tolerance,
-       1.5 %. A run at rest, or one that moves too little, cannot tell, and the
-       answer is then "not made with this design".
-
-Standard errors
-    From rounding alone, exactly: the δ(k) are taken as independent and uniform over
-    ±½ unit (variance 1/12; 0 for an output at the clip, which is fed back exactly),
-    and d(k) is their moving sum above, so neighbouring residuals are correlated
-    (the sum of the weights 1 − a1 − a2 is 0 for an integrating law). The covariance
-    of the fit is the sandwich (XᵀX)⁻¹·XᵀΣX·(XᵀX)⁻¹ with that Σ. Ignoring the
-    correlation would double the standard error of δK, whose regressor w(k) is smooth.
-    A Monte Carlo over the virtual rig's encoder phases gives the same spread
-    (tests/test_verdict.py).
+The reasons (:attr:`Verdict.reasons`) are facts with their numbers, not sentences: one
+frozen dataclass per kind, each with a ``code`` (``"sample_time"``, ``"not_identified"``,
+``"moves_too_little"``, ``"coefficient"``, ``"shape"``). The command line and the book word them.
 
 Why 1.5 %
-    Rounding alone leaves δc uncertain by about 0.15 % and δK by about 0.1 % on the
-    course's 16 s runs. Real runs made with their design still come out up to about
-    1 % off (A_MORRIS.M: δc = −0.97 %, far more than rounding explains: the rig is
-    not exactly the law), and the book's design from the virtual ROT445.M (c0 2.3 %
-    above the report's) comes out 2.1–2.4 % off on runs made with the report's
-    controller. 1.5 % sits between the two. The price: a design whose plant gain A
-    is less than 1.5 % off (or B about as much) passes as well. The share of samples
-    reproduced within ±1 PWM unit cannot do even this: most samples are at rest,
-    where every nearby controller gives the same drive.
+    Real runs made with their design still come out up to about 1 % off (A_MORRIS.M: c0
+    −1.0 %, five standard errors: the rig is not exactly the law), and the book's design from
+    the virtual ROT445.M has a c0 2.3 % above the report's. 1.5 % sits between the two. The
+    price: a design whose plant gain A is less than 1.5 % off (or B about as much) passes as
+    well (:func:`plant_tolerance`). The share of samples reproduced within ±1 PWM unit
+    cannot do even this: most samples are at rest, where every nearby controller gives the
+    same drive.
 
 What it cannot see
-    a1 and a2 alone (a 5 % change of a2 moves δc by 0.3 % at most): they change
-    the PWM only through p(k−2) − p(k−1), which is small. A design differs from
-    another in a2 only together with c0, which the test does see. Which coefficient
-    a wrong design has wrong, the law identified from the run says
-    (:func:`labkit.identify.law_difference`).
+    a2 to better than about 6 %: a2 changes the PWM only through p(k−2) − p(k−1), which is
+    small, and its standard error is about 2 %. 2K trades with the zero −c1/c0 (their
+    correlation is about 0.98), so it is known to 0.6–0.8 % on the virtual runs and on
+    B_MORRIS.M and to 1.75 % on A_MORRIS.M: a 2K off by less than 2–5 % is not seen. Holding
+    the zero at the design's would pin 2K to about 0.25 %, but only by borrowing the design's
+    zero: a zero one standard error off (0.1 %, about as far as the graphical and the
+    least-squares reading of one step test are apart) moves that 2K by a standard error of
+    its own, 0.6–1.75 %, so a run made with exactly the design's 2K would come out "off"
+    beside a design from the other reading. The verdict holds no number at the design's. A
+    design with another τ differs in a2 by far more than 6 %, and in c0 too; another B or A
+    moves c0 (c0 grows about as B does, and as 1/A), which is known to 0.2 %.
+
+The design's own law on the run (:func:`evidence`)
+    For a figure of what the test sees: for each unsaturated sample k, the design's
+    increment u(k) = k_pwm·(c0·e(k) + c1·e(k−1)), k_pwm = 128/24, its part w(k) from the
+    position error, and the one-step residual d(k) = p(k) − a1·p(k−1) − a2·p(k−2) − u(k).
+    A run made with the law leaves only the rounding of three outputs, |d(k)| ≤ 1 unit.
+    A law stronger by δc in c0 and c1 and by δK in 2K adds δc·u(k) + δK·w(k), fitted by
+    least squares with the samples beyond the rounding bound dropped; the covariance from
+    rounding alone is :func:`rounding_covariance`. That fit assumes the design's zero and
+    a2, so the verdict does not use it.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from labkit.law import RigController, run_arrays
 from labkit.errors import LabkitError, positive
+from labkit.identify import OFF_STDERRS, CoefficientDifference, is_off
+from labkit.law import RigController, run_arrays
 from labkit.units import PWM_LIMIT, PWM_PER_VOLT, RAD_PER_COUNT
 
-__all__ = ["TOLERANCE", "MAX_STDERR", "Evidence", "PlantTolerance", "Separation", "Verdict", "evidence", "judge_run",
-           "plant_tolerance", "rounding_covariance", "separation"]
+if TYPE_CHECKING:  # pragma: no cover
+    from labkit.identify import Identification
 
-#: Largest relative difference of the law's gain (δc) and of 2K (δK) that still counts as "this design".
+__all__ = ["TOLERANCE", "MAX_STDERR", "MAX_STDERR_LOOSE", "REASON_CODES", "Evidence", "NotIdentified", "PlantTolerance", "Separation",
+           "SampleTimeCheck", "ShapeCheck", "TooLittleMotion", "Verdict", "evidence", "judge_law",
+           "judge_run", "plant_tolerance", "rounding_covariance", "separation"]
+
+#: Largest relative difference of an identified number from the design's that still counts as "this design".
 TOLERANCE = 0.015
-#: A run tells only if rounding alone leaves δc and δK uncertain by at most this (a third of the tolerance).
+#: A run tells only if c0 and c1 are known to this relative standard error: a third of the tolerance.
 MAX_STDERR = TOLERANCE / 3.0
+#: ... and a2 and 2K to this one, a third of 10 % (a run pins them less well: see the module docstring).
+MAX_STDERR_LOOSE = 0.10 / 3.0
+_MAX_STDERR_OF = {"a2": MAX_STDERR_LOOSE, "c0": MAX_STDERR, "c1": MAX_STDERR, "two_K": MAX_STDERR_LOOSE}
 #: Relative difference of two sample times that still counts as equal.
 _SAME_T = 1e-6
 _MAX_REFITS = 50
 #: Variance of one rounding to a whole PWM unit (uniform over ±½), PWM units².
 _ROUNDING_VAR = 1.0 / 12.0
+#: The kinds of reason a verdict gives (:attr:`Verdict.reasons`), by their ``code``.
+REASON_CODES = ("sample_time", "not_identified", "moves_too_little", "coefficient", "shape")
+
+
+# ----------------------------------------------------------------------------- the reasons
+
+
+@dataclass(frozen=True)
+class SampleTimeCheck:
+    """The run's sample time against the design's.
+
+    Attributes
+    ----------
+    run_T_s, design_T_s : float
+        The two sample times, s.
+    """
+
+    code: ClassVar[str] = "sample_time"
+
+    run_T_s: float
+    design_T_s: float
+
+    @property
+    def same(self) -> bool:
+        """The two are equal (to a millionth)."""
+        return math.isclose(self.run_T_s, self.design_T_s, rel_tol=_SAME_T)
+
+
+@dataclass(frozen=True)
+class NotIdentified:
+    """The run does not determine a law.
+
+    Attributes
+    ----------
+    cause : str
+        :attr:`labkit.identify.NotIdentifiable.cause`: ``"few_samples"``, ``"not_excited"``,
+        ``"disagree"``, ``"singular"`` or ``"gain_not_positive"``.
+    """
+
+    code: ClassVar[str] = "not_identified"
+
+    cause: str
+
+
+@dataclass(frozen=True)
+class TooLittleMotion:
+    """The run moves too little to tell: one number is known less well than the test needs.
+
+    Attributes
+    ----------
+    name : str
+        ``"c0"`` (as identified) or ``"two_K"`` (at the design's shape).
+    rel_stderr : float
+        Its relative standard error, fraction.
+    limit : float
+        The most the test allows, :data:`MAX_STDERR` or :data:`MAX_STDERR_LOOSE`, fraction.
+    """
+
+    code: ClassVar[str] = "moves_too_little"
+
+    name: str
+    rel_stderr: float
+    limit: float
+
+
+@dataclass(frozen=True)
+class ShapeCheck:
+    """The law's shape, its zero −c1/c0 and a2, against the design's.
+
+    Attributes
+    ----------
+    zero_design, zero_identified, zero_stderr : float
+        The design's zero (its plant pole e^(−T/B)), the run's, and its standard error.
+    a2_design, a2_identified, a2_stderr : float
+        The same for a2.
+    """
+
+    code: ClassVar[str] = "shape"
+
+    zero_design: float
+    zero_identified: float
+    zero_stderr: float
+    a2_design: float
+    a2_identified: float
+    a2_stderr: float
+
+    @property
+    def zero_stderrs(self) -> float:
+        """(identified − design)/stderr of the zero."""
+        return _stderrs(self.zero_identified - self.zero_design, self.zero_stderr)
+
+    @property
+    def a2_stderrs(self) -> float:
+        """(identified − design)/stderr of a2."""
+        return _stderrs(self.a2_identified - self.a2_design, self.a2_stderr)
+
+    @property
+    def matches(self) -> bool:
+        """Both within three standard errors (:data:`labkit.identify.OFF_STDERRS`) of the design's."""
+        return abs(self.zero_stderrs) <= OFF_STDERRS and abs(self.a2_stderrs) <= OFF_STDERRS
+
+
+def _stderrs(diff: float, se: float) -> float:
+    return math.copysign(math.inf, diff) if se == 0.0 else diff / se
+
+
+# ----------------------------------------------------------------------------- the verdict
 
 
 @dataclass(frozen=True)
@@ -99,73 +206,201 @@ class Verdict:
     Attributes
     ----------
     made_with_design : bool
-        True when the run's law is the design's within the test's tolerance.
-    reasons : tuple of str
-        Plain sentences, one per check, saying what was found (the command line prints them).
+        The sample time is the design's, the run tells, and no number is off.
+    reasons : tuple
+        The facts that decide, in order, each a frozen dataclass with a ``code``
+        (:data:`REASON_CODES`): :class:`SampleTimeCheck`; :class:`NotIdentified`, or, when the
+        run cannot tell, :class:`TooLittleMotion` for each number known too poorly; a
+        :class:`labkit.identify.CoefficientDifference` for a2, c0, c1 and 2K; the
+        :class:`ShapeCheck`.
     run_T_s, design_T_s : float
         Sample times of the run and of the design, s.
     tells : bool
-        The run moves enough to tell: rounding alone leaves δc and δK uncertain by at
-        most :data:`MAX_STDERR`.
-    gain_error : float
-        Fitted δc: how much stronger (positive) or weaker the law that made the run
-        is than the design's in c0 and c1 together, as a fraction (0.01 = 1 %).
-        NaN when the run does not move.
-    two_K_error : float
-        Fitted δK: the same for 2K, fraction. NaN when the run does not move.
-    gain_error_stderr, two_K_error_stderr : float
-        Standard errors of δc and δK from rounding alone, fractions (inf when the run
-        does not move).
+        The run determines a law, and either a number is off or every number is known
+        well enough to say it is not: c0 and c1 to :data:`MAX_STDERR` or better, a2 and 2K
+        to :data:`MAX_STDERR_LOOSE`.
     tolerance : float
-        Largest |δc| and |δK| accepted, fraction.
-    n_unsaturated : int
-        Samples (from the third on) whose PWM is below the ±126 clip.
-    n_used : int
-        Of those, the samples the fitted law explains within the rounding bound.
-    n_dropped_reversing : int
-        Of the samples left out (``n_unsaturated − n_used``), those where the drive reverses
-        (:attr:`Evidence.reverses`).
-    dropped_nearer_zero_pwm : float
-        On the samples left out, how much nearer zero the logged PWM is than the fitted
-        law's, on average, PWM units (negative: further from zero); NaN when none is left out.
+        :data:`TOLERANCE`, fraction.
+    identification : Identification or None
+        The law identified from the run (None: the run does not determine one).
+    differences : tuple of CoefficientDifference
+        a2, c0, c1 and 2K as identified, against the design's (empty without a law).
+    shape : ShapeCheck or None
+        The zero and a2 against the design's (None without a law): a fact beside the
+        verdict, which the numbers decide.
     """
 
     made_with_design: bool
-    reasons: tuple[str, ...]
+    reasons: tuple[Any, ...]
     run_T_s: float
     design_T_s: float
     tells: bool
-    gain_error: float
-    two_K_error: float
-    gain_error_stderr: float
-    two_K_error_stderr: float
     tolerance: float
-    n_unsaturated: int
-    n_used: int
-    n_dropped_reversing: int
-    dropped_nearer_zero_pwm: float
-
-    @property
-    def n_dropped(self) -> int:
-        """Unsaturated samples left out of the fit."""
-        return self.n_unsaturated - self.n_used
+    identification: Identification | None
+    differences: tuple[CoefficientDifference, ...]
+    shape: ShapeCheck | None
 
     @property
     def same_T(self) -> bool:
         """The run's sample time is the design's."""
         return math.isclose(self.run_T_s, self.design_T_s, rel_tol=_SAME_T)
 
+    @property
+    def not_identified(self) -> str | None:
+        """Why the run determines no law (:attr:`NotIdentified.cause`), None when it does."""
+        return next((r.cause for r in self.reasons if isinstance(r, NotIdentified)), None)
 
-def _ms(seconds: float) -> str:
-    return f"{1e3 * seconds:.4g} ms"
+    @property
+    def shape_matches(self) -> bool:
+        """The run's zero and a2 are the design's within their errors (False without a law)."""
+        return self.shape is not None and self.shape.matches
+
+    @property
+    def off(self) -> tuple[str, ...]:
+        """The names of the numbers that are off (of :data:`labkit.identify.COEFFICIENTS`)."""
+        return tuple(d.name for d in self.differences if d.off)
+
+    def difference(self, name: str) -> CoefficientDifference | None:
+        """One number's comparison by its name (``"a2"``, ``"c0"``, ``"c1"``, ``"two_K"``); None without a law."""
+        return next((d for d in self.differences if d.name == name), None)
+
+    def _rel(self, name: str, what: str) -> float:
+        d = self.difference(name)
+        return math.nan if d is None else getattr(d, what)
+
+    @property
+    def gain_error(self) -> float:
+        """c0 as identified over the design's, minus 1, fraction (NaN without a law)."""
+        return self._rel("c0", "rel_diff")
+
+    @property
+    def two_K_error(self) -> float:
+        """2K as identified over the design's, minus 1, fraction (NaN without a law)."""
+        return self._rel("two_K", "rel_diff")
+
+    @property
+    def gain_error_stderr(self) -> float:
+        """The standard error of :attr:`gain_error`, fraction (NaN without a law)."""
+        return self._rel("c0", "rel_stderr")
+
+    @property
+    def two_K_error_stderr(self) -> float:
+        """The standard error of :attr:`two_K_error`, fraction (NaN without a law)."""
+        return self._rel("two_K", "rel_stderr")
+
+    @property
+    def n_used(self) -> int:
+        """Samples the identification used (0 without a law)."""
+        return 0 if self.identification is None else self.identification.n_used
+
+    @property
+    def n_dropped(self) -> int:
+        """Unsaturated samples the identification left out, beyond what rounding can cause (0 without a law)."""
+        return 0 if self.identification is None else self.identification.n_rejected
+
+    @property
+    def n_unsaturated(self) -> int:
+        """Samples the identification could use: :attr:`n_used` + :attr:`n_dropped`."""
+        return self.n_used + self.n_dropped
+
+    @property
+    def n_dropped_reversing(self) -> int:
+        """Of the samples left out, those where the drive reverses (:attr:`labkit.identify.Identification.n_rejected_reversing`)."""
+        return 0 if self.identification is None else self.identification.n_rejected_reversing
+
+    @property
+    def dropped_nearer_zero_pwm(self) -> float:
+        """How much nearer zero the logged PWM is than the law's on the samples left out, PWM units (NaN: none)."""
+        return math.nan if self.identification is None else self.identification.rejected_nearer_zero_pwm
 
 
-def _limit(fraction: float) -> str:
-    return f"{100.0 * fraction:g} %"
+def judge_law(identification: Identification | Exception | None, controller: RigController, *,
+              sample_time_s: float, run_T_s: float) -> Verdict:
+    """The verdict on a run from its identified law (:func:`judge_run` identifies it first).
+
+    Parameters
+    ----------
+    identification : Identification, or the NotIdentifiable error (or None) of a run without one
+    controller : RigController
+        The design's controller.
+    sample_time_s : float
+        The design's sample time, s.
+    run_T_s : float
+        The run's sample time, s.
+
+    Returns
+    -------
+    Verdict
+
+    Raises
+    ------
+    LabkitError
+        Not a controller, or an impossible sample time.
+    """
+    from labkit.identify import Identification, law_difference
+
+    if not isinstance(controller, RigController):
+        raise LabkitError(f"controller: expected a RigController, got {type(controller).__name__}")
+    design_T = positive("sample_time_s", sample_time_s)
+    run_T = positive("run_T_s", run_T_s)
+    T_check = SampleTimeCheck(run_T_s=run_T, design_T_s=design_T)
+    reasons: list[Any] = [T_check]
+    if not isinstance(identification, Identification):
+        reasons.append(NotIdentified(cause=getattr(identification, "cause", "not_excited")))
+        return Verdict(made_with_design=False, reasons=tuple(reasons), run_T_s=run_T, design_T_s=design_T,
+                       tells=False, tolerance=TOLERANCE, identification=None, differences=(), shape=None)
+    i, c = identification, controller
+    differences = law_difference(i, c)
+    shape = ShapeCheck(zero_design=-c.c1 / c.c0, zero_identified=i.zero, zero_stderr=i.zero_stderr,
+                       a2_design=c.a2, a2_identified=i.a2, a2_stderr=float(i.stderr["a2"]))
+    off = any(d.off for d in differences)
+    slack = [TooLittleMotion(name=d.name, rel_stderr=d.rel_stderr, limit=_MAX_STDERR_OF[d.name])
+             for d in differences if not d.rel_stderr <= _MAX_STDERR_OF[d.name]]
+    tells = off or not slack  # a number off tells, however poorly the others are known
+    if not tells:
+        reasons += slack
+    reasons += differences
+    reasons.append(shape)
+    made = bool(T_check.same and tells and not off)
+    return Verdict(made_with_design=made, reasons=tuple(reasons), run_T_s=run_T, design_T_s=design_T, tells=tells,
+                   tolerance=TOLERANCE, identification=i, differences=differences, shape=shape)
 
 
-def _pct(fraction: float) -> str:
-    return f"{100.0 * abs(fraction):.2f} %" if math.isfinite(fraction) else "more than 100 %"
+def judge_run(run: Any, controller: RigController, *, sample_time_s: float) -> Verdict:
+    """Decide whether a logged run was made with a design's controller (see the module docstring).
+
+    Parameters
+    ----------
+    run : LabFile or pandas.DataFrame
+        A closed-loop run (see :func:`labkit.io.read_run`).
+    controller : RigController
+        The design's controller (e.g. ``Design.controller()``).
+    sample_time_s : float
+        The design's sample time, s.
+
+    Returns
+    -------
+    Verdict
+
+    Raises
+    ------
+    LabkitError
+        Not a run, a malformed run, not a controller, or an impossible sample time.
+    """
+    from labkit.identify import NotIdentifiable, identify_run
+
+    if not isinstance(controller, RigController):
+        raise LabkitError(f"controller: expected a RigController, got {type(controller).__name__}")
+    positive("sample_time_s", sample_time_s)
+    _, run_T, *_ = run_arrays(run)
+    try:
+        ident: Any = identify_run(run)
+    except NotIdentifiable as exc:
+        ident = exc
+    return judge_law(ident, controller, sample_time_s=sample_time_s, run_T_s=run_T)
+
+
+# ----------------------------------------------------------------------------- the design's own law on a run
 
 
 def _pinned(controller: RigController, err: np.ndarray, spd: np.ndarray, p: np.ndarray):
@@ -322,110 +557,6 @@ def evidence(run: Any, controller: RigController) -> Evidence:
     return Evidence(T, *arrays, x, y)
 
 
-def judge_run(run: Any, controller: RigController, *, sample_time_s: float) -> Verdict:
-    """Decide whether a logged run was made with a design's controller.
-
-    Parameters
-    ----------
-    run : LabFile or pandas.DataFrame
-        A closed-loop run (see :func:`labkit.io.read_run`).
-    controller : RigController
-        The design's controller (e.g. ``Design.controller()``).
-    sample_time_s : float
-        The design's sample time, s.
-
-    Returns
-    -------
-    Verdict
-        The answer, the reasons in plain sentences and the fitted figures (see the
-        module docstring for the test).
-
-    Raises
-    ------
-    LabkitError
-        Not a run, a malformed run, not a controller, or an impossible sample time.
-    """
-    design_T = positive("sample_time_s", sample_time_s)
-    ev = evidence(run, controller)
-    run_T = ev.T_s
-    reasons = []
-
-    same_T = math.isclose(run_T, design_T, rel_tol=_SAME_T)
-    if same_T:
-        reasons.append(f"The run's sample time is the design's, {_ms(design_T)}.")
-    else:
-        reasons.append(f"The run's sample time is {_ms(run_T)}, the design's {_ms(design_T)}.")
-
-    c = controller
-    d, X = ev.residual_pwm, np.column_stack([ev.increment_pwm, ev.position_pwm])
-    x = y = nearer = math.nan
-    se_x = se_y = math.inf
-    n_used = n_reversing = 0
-    if d.size < 2 or not np.any(X):
-        reasons.append(
-            "The run never moves the law: on every unsaturated sample the design's law adds nothing to its "
-            "output, so the log cannot tell one controller from another."
-        )
-    elif np.linalg.matrix_rank(X) < 2:
-        reasons.append(
-            "The run cannot tell the law's gain from its 2K (its motor speed or its position error stays "
-            "zero), so it cannot tell one controller from another."
-        )
-    else:
-        keep = ev.kept
-        n_used = int(np.count_nonzero(keep))
-        x, y = ev.gain_error, ev.two_K_error
-        if np.linalg.matrix_rank(X[keep]) == 2:
-            _, _, _, _, p = run_arrays(run)
-            cov = rounding_covariance(X[keep], ev.sample[keep], p, c.a1, c.a2)
-            se_x, se_y = (float(v) for v in np.sqrt(np.diag(cov)))
-        dropped = ~keep
-        n_reversing = int(np.count_nonzero(dropped & ev.reverses))
-        if dropped.any():  # the logged PWM is the law's plus what the fit leaves over
-            law = ev.law_pwm[dropped]
-            nearer = float(np.mean(np.abs(law) - np.abs(law + ev.fitted_residual_pwm[dropped])))
-        if max(se_x, se_y) > MAX_STDERR:
-            reasons.append(
-                f"The run moves too little to tell: rounding alone leaves the law's gain uncertain by "
-                f"±{_pct(se_x)} and its 2K by ±{_pct(se_y)}; the test needs ±{_limit(MAX_STDERR)} or less."
-            )
-        else:
-            for value, se, what in ((x, se_x, "gain (c0 and c1 together)"), (y, se_y, "position gain 2K")):
-                side = "stronger" if value > 0 else "weaker"
-                verdict = "within" if abs(value) <= TOLERANCE else "more than"
-                reasons.append(
-                    f"The law that made the run is {_pct(value)} ± {_pct(se)} {side} than the design's in its {what}, "
-                    f"{verdict} the {_limit(TOLERANCE)} the test allows."
-                )
-            n_dropped = d.size - n_used
-            if n_dropped:
-                where = ("at every one of them the drive reverses" if n_reversing == n_dropped else
-                         f"at {n_reversing} of them the drive reverses" if n_reversing else
-                         "at none of them does the drive reverse")
-                reasons.append(
-                    f"{n_dropped} of {d.size} unsaturated samples differ from that law by more than rounding "
-                    f"allows and were left out: {where}, and the logged PWM there is on average "
-                    f"{abs(nearer):.1f} units {'nearer' if nearer >= 0 else 'further from'} zero than the law's."
-                )
-    tells = max(se_x, se_y) <= MAX_STDERR
-    made = bool(same_T and tells and abs(x) <= TOLERANCE and abs(y) <= TOLERANCE)
-    return Verdict(
-        made_with_design=made,
-        reasons=tuple(reasons),
-        run_T_s=run_T,
-        design_T_s=design_T,
-        tells=tells,
-        gain_error=x,
-        two_K_error=y,
-        gain_error_stderr=se_x,
-        two_K_error_stderr=se_y,
-        tolerance=TOLERANCE,
-        n_unsaturated=int(d.size),
-        n_used=n_used,
-        n_dropped_reversing=n_reversing,
-        dropped_nearer_zero_pwm=nearer,
-    )
-
 
 # ----------------------------------------------------------------------------- what the tolerance separates
 
@@ -439,8 +570,7 @@ class Separation:
     c0_rel_diff, two_K_rel_diff : float
         The other design's c0 and 2K against this one's, (other − this)/this, fractions.
     verdict : Verdict
-        The run made with this design, judged against the other design: its δc and δK
-        (with their standard errors) are what the test sees between the two.
+        The run made with this design, judged against the other design.
     """
 
     c0_rel_diff: float
@@ -449,9 +579,9 @@ class Separation:
 
     @property
     def stderrs(self) -> float:
-        """The larger of |δc| and |δK| in their standard errors: how plainly the test sees the difference."""
+        """The largest |identified − other| in standard errors over the numbers the verdict judges: how plainly it sees the difference."""
         v = self.verdict
-        return max(abs(v.gain_error) / v.gain_error_stderr, abs(v.two_K_error) / v.two_K_error_stderr)
+        return max((abs(d.stderrs) for d in v.differences), default=math.nan)
 
 
 def separation(run: Any, design: RigController, other: RigController, *, sample_time_s: float) -> Separation:

@@ -99,9 +99,16 @@ def test_the_preflight_names_the_lab_file_and_the_key_in_one_line(mistake, chang
 
 
 def test_a_lab_whose_runs_are_not_recorded_yet_passes_the_preflight(tmp_path, capsys):
+    """A run before its session leaves run_file out: not a word. A run_file that names no file: one warning line each."""
     lab = lab_file(tmp_path, '"A_VIRTUAL.M"', '"A_NOT_YET.M"')
-    lab.write_text(lab.read_text(encoding="utf-8").replace(str(DATA / "B_VIRTUAL.M"), str(tmp_path / "B.M")),
-                   encoding="utf-8")
+    text = lab.read_text(encoding="utf-8").replace(str(DATA / "B_VIRTUAL.M"), str(tmp_path / "B.M"))
+    lab.write_text(text, encoding="utf-8")
+    assert preflight.main(["--config", str(lab), "--book", str(ROOT)]) == 0
+    out, err = capsys.readouterr()
+    assert out == "" and len(err.splitlines()) == 2, err
+    for line, name in zip(err.splitlines(), ("[part_a] run_file A_NOT_YET.M", "[part_b] run_file B.M")):
+        assert line.startswith("labkit: warning: ") and name in line and "no such file" in line, line
+    lab.write_text("\n".join(line for line in text.splitlines() if not line.startswith("run_file")), encoding="utf-8")
     assert preflight.main(["--config", str(lab), "--book", str(ROOT)]) == 0
     assert capsys.readouterr() == ("", "")
 

@@ -24,7 +24,8 @@ ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOK = ROOT / "book" / "11_checklist.ipynb"
 
 #: Another student's lab before the session: the design on the 335 mm arm at 5 ms and 30 ms, by least
-#: squares, Part A on the 445 mm arm with no step test of its own, Part B on the 225 mm arm; no run recorded.
+#: squares, Part A on the 445 mm arm with no step test of its own, Part B on the 225 mm arm; no run recorded
+#: (Part A's named where it will be saved, Part B's not named yet).
 BEFORE = """\
 [design]
 step_file = "{data}/ROT335.M"
@@ -38,7 +39,6 @@ run_file = "A_SMITH.M"
 arm_mm = 445
 
 [part_b]
-run_file = "runs/B_SMITH.M"
 step_file = "{data}/ROT225.M"
 arm_mm = 225
 """
@@ -101,9 +101,9 @@ def test_a_recorded_labs_runs_carry_the_labs_verdicts(shipped):
         assert (r.key, r.path, r.arm_mm) == (f"[{part.config.section}] run_file", part.config.run_file, part.arm_mm)
         assert r.made_with_design == part.made_with_design and r.run_ok == part.run_check.ok
         assert r.course_name  # A_VIRTUAL.M, B_VIRTUAL.M: the course's A_<name>.M, B_<name>.M
-        assert display.record_state(r) == ("done" if r.made_with_design else "not made")
-    # the shipped runs were made with the report's controller, not the book's fit (README): neither is done
-    assert shipped.done == ()
+        assert r.state == part.state == "made" and display.record_state(r) == "done"
+    # the shipped runs were made with the shipped lab's own design (data/README.md): both are done
+    assert shipped.done == shipped.runs and shipped.missing == ()
     uses = [(s.use, s.course_file, s.exists) for s in shipped.step_tests]
     assert uses == [("design", "ROT445.M", True), ("part_b", "ROT335.M", True)] and shipped.step_tests_to_record == ()
 
@@ -115,13 +115,14 @@ def test_a_lab_before_its_session_lists_its_runs_and_step_test_to_record(before)
     assert c["c0"].value == ri.c0 != shipped_c0 and c.T_s == 0.005  # that lab's numbers, not the shipped ones
     assert c.recorded == 0 and [r.part for r in c.to_record] == ["A", "B"] and c.done == ()
     a, b = c.runs
-    assert a.path == before.config.path.parent / "A_SMITH.M" and b.path.parent.name == "runs"
+    assert a.path == before.config.path.parent / "A_SMITH.M" and b.path is None
+    assert (a.state, b.state) == ("file missing", "not recorded") and c.missing == (a,)
     assert (a.arm_mm, b.arm_mm) == (445.0, 225.0) and a.made_with_design is None and a.run_ok is None
     # Part A's arm is not the design's and the lab names no step test of it: the course's ROT445.M, to record
     assert [(s.use, s.key, s.course_file, s.named) for s in c.step_tests_to_record] == [
         ("part_a", "[part_a] step_file", "ROT445.M", False)]
     rows = display.record_table(c).rows
-    assert [r[-1] for r in rows] == ["recorded", "to record", "recorded", "to record", "to record"]
+    assert [r[-1] for r in rows] == ["recorded", "to record", "recorded", "not found", "to record"]
     assert rows[1][0] == "ROT445.M" and rows[3][1] == "`[part_a] run_file`"
     assert c.profile.duration_s == pytest.approx(2000 * 0.005)
 
@@ -167,5 +168,6 @@ def test_the_checklist_page_is_regenerated_for_another_lab(before, tmp_path):
         assert str(getattr(v, name)) in text, name
     assert shown["n_recorded"] == "0" and shown["n_done"] == "0" and shown["n_runs"] == "2"
     assert shown["arm_a"] == "445 mm" and shown["arm_b"] == "225 mm"
-    assert shown["file_a"].endswith("A_SMITH.M") and shown["file_b"].endswith("runs/B_SMITH.M")
+    assert shown["file_a"].endswith("A_SMITH.M") and shown["file_b"] == "B_<name>.M"  # Part B's not named yet
+    assert (shown["state_a"], shown["state_b"]) == ("not found", "to record")
     assert shown["duration"] == "10 s" and shown["two_K"] == f"{2 * float(v.K.bare):.2f} 1/s"

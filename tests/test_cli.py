@@ -410,25 +410,55 @@ def test_an_implausible_design_warns_instead_of_printing_zero(capsys) -> None:
 
 
 def test_verify_run_says_whether_the_run_was_made_with_the_design(capsys) -> None:
+    """data/README.md: the shipped runs were made with the shipped lab's design, not with the report's plant (c0 2.3 % away)."""
     run = str(DATA / "A_VIRTUAL.M")
-    assert main(["verify-run", run, *REPORT_PLANT, *REPORT_DESIGN]) == 0
+    assert main(["verify-run", run, "--config", str(DATA / "lab.toml")]) == 0
     made = capsys.readouterr().out
     assert f"{run}: The run was made with this design." in made
-    assert main(["verify-run", run, "--config", str(DATA / "lab.toml")]) == 0  # the book's design
+    assert "no number of it differs from this design's beyond its error" in made
+    assert main(["verify-run", run, *REPORT_PLANT, *REPORT_DESIGN]) == 0
     not_made = capsys.readouterr().out
     assert f"{run}: The run was not made with this design." in not_made
-    assert "weaker than the design's in its gain" in not_made
-    out = run_json(capsys, "verify-run", run, "--config", str(DATA / "lab.toml"))
-    assert out["made_with_design"] is False and all(isinstance(r, str) for r in out["reasons"])
-    assert out["gain_error"] < -out["tolerance"]
-    assert run_json(capsys, "verify-run", run, *REPORT_PLANT, *REPORT_DESIGN)["made_with_design"] is True
+    assert re.search(r"- c0: the run's law has .*: off\.", not_made), not_made
+    out = run_json(capsys, "verify-run", run, *REPORT_PLANT, *REPORT_DESIGN)
+    assert out["made_with_design"] is False and out["off"] == ["c0", "c1"]
+    codes = [r["code"] for r in out["reasons"]]
+    assert codes == ["sample_time", "coefficient", "coefficient", "coefficient", "coefficient", "shape"]
+    c0 = out["reasons"][2]
+    assert c0["name"] == "c0" and c0["off"] is True and c0["identified"] / c0["design"] - 1 > out["tolerance"]
+    assert run_json(capsys, "verify-run", run, "--config", str(DATA / "lab.toml"))["made_with_design"] is True
+
+
+def test_verify_run_and_identify_report_the_design_the_rig_ran(capsys) -> None:
+    """ran_design: keys A, B, tau, sample_time, K and their stderr; the shipped run's is the shipped lab's design."""
+    from labkit.lab import Lab
+
+    run = str(DATA / "B_VIRTUAL.M")
+    lab = Lab.load(DATA / "lab.toml")
+    for out in (run_json(capsys, "identify", run), run_json(capsys, "verify-run", run, "--config", str(DATA / "lab.toml"))):
+        ran = out["ran_design"]
+        assert set(ran) == {"A", "B", "tau", "sample_time", "K", "stderr"}
+        assert set(ran["stderr"]) == {"A", "B", "tau", "sample_time", "K"} and ran["stderr"]["sample_time"] == 0
+        for key, value in lab.design_numbers.items():
+            assert abs(ran[key] - value) <= max(4 * ran["stderr"][key], 1e-9), key
+    assert out["ran_design_differs"] == []
+    out = run_json(capsys, "verify-run", run, *REPORT_PLANT, "--sample-time", "0.008", "--tau", "0.030",
+                   "--gear-ratio", "38.4")  # another tau than the run's 41 ms
+    assert "tau" in out["ran_design_differs"]
+    assert main(["identify", run]) == 0
+    last = capsys.readouterr().out.splitlines()[-1]
+    assert last.startswith("  It is the design for A = ") and "B = " in last and "tau = " in last and "K = " in last
 
 
 def test_verify_run_compares_the_sample_times(capsys) -> None:
     out = run_json(capsys, "verify-run", str(DATA / "A_VIRTUAL.M"), *REPORT_PLANT,
                    "--sample-time", "0.005", "--tau", "0.041", "--gear-ratio", "38.4")
     assert out["made_with_design"] is False
-    assert "The run's sample time is 8 ms, the design's 5 ms." in out["reasons"]
+    assert out["reasons"][0] == {"code": "sample_time", "run_T_s": 0.008, "design_T_s": 0.005, "same": False}
+    assert "sample_time" in out["ran_design_differs"]
+    assert main(["verify-run", str(DATA / "A_VIRTUAL.M"), *REPORT_PLANT, "--sample-time", "0.005", "--tau", "0.041",
+                 "--gear-ratio", "38.4"]) == 0
+    assert "  - The run's sample time is 8 ms, the design's 5 ms." in capsys.readouterr().out
 
 
 def test_verify_run_of_a_run_at_rest_cannot_say_yes(capsys, tmp_path) -> None:
@@ -437,9 +467,11 @@ def test_verify_run_of_a_run_at_rest_cannot_say_yes(capsys, tmp_path) -> None:
     rest.write_text("RUN = [\n0 0 0 0 0 0 0\n8 0 0 0 0 0 0\n16 0 0 0 0 0 0\n];\n")
     out = run_json(capsys, "verify-run", str(rest), *REPORT_PLANT, *REPORT_DESIGN)
     assert out["match_within_1_pwm"] == 1.0  # the share alone would say yes
-    assert out["made_with_design"] is False
-    assert any("never moves" in r for r in out["reasons"])
-    assert out["gain_error"] is None  # NaN is not JSON: null
+    assert out["made_with_design"] is False and out["tells"] is False
+    assert out["reasons"][1] == {"code": "not_identified", "cause": "few_samples"}
+    assert out["ran_design"] is None and out["ran_design_cause"] == "not_identified"
+    assert main(["verify-run", str(rest), *REPORT_PLANT, *REPORT_DESIGN]) == 0
+    assert "The run determines no law" in capsys.readouterr().out
 
 
 def readme_commands() -> list[list[str]]:
@@ -515,14 +547,14 @@ def test_verify_run_gives_the_books_verdict(capsys, tmp_path, plant, part) -> No
     book, run = the_part.verdict, str(the_part.config.run_file)
     out = run_json(capsys, "verify-run", run, "--config", str(lab_file))
     assert out["made_with_design"] is book.made_with_design
-    assert out["reasons"] == list(book.reasons)
-    assert (out["gain_error"], out["two_K_error"]) == (book.gain_error, book.two_K_error)
-    # data/README.md: both shipped runs were made with the report's controller (A = 11667, B = 0.143)
-    assert book.made_with_design is (plant == "A and B")
+    assert [r["code"] for r in out["reasons"]] == [r.code for r in book.reasons]
+    assert out["off"] == list(book.off) and out["ran_design_differs"] == list(the_part.ran_design_differs)
+    # data/README.md: both shipped runs were made with the shipped lab's design (the graphical fit of ROT445.M)
+    assert book.made_with_design is (plant == "fitted")
     assert main(["verify-run", run, "--config", str(lab_file)]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[0] == f"{run}: The run {'was' if book.made_with_design else 'was not'} made with this design."
-    assert lines[1:1 + len(book.reasons)] == [f"  - {r}" for r in book.reasons]
+    assert len(lines) == 1 + len(book.reasons) + 2 and all(line.startswith("  - ") for line in lines[1:-2])
 
 
 def test_verify_run_counts_the_samples_it_reproduces(capsys) -> None:

@@ -86,7 +86,7 @@ def test_fit_defaults_to_graphical(lab_dir: Path) -> None:
     [
         ("gear_ratio = 38.4", "gear_ratio = 38.4\ncolour = 1", r"\[design\] unknown key 'colour'"),
         ("tau = 0.041           # s\n", "", r"\[design\] missing key 'tau'"),
-        ('run_file = "A_VIRTUAL.M"\n', "", r"\[part_a\] missing key 'run_file'"),
+        ("arm_mm = 445", "", r"\[part_a\] missing key 'arm_mm'"),
         ('"ROT335.M"', '"ROT999.M"', r"\[part_b\] step_file = 'ROT999.M': no such file"),
         ('fit = "graphical"', 'fit = "eyeball"', r"fit = 'eyeball': expected one of graphical, lsq"),
         ("tau = 0.041", "tau = -0.041", r"\[design\] tau=-0.041: expected a positive number"),
@@ -125,6 +125,15 @@ def test_a_lab_loads_before_its_runs_exist(lab_dir: Path) -> None:
         with pytest.raises(LabkitError, match=key) as info:
             part.existing_run_file()
         assert "lab.toml" in str(info.value) and part.run_file.name in str(info.value)
+
+
+def test_a_run_before_its_session_may_leave_run_file_out(lab_dir: Path) -> None:
+    (lab_dir / "lab.toml").write_text(GOOD.replace('run_file = "A_VIRTUAL.M"\n', "").replace('run_file = "B_VIRTUAL.M"\n', ""))
+    lab = load_lab(lab_dir / "lab.toml")
+    for part in (lab.part_a, lab.part_b):
+        assert part.run_file is None and not part.run_named and not part.run_exists
+        with pytest.raises(LabkitError, match=rf"\[{part.section}\] names no run_file"):
+            part.existing_run_file()
 
 
 def test_step_tests_must_still_exist(lab_dir: Path) -> None:

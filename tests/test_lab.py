@@ -80,18 +80,21 @@ def test_a_lab_given_by_its_values_has_the_reports_design():
 def test_lab_toml_may_give_A_and_B(tmp_path):
     lab = Lab.load(write_lab(tmp_path, "A = 11667\nB = 0.143\nsample_time = 0.008\ntau = 0.041\ngear_ratio = 38.4"))
     assert lab.plant_given and lab.step is None and lab.fits == {}
-    # the shipped runs were made with the report's design, and the verdict says so
-    assert lab.part_a.made_with_design and lab.part_b.made_with_design
-    assert lab.part_a.controller is lab.controller
+    # the shipped runs were made with the graphical reading of ROT445.M (data/README.md), not the report's plant:
+    # c0 is 2.3 % away, and the verdict says so
+    assert not lab.part_a.made_with_design and not lab.part_b.made_with_design
+    assert set(lab.part_a.verdict.off) == {"c0", "c1"}
+    assert lab.part_a.controller == lab.part_a.identification.controller()
 
 
 def test_the_verdict_is_judge_run_on_the_parts_run(shipped):
     for part, name in ((shipped.part_a, "A_VIRTUAL.M"), (shipped.part_b, "B_VIRTUAL.M")):
         v = judge_run(read_run(DATA / name), shipped.controller, sample_time_s=0.008)
         assert part.verdict == v
-        # the book's graphical fit is not the report's controller that made the shipped runs
-        assert not part.made_with_design
-        assert part.controller == part.identification.controller()
+        # the shipped runs were made with the shipped lab's own design (data/README.md)
+        assert part.made_with_design and part.state == "made" and part.measured_on == "run"
+        assert part.controller is shipped.controller and part.ran_design_differs == ()
+    assert shipped.same_controller.same
 
 
 def test_a_run_at_another_sample_time_is_simulated_at_its_own(tmp_path):
@@ -99,7 +102,7 @@ def test_a_run_at_another_sample_time_is_simulated_at_its_own(tmp_path):
     part = lab.part_a
     assert lab.T_s == 0.005 and part.T_s == pytest.approx(0.008)
     assert part.design_plant.T_s == pytest.approx(0.008) and part.design_plant.B_s == lab.B
-    assert not part.made_with_design and any("sample time" in r for r in part.verdict.reasons)
+    assert not part.made_with_design and not part.verdict.same_T and part.verdict.reasons[0].code == "sample_time"
     assert part.linear.T_s == pytest.approx(0.008)
 
 
@@ -114,8 +117,9 @@ def test_a_run_not_recorded_yet_is_named(tmp_path):
     lab = Lab.load(write_lab(tmp_path, f'step_file = "{DATA}/ROT445.M"\nsample_time = 0.008\ntau = 0.041\ngear_ratio = 38.4',
                              part_a='run_file = "A_NOT_YET.M"\narm_mm = 445'))
     assert lab.rig_inputs.K > 0  # the design needs no run
+    assert lab.part_a.verdict is None and lab.part_a.state == "file missing"
     with pytest.raises(LabkitError, match=r"\[part_a\] run_file: no such file"):
-        lab.part_a.verdict
+        lab.part_a.run  # noqa: B018
 
 
 def test_the_shipped_runs_are_the_virtual_rigs(shipped, tmp_path):

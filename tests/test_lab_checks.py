@@ -21,7 +21,7 @@ from labkit.cli import main
 from labkit.errors import LabkitError, LabkitWarning
 from labkit.fit import fit_step
 from labkit.io import read_profile, read_run, read_step_test, write_profile
-from labkit.lab import MATCH_TOLERANCE_B, Lab
+from labkit.lab import MATCH_TOLERANCE_B, Lab, lab_files
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data"
@@ -97,8 +97,7 @@ def test_arm_mm_in_the_lab_file_comes_first(tmp_path):
 
 def test_without_anything_else_the_design_is_for_part_as_arm(tmp_path):
     """The report's lab: A and B given, no step test of Part A's arm; they match no step test the lab names."""
-    lab = Lab.load(lab_file(tmp_path, f"A = 11667\nB = 0.143\n{T_TAU}", 'run_file = "A.M"\narm_mm = 445',
-                            PART_B_335))
+    lab = Lab.load(lab_file(tmp_path, f"A = 11667\nB = 0.143\n{T_TAU}", "arm_mm = 445", PART_B_335))
     assert (lab.design_arm.arm_mm, lab.design_arm.source) == (445.0, "part_a")
     assert lab.plant_match.matched is None
     assert all(c.ok for c in lab.checks)  # nothing of Part A's arm to hold them against
@@ -198,11 +197,46 @@ def before(tmp_path) -> Lab:
 
 
 def test_a_run_not_recorded_yet_is_named_by_file_and_key(before):
+    """Named but not there: the file itself raises; every measure is the prediction's; what only a run says is None."""
     part = before.part_a
-    assert not part.recorded and not part.run_check.recorded and part.run_check.ok
-    for what in ("run", "verdict", "steps", "gap_shares"):
-        with pytest.raises(LabkitError, match=r"\[part_a\] run_file: no such file.*A_MINE\.M"):
-            getattr(part, what)
+    assert not part.recorded and part.file_missing and part.state == "file missing"
+    assert part.measured_on == "prediction" and not part.run_check.recorded and not part.run_check.ok
+    with pytest.raises(LabkitError, match=r"\[part_a\] run_file: no such file.*A_MINE\.M"):
+        part.run  # noqa: B018
+    assert part.verdict is None and part.identification is None and part.ran_design is None
+    assert part.made_with_design is None and part.law_difference == () and part.ran_design_differs == ()
+    p = part.prediction
+    assert part.steps.experiment == p.steps.virtual == part.steps.virtual and part.steps.linear == p.steps.linear
+    assert part.gap_shares is p.gap_shares and part.replay_rms_counts == 0.0
+    assert part.limit_s == p.limit_s and part.run_frame is p.run_frame
+    assert part.saturated_fraction == p.saturated_fraction and part.simulation_rms_counts == p.simulation_rms_counts
+    assert before.same_controller is None
+    warned = [c.message for c in before.checks if not c.ok and "run_file" in c.message]
+    assert len(warned) == 2 and all("no such file" in m for m in warned), warned
+
+
+def test_a_run_left_out_of_the_lab_file_is_not_recorded_and_not_warned(tmp_path):
+    lab = Lab.load(lab_file(tmp_path, f'step_file = "{{d}}/ROT445.M"\n{T_TAU}', "arm_mm = 445",
+                            'step_file = "{d}/ROT335.M"\narm_mm = 335'))
+    for part in (lab.part_a, lab.part_b):
+        assert part.config.run_file is None and part.state == "not recorded" and not part.file_missing
+        assert part.run_check.ok and part.verdict is None and part.measured_on == "prediction"
+        with pytest.raises(LabkitError, match=r"\[part_(a|b)\] names no run_file"):
+            part.run  # noqa: B018
+    assert all(c.ok for c in lab.checks if "run" in c.name)
+    assert [f.role for f in lab_files(lab)] == ["design step test", "Part B step test"]
+
+
+def test_a_mistyped_run_file_is_one_warning_naming_the_file_of_a_close_name(tmp_path, capsys):
+    import shutil
+
+    shutil.copy(DATA / "A_VIRTUAL.M", tmp_path / "A_MORRIS.M")
+    path = lab_file(tmp_path, f'step_file = "{{d}}/ROT445.M"\n{T_TAU}', 'run_file = "A_MORIS.M"\narm_mm = 445', PART_B_335)
+    lab = Lab.load(path)
+    assert lab.part_a.state == "file missing" and lab.part_a.run_check.close_name == "A_MORRIS.M"
+    assert main(["design", "--config", str(path)]) == 0
+    err = [line for line in capsys.readouterr().err.splitlines() if "[part_a]" in line]
+    assert len(err) == 1 and "A_MORIS.M: no such file" in err[0] and "did you mean A_MORRIS.M?" in err[0], err
 
 
 def test_the_prediction_is_the_designs_controller_on_the_parts_arm(before):
@@ -241,3 +275,17 @@ def test_the_predicted_run_is_made_with_the_design(before):
     v = judge_run(p.run_frame, before.controller, sample_time_s=before.T_s)
     assert v.made_with_design
     assert p.gap_shares.full_rms_counts == 0.0  # the full model is the prediction itself
+
+
+@pytest.mark.realdata
+def test_a_course_run_on_a_part_of_another_arm_is_one_warning_naming_both_arms(tmp_path, real_data_dir):
+    """A_MORRIS.M is the 445 mm arm's run (rig-facts), told by its content whatever it is called."""
+    import shutil
+
+    shutil.copy(real_data_dir / "A_MORRIS.M", tmp_path / "B_MINE.M")
+    lab = Lab.load(lab_file(tmp_path, f'step_file = "{{d}}/ROT445.M"\n{T_TAU}', PART_A_445,
+                            'run_file = "B_MINE.M"\nstep_file = "{d}/ROT335.M"\narm_mm = 335'))
+    rc = lab.part_b.run_check
+    assert (rc.known_as, rc.known_kind, rc.made_on_arm_mm, rc.arm_ok) == ("A_MORRIS.M", "measured", 445.0, False)
+    (check,) = [c for c in lab.checks if not c.ok]
+    assert "A_MORRIS.M" in check.message and "445 mm" in check.message and "arm_mm = 335" in check.message

@@ -95,7 +95,19 @@ def test_the_evidence_draws_the_fitted_slopes_and_the_accepted_band(part_a):
         legend = [t.get_text() for t in ax.get_legend().get_texts()]
         assert not any(re.search(r"-\d", t) for t in legend), legend  # the equations' minus sign, "−"
         assert ax.get_ylabel() == "residual d(k) (PWM units)"
-    assert "fitted: δc = \u2212" in fig.axes[0].get_legend().get_texts()[-1].get_text()  # the book's fit: 2.4 % weaker
+    assert re.fullmatch(r"fitted: δc = [+\u2212]\d\.\d+ %", fig.axes[0].get_legend().get_texts()[-1].get_text())
+    plt.close(fig)
+
+
+def test_the_evidence_draws_no_slope_where_the_run_has_another_shape(part_a):
+    """The fitted δc and δK assume the design's zero and a2: against a design for another τ (a2 is far off) the
+    figure shows the samples alone, no number from a model the run does not fit."""
+    other = part_a.lab.with_values(tau=0.030).part_a
+    assert not other.verdict.shape_matches
+    fig = plots.verdict_evidence(other)
+    for ax in fig.axes:
+        labels = [line.get_label() for line in ax.get_lines()]
+        assert labels and not any(label.startswith("fitted") for label in labels) and not ax.collections
     plt.close(fig)
 
 

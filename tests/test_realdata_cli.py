@@ -63,8 +63,10 @@ def test_verify_run_needs_the_factor_two(capsys, real_data_dir) -> None:
                    "--sample-time", "0.008", "--tau", "0.041", "--gear-ratio", "19.2")
     assert out["match_within_1_pwm"] < 0.9
     assert out["max_abs_pwm_error"] > 10
-    assert out["made_with_design"] is False
-    assert out["two_K_error"] == pytest.approx(1.0, abs=0.05)  # the rig ran twice this design's gain
+    assert out["made_with_design"] is False and "two_K" in out["off"]
+    two_K = next(r for r in out["reasons"] if r["code"] == "coefficient" and r["name"] == "two_K")
+    assert two_K["identified"] / two_K["design"] - 1 == pytest.approx(1.0, abs=0.05)  # the rig ran twice this gain
+    assert out["ran_design_differs"] == ["K"]  # the design it ran: this one's, with K doubled
 
 
 @pytest.mark.parametrize("run", ["A_MORRIS.M", "B_MORRIS.M"])
@@ -103,4 +105,9 @@ def test_verify_run_of_a_course_run_is_the_books_verdict(capsys, tmp_path, real_
     the_part = getattr(Lab.load(lab_file), f"part_{part}")
     out = run_json(capsys, "verify-run", str(the_part.config.run_file), "--config", str(lab_file))
     assert out["made_with_design"] is the_part.verdict.made_with_design is True  # rig-facts: the report's design
-    assert out["reasons"] == list(the_part.verdict.reasons)
+    assert [r["code"] for r in out["reasons"]] == [r.code for r in the_part.verdict.reasons]
+    # the design the rig ran is the report's (A = 11667, B = 0.143, T = 8 ms, tau = 41 ms, K = 111.40)
+    assert out["ran_design_differs"] == [] and the_part.ran_design_differs == ()
+    ran = out["ran_design"]
+    for key, value in (("A", 11667), ("B", 0.143), ("tau", 0.041), ("sample_time", 0.008), ("K", 111.40)):
+        assert abs(ran[key] - value) <= max(3 * ran["stderr"][key], 1e-9), key

@@ -293,6 +293,24 @@ def test_make_data_writes_the_parameters_it_made_the_files_with(tmp_path, params
     assert "rig_params.toml" not in {p.name for p in written}
 
 
+def test_make_data_makes_the_runs_with_the_shipped_labs_design_or_a_rival(regenerated, tmp_path, params):
+    """By default the runs are made with the shipped lab's own design (so the shipped book finds them made with it);
+    a rival controller makes them with another (the report's plant here), the step tests unchanged."""
+    from labkit.lab import Lab
+
+    out, _ = regenerated
+    lab = Lab.load(out / "lab.toml")
+    assert rig.shipped_controller(out) == lab.controller
+    assert lab.part_a.state == lab.part_b.state == "made"
+    rival = rig.report_controller()
+    rig.make_data(tmp_path, params=params, controller=rival)
+    assert (tmp_path / "ROT445.M").read_bytes() == (out / "ROT445.M").read_bytes()
+    for name in ("A_VIRTUAL.M", "B_VIRTUAL.M"):
+        run = read_run(tmp_path / name)
+        assert verify_run(run, rig.round_controller(rival)).match_within_1_pwm == 1.0
+    assert Lab.load(tmp_path / "lab.toml").part_a.state == "not made"
+
+
 def test_make_data_keeps_an_edited_lab_toml(tmp_path, params):
     mine = '# my lab\n[design]\nstep_file = "MY_STEP.M"\n'
     (tmp_path / "lab.toml").write_text(mine)
@@ -318,7 +336,7 @@ def test_shipped_step_tests_have_the_course_layout():
 def test_shipped_runs_follow_the_law_and_the_profile():
     profile = read_profile(DATA / "INPUT.TXT").data["setpoint_counts"].to_numpy()
     np.testing.assert_array_equal(profile, np.repeat([3072, 1024, 2048, 2560, 0], 400))
-    ctl = rig.round_controller(rig.report_controller())
+    ctl = rig.round_controller(rig.shipped_controller(DATA))
     for name in ("A_VIRTUAL.M", "B_VIRTUAL.M"):
         f = read_run(DATA / name)
         d = f.data
@@ -345,7 +363,7 @@ def test_shipped_lab_toml_points_at_the_shipped_files():
 
 def test_replaying_the_virtual_run_on_the_model_is_close(params):
     run = read_run(DATA / "A_VIRTUAL.M")
-    r = rig.replay(run, 445, rig.report_controller(), params=params)
+    r = rig.replay(run, 445, rig.shipped_controller(DATA), params=params)
     # only the seeded sub-count encoder phases differ from the run that made the file;
     # friction and rounding make that alone worth a few counts (the model's noise floor)
     assert r.rms_counts < 5.0
@@ -357,7 +375,7 @@ def test_replaying_the_virtual_run_on_the_model_is_close(params):
 
 def test_gap_shares_on_the_virtual_run(params):
     run = read_run(DATA / "A_VIRTUAL.M")
-    g = rig.gap_shares(run, 445, rig.report_controller(), params=params)
+    g = rig.gap_shares(run, 445, rig.shipped_controller(DATA), params=params)
     assert g.names == rig.Switches.names()
     assert g.full_rms_counts < 5.0 < 20.0 < g.linear_rms_counts
     assert set(g.share) == set(g.alone_rms_counts) == set(g.names)
@@ -368,19 +386,21 @@ def test_gap_shares_on_the_virtual_run(params):
 
 
 def test_gap_shares_full_model_is_the_replay(params):
-    # B_VIRTUAL.M was made with the parameter file's slip phase; estimated from the run it
-    # comes out elsewhere, so gap shares that took the file's phase modelled the run otherwise
+    # the gap shares' full model is the replay: the slip phase estimated from the run (B_VIRTUAL.M
+    # was made with the parameter file's, and the estimate finds it), unless a phase is given
     run = read_run(DATA / "B_VIRTUAL.M")
-    ctl = rig.report_controller()
+    ctl = rig.shipped_controller(DATA)
     r = rig.replay(run, 335, ctl, params=params)
     g = rig.gap_shares(run, 335, ctl, params=params)
-    assert g.slip_phase_counts == r.slip_phase_counts != params.encoder_slip_phase_counts
+    assert g.slip_phase_counts == r.slip_phase_counts == params.encoder_slip_phase_counts
     np.testing.assert_array_equal(g.full_output_counts, r.simulated.output_counts)
     assert g.full_rms_counts == r.rms_counts
     # a phase given explicitly is used as it is
-    fixed = rig.gap_shares(run, 335, ctl, params=params, slip_phase_counts=params.encoder_slip_phase_counts)
-    b = rig.simulate_runs_batch(params, 335, run.data["setpoint_counts"], ctl)  # the parameters' phase
-    assert fixed.slip_phase_counts == params.encoder_slip_phase_counts
+    other = params.encoder_slip_phase_counts - 2000.0
+    fixed = rig.gap_shares(run, 335, ctl, params=params, slip_phase_counts=other)
+    b = rig.simulate_runs_batch(replace(params, encoder_slip_phase_counts=other), 335,
+                                run.data["setpoint_counts"], ctl)
+    assert fixed.slip_phase_counts == other
     np.testing.assert_array_equal(fixed.full_output_counts, b.output_counts[:, 0])
 
 

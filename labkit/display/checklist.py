@@ -19,7 +19,7 @@ __all__ = [
 
 
 #: The state words of :func:`record_table` (chapter 11 says what each means).
-RECORD_STATES = ("done", "not made", "mismatch", "to record", "recorded")
+RECORD_STATES = ("done", "not made", "mismatch", "to record", "not found", "recorded")
 
 
 @dataclass(frozen=True)
@@ -59,13 +59,14 @@ def typed_numbers(checklist: Any) -> TypedNumbers:
 def record_state(item: Any) -> str:
     """The state word of a run (:class:`labkit.checklist.RunItem`) or step test (:class:`~labkit.checklist.StepTestItem`).
 
-    ``"to record"`` (not there yet), ``"recorded"`` (a step test that is there), and for a
-    recorded run ``"mismatch"`` (another sample time or other set points than the lab's),
-    ``"not made"`` (the verdict: not made with the design) or ``"done"``.
+    ``"to record"`` (not there yet), ``"recorded"`` (a step test that is there), for a run
+    the lab file names that is not there ``"not found"``, and for a recorded run
+    ``"mismatch"`` (another sample time or other set points than the lab's), ``"not made"``
+    (the verdict: not made with the design) or ``"done"``.
     """
     if hasattr(item, "recorded"):
         if not item.recorded:
-            return "to record"
+            return "not found" if item.state == "file missing" else "to record"
         if not item.run_ok:
             return "mismatch"
         return "done" if item.made_with_design else "not made"
@@ -91,5 +92,6 @@ def record_table(checklist: Any) -> Table:
         shown = path(s.path) if s.path is not None else s.course_file
         rows.append((shown, f"`{s.key}`", None if s.arm_mm is None else number(s.arm_mm, "arm"), record_state(s)))
     for r in checklist.runs:
-        rows.append((path(r.path), f"`{r.key}`", number(r.arm_mm, "arm"), record_state(r)))
+        shown = path(r.path) if r.path is not None else "–"  # the lab file names none yet
+        rows.append((shown, f"`{r.key}`", number(r.arm_mm, "arm"), record_state(r)))
     return table(("file", "key", "arm (mm)", "state"), rows)

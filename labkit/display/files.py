@@ -269,6 +269,8 @@ def commands(lab: Any) -> Block:
     step_words = [str(path(step))] if step else []
     lines = [(["labkit", "design", *step_words], options)]
     for part in (lab.config.part_a, lab.config.part_b):
+        if part.run_file is None:  # no run named yet: nothing to verify
+            continue
         lines.append((["labkit", "verify-run", str(path(part.run_file))],
                       ([("--step-file", step_words[0])] if step else []) + options))
 

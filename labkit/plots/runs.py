@@ -38,13 +38,16 @@ def _minus(text: str) -> str:
 
 
 def verdict_evidence(part):
-    """Chapters 6 and 7: what the verdict fits, for the design's law on a Part's run (its prediction's, until it is recorded).
+    """Chapters 6 and 7: what the design's law leaves on a Part's run (its prediction's, until it is recorded).
 
     On each unsaturated sample, the residual d(k) (logged PWM minus what the design's law
     gives from the log's own past outputs) against the design's increment u(k) (top) and
     against its position-error part w(k) (bottom), each with the other fitted correction
     taken out. A law stronger or weaker by a fraction δc leaves d = δc·u: the fitted line,
-    and the band of slopes the test accepts (:data:`labkit.verdict.TOLERANCE`).
+    and the band of slopes within the tolerance (:data:`labkit.verdict.TOLERANCE`). The line
+    assumes the design's zero and a2, so it is drawn only when the law identified from the
+    run has them within its errors (:attr:`labkit.verdict.Verdict.shape_matches`): else the
+    samples alone.
 
     Parameters
     ----------
@@ -60,7 +63,8 @@ def verdict_evidence(part):
     ev = evidence(part.run, part.lab.controller) if part.recorded else part.prediction.evidence
     u, w, d, kept = ev.increment_pwm, ev.position_pwm, ev.residual_pwm, ev.kept
     x, y = ev.gain_error, ev.two_K_error
-    fitted = np.isfinite(x) and np.isfinite(y)
+    shape = (part.verdict if part.recorded else part.prediction.verdict).shape_matches
+    fitted = bool(np.isfinite(x) and np.isfinite(y) and shape)
     fig, axes = figure(2, 1, tall=True)
     panels = ((u, d - y * w if fitted else d, x, "δc", "increment u(k) (PWM units)"),
               (w, d - x * u if fitted else d, y, "δK", "its position part w(k) (PWM units)"))

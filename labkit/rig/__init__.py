@@ -27,6 +27,7 @@ from labkit.rig.data import (
     is_virtual,
     make_data,
     report_controller,
+    shipped_controller,
     shipped_file,
     shipped_run_arm_mm,
 )
@@ -94,6 +95,7 @@ __all__ = [
     "params_text",
     "replay",
     "report_controller",
+    "shipped_controller",
     "round_controller",
     "save_params",
     "simulate_run",

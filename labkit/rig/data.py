@@ -25,7 +25,8 @@ PROFILE_HOLD = 400
 #: The report's design (A = 11667, B = 0.143, T = 8 ms, tau = 41 ms, gear 38.4): the report's
 #: inputs as printed, :data:`labkit.printed.INPUTS`.
 REPORT_DESIGN = INPUTS
-#: The shipped closed-loop runs and the arm the virtual rig made each on, mm.
+#: The shipped closed-loop runs and the arm the virtual rig made each on, mm (with the shipped lab's design:
+#: :func:`shipped_controller`).
 SHIPPED_RUN_ARMS_MM = MappingProxyType({"A_VIRTUAL.M": 445.0, "B_VIRTUAL.M": 335.0})
 #: Seed of the encoders' sub-count phases in the shipped files.
 DATA_SEED = 20240607
@@ -58,18 +59,48 @@ def report_controller() -> RigController:
     return design_chain(**REPORT_DESIGN).controller()
 
 
+def shipped_controller(folder: str | Path) -> RigController:
+    """The shipped lab's design (:data:`labkit.config.SHIPPED_LAB_TOML`) on the step test in ``folder``, unrounded.
+
+    The shipped lab fits its ``[design] step_file`` (ROT445.M) by its ``fit`` and designs for
+    its sample time, τ and gear ratio: the controller the shipped runs are made with, so that
+    the shipped book finds them made with its own design. The rig rounds the coefficients as
+    they are typed (:data:`labkit.rig.FULL`'s ``coefficient_rounding``).
+
+    Parameters
+    ----------
+    folder : str or Path
+        Where the step test is (the folder :func:`make_data` writes).
+
+    Returns
+    -------
+    RigController
+    """
+    import tomllib
+
+    from labkit.design import design_chain
+    from labkit.fit import fit_step
+    from labkit.io import read_step_test
+
+    d = tomllib.loads(SHIPPED_LAB_TOML)["design"]
+    f = fit_step(read_step_test(Path(folder) / d["step_file"]), method=d.get("fit", "graphical"))
+    return design_chain(A=f.A_counts_per_s_per_V, B=f.B_s, T=d["sample_time"], tau=d["tau"],
+                        gear_ratio=d["gear_ratio"], fit=f).controller()
+
+
 # ----------------------------------------------------------------------------- shipped data
 
 
-def make_data(out_dir: str | Path, params: RigParams | str | Path | None = None) -> list[Path]:
+def make_data(out_dir: str | Path, params: RigParams | str | Path | None = None,
+              controller: RigController | None = None) -> list[Path]:
     """Write the workbook's data files, made by the virtual rig.
 
-    ROT225.M, ROT335.M, ROT445.M (step tests), A_VIRTUAL.M (the report's design on the
-    445 mm arm), B_VIRTUAL.M (the same controller on the 335 mm arm), INPUT.TXT (the
-    set-point profile), rig_params.toml (the parameters they were made with, which
-    ``labkit rig calibrate --params`` reads) and, only if the folder has none yet, lab.toml
-    (a student's edited lab.toml is kept). Seeded encoder phases: the same parameters give
-    byte-identical files. Every file is written atomically.
+    ROT225.M, ROT335.M, ROT445.M (step tests), A_VIRTUAL.M (the shipped lab's design,
+    :func:`shipped_controller`, on the 445 mm arm), B_VIRTUAL.M (the same controller on the
+    335 mm arm), INPUT.TXT (the set-point profile), rig_params.toml (the parameters they
+    were made with, which ``labkit rig calibrate --params`` reads) and, only if the folder
+    has none yet, lab.toml (a student's edited lab.toml is kept). Seeded encoder phases: the
+    same parameters give byte-identical files. Every file is written atomically.
 
     Parameters
     ----------
@@ -80,6 +111,10 @@ def make_data(out_dir: str | Path, params: RigParams | str | Path | None = None)
         copied into the folder as it is (with its comments and calibration figures); given
         as RigParams, the parameters are written out (:func:`labkit.rig.params_text`).
         rig_params.toml is not rewritten when it is the very file given.
+    controller : RigController, optional
+        The controller the two runs are made with (a rival design, to make runs that were
+        not made with the lab's); default the shipped lab's design on the step test just
+        written (:func:`shipped_controller`). The rig rounds it as typed.
 
     Returns
     -------
@@ -108,7 +143,7 @@ def make_data(out_dir: str | Path, params: RigParams | str | Path | None = None)
         write_step_test(path, sim.frame())
         written.append(path)
     sp = course_profile()
-    ctl = report_controller()
+    ctl = shipped_controller(out) if controller is None else controller
     for name, arm in SHIPPED_RUN_ARMS_MM.items():
         sim = simulate_run(p, arm, sp, ctl, seed=int(rng.integers(0, 2**31 - 1)))
         path = out / name
