@@ -101,7 +101,7 @@ def test_a_recorded_labs_runs_carry_the_labs_verdicts(shipped):
         assert (r.key, r.path, r.arm_mm) == (f"[{part.config.section}] run_file", part.config.run_file, part.arm_mm)
         assert r.made_with_design == part.made_with_design and r.run_ok == part.run_check.ok
         assert r.course_name  # A_VIRTUAL.M, B_VIRTUAL.M: the course's A_<name>.M, B_<name>.M
-        assert r.state == part.state == "made" and display.record_state(r) == "done"
+        assert r.state == part.state == "made" and display.record_state(r) == "made"
     # the shipped runs were made with the shipped lab's own design (data/README.md): both are done
     assert shipped.done == shipped.runs and shipped.missing == ()
     uses = [(s.use, s.course_file, s.exists) for s in shipped.step_tests]
@@ -166,7 +166,7 @@ def test_the_checklist_page_is_regenerated_for_another_lab(before, tmp_path):
     v = display.values(before)
     for name in ("A", "B", "T", "tau", "zp", "K"):
         assert str(getattr(v, name)) in text, name
-    assert shown["n_recorded"] == "0" and shown["n_done"] == "0" and shown["n_runs"] == "2"
+    assert shown["n_recorded"] == "0" and shown["n_made"] == "0" and shown["n_runs"] == "2"
     assert shown["arm_a"] == "445 mm" and shown["arm_b"] == "225 mm"
     assert shown["file_a"].endswith("A_SMITH.M") and shown["file_b"] == "B_<name>.M"  # Part B's not named yet
     assert (shown["state_a"], shown["state_b"]) == ("not found", "to record")
