@@ -39,12 +39,18 @@ book: $(STAMP)
 	@$(check_lab)
 	@$(PY) book/_ext/build.py --jobs $(JOBS) . --builder html -n -W --keep-going
 
-# The hand-in: the report page of the built book (`make book` first, with the same LABKIT_CONFIG),
-# printed offline by Chromium as one PDF, _build/pdf/report.pdf. PAPER=letter prints on US Letter;
-# APPENDIX=1 adds the workbook's chapters after the report, in the same file.
+# The hand-in: the report page of the built book, printed offline by Chromium as one PDF,
+# _build/pdf/report.pdf. It prints the book that `make book` built (from the lab file the build
+# records) and says which lab that is; it stops with one line (as `make book` does, through
+# $(error)) when the book is out of date against that lab or the files it names, or when the lab
+# file's [student] table has no name or student_number. DRAFT=1 prints a draft without them, marked
+# as such on every page; PAPER=letter prints on US Letter; APPENDIX=1 adds the workbook's chapters
+# after the report, in the same file.
 PAPER ?= a4
+handin_args = --html _build/html $(if $(filter 1 yes true,$(DRAFT)),--draft)
 pdf: $(STAMP)
-	$(PY) -m labkit.handin --html _build/html --out _build/pdf/report.pdf --paper $(PAPER) \
+	@$(call stop_on_mistake,$(shell $(PY) -m labkit.handin --check $(handin_args)))
+	@$(PY) -m labkit.handin $(handin_args) --out _build/pdf/report.pdf --paper $(PAPER) \
 		$(if $(filter 1 yes true,$(APPENDIX)),--appendix)
 
 # JupyterLab in the project environment (with jupyterlab-myst, so the chapters' MyST shows as

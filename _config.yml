@@ -66,6 +66,8 @@ sphinx:
     frontmatter: book/_ext
     # a figure directive without an image captions the output of the code cell above it
     cell_figures: book/_ext
+    # a table directive whose body is the {eval} of a code cell's table captions that table
+    cell_tables: book/_ext
     # the student's report: numbered on its own, its sections still to write listed (make pdf prints it)
     handin: book/_ext
     # long lines of code and listings wrap instead of running off the page

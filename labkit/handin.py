@@ -3,45 +3,68 @@
 ::
 
     python -m labkit.handin [--html _build/html] [--out _build/pdf/report.pdf]
-                            [--paper a4|letter] [--appendix]
+                            [--paper a4|letter] [--appendix] [--draft] [--check]
 
 ``make pdf`` runs it after ``make book``. It prints the built report page (``book/12_report``)
 with the Chromium that the tests drive (Playwright, through ``executable_path``: no browser
 is downloaded), once MathJax has typeset the page, with the book's print stylesheet
 (``book/_ext/static/print.css``): no sidebar, buttons, code, toggles or solutions. The report's
-first page is its title page (the ``[student]`` table of the lab file and the statement of own
-work); the pages after it are numbered from 1. ``--appendix`` adds the workbook's pages, in the
-book's order, each printed the same way and numbered on; the pieces are merged with pypdf into
-one file, with the headings as the PDF's outline. The browser is kept offline: a request for
-anything but the built book's own files is refused (and reported).
+first page is its title page (the ``[student]`` table of the lab file and the declaration of
+who wrote what); the pages after it are numbered from 1. ``--appendix`` adds the workbook's
+pages, in the book's order, each printed the same way and numbered on; the pieces are merged
+with pypdf into one file, with the headings as the PDF's outline. The browser is kept offline:
+a request for anything but the built book's own files is refused (and reported).
 
-The book must have been built from the same lab file as the one this command reads
-(``$LABKIT_CONFIG``, else the shipped lab): the report page records the lab file of its build,
-and another one is refused with one line (status 2). It prints where it wrote the PDF, its
-pages, the report's sections still to write and the runs still to come.
+It prints the book that was built: the build records the lab file it read (:func:`build_record`),
+and that is the lab printed (``$LABKIT_CONFIG``, when set, must name the same file). It says in one
+line which lab it prints, and stops with one line (status 2) when the book is out of date against
+that lab file or the files it names (:func:`out_of_date`), or when the lab file's ``[student]``
+table lacks the name or student number that a report handed in carries (:func:`missing_student`;
+``--draft`` prints a draft without them, marked as such on every page). ``--check`` makes those
+checks alone and prints the mistake's line on stdout, without its final full stop, for the
+Makefile's ``$(error ...)``. It then prints where it wrote the PDF, its pages, the report's sections
+still to write and the runs still to come.
+
+:func:`report_files` lists the files a report is computed from, with their sizes and SHA-256
+digests: the report's procedure section shows them, so that a marker can match the files handed in.
 """
 
 from __future__ import annotations
 
 import argparse
 import asyncio
+import hashlib
 import html as html_module
 import io
+import json
 import os
 import re
 import shutil
 import sys
 import tempfile
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from types import MappingProxyType
+from typing import Any
 
-from labkit.config import LabConfig, config_path, load_lab
+from labkit.config import DEFAULT_LAB, LabConfig, StudentConfig, config_path, load_lab
 from labkit.errors import LabkitError
 
-__all__ = ["Handin", "REPORT_PAGE", "main", "make_handin"]
+__all__ = ["BUILD_RECORD", "BuildRecord", "Handin", "REPORT_PAGE", "ReportFile", "STUDENT_KEYS", "ToPrint", "build_record",
+           "file_sha256", "main", "make_handin", "missing_student", "out_of_date", "report_files",
+           "to_print"]
 
 #: The report's page in the built book (``handin_report`` in _config.yml).
 REPORT_PAGE = "book/12_report"
+#: The build's record of what it was built from, in the built book's folder (book/_ext/build.py).
+BUILD_RECORD = "_labkit_build.json"
+#: The ``[student]`` keys a report handed in must have (a draft may go without).
+STUDENT_KEYS = ("name", "student_number")
+#: How many hex digits of a file's SHA-256 the report prints.
+DIGEST_PREFIX = 12
+#: What a draft says at the top of each of its pages.
+DRAFT_MARK = "Draft: not for hand-in"
 #: Paper sizes Chromium prints on.
 PAPERS = {"a4": "A4", "letter": "Letter"}
 #: The page margins (the page number sits in the bottom one).
@@ -62,9 +85,16 @@ async () => {
     typeset: main.querySelectorAll('.math mjx-container, mjx-container').length,
     broken: Array.from(main.querySelectorAll('img')).filter(i => !(i.naturalWidth > 0)).map(i => i.src),
     unwritten: Array.from(main.querySelectorAll('.admonition.unwritten')).map(box => {
+      const words = h => h.innerText.replace(/#\\s*$/, '').trim();
       const section = box.closest('section');
       const heading = section && section.querySelector('h1, h2, h3, h4');
-      return heading ? heading.innerText.replace(/#\\s*$/, '').trim() : '(no section)';
+      if (!heading) { return '(no section)'; }
+      // a subsection is named with its section: "6.2. Part A: Discussion"
+      const outer = heading.tagName === 'H3' ? section.parentElement.closest('section') : null;
+      const outerHeading = outer && outer.querySelector('h2');
+      if (!outerHeading) { return words(heading); }
+      const [, number, title] = words(heading).match(/^([\\d.]+\\s*)?(.*)$/);
+      return (number || '') + words(outerHeading).replace(/^[\\d.]+\\s*/, '') + ': ' + title;
     }),
     pages: Array.from(document.querySelectorAll('nav.bd-docs-nav a.reference.internal, a.navbar-brand'))
       .map(a => a.href.split('#')[0]),
@@ -125,6 +155,10 @@ class Handin:
         The pages of the report (title page included); the rest is the appendix.
     paper : str
         ``"A4"`` or ``"Letter"``.
+    lab_file : Path
+        The lab file of the book printed.
+    draft : bool
+        A draft, marked as such on every page.
     unwritten : tuple of str
         The report's sections that still show what to write ("6. Part A").
     runs_to_come : tuple of str
@@ -137,9 +171,194 @@ class Handin:
     pages: int
     report_pages: int
     paper: str
+    lab_file: Path
+    draft: bool
     unwritten: tuple[str, ...]
     runs_to_come: tuple[str, ...]
     blocked: tuple[str, ...]
+
+
+# --------------------------------------------------------------------------- the files a report is made from
+
+
+def file_sha256(path: str | os.PathLike) -> str:
+    """The SHA-256 digest of a file's bytes, as 64 hex digits.
+
+    Parameters
+    ----------
+    path : path-like
+
+    Returns
+    -------
+    str
+    """
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+@dataclass(frozen=True)
+class ReportFile:
+    """A file a report is computed from.
+
+    Attributes
+    ----------
+    role : str
+        What the report uses it for: ``"lab file"``, a role of :func:`labkit.lab.lab_files`
+        (``"design step test"``, ``"Part A run"`` ...), ``"set-point profile"`` (the shipped one when
+        the lab file names none) or ``"virtual rig parameters"``.
+    path : Path
+        The file (absolute).
+    size_bytes : int
+    sha256 : str
+        Its SHA-256 digest, 64 hex digits.
+    """
+
+    role: str
+    path: Path
+    size_bytes: int
+    sha256: str
+
+    @property
+    def digest_prefix(self) -> str:
+        """The first :data:`DIGEST_PREFIX` hex digits of the digest, as the report prints them."""
+        return self.sha256[:DIGEST_PREFIX]
+
+
+def _report_file(role: str, path: Path) -> ReportFile:
+    path = Path(path).resolve()
+    return ReportFile(role=role, path=path, size_bytes=path.stat().st_size, sha256=file_sha256(path))
+
+
+def report_files(lab: Any) -> tuple[ReportFile, ...]:
+    """Every file a lab's report is computed from, that exists, with its size and digest.
+
+    Parameters
+    ----------
+    lab : labkit.lab.Lab
+
+    Returns
+    -------
+    tuple of ReportFile
+        The lab file, then the data files it names that exist (:func:`labkit.lab.lab_files`, in
+        its order; a run not recorded yet is no input), the shipped set-point profile when the
+        lab file names none, and the virtual rig's parameters, whose simulations the report
+        shows. A lab given by its values alone has only the last two.
+    """
+    from labkit.config import SHIPPED_PROFILE
+    from labkit.lab import lab_files
+    from labkit.rig import DEFAULT_PARAMS_PATH
+
+    out = [] if lab.config.path is None else [_report_file("lab file", lab.config.path)]
+    out += [_report_file(f.role, f.path) for f in lab_files(lab) if f.exists]
+    if lab.config.design.setpoint_file is None:
+        out.append(_report_file("set-point profile", SHIPPED_PROFILE))
+    out.append(_report_file("virtual rig parameters", Path(DEFAULT_PARAMS_PATH)))
+    return tuple(out)
+
+
+def missing_student(student: StudentConfig) -> tuple[str, ...]:
+    """The keys of :data:`STUDENT_KEYS` that a lab file's ``[student]`` table leaves out.
+
+    Parameters
+    ----------
+    student : labkit.config.StudentConfig
+
+    Returns
+    -------
+    tuple of str
+        Empty when the report can be handed in under the student's name.
+    """
+    return tuple(key for key in STUDENT_KEYS if not getattr(student, key))
+
+
+# --------------------------------------------------------------------------- what the book was built from
+
+
+@dataclass(frozen=True)
+class BuildRecord:
+    """What a built book records of the lab it was built from.
+
+    Attributes
+    ----------
+    lab_file : Path
+        The lab file the build read (absolute).
+    inputs : mapping of Path to str, or None
+        The SHA-256 digest of each file the build read, by its absolute path; None when the
+        build recorded only its lab file.
+    built : float
+        When the book was written (the report page's modification time, seconds since the epoch).
+    """
+
+    lab_file: Path
+    inputs: Mapping[Path, str] | None
+    built: float
+
+
+def build_record(html: str | os.PathLike) -> BuildRecord | None:
+    """What the built book at ``html`` records of its lab: its :data:`BUILD_RECORD`, else the report page's tag.
+
+    Parameters
+    ----------
+    html : path-like
+        The built book (``_build/html``).
+
+    Returns
+    -------
+    BuildRecord or None
+        None when the book records neither (a book built before they were written).
+
+    Raises
+    ------
+    LabkitError
+        A record that is not the JSON object the build writes.
+    """
+    html = Path(html)
+    report = html / f"{REPORT_PAGE}.html"
+    built = report.stat().st_mtime if report.is_file() else 0.0
+    record = html / BUILD_RECORD
+    if record.is_file():
+        try:
+            doc = json.loads(record.read_text(encoding="utf-8"))
+            inputs = doc.get("inputs")
+            return BuildRecord(lab_file=Path(doc["lab_file"]),
+                               inputs=None if inputs is None else MappingProxyType(
+                                   {Path(k): str(v) for k, v in dict(inputs).items()}),
+                               built=built)
+        except (ValueError, KeyError, TypeError, AttributeError) as exc:
+            raise LabkitError(f"{record}: not the build's record of its lab ({exc}); run `make book` again") from None
+    if not report.is_file():
+        return None
+    found = re.search(r'<meta name="labkit-lab-file" content="([^"]*)"', report.read_text(encoding="utf-8"))
+    return BuildRecord(lab_file=Path(html_module.unescape(found.group(1))), inputs=None, built=built) if found else None
+
+
+def out_of_date(record: BuildRecord, lab: Any) -> tuple[Path, ...]:
+    """The files a book is out of date against: changed, gone or come since it was built.
+
+    Parameters
+    ----------
+    record : BuildRecord
+        The build's record (:func:`build_record`).
+    lab : labkit.lab.Lab
+        The lab it was built from, as its files are now.
+
+    Returns
+    -------
+    tuple of Path
+        With the build's digests: each recorded file whose bytes differ now or that is gone,
+        and each file of :func:`report_files` the build did not read (a run recorded since).
+        Without them, each file of :func:`report_files` modified after the book was written.
+        Empty when the book is up to date.
+    """
+    now = report_files(lab)
+    if record.inputs is None:
+        return tuple(f.path for f in now if f.path.stat().st_mtime > record.built)
+    stale = [p for p, digest in record.inputs.items() if not p.is_file() or file_sha256(p) != digest]
+    stale += [f.path for f in now if f.path not in record.inputs and f.path not in stale]
+    return tuple(stale)
 
 
 def _css_string(text: str) -> str:
@@ -147,20 +366,17 @@ def _css_string(text: str) -> str:
     return '"' + "".join(f"\\{ord(c):x} " if c in '"\\\n\r' else c for c in text) + '"'
 
 
-def _page_style(first_number: int, footer: str, title_page: bool) -> str:
-    """The print job's own rules: where its page numbers start, the footer's text, the bare title page."""
+def _page_style(first_number: int, footer: str, title_page: bool, draft: bool = False) -> str:
+    """The print job's own rules: where its page numbers start, the footer's text, the bare title page,
+    and a draft's mark at the top of every page."""
     rules = [f"html {{ counter-reset: page {first_number - 1}; }}",
-             f"@page {{ @bottom-left {{ content: {_css_string(footer)}; font: 8pt sans-serif; color: #666; }} }}"]
+             f"@page {{ @bottom-left {{ content: {_css_string(footer)}; font: 8pt sans-serif; color: #444; }} }}"]
+    if draft:
+        rules.append(f"@page {{ @top-center {{ content: {_css_string(DRAFT_MARK)}; font: bold 11pt sans-serif; }} }}")
     if title_page:
         rules.append("@page :first { @bottom-center { content: none; } @bottom-left { content: none; } }")
         rules.append(_CONTENTS_CSS)
     return "@media print {\n" + "\n".join(rules) + "\n}"
-
-
-def _built_from(report: Path) -> Path | None:
-    """The lab file the report page was built from, as its ``labkit-lab-file`` meta tag records it."""
-    found = re.search(r'<meta name="labkit-lab-file" content="([^"]*)"', report.read_text(encoding="utf-8"))
-    return Path(html_module.unescape(found.group(1))) if found else None
 
 
 def _runs_to_come(lab: LabConfig) -> tuple[str, ...]:
@@ -207,10 +423,22 @@ def _headings(pdf: bytes) -> list[tuple[int, str, int]]:
             if isinstance(item, list):
                 walk(item, level + 1)
             else:
-                found.append((level, item.title, reader.get_destination_page_number(item)))
+                found.append((level, _once(item.title), reader.get_destination_page_number(item)))
 
     walk(reader.outline, 1)
     return found
+
+
+def _once(title: str) -> str:
+    """A heading's title as the outline should give it: Chromium writes a heading laid out twice (moved to
+    the next page) as its number twice and its words twice, ``4.3. 4.3. The loopThe loop``."""
+    doubled = re.fullmatch(r"((?:\d+\.)+ )\1(.+)", title)
+    if doubled:
+        words = doubled.group(2)
+        half = len(words) // 2
+        if len(words) % 2 == 0 and words[:half] == words[half:]:
+            return doubled.group(1) + words[:half]
+    return title
 
 
 def _pages(pdf: bytes) -> int:
@@ -236,8 +464,8 @@ async def _print_report(page, options: dict) -> bytes:
     return pdf
 
 
-async def _print_book(report_url: str, appendix: bool, options: dict,
-                      footer: str) -> tuple[list[tuple[str, bytes]], dict, list[str]]:
+async def _print_book(report_url: str, appendix: bool, options: dict, footer: str,
+                      draft: bool = False) -> tuple[list[tuple[str, bytes]], dict, list[str]]:
     """Print the report and, with ``appendix``, the book's other pages: (the pieces, the report's state,
     the requests refused)."""
     from playwright.async_api import async_playwright
@@ -258,19 +486,20 @@ async def _print_book(report_url: str, appendix: bool, options: dict,
             await context.route("**/*", offline)
             page, state = await _open(context, report_url)
             try:
-                await page.add_style_tag(content=_page_style(0, footer, title_page=True))
+                await page.add_style_tag(content=_page_style(0, footer, title_page=True, draft=draft))
                 pieces = [("report", await _print_report(page, options))]
             finally:
                 await page.close()
             if appendix:
                 pieces += await _print_appendix(context, [u for u in dict.fromkeys(state["pages"]) if u != report_url],
-                                                options, footer, _pages(pieces[0][1]))
+                                                options, footer, _pages(pieces[0][1]), draft)
         finally:
             await browser.close()
     return pieces, state, blocked
 
 
-async def _print_appendix(context, urls: list[str], options: dict, footer: str, first: int) -> list[tuple[str, bytes]]:
+async def _print_appendix(context, urls: list[str], options: dict, footer: str, first: int,
+                          draft: bool = False) -> list[tuple[str, bytes]]:
     """The book's pages printed one after another, numbered on from ``first``; the next page loads
     (and MathJax typesets it) while one prints."""
     window = asyncio.Semaphore(2)  # pages open at once: the one printing and the next
@@ -289,7 +518,7 @@ async def _print_appendix(context, urls: list[str], options: dict, footer: str, 
         for url, task in zip(urls, tasks):
             page, _ = await task
             try:
-                await page.add_style_tag(content=_page_style(number, footer, title_page=False))
+                await page.add_style_tag(content=_page_style(number, footer, title_page=False, draft=draft))
                 pdf = await page.pdf(**options)
             finally:
                 await page.close()
@@ -303,8 +532,81 @@ async def _print_appendix(context, urls: list[str], options: dict, footer: str, 
     return pieces
 
 
+@dataclass(frozen=True)
+class ToPrint:
+    """The built report that :func:`make_handin` prints, checked (:func:`to_print`).
+
+    Attributes
+    ----------
+    report : Path
+        The built report page.
+    lab_file : Path
+        The lab file the book was built from (absolute).
+    lab : labkit.config.LabConfig
+        That lab file, read.
+    """
+
+    report: Path
+    lab_file: Path
+    lab: LabConfig
+
+
+def to_print(html: str | os.PathLike = "_build/html", lab_path: str | os.PathLike | None = None,
+             draft: bool = False) -> ToPrint:
+    """The built book's report and its lab, once it is checked that they can be printed.
+
+    Parameters
+    ----------
+    html : path-like
+        The built book (``_build/html``).
+    lab_path : path-like, optional
+        The lab file the book must have been built from; default ``$LABKIT_CONFIG`` when it is
+        set, else the lab file the build records (:func:`build_record`).
+    draft : bool
+        A draft: the ``[student]`` name and number may be missing.
+
+    Returns
+    -------
+    ToPrint
+
+    Raises
+    ------
+    LabkitError
+        No built report; a book built from another lab file than ``lab_path``; a book out of date
+        against its lab file or the files it names (:func:`out_of_date`); a lab file without the
+        ``[student]`` keys of :data:`STUDENT_KEYS` (unless ``draft``).
+    """
+    from labkit.lab import Lab
+
+    html = Path(html).resolve()
+    report = html / f"{REPORT_PAGE}.html"
+    if not report.is_file():
+        raise LabkitError(f"{report}: no built report; run `make book` first")
+    record = build_record(html)
+    asked = lab_path if lab_path is not None else (os.environ.get("LABKIT_CONFIG") or None)
+    lab_file = (Path(asked) if asked is not None else record.lab_file if record else config_path()).resolve()
+    if record is not None and record.lab_file.resolve() != lab_file:
+        raise LabkitError(f"{html}: the book was built from the lab file {record.lab_file}, not from {lab_file}; "
+                          "run `make book` with the same LABKIT_CONFIG as `make pdf`, or leave it out of `make pdf`")
+    lab = load_lab(lab_file)
+    if record is not None:
+        stale = out_of_date(record, Lab.load(lab_file))
+        if stale:
+            more = f" (and {len(stale) - 1} more)" if len(stale) > 1 else ""
+            again = "" if lab_file == DEFAULT_LAB.resolve() else f"LABKIT_CONFIG={lab_file} "
+            raise LabkitError(f"{html}: the book is out of date: {stale[0]}{more} changed after it was built; "
+                              f"run `{again}make book` again")
+    missing = missing_student(lab.student)
+    if missing and not draft:
+        keys = " and ".join(missing)
+        raise LabkitError(f"{lab_file}: [student] has no {keys}; add {'them' if len(missing) > 1 else 'it'} to "
+                          "print the report, or print a draft with `make pdf DRAFT=1`")
+    return ToPrint(report=report, lab_file=lab_file, lab=lab)
+
+
 def make_handin(html: str | os.PathLike = "_build/html", out: str | os.PathLike = "_build/pdf/report.pdf",
-                paper: str = "a4", appendix: bool = False, lab_path: str | os.PathLike | None = None) -> Handin:
+                paper: str = "a4", appendix: bool = False, lab_path: str | os.PathLike | None = None,
+                draft: bool = False) -> Handin:
     """Print the built book's report (and, with ``appendix``, the workbook's pages) as one PDF.
 
     Parameters
@@ -317,8 +619,10 @@ def make_handin(html: str | os.PathLike = "_build/html", out: str | os.PathLike 
     appendix : bool
         Add the workbook's pages after the report, in the book's order.
     lab_path : path-like, optional
-        The lab file the book must have been built from; default ``$LABKIT_CONFIG``, else the
-        shipped lab.
+        The lab file the book must have been built from (:func:`to_print`).
+    draft : bool
+        Print a draft, marked as such at the top of every page; the ``[student]`` name and
+        number may be missing.
 
     Returns
     -------
@@ -327,24 +631,15 @@ def make_handin(html: str | os.PathLike = "_build/html", out: str | os.PathLike 
     Raises
     ------
     LabkitError
-        No built report, a book built from another lab, an unknown paper, no Chromium, a page
-        whose formulas or images did not load.
+        What :func:`to_print` refuses, an unknown paper, no Chromium, a page whose formulas or
+        images did not load.
     """
     if paper.lower() not in PAPERS:
         raise LabkitError(f"--paper {paper!r}: expected one of {', '.join(PAPERS)}")
     size = PAPERS[paper.lower()]
     html = Path(html).resolve()
-    report = html / f"{REPORT_PAGE}.html"
-    if not report.is_file():
-        raise LabkitError(f"{report}: no built report; run `make book` first")
-    lab_file = config_path(lab_path).resolve()
-    lab = load_lab(lab_file)
-    built_from = _built_from(report)
-    if built_from is not None and built_from != lab_file:
-        raise LabkitError(f"{html}: the book was built from the lab file {built_from}, not from {lab_file}; "
-                          "run `make book` with the same LABKIT_CONFIG as `make pdf`")
-    if lab_file.stat().st_mtime > report.stat().st_mtime:
-        print(f"handin: warning: {lab_file} changed after the book was built; run `make book` again", file=sys.stderr)
+    job = to_print(html, lab_path, draft)
+    lab = job.lab
     student = lab.student
     footer = ", ".join(x for x in (student.name, student.student_number) if x)
     try:
@@ -358,7 +653,7 @@ def make_handin(html: str | os.PathLike = "_build/html", out: str | os.PathLike 
     # tagged: Chromium builds the PDF's outline (the headings) from the tagged structure
     options = {"format": size, "margin": MARGIN, "print_background": True, "outline": True, "tagged": True}
     try:
-        pieces, state, blocked = asyncio.run(_print_book(report.as_uri(), appendix, options, footer))
+        pieces, state, blocked = asyncio.run(_print_book(job.report.as_uri(), appendix, options, footer, draft))
     except BrowserError as exc:
         raise LabkitError(f"Chromium could not print the book: {str(exc).splitlines()[0]}") from None
 
@@ -371,7 +666,8 @@ def make_handin(html: str | os.PathLike = "_build/html", out: str | os.PathLike 
     if total > 1:
         writer.set_page_label(1, total - 1, style="/D", start=1)
     headings = _headings(pieces[0][1])
-    writer.add_metadata({"/Title": headings[0][1] if headings else "Lab report", "/Author": student.name or "",
+    title = headings[0][1] if headings else "Lab report"
+    writer.add_metadata({"/Title": f"{title} ({DRAFT_MARK})" if draft else title, "/Author": student.name or "",
                          "/Creator": "labkit.handin (Chromium, pypdf)"})
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -386,25 +682,44 @@ def make_handin(html: str | os.PathLike = "_build/html", out: str | os.PathLike 
     os.umask(umask)
     os.chmod(tmp.name, 0o666 & ~umask)  # as any file the user writes (a temporary file is private)
     os.replace(tmp.name, out)  # the old PDF stays until the new one is whole
-    return Handin(path=out.resolve(), pages=total, report_pages=report_pages, paper=size,
-                  unwritten=tuple(state["unwritten"]), runs_to_come=_runs_to_come(lab), blocked=tuple(blocked))
+    return Handin(path=out.resolve(), pages=total, report_pages=report_pages, paper=size, lab_file=job.lab_file,
+                  draft=draft, unwritten=tuple(state["unwritten"]), runs_to_come=_runs_to_come(lab),
+                  blocked=tuple(blocked))
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command line: print the hand-in, say where it is; one line and status 2 on a mistake."""
+    """The command line: print the hand-in, say which lab and where it is; one line and status 2 on a mistake."""
     parser = argparse.ArgumentParser(prog="python -m labkit.handin", description=__doc__.split("\n\n")[0])
     parser.add_argument("--html", default="_build/html", help="the built book (default: _build/html)")
     parser.add_argument("--out", default="_build/pdf/report.pdf", help="the PDF to write")
     parser.add_argument("--paper", default="a4", help="a4 (default) or letter")
     parser.add_argument("--appendix", action="store_true", help="add the workbook's pages after the report")
+    parser.add_argument("--draft", action="store_true",
+                        help="print a draft, marked as such on every page ([student] name and number may be missing)")
+    parser.add_argument("--check", action="store_true",
+                        help="only check that the book can be printed; print a mistake on stdout, without its "
+                             "final full stop (for make's $(error))")
     args = parser.parse_args(argv)
+    from labkit.display import path as shown
+
     try:
-        h = make_handin(args.html, args.out, paper=args.paper, appendix=args.appendix)
+        job = to_print(args.html, draft=args.draft)
+        if args.check:
+            return 0
+        print(f"handin: printing the report of the book built from {shown(job.lab_file)}"
+              f"{' as a draft' if args.draft else ''} ...")
+        h = make_handin(args.html, args.out, paper=args.paper, appendix=args.appendix, lab_path=job.lab_file,
+                        draft=args.draft)
     except LabkitError as exc:
-        print(f"handin: {exc}", file=sys.stderr)
+        message = " ".join(str(exc).split())
+        if args.check:
+            print(message.rstrip("."))
+        else:
+            print(f"handin: {message}", file=sys.stderr)
         return 2
     appendix = f", {h.pages - h.report_pages} of them the appendix" if h.pages > h.report_pages else ""
-    print(f"handin: wrote {h.path} ({h.pages} {h.paper} pages{appendix}; {h.path.stat().st_size / 1e6:.1f} MB)")
+    draft = ", a draft" if h.draft else ""
+    print(f"handin: wrote {h.path} ({h.pages} {h.paper} pages{appendix}{draft}; {h.path.stat().st_size / 1e6:.1f} MB)")
     if h.unwritten:
         print(f"handin: still to write: {'; '.join(h.unwritten)}")
     else:

@@ -1,17 +1,29 @@
 """The hand-in's parts that need no browser: the lab file's [student] table, the title page's lines,
-and the printing command's checks of what it is asked to print."""
+the files a report is computed from, the build's record of its lab, the numbered equations, and the
+printing command's checks of what it is asked to print (which lab, out of date, whose report)."""
 
 from __future__ import annotations
 
 import datetime
+import hashlib
+import html
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
-from labkit import display
-from labkit.config import StudentConfig, load_lab
+from labkit import Lab, display
+from labkit.config import SHIPPED_PROFILE, StudentConfig, load_lab
 from labkit.errors import LabkitError
-from labkit.handin import _css_string, _page_style, main, make_handin
+from labkit.handin import (BUILD_RECORD, DRAFT_MARK, REPORT_PAGE, _css_string, _once, _page_style, build_record,
+                           main, make_handin, missing_student, out_of_date, report_files, to_print)
+
+ROOT = Path(__file__).resolve().parents[1]
 
 LAB = """\
 [design]
@@ -85,8 +97,228 @@ def test_a_students_words_are_shown_as_typed_not_as_markup():
     assert lines == "**Name:** \\*Ada\\* \\{eval\\}\\`x\\` \\$y\\$"
 
 
-def test_without_a_student_table_the_title_page_says_how_to_add_one():
-    assert "[student]" in display.student_lines(StudentConfig())
+def test_without_a_student_table_the_title_page_shows_nothing_and_no_instruction():
+    assert display.student_lines(StudentConfig()) == ""
+
+
+@pytest.mark.parametrize(("student", "missing"), [
+    (StudentConfig(), ("name", "student_number")),
+    (StudentConfig(name="Ada Lovelace", group="Thursday"), ("student_number",)),
+    (StudentConfig(student_number="z1234567"), ("name",)),
+    (StudentConfig(name="Ada Lovelace", student_number="z1234567"), ()),
+])
+def test_a_report_handed_in_needs_the_name_and_the_student_number(student, missing):
+    assert missing_student(student) == missing
+
+
+def test_equations_are_numbered_in_the_order_given_and_referred_to_by_their_number():
+    lab = Lab.load()
+    eq = display.equations(lab)
+    eqs = display.numbered(model=eq.model, Gv_z=eq.Gv_z, law=eq.law)
+    for n, name in enumerate(("model", "Gv_z", "law"), start=1):
+        shown = getattr(eqs, name)
+        assert shown.number == n and shown.ref == f"({n})"
+        assert shown._repr_latex_() == f"$$ {getattr(eq, name).latex} \\tag{{{n}}} $$"
+    with pytest.raises(AttributeError, match="no numbered equation 'zp'"):
+        eqs.zp
+
+
+def test_the_model_equation_holds_the_labs_A_and_B_as_the_book_writes_them():
+    lab = Lab.load()
+    v = display.values(lab)
+    latex = display.equations(lab).model.latex
+    assert v.A.latex in latex and v.B.value == pytest.approx(float(re.search(r"e\^\{-t/([\d.]+)\}", latex).group(1)),
+                                                               rel=5e-4)
+
+
+def test_a_heading_chromium_doubled_in_the_outline_is_read_once():
+    assert _once("4.3. 4.3. The position loopThe position loop") == "4.3. The position loop"
+    assert _once("6.2. Discussion") == "6.2. Discussion"
+    assert _once("1. 1. AB") == "1. 1. AB"  # words that are not one title twice stay as they are
+
+
+# ------------------------------------------------------------------ the files a report is computed from
+
+def test_the_shipped_report_lists_each_file_it_is_computed_from_with_its_size_and_digest():
+    lab = Lab.load()
+    files = report_files(lab)
+    roles = [f.role for f in files]
+    assert roles[0] == "lab file" and files[0].path == lab.config.path.resolve()
+    named = [f for f in __import__("labkit.lab", fromlist=["lab_files"]).lab_files(lab) if f.exists]
+    assert roles[1:1 + len(named)] == [f.role for f in named]
+    assert roles[-2:] == ["set-point profile", "virtual rig parameters"]
+    assert files[-2].path == SHIPPED_PROFILE.resolve()
+    for f in files:
+        data = f.path.read_bytes()
+        assert f.size_bytes == len(data) and f.sha256 == hashlib.sha256(data).hexdigest()
+        assert f.digest_prefix == f.sha256[:12]
+
+
+def test_a_run_not_recorded_is_no_input_and_a_named_profile_replaces_the_shipped_one(lab_dir):
+    profile = lab_dir / "MINE.TXT"
+    profile.write_bytes(SHIPPED_PROFILE.read_bytes())
+    for name in ("ROT445.M", "ROT335.M"):
+        shutil.copy(ROOT / "data" / name, lab_dir / name)
+    path = write(lab_dir, "")
+    path.write_text(path.read_text().replace('tau = 0.041\n', 'tau = 0.041\nsetpoint_file = "MINE.TXT"\n')
+                    .replace("A_VIRTUAL.M", "A_MINE.M").replace("B_VIRTUAL.M", "B_MINE.M"), encoding="utf-8")
+    files = report_files(Lab.load(path))
+    assert [f.role for f in files] == ["lab file", "design step test", "set-point profile", "Part B step test",
+                                       "virtual rig parameters"]
+    assert files[2].path == profile.resolve()
+
+
+def test_the_table_of_files_gives_each_files_name_size_and_digest_prefix():
+    files = report_files(Lab.load())
+    shown = display.report_files_table(files, ("role", "file", "size", "digest"))
+    assert shown.header == ("role", "file", "size", "digest") and len(shown.rows) == len(files)
+    for cells, f in zip(shown.rows, files):
+        assert list(cells) == [f.role, f.path.name.replace(".", "\\.").replace("_", "\\_"), str(f.size_bytes),
+                         f"`{f.digest_prefix}`"]
+
+
+# ------------------------------------------------------------------ the build's record of its lab
+
+def built(tmp_path: Path, lab_file: Path | None = None, record: dict | None = None) -> Path:
+    """A built book of one page: the report page, with the lab file's tag and/or the build's record."""
+    out = tmp_path / "html"
+    page = out / f"{REPORT_PAGE}.html"
+    page.parent.mkdir(parents=True)
+    tag = "" if lab_file is None else f'<meta name="labkit-lab-file" content="{html.escape(str(lab_file))}" />'
+    page.write_text(f"<html><head>{tag}</head><body>report</body></html>", encoding="utf-8")
+    if record is not None:
+        (out / BUILD_RECORD).write_text(json.dumps(record), encoding="utf-8")
+    return out
+
+
+def digests(lab: Lab) -> dict[str, str]:
+    return {str(f.path): hashlib.sha256(f.path.read_bytes()).hexdigest() for f in report_files(lab)}
+
+
+def test_the_build_record_names_the_lab_and_its_inputs_and_else_the_report_pages_tag(tmp_path):
+    lab = Lab.load()
+    record = build_record(built(tmp_path / "a", record={"lab_file": str(lab.config.path), "inputs": digests(lab)}))
+    assert record.lab_file == lab.config.path and set(record.inputs) == {f.path for f in report_files(lab)}
+    record = build_record(built(tmp_path / "b", lab_file=Path("/x/my lab & co.toml")))
+    assert record.lab_file == Path("/x/my lab & co.toml") and record.inputs is None
+    assert build_record(built(tmp_path / "c")) is None
+
+
+def test_a_broken_build_record_is_refused_with_one_line(tmp_path):
+    html_dir = built(tmp_path, record={"inputs": {}})
+    with pytest.raises(LabkitError, match=r"_labkit_build.json: not the build's record of its lab .*run `make book`"):
+        build_record(html_dir)
+
+
+def test_a_book_is_out_of_date_when_a_file_it_read_changed_went_or_came(tmp_path):
+    data = tmp_path / "lab"
+    shutil.copytree(ROOT / "data", data, ignore=shutil.ignore_patterns("__init__.py", "README.md"))
+    lab = Lab.load(data / "lab.toml")
+    inputs = digests(lab)
+    html_dir = built(tmp_path, record={"lab_file": str(lab.config.path), "inputs": inputs})
+    assert out_of_date(build_record(html_dir), lab) == ()
+    with open(data / "ROT335.M", "a", encoding="utf-8") as f:
+        f.write("% a comment\n")
+    assert out_of_date(build_record(html_dir), lab) == ((data / "ROT335.M").resolve(),)
+    (data / "A_VIRTUAL.M").unlink()  # a run that is gone
+    assert (data / "A_VIRTUAL.M").resolve() in out_of_date(build_record(html_dir), Lab.load(data / "lab.toml"))
+    # a run recorded after the build, which the build could not read
+    del inputs[str((data / "A_VIRTUAL.M").resolve())]
+    shutil.copy(ROOT / "data" / "A_VIRTUAL.M", data / "A_VIRTUAL.M")
+    inputs[str((data / "ROT335.M").resolve())] = hashlib.sha256((data / "ROT335.M").read_bytes()).hexdigest()
+    html_dir = built(tmp_path / "again", record={"lab_file": str(lab.config.path), "inputs": inputs})
+    assert out_of_date(build_record(html_dir), Lab.load(data / "lab.toml")) == ((data / "A_VIRTUAL.M").resolve(),)
+
+
+def test_without_the_builds_digests_a_file_modified_after_the_book_is_out_of_date(tmp_path):
+    data = tmp_path / "lab"
+    shutil.copytree(ROOT / "data", data, ignore=shutil.ignore_patterns("__init__.py", "README.md"))
+    lab = Lab.load(data / "lab.toml")
+    html_dir = built(tmp_path, lab_file=lab.config.path)
+    page = html_dir / f"{REPORT_PAGE}.html"
+    later = max(f.path.stat().st_mtime for f in report_files(lab)) + 10
+    os.utime(page, (later, later))
+    assert out_of_date(build_record(html_dir), lab) == ()
+    os.utime(data / "lab.toml", (later + 5, later + 5))
+    assert out_of_date(build_record(html_dir), lab) == ((data / "lab.toml").resolve(),)
+
+
+# ------------------------------------------------------------------ what `make pdf` prints, and when it stops
+
+@pytest.fixture
+def book_of(tmp_path, monkeypatch):
+    """A built book (one page) of a copy of the shipped lab with the [student] table given, up to date."""
+    def make(student: str = '[student]\nname = "Ada Lovelace"\nstudent_number = "z1234567"\n') -> tuple[Path, Path]:
+        data = tmp_path / "lab"
+        shutil.copytree(ROOT / "data", data, ignore=shutil.ignore_patterns("__init__.py", "README.md"))
+        lab_file = data / "lab.toml"
+        lab_file.write_text(lab_file.read_text(encoding="utf-8") + student, encoding="utf-8")
+        lab = Lab.load(lab_file)
+        html_dir = built(tmp_path, record={"lab_file": str(lab_file.resolve()), "inputs": digests(lab)})
+        return lab_file.resolve(), html_dir
+    monkeypatch.delenv("LABKIT_CONFIG", raising=False)
+    return make
+
+
+def test_make_pdf_prints_the_lab_the_book_was_built_from(book_of):
+    lab_file, html_dir = book_of()
+    assert to_print(html_dir).lab_file == lab_file  # not the shipped lab: no LABKIT_CONFIG
+
+
+def test_a_labkit_config_naming_another_lab_is_refused_with_one_line(book_of, monkeypatch):
+    lab_file, html_dir = book_of()
+    monkeypatch.setenv("LABKIT_CONFIG", str(ROOT / "data" / "lab.toml"))
+    with pytest.raises(LabkitError, match=rf"the book was built from the lab file {re.escape(str(lab_file))}, not from") as err:
+        to_print(html_dir)
+    assert "\n" not in str(err.value)
+
+
+def test_a_book_out_of_date_is_refused_with_one_line_naming_the_file(book_of):
+    lab_file, html_dir = book_of()
+    with open(lab_file, "a", encoding="utf-8") as f:
+        f.write("# changed\n")
+    with pytest.raises(LabkitError, match=rf"the book is out of date: {re.escape(str(lab_file))} changed after it was "
+                                          rf"built; run `LABKIT_CONFIG={re.escape(str(lab_file))} make book` again"):
+        to_print(html_dir)
+
+
+@pytest.mark.parametrize(("student", "keys"), [("", "name and student_number"),
+                                               ('[student]\nname = "Ada Lovelace"\n', "student_number")])
+def test_without_the_students_name_or_number_only_a_draft_is_printed(book_of, student, keys):
+    lab_file, html_dir = book_of(student)
+    with pytest.raises(LabkitError, match=rf"{re.escape(str(lab_file))}: \[student\] has no {keys}; add .* `make pdf DRAFT=1`"):
+        to_print(html_dir)
+    assert to_print(html_dir, draft=True).lab_file == lab_file
+
+
+def test_the_check_prints_its_one_line_on_stdout_for_make_and_nothing_when_all_is_well(book_of, capsys):
+    _, html_dir = book_of("")
+    assert main(["--check", "--html", str(html_dir)]) == 2
+    out, err = capsys.readouterr()
+    assert out.count("\n") == 1 and "[student] has no name and student_number" in out and not out.strip().endswith(".")
+    assert err == ""
+    assert main(["--check", "--draft", "--html", str(html_dir)]) == 0
+    assert capsys.readouterr() == ("", "")
+
+
+def test_make_pdf_without_the_student_stops_with_one_line_and_status_2(book_of, tmp_path):
+    """The Makefile's pdf target, run where the book is built: one line (make's own $(error) line), status 2."""
+    _, html_dir = book_of("")
+    work = html_dir.parent  # the build's folder: the Makefile reads _build/html from where it runs
+    (work / "_build").mkdir()
+    html_dir.rename(work / "_build" / "html")
+    # the environment is there: the Makefile's stamp newer than the pyproject.toml it is made from
+    (work / "pyproject.toml").write_text("", encoding="utf-8")
+    stamp = work / "installed"
+    stamp.write_text("", encoding="utf-8")
+    os.utime(work / "pyproject.toml", (1, 1))
+    env = {k: v for k, v in os.environ.items() if k not in ("LABKIT_CONFIG", "MAKEFLAGS", "MAKELEVEL")}
+    done = subprocess.run(["make", "--no-print-directory", "-f", str(ROOT / "Makefile"), "pdf", f"PY={sys.executable}",
+                           f"STAMP={stamp}"], cwd=work, env=env, capture_output=True, text=True, timeout=120)
+    said = (done.stdout + done.stderr).strip().splitlines()
+    assert done.returncode == 2, said
+    assert len(said) == 1 and "[student] has no name and student_number" in said[0] and "DRAFT=1" in said[0], said
+    assert not (work / "_build" / "pdf").exists()
 
 
 # ------------------------------------------------------------------ the printing command's checks
@@ -100,6 +332,14 @@ def test_the_title_page_has_no_number_and_the_next_page_is_one():
     assert "counter-reset: page -1" in style and "@page :first" in style
     assert "@page :first" not in _page_style(12, "Ada", title_page=False)
     assert "counter-reset: page 11" in _page_style(12, "Ada", title_page=False)
+
+
+def test_a_draft_is_marked_at_the_top_of_every_page_the_title_page_too():
+    style = _page_style(0, "", title_page=True, draft=True)
+    assert f"@top-center {{ content: {_css_string(DRAFT_MARK)}" in style
+    assert "@top-center" not in _page_style(0, "", title_page=True)
+    first = re.search(r"@page :first \{(.*)\}", style).group(1)
+    assert "top-center" not in first  # the title page keeps the mark
 
 
 def test_printing_an_unbuilt_book_is_refused_with_one_line(tmp_path, capsys):

@@ -25,10 +25,12 @@ was built from another lab than the one it is asked to print.
 from __future__ import annotations
 
 import html
+import re
 from pathlib import Path
 
 from docutils import nodes
 from sphinx import addnodes
+from sphinx.transforms import SphinxTransform
 from sphinx.util import logging
 
 logger = logging.getLogger(__name__)
@@ -108,6 +110,9 @@ def unwritten_sections(env, doc: str) -> list[str]:
             continue
         number = secnums.get("#" + section["ids"][0], ())
         title = section.next_node(nodes.title).astext()
+        parent = section.parent
+        if len(number) > 1 and isinstance(parent, nodes.section):  # a subsection: "6.2 Part A: Discussion"
+            title = f"{parent.next_node(nodes.title).astext()}: {title}"
         found.append(" ".join(filter(None, (".".join(map(str, number)), title))))
     return found
 
@@ -125,6 +130,30 @@ def report_unwritten(app, exception) -> None:
                     f"(replace each 'To write' box in {Path(source).name} with your own text)")
     else:
         logger.info(f"note: report {doc}: every section is written")
+
+
+#: A displayed equation that carries its own number (``\\tag{3}``, :func:`labkit.display.numbered`).
+_TAG = re.compile(r"\\tag\{[^{}]*\}")
+
+
+class TaggedEquations(SphinxTransform):
+    """Pass a displayed equation that carries its own ``\\tag`` to MathJax as it is.
+
+    Sphinx wraps a displayed equation of several lines in ``\\begin{split}``, where MathJax
+    allows no ``\\tag``; such an equation is numbered by the chapter itself (in both renderers),
+    so it is given to MathJax whole, between ``\\[`` and ``\\]``.
+    """
+
+    default_priority = 500
+
+    def apply(self, **kwargs) -> None:
+        for node in self.document.findall(nodes.math_block):
+            text = node.astext()
+            if node.get("nowrap") or not _TAG.search(text):
+                continue
+            node["nowrap"] = True
+            node.children = []
+            node += nodes.Text(f"\\[{text}\\]")
 
 
 def add_print_style(app) -> None:
@@ -152,4 +181,5 @@ def setup(app):
     app.connect("build-finished", report_unwritten)
     app.connect("builder-inited", add_print_style)
     app.connect("html-page-context", lab_file_meta)
+    app.add_transform(TaggedEquations)
     return {"parallel_read_safe": True, "parallel_write_safe": True}

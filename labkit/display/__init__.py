@@ -30,7 +30,7 @@ pass them through here. The package's modules:
 - :mod:`~labkit.display.stages`: the markers that show a Markdown cell only in its case (``only``);
 - :mod:`~labkit.display.report`: the published report's audit (chapters 7-9);
 - :mod:`~labkit.display.explorer`: the explorer of τ and T, live and on the page (chapter 10);
-- :mod:`~labkit.display.handin`: the hand-in report's title page.
+- :mod:`~labkit.display.handin`: the hand-in report's title page and its table of files.
 
 Everything public is imported here, so a chapter writes ``display.number(...)``. Nothing here
 imports IPython or matplotlib (the command line uses :func:`number` and :func:`values`).
@@ -57,6 +57,9 @@ from labkit.display.equations import (
     Equations,
     equations,
     factors_latex,
+    Numbered,
+    numbered,
+    NumberedEquation,
     LEFT_SIDES,
     poly_latex,
     tf_latex,
@@ -159,6 +162,8 @@ from labkit.display.report import (
     routes_table,
 )
 from labkit.display.handin import (
+    REPORT_DPI,
+    report_files_table,
     STUDENT_LABELS,
     student_lines,
 )
@@ -247,6 +252,11 @@ __all__ = [
     "step_table",
     "STUDENT_LABELS",
     "student_lines",
+    "REPORT_DPI",
+    "report_files_table",
+    "Numbered",
+    "numbered",
+    "NumberedEquation",
     "Table",
     "table",
     "Text",

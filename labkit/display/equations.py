@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from labkit.display.numbers import FORMATS, Format, Number, POLE, format_latex, number, twice
+from labkit.display.numbers import FORMATS, Format, Number, POLE, Text, format_latex, number, twice
 
 __all__ = [
     "Equation",
@@ -29,6 +29,9 @@ __all__ = [
     "values",
     "Equations",
     "equations",
+    "NumberedEquation",
+    "Numbered",
+    "numbered",
 ]
 
 
@@ -178,7 +181,7 @@ def tf_latex(tf: Any, lhs: str | None = None, form: str = "poly", f: Format = PO
 
 #: Left-hand sides a chapter can name for :func:`transfer_function` (so it writes no LaTeX).
 LEFT_SIDES: Mapping[str, str] = MappingProxyType({
-    "Gp(s)": "G_p(s)", "Gp(z)": "G_p(z)", "Gv(z)": "G_v(z)", "F(z)": "F(z)", "Gc(z)": "G_c(z)", "G(z)": "G(z)",
+    "Gp(s)": "G_p(s)", "Gp(z)": "G_p(z)", "Gv(z)": "G_v(z)", "Gv,B(z)": "G_{v,B}(z)", "F(z)": "F(z)", "Gc(z)": "G_c(z)", "G(z)": "G(z)",
     "closed speed loop": "\\frac{G_c(z)\\,G_v(z)}{1 + G_c(z)\\,G_v(z)}",
     # the speed loop's drive per speed request, and its speed per volt of disturbance at the plant's input
     "M/Ωref": "\\frac{M(z)}{\\Omega_{\\mathrm{ref}}(z)} = \\frac{G_c(z)}{1 + G_c(z)\\,G_v(z)}",
@@ -358,6 +361,8 @@ class Equations:
     ----------
     Gp_s, Gp_z, Gv_z : Equation
         The continuous plant, its ZOH equivalent and the velocity plant.
+    model : Equation
+        The motor's speed (counts/s) after a step of V volts, from A and B: the first-order model.
     a : Equation
         The plant pole e^(−T/B).
     zp, b0, F : Equation
@@ -376,6 +381,7 @@ class Equations:
     Gp_z: Equation
     Gv_z: Equation
     a: Equation
+    model: Equation | None = None
     zp: Equation | None = None
     b0: Equation | None = None
     F: Equation | None = None
@@ -410,6 +416,7 @@ def equations(lab: Any) -> Equations:
         "Gp_z": f"G_p(z) = \\frac{{{v.gpz.latex}\\,(z {z1})}}{{(z - 1)\\,(z {a})}}",
         "Gv_z": f"G_v(z) = \\frac{{{gv}}}{{z\\,(z {a})}}",
         "a": f"a = e^{{-T/B}} = e^{{-{T}/{B}}} = {v.a.latex}",
+        "model": f"\\omega(t) = {v.A.latex}\\,V\\,\\big(1 - e^{{-t/{B}}}\\big)",
     }
     if i is not None:
         tau = number(v.tau.value, sig=4, trim=True).latex
@@ -431,3 +438,66 @@ def equations(lab: Any) -> Equations:
             "K": f"K = \\frac{{(1 - z_b)(z_b - z_p)}}{{k\\,(z_b + z_1)}} = {v.K.latex}",
         })
     return Equations(**{name: Equation(tex) for name, tex in eqs.items()})
+
+
+@dataclass(frozen=True)
+class NumberedEquation:
+    """A displayed equation with its number, ``(3)`` at its right in both renderers (``\\tag``).
+
+    Attributes
+    ----------
+    equation : Equation
+    number : int
+    """
+
+    equation: Equation
+    number: int
+
+    def _repr_latex_(self) -> str:
+        return f"$$ {self.equation.latex} \\tag{{{self.number}}} $$"
+
+    def __repr__(self) -> str:
+        return f"{self.equation.latex} ({self.number})"
+
+    @property
+    def ref(self) -> Text:
+        """The equation's number as the text refers to it: ``(3)``."""
+        return Text(f"({self.number})")
+
+
+@dataclass(frozen=True)
+class Numbered:
+    """A document's numbered equations, by name (``eqs.Gv_z``, and ``eqs.Gv_z.ref`` in a sentence).
+
+    Attributes
+    ----------
+    equations : mapping of str to NumberedEquation
+    """
+
+    equations: Mapping[str, NumberedEquation]
+
+    def __getattr__(self, name: str) -> NumberedEquation:
+        found = object.__getattribute__(self, "equations")
+        if name not in found:
+            raise AttributeError(f"no numbered equation {name!r} (there are {', '.join(found)})")
+        return found[name]
+
+
+def numbered(**equations: Equation) -> Numbered:
+    """Number a document's displayed equations 1, 2, ... in the order given.
+
+    A notebook's code cells cannot number their outputs in JupyterLab, nor can its Markdown refer
+    to them, so the numbers are given here, once, in the order the equations are shown, and each
+    is typeset with its number (``\\tag``); the text refers to one as ``{eval}`eqs.Gv_z.ref```.
+
+    Parameters
+    ----------
+    **equations : Equation
+        Name → equation, in the order they are shown.
+
+    Returns
+    -------
+    Numbered
+    """
+    return Numbered(MappingProxyType({name: NumberedEquation(eq, n) for n, (name, eq) in
+                                      enumerate(equations.items(), start=1)}))

@@ -110,7 +110,7 @@ def run_overlay(part, design_plant: bool = False):
     else:
         t, sp = part.linear.time_s, part.setpoints
         curves = [(sp, "setpoint", "set point", {})]
-        steps, reference, against = part.prediction.steps.virtual, part.virtual, "rig"
+        steps, reference, against = part.prediction.steps.virtual, part.virtual, "virtual rig"
     linears = [(part.linear.output_counts, "linear", linear, {})]
     if design_plant:
         linears.append((part.linear_design_plant.output_counts, "other", "linear, design plant", {"linewidth": 1.0}))
@@ -132,7 +132,8 @@ def run_overlay(part, design_plant: bool = False):
     ad.axhline(0.0, color="black", linewidth=0.6)
     finish(ax, xlabel="time (s)", ylabel="output (counts)", ncol=2)
     finish(az, xlabel="time (s)", ylabel="output (counts)", legend=False)
-    finish(ad, xlabel="time (s)", ylabel=f"− {against} (counts)", legend=False)
+    finish(ad, xlabel="time (s)", ylabel=f"{'simulation' if part.recorded else 'linear'} minus {against} (counts)",
+           legend=False)
     return fig
 
 
