@@ -382,7 +382,8 @@ def _page_style(first_number: int, footer: str, title_page: bool, draft: bool = 
 def _runs_to_come(lab: LabConfig) -> tuple[str, ...]:
     """The runs the lab file names that are not recorded yet, as ``Part A (A_MINE.M)``."""
     parts = (("A", lab.part_a), ("B", lab.part_b))
-    return tuple(f"Part {name} ({p.run_file.name})" for name, p in parts if p is not None and not p.run_file.is_file())
+    return tuple(f"Part {name} ({p.run_file.name})" if p.run_named else f"Part {name}"
+                 for name, p in parts if p is not None and not p.run_exists)
 
 
 def _chromium() -> str:
