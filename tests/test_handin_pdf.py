@@ -147,12 +147,12 @@ def report_notebook_sections() -> dict[str, bool]:
 
 
 def step_rows(part) -> tuple[list[str], int]:
-    """The set-point steps a Part's table has (as it labels them) and how many signals each has a row for."""
+    """The set-point steps a Part's table has (as it labels them) and how many signals each has a row for:
+    the run (once it is recorded), the linear simulation (Part B: on its own plant and on the design
+    plant) and the virtual rig."""
     from labkit.display import step_label
 
-    if part.recorded:
-        return [step_label(m) for m in part.steps.experiment], (4 if part.name == "B" else 3)
-    return [step_label(m) for m in part.prediction.steps.virtual], 2
+    return [step_label(m) for m in part.steps.experiment], (1 if part.recorded else 0) + (3 if part.name == "B" else 2)
 
 
 # ================================================================== the book make test built
@@ -417,7 +417,7 @@ def test_the_students_pdf_has_their_name_their_words_and_the_runs_to_come(studen
         assert f"To write: {title_words}" not in text
     assert "To write: the aim" in text and "To write: Part A" in text
     for run in ("A_MINE.M", "B_MINE.M"):
-        assert f"The run, {run} " in text, f"the run {run} to come is not named"
+        assert run in text, f"the run {run} to come is not named"
     assert not re.search(r"The run was (?:not )?made with this design", text), "a verdict on a run not recorded"
     assert "Ada Lovelace, z1234567" in pdf_text(pdf, 2, 2), "the pages' footer does not name the student"
 

@@ -162,6 +162,8 @@ from labkit.display.report import (
     routes_table,
 )
 from labkit.display.handin import (
+    coefficient_names,
+    design_numbers,
     REPORT_DPI,
     report_files_table,
     STUDENT_LABELS,
@@ -254,6 +256,8 @@ __all__ = [
     "student_lines",
     "REPORT_DPI",
     "report_files_table",
+    "coefficient_names",
+    "design_numbers",
     "Numbered",
     "numbered",
     "NumberedEquation",

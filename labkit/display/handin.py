@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
-from labkit.display.numbers import Markdown, number
+from labkit.display.numbers import FORMATS, Format, Markdown, and_list, format_text, number
 from labkit.display.tables import Table, table
 
 __all__ = [
     "REPORT_DPI",
     "STUDENT_LABELS",
+    "coefficient_names",
+    "design_numbers",
     "report_files_table",
     "student_lines",
 ]
@@ -64,3 +68,60 @@ def report_files_table(files: Sequence[Any], header: Sequence[str]) -> Table:
     rows = [(f.role, _escape(f.path.name), number(f.size_bytes, sig=None, decimals=0), f"`{f.digest_prefix}`")
             for f in files]
     return table(header, rows)
+
+
+#: The symbols of the law's numbers (:data:`labkit.identify.COEFFICIENTS`) and of a design's
+#: (:data:`labkit.ran_design.DESIGN_NUMBERS`), as the equations write them, with the format of each.
+_SYMBOLS = {"a2": ("a_2", "a2"), "c0": ("c_0", "c0"), "c1": ("c_1", "c1"), "two_K": ("2K", "K"),
+            "A": ("A", "A"), "B": ("B", "B"), "tau": ("\\tau", "tau"), "sample_time": ("T", "T"), "K": ("K", "K")}
+
+
+def coefficient_names(names: Sequence[str]) -> Markdown:
+    """Numbers of a law or a design named as the equations name them: ``$c_0$ and $c_1$``.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Keys of the law (``"a2"``, ``"c0"``, ``"c1"``, ``"two_K"``) or of a design (``"A"``,
+        ``"B"``, ``"tau"``, ``"sample_time"``, ``"K"``); at least one.
+
+    Returns
+    -------
+    Markdown
+    """
+    return Markdown(and_list([f"${_SYMBOLS[n][0]}$" for n in names]))
+
+
+def _with_error(x: float, se: float, kind: str) -> str:
+    """``0.1454 ± 0.0015 s``: a value to the decimal of its standard error's second significant figure."""
+    f = FORMATS[kind]
+    if not se > 0.0:
+        return format_text(x, f)
+    shown = se * f.scale
+    decimals = max(0, 1 - math.floor(math.log10(shown)))
+    at = replace(f, sig=None, decimals=decimals, small=0.0, trim=False)
+    return f"{format_text(x, at, unit=False)} ± {format_text(se, at)}"
+
+
+def design_numbers(differences: Sequence[Any], ran: bool) -> Markdown:
+    """Numbers of the design the rig ran (:attr:`labkit.lab.Part.ran_design_differences`), or of the lab file's.
+
+    Parameters
+    ----------
+    differences : sequence of labkit.ran_design.DesignDifference
+        The numbers to name, in their order; at least one.
+    ran : bool
+        The ran design's values with their standard errors (``$B$ = 0.1454 ± 0.0015 s``), else
+        the lab file's design's (``$B$ = 0.1039 s``).
+
+    Returns
+    -------
+    Markdown
+        The numbers joined as a sentence lists them, each in the book's format for its kind.
+    """
+    def one(d: Any) -> str:
+        symbol, kind = _SYMBOLS[d.key]
+        value = _with_error(d.ran, d.stderr, kind) if ran else format_text(d.lab, FORMATS[kind])
+        return f"${symbol}$ = {value}"
+
+    return Markdown(and_list([one(d) for d in differences]))
