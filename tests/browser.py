@@ -103,6 +103,32 @@ def open_page(browser: object, path: Path) -> dict:
         page.close()
 
 
+#: The most words of text chapters 6 and 7 show on their built page (issue 21: the most important first).
+PART_CHAPTER_WORDS = 1600
+
+
+def page_words(source: str) -> int:
+    """The words of a built page's text without its code cells (their source and their outputs).
+
+    The page's article, each code cell taken out whole but for the captions of the figures it holds
+    (a Markdown cell's caption, placed there by book/_ext/cell_figures.py); a formula counts as one
+    word, and a word is anything with a letter or a digit in it.
+    """
+    from bs4 import BeautifulSoup
+
+    article = BeautifulSoup(source, "html.parser").select_one("article")
+    for element in article.select("script, style, .headerlink"):
+        element.decompose()
+    for formula in article.select("span.math, div.math"):
+        formula.replace_with(" formula ")
+    captions = []
+    for cell in article.select("div.cell"):
+        captions += [c.get_text(" ") for c in cell.select("figcaption")]
+        cell.decompose()
+    text = " ".join([article.get_text(" "), *captions])
+    return sum(1 for w in text.split() if re.search(r"[^\W_]", w))
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from browser import ROOT, chromium, need, open_page, toc_pages
+from browser import PART_CHAPTER_WORDS, ROOT, chromium, need, open_page, page_words, toc_pages
 
 pytestmark = [pytest.mark.book, pytest.mark.xdist_group("pages")]
 
@@ -187,3 +187,15 @@ def test_the_table_check_finds_a_table_left_unread(html_text, n_bad):
 def test_every_table_is_followed_by_a_sentence_about_it(built, page):
     """Issue 15: each table on a page is read in the text directly below it."""
     assert tables_without_a_sentence(page_source(built, page)) == [], f"{page}: tables not read in the text"
+
+
+def test_the_word_count_leaves_out_code_cells_but_not_their_figures_captions():
+    page = ("<article><h1>Part A</h1><p>One two, three.</p><div class='cell'><div class='cell_input'><pre>x = 1</pre>"
+            "</div><div class='cell_output'><table><tr><td>4</td></tr></table><figure><figcaption>Fig. 6.1 A caption"
+            "</figcaption></figure></div></div><p>The $x$ <span class='math'>\\(x^2\\)</span> is 2.</p></article>")
+    assert page_words(page) == 2 + 3 + 4 + 5   # heading, sentence, caption (with its number), a sentence whose formula is one word
+
+
+@pytest.mark.parametrize("page", ["book/06_part_a", "book/07_part_b"])
+def test_the_part_chapters_read_in_at_most_1600_words(built, page):
+    assert page_words(page_source(built, page)) <= PART_CHAPTER_WORDS

@@ -27,6 +27,8 @@ pytestmark = [pytest.mark.book, pytest.mark.xdist_group("stages")]
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data"
 EVAL = re.compile(r"\{eval\}`([^`]*)`")
+#: What the probe writes for a marker of labkit.display.only that shows its cell, and one that hides it.
+SHOWN, HIDDEN = "<shown>", "<hidden>"
 
 
 def execute(chapter: str, lab: Path, monkeypatch) -> tuple[str, list[dict]]:
@@ -37,17 +39,25 @@ def execute(chapter: str, lab: Path, monkeypatch) -> tuple[str, list[dict]]:
     monkeypatch.setenv("LABKIT_CONFIG", str(lab))
     nb = nbformat.read(ROOT / "book" / f"{chapter}.ipynb", as_version=4)
     names = sorted({n for c in nb.cells if c.cell_type == "markdown" for n in EVAL.findall(c.source)})
-    probe = ("import json as _json\nprint(_json.dumps({_n: (lambda _v: _v._repr_markdown_() if hasattr(_v, "
-             f"'_repr_markdown_') else str(_v))(eval(_n)) for _n in {names!r}}}))")
+    # a marker of labkit.display.only shows nothing, and hides its cell when it says so
+    probe = ("import json as _json\nprint(_json.dumps({_n: (lambda _v: (SHOWN if _v.show else HIDDEN) if type(_v).__name__ "
+             "== 'Marker' else _v._repr_markdown_() if hasattr(_v, '_repr_markdown_') else str(_v))(eval(_n)) "
+             f"for _n in {names!r}}}))").replace("SHOWN", repr(SHOWN)).replace("HIDDEN", repr(HIDDEN))
     nb.cells.append(nbformat.v4.new_code_cell(probe))
     nbclient.NotebookClient(nb, timeout=600, allow_errors=True,
                             resources={"metadata": {"path": str(ROOT / "book")}}).execute()
     errors = [f"{o.ename}: {o.evalue}" for c in nb.cells for o in c.get("outputs", []) if o.output_type == "error"]
     assert not errors, f"{chapter}: {errors}"
     values = json.loads(nb.cells[-1].outputs[0]["text"])
-    for name, value in values.items():
-        assert value.strip() and value.strip() not in ("None", "nan"), f"{chapter}: {{eval}}`{name}` shows {value!r}"
-    text = "\n\n".join(EVAL.sub(lambda m: values[m.group(1)], c.source) for c in nb.cells if c.cell_type == "markdown")
+    shown = [c for c in nb.cells if c.cell_type == "markdown" and not (
+        EVAL.match(c.source.lstrip()) and values[EVAL.match(c.source.lstrip()).group(1)] == HIDDEN)]
+    for c in shown:   # a value the page shows (a hidden cell's are not shown)
+        for name in EVAL.findall(c.source):
+            value = values[name]
+            assert value == SHOWN or value.strip() and value.strip() not in ("None", "nan"), \
+                f"{chapter}: {{eval}}`{name}` shows {value!r}"
+    text = "\n\n".join(EVAL.sub(lambda m: "" if values[m.group(1)] == SHOWN else values[m.group(1)], c.source)
+                         for c in shown)
     cells = nb.cells[:-1]
     return text, [{"metadata": c.metadata, "outputs": c.outputs, "figure": _figure_name(cells, i)}
                   for i, c in enumerate(cells) if c.cell_type == "code"]
@@ -112,8 +122,10 @@ def test_before_the_session_the_part_chapters_show_the_prediction(before, monkey
     text, cells = execute(chapter, before, monkeypatch)
     shown = text + "\n" + output_text(cells)
     assert not re.search(r"\b(Traceback|Error)\b", shown)
-    # the missing run, on its arm
-    assert p.config.run_file.name in text and re.search(r"not (been )?recorded yet", text)
+    # the missing run, on its arm: named, and not found
+    assert p.config.run_file.name in text and "no such file is found" in " ".join(text.split())
+    # no verdict on a run that is not there, and no sentence for a recorded run
+    assert not re.search(r"[Tt]he run was (not )?made with this design|For this run", text)
     assert str(display.number(p.arm_mm, "arm")) in text
     # what to type into the rig: the five numbers, in the book's formats (K, not 2K)
     r = lab.rig_inputs
@@ -125,7 +137,7 @@ def test_before_the_session_the_part_chapters_show_the_prediction(before, monkey
     assert any("image/png" in o.get("data", {}) for o in figure_outputs(cells, figure))
     steps = p.prediction.steps
     rise = display.time_cell(steps.virtual[0].rise_time_s)
-    assert "virtual rig" in tables and f"| {rise.bare} |" in tables
+    assert "prediction" in tables and f"| {rise.bare} |" in tables
     assert len(steps.linear) == len(steps.virtual) == 5
 
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from browser import ROOT, chromium, need, open_page, toc_pages
+from browser import PART_CHAPTER_WORDS, ROOT, chromium, need, open_page, page_words, toc_pages
 from test_jupyterlab import DESIGN_NUMBERS, check_chapters
 
 pytestmark = [pytest.mark.book, pytest.mark.xdist_group("student")]
@@ -78,6 +78,8 @@ def test_the_students_book_shows_the_students_design(student):
     for part in (lab.part_a, lab.part_b):
         assert not part.made_with_design
     assert "The run was not made with this design" in everything
+    for page in ("book/06_part_a", "book/07_part_b"):
+        assert page_words((html / f"{page}.html").read_text(encoding="utf-8")) <= PART_CHAPTER_WORDS, page
 
 
 def test_the_students_chapters_in_jupyterlab_show_what_their_pages_show(student, tmp_path):
