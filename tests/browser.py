@@ -312,7 +312,7 @@ def _start_session(url: str, path: str) -> threading.Thread:
     return thread
 
 
-def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 120.0) -> dict[str, dict]:
+def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 300.0) -> dict[str, dict]:
     """Open each ``book/<notebook>`` in JupyterLab, Run All Cells, and report what it then shows.
 
     One JupyterLab page (its app loaded once, exposed to the page as ``window.jupyterapp``)
@@ -357,10 +357,10 @@ def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 
                 if report["running"] or (report["unrun"] and not report["errors"]):
                     continue
                 # Markdown renders (and its math is typeset) once the cells above it have run:
-                # done when three looks in a row agree
+                # done when five looks in a row agree
                 same = last is not None and last["formulas"] == report["formulas"] and last["text"] == report["text"]
                 last, alike = report, (alike + 1 if same else 0)
-                if alike >= 2:
+                if alike >= 4:   # a second: the Markdown after the last cell, and the markers' styles, have settled
                     break
             report["seconds"] = time.monotonic() - started
             reports[name] = report

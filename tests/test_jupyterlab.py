@@ -52,8 +52,9 @@ _QUOTES = str.maketrans("\u2018\u2019\u201c\u201d", "\'\'\"\"")
 
 
 def _plain(text: str) -> str:
-    """Text with its quotes, spaces and minus signs made plain."""
-    return _normal(text.translate(_QUOTES)).strip()
+    """Text with its quotes, spaces and minus signs made plain (no space before a stop or a comma: an inline
+    value's element ends right before it on the page)."""
+    return re.sub(r"\s+([.,;:])", r"\1", _normal(text.translate(_QUOTES))).strip()
 
 
 def _words(fragment: str) -> str:
