@@ -28,6 +28,7 @@ from labkit.rig.data import (
     make_data,
     report_controller,
     shipped_controller,
+    shipped_design,
     shipped_file,
     shipped_run_arm_mm,
 )
@@ -96,6 +97,7 @@ __all__ = [
     "replay",
     "report_controller",
     "shipped_controller",
+    "shipped_design",
     "round_controller",
     "save_params",
     "simulate_run",

@@ -59,33 +59,53 @@ def report_controller() -> RigController:
     return design_chain(**REPORT_DESIGN).controller()
 
 
-def shipped_controller(folder: str | Path) -> RigController:
-    """The shipped lab's design (:data:`labkit.config.SHIPPED_LAB_TOML`) on the step test in ``folder``, unrounded.
+def shipped_design(folder: str | Path | None = None):
+    """The shipped lab's design (:data:`labkit.config.SHIPPED_LAB_TOML`) on the step test in ``folder``.
 
     The shipped lab fits its ``[design] step_file`` (ROT445.M) by its ``fit`` and designs for
-    its sample time, τ and gear ratio: the controller the shipped runs are made with, so that
-    the shipped book finds them made with its own design. The rig rounds the coefficients as
-    they are typed (:data:`labkit.rig.FULL`'s ``coefficient_rounding``).
+    its sample time, τ and gear ratio: the design the shipped runs are made with
+    (:func:`shipped_controller`), so that the shipped book finds them made with its own design.
 
     Parameters
     ----------
-    folder : str or Path
-        Where the step test is (the folder :func:`make_data` writes).
+    folder : str or Path, optional
+        Where the step test is (the folder :func:`make_data` writes); default the shipped
+        files (``labkit.shipped``).
 
     Returns
     -------
-    RigController
+    labkit.design.Design
     """
     import tomllib
 
+    from labkit.config import DEFAULT_LAB
     from labkit.design import design_chain
     from labkit.fit import fit_step
     from labkit.io import read_step_test
 
     d = tomllib.loads(SHIPPED_LAB_TOML)["design"]
-    f = fit_step(read_step_test(Path(folder) / d["step_file"]), method=d.get("fit", "graphical"))
+    where = DEFAULT_LAB.parent if folder is None else Path(folder)
+    f = fit_step(read_step_test(where / d["step_file"]), method=d.get("fit", "graphical"))
     return design_chain(A=f.A_counts_per_s_per_V, B=f.B_s, T=d["sample_time"], tau=d["tau"],
-                        gear_ratio=d["gear_ratio"], fit=f).controller()
+                        gear_ratio=d["gear_ratio"], fit=f)
+
+
+def shipped_controller(folder: str | Path | None = None) -> RigController:
+    """The controller of :func:`shipped_design`, unrounded: the one the shipped runs are made with.
+
+    The rig rounds the coefficients as they are typed (:data:`labkit.rig.FULL`'s
+    ``coefficient_rounding``).
+
+    Parameters
+    ----------
+    folder : str or Path, optional
+        As for :func:`shipped_design`.
+
+    Returns
+    -------
+    RigController
+    """
+    return shipped_design(folder).controller()
 
 
 # ----------------------------------------------------------------------------- shipped data
