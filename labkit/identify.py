@@ -19,7 +19,7 @@ from labkit.law import RigController, run_arrays, verify_run
 from labkit.units import PWM_LIMIT, PWM_PER_VOLT, RAD_PER_COUNT
 
 __all__ = ["COEFFICIENTS", "CoefficientDifference", "Identification", "LawComparison", "NotIdentifiable",
-           "compare_laws", "identify_run", "is_off", "law_difference"]
+           "TOLERANCE", "compare_laws", "identify_run", "is_off", "law_difference"]
 
 #: Largest one-step residual the rounding alone can cause, in PWM units:
 #: |δ(k)| + a1|δ(k−1)| + a2|δ(k−2)| ≤ 0.5·(1 + a1 + a2) = 1 with |δ| ≤ 0.5.
@@ -305,6 +305,9 @@ def identify_run(run: Any, max_iter: int = 20) -> Identification:
 COEFFICIENTS = ("a2", "c0", "c1", "two_K")
 #: How many standard errors apart an identified number must be from the design's to be "off".
 OFF_STDERRS = 3.0
+#: ... and by how much more than this fraction of the design's value (the verdict's tolerance,
+#: :data:`labkit.verdict.TOLERANCE`; the module docstring of :mod:`labkit.verdict` says why 1.5 %).
+TOLERANCE = 0.015
 
 
 def is_off(difference: float, stderr: float, reference: float, tolerance: float) -> bool:
@@ -345,7 +348,7 @@ class CoefficientDifference:
     off : bool
         The identified value is more than :data:`OFF_STDERRS` standard errors from the
         design's and differs from it by more than the verdict's tolerance
-        (:data:`labkit.verdict.TOLERANCE`): the run's law has another value there.
+        (:data:`TOLERANCE`): the run's law has another value there.
     """
 
     code: ClassVar[str] = "coefficient"
@@ -388,8 +391,6 @@ def law_difference(identified: Identification, design: RigController) -> tuple[C
     tuple of CoefficientDifference
         In the order of :data:`COEFFICIENTS`.
     """
-    from labkit.verdict import TOLERANCE
-
     out = []
     for name in COEFFICIENTS:
         d, i, se = float(getattr(design, name)), float(getattr(identified, name)), float(identified.stderr[name])
@@ -450,8 +451,6 @@ def compare_laws(first: Identification, second: Identification) -> LawComparison
     -------
     LawComparison
     """
-    from labkit.verdict import TOLERANCE
-
     a, b = first.values, second.values
     se = np.sqrt([float(first.stderr[n]) ** 2 + float(second.stderr[n]) ** 2 for n in COEFFICIENTS])
     differ = tuple(is_off(float(y - x), float(s), float(x), TOLERANCE) for x, y, s in zip(a, b, se))

@@ -1217,8 +1217,9 @@ def _known_run(path: Path) -> tuple[str | None, str | None, float | None]:
     arm = shipped_run_arm_mm(path)
     if arm is not None:
         return shipped_file(path), "virtual", arm
-    found = fidelity().find(path)
-    if found is not None and found.file in fidelity().runs:
+    fid = fidelity()
+    found = fid.find(path)
+    if found is not None and found.file in fid.runs:
         return found.file, "measured", float(found.arm_mm)
     return None, None, None
 

@@ -275,8 +275,7 @@ def design_differences(ran: RanDesign, lab_values: Mapping[str, float]) -> tuple
     tuple of DesignDifference
         In the order of :data:`DESIGN_NUMBERS`.
     """
-    from labkit.identify import is_off
-    from labkit.verdict import TOLERANCE
+    from labkit.identify import TOLERANCE, is_off
 
     out = []
     for key in DESIGN_NUMBERS:

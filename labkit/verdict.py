@@ -67,7 +67,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 
 from labkit.errors import LabkitError, positive
-from labkit.identify import OFF_STDERRS, CoefficientDifference, is_off
+from labkit.identify import OFF_STDERRS, TOLERANCE, CoefficientDifference, is_off
 from labkit.law import RigController, run_arrays
 from labkit.units import PWM_LIMIT, PWM_PER_VOLT, RAD_PER_COUNT
 
@@ -78,8 +78,8 @@ __all__ = ["TOLERANCE", "MAX_STDERR", "MAX_STDERR_LOOSE", "REASON_CODES", "Evide
            "SampleTimeCheck", "ShapeCheck", "TooLittleMotion", "Verdict", "evidence", "judge_law",
            "judge_run", "plant_tolerance", "rounding_covariance", "separation"]
 
-#: Largest relative difference of an identified number from the design's that still counts as "this design".
-TOLERANCE = 0.015
+# TOLERANCE, the largest relative difference of an identified number from the design's that still counts as
+# "this design", is labkit.identify's, where the rule for "off" is written (imported above).
 #: A run tells only if c0 and c1 are known to this relative standard error: a third of the tolerance.
 MAX_STDERR = TOLERANCE / 3.0
 #: ... and a2 and 2K to this one, a third of 10 % (a run pins them less well: see the module docstring).
