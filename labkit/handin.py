@@ -65,6 +65,8 @@ STUDENT_KEYS = ("name", "student_number")
 DIGEST_PREFIX = 12
 #: What a draft says at the top of each of its pages.
 DRAFT_MARK = "Draft: not for hand-in"
+#: How long a page of the book may take to load and print, ms (the whole book loads in seconds when idle).
+PAGE_TIMEOUT_MS = 180_000
 #: Paper sizes Chromium prints on.
 PAPERS = {"a4": "A4", "letter": "Letter"}
 #: The page margins (the page number sits in the bottom one).
@@ -484,6 +486,7 @@ async def _print_book(report_url: str, appendix: bool, options: dict, footer: st
         browser = await p.chromium.launch(executable_path=_chromium(), args=CHROMIUM_ARGS)
         try:
             context = await browser.new_context()
+            context.set_default_timeout(PAGE_TIMEOUT_MS)  # a page of the book on a busy machine
             await context.route("**/*", offline)
             page, state = await _open(context, report_url)
             try:
