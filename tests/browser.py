@@ -187,10 +187,12 @@ _NOTEBOOK_JS = """
 () => {
   const notebook = window.jupyterapp.shell.currentWidget.content;
   const nb = notebook.node;
-  // the elements the reader sees: none in a cell that a marker of labkit.display.only hides
+  // the elements the reader sees: none in a cell that a marker of labkit.display.only hides (by its
+  // style, or by its marker: jupyterlab-myst renders the notebook's expressions again, cell by cell,
+  // for a while after Run All, and a hidden cell shows for a moment each time its style is replaced)
   const all = sel => Array.from(nb.querySelectorAll(sel)).filter(e => {
     const cell = e.closest('.jp-Cell');
-    return !cell || getComputedStyle(cell).display !== 'none';
+    return !cell || (getComputedStyle(cell).display !== 'none' && !cell.querySelector('.labkit-only-hidden'));
   });
   const cells = Array.from(nb.querySelectorAll('.jp-CodeCell'));
   const models = notebook.widgets.filter(w => w.model.type === 'code').map(w => w.model);
@@ -232,6 +234,9 @@ _NOTEBOOK_JS = """
       const lines = placeholder ? [placeholder.innerText] : Array.from(c.querySelectorAll('.jp-InputArea .cm-line')).map(l => l.textContent);
       return {collapsed: !!placeholder, first: (lines.find(l => l.trim()) || '').trim()};
     }),
+    // inline expressions of the Markdown whose output is not rendered yet (an HTML one waits until the
+    // notebook is trusted, which Run All makes it: until then a marker that hides its cell does not)
+    pending: nb.querySelectorAll('.jp-MarkdownCell .not-prose.inline-block:empty').length,
     // read from the cells' models: a collapsed cell shows no prompt
     running: models.filter(m => m.executionState === 'running').length,
     unrun: models.filter(m => m.executionCount === null).length,
@@ -327,8 +332,9 @@ def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 
                     raise AssertionError(f"{name}: Run All did not finish in {timeout_s:.0f} s")
                 page.wait_for_timeout(200)
                 report = page.evaluate(_NOTEBOOK_JS)
-                # not done while a cell runs or waits, unless one failed (Run All stops there)
-                if report["running"] or (report["unrun"] and not report["errors"]):
+                # not done while a cell runs or waits, unless one failed (Run All stops there), nor while
+                # an expression of the Markdown is still to show
+                if report["running"] or (report["unrun"] and not report["errors"]) or report["pending"]:
                     continue
                 # Markdown renders (and its math is typeset) once the cells above it have run:
                 # done when three looks in a row agree
