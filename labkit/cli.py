@@ -10,6 +10,7 @@ Commands::
     labkit rig make-data --out DIR [--params FILE]
     labkit rig replay RUNFILE --arm MM [--controller a1,a2,c0,c1,2K] [--params FILE] [--json]
     labkit rig calibrate [--data DIR] [--out FILE] [--runs A|A,B] [--evolve N | --quick | --params FILE]
+    labkit class-check DIR [--out DIR] [--jobs N] [--timeout S] [--only NAME]
 
 ``python -m labkit.rig ...`` is the same as ``labkit rig ...``.
 
@@ -113,9 +114,40 @@ plant and no lab file.
 {_EXIT}"""
 
 
+_CLASS_CHECK_HELP = f"""Check every student's lab in a class folder, as the book would, one row per student.
+
+DIR holds one folder per student (the folder's name identifies the student), each with
+its lab.toml and the files it names. Writes class-check.csv and class-check.html into
+DIR (or --out): per student the lab file's status (ok, or error and a one-line message),
+the design and the five numbers to type, and per Part its verdict (made, not made, not
+recorded, file missing), the design the rig ran and what differs, the slips, the virtual
+rig's replay RMS, and runs that are the same as another student's. Prints the class's
+summary line; on a terminal, a progress bar too. A student's broken lab, a path outside
+its folder or a lab slower than --timeout is that row's error, never a stop. --only NAME
+checks one student again and rewrites that row of the existing outputs. The README's
+section for instructors describes the columns.
+
+Exit status: 0 when the batch finished, whatever the students' rows say; 2 for a mistake
+of the command (no DIR, a bad option, --only without earlier outputs), with one line on
+stderr naming it."""
+
+
 def _positive(name: str):
     """An argparse type: a positive, finite number (else one LabkitError naming the option)."""
     return lambda text: positive(name, text)
+
+
+def _whole(name: str):
+    """An argparse type: a whole number >= 1 (else one LabkitError naming the option)."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = 0
+        if value < 1:
+            raise LabkitError(f"{name} expects a whole number >= 1, got {text!r}")
+        return value
+    return parse
 
 
 def _add_design_options(p: argparse.ArgumentParser) -> None:
@@ -155,6 +187,15 @@ def build_parser() -> argparse.ArgumentParser:
                        description=_IDENTIFY_HELP)
     p.add_argument("run_file", metavar="RUNFILE", help="the logged closed-loop run")
     p.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
+
+    p = sub.add_parser("class-check", help="check a whole class's labs, one row per student",
+                       description=_CLASS_CHECK_HELP)
+    p.add_argument("class_dir", metavar="DIR", help="the class folder: one folder per student, each with its lab.toml")
+    p.add_argument("--out", metavar="DIR", help="where to write class-check.csv and class-check.html (default DIR)")
+    p.add_argument("--jobs", type=_whole("--jobs"), metavar="N", help="worker processes (default: the cores)")
+    p.add_argument("--timeout", type=_positive("--timeout"), default=60.0, metavar="S",
+                   help="time limit of one lab, s (default 60)")
+    p.add_argument("--only", metavar="NAME", help="check this student again and rewrite that row")
 
     rig = sub.add_parser("rig", help="the virtual rig")
     rsub = rig.add_subparsers(dest="rig_command", required=True, parser_class=_Parser)
@@ -508,7 +549,27 @@ def _cmd_calibrate(args: argparse.Namespace) -> None:
     print(f"wrote {args.out}")
 
 
-_COMMANDS = {"design": _cmd_design, "verify-run": _cmd_verify, "identify": _cmd_identify, "rig": _cmd_rig}
+def _cmd_class_check(args: argparse.Namespace) -> None:
+    from labkit.classcheck import check_class
+
+    bar = None
+    if sys.stderr.isatty():
+        import tqdm
+
+        tqdm.tqdm.monitor_interval = 0  # no monitor thread: the workers are forked
+        bar = tqdm.tqdm(total=None, unit="lab", file=sys.stderr, leave=False)
+    try:
+        result = check_class(args.class_dir, out_dir=args.out, jobs=args.jobs, timeout_s=args.timeout,
+                             only=args.only, progress=None if bar is None else bar.update,
+                             on_start=None if bar is None else bar.reset)
+    finally:
+        if bar is not None:
+            bar.close()
+    print(result.summary)
+
+
+_COMMANDS = {"design": _cmd_design, "verify-run": _cmd_verify, "identify": _cmd_identify, "rig": _cmd_rig,
+             "class-check": _cmd_class_check}
 
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None):

@@ -307,7 +307,7 @@ def test_no_command_lists_the_commands(capsys) -> None:
     named = re.search(r"the commands are (.*?) \(", line)
     assert named is not None, line
     commands = named.group(1).split(", ")
-    assert commands == ["design", "verify-run", "identify", "rig"]
+    assert commands == ["design", "verify-run", "identify", "rig", "class-check"]
     for command in commands:  # each is a real command: its help is printed, status 0
         assert main([command, "--help"]) == 0
         assert capsys.readouterr().out.startswith(f"usage: labkit {command}")
