@@ -67,12 +67,16 @@ from typing import Any
 from labkit.errors import LabkitError
 
 __all__ = ["COLUMNS", "CSV_NAME", "HTML_NAME", "LAB_VERDICTS", "SAME_RUN_COUNTS", "SAME_RUN_PWM", "ClassCheck",
-           "HandIn", "Outcome", "RunTrace", "check_class", "check_lab", "find_hand_ins", "lab_verdict", "named_files",
+           "MAX_FILE_BYTES", "HandIn", "Outcome", "RunTrace", "check_class", "check_lab", "find_hand_ins", "lab_verdict", "named_files",
            "replay_each_other", "same_runs", "summary_line"]
 
 CSV_NAME = "class-check.csv"
 HTML_NAME = "class-check.html"
 LAB_FILE = "lab.toml"
+#: How deep in a student's folder its lab file is looked for when it is not at the top.
+_LAB_FILE_DEPTH = 3
+#: The largest file a lab may name, bytes (a run of the course is about 100 kB): a larger one is that row's error.
+MAX_FILE_BYTES = 50_000_000
 #: Output and motor positions of two runs within this many encoder counts on every sample: the same run.
 SAME_RUN_COUNTS = 1
 #: Drives of two runs within this many PWM units on every sample: the same run.
@@ -144,7 +148,8 @@ def named_files(lab_file: Path) -> tuple[tuple[str, Path], ...]:
     ----------
     lab_file : Path
         The lab file (its TOML is read as text; a malformed one names nothing here, and
-        :func:`labkit.config.load_lab` says what is wrong with it).
+        :func:`labkit.config.load_lab` says what is wrong with it). It and each file it names
+        may have at most :data:`MAX_FILE_BYTES`.
 
     Returns
     -------
@@ -155,9 +160,11 @@ def named_files(lab_file: Path) -> tuple[tuple[str, Path], ...]:
     ------
     LabkitError
         A named file outside the lab file's folder (an absolute path, ``..``, a symbolic
-        link that leads out), or one that exists but is not a regular file.
+        link that leads out), one that exists but is not a regular file, or a file too large.
     """
     folder = lab_file.parent.resolve()
+    if lab_file.stat().st_size > MAX_FILE_BYTES:
+        raise LabkitError(f"{LAB_FILE}: larger than {MAX_FILE_BYTES // 1_000_000} MB (expected a lab file)")
     try:
         doc = tomllib.loads(lab_file.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError):
@@ -179,6 +186,8 @@ def named_files(lab_file: Path) -> tuple[tuple[str, Path], ...]:
         path = (folder / given).resolve()
         if path.exists() and not path.is_file():
             raise LabkitError(f"{where}: not a regular file")
+        if path.is_file() and path.stat().st_size > MAX_FILE_BYTES:
+            raise LabkitError(f"{where}: larger than {MAX_FILE_BYTES // 1_000_000} MB (expected a lab data file)")
         found.append((f"[{section}] {key}", path))
     return tuple(found)
 
@@ -198,8 +207,14 @@ def _hand_in(student: str, folder: Path) -> HandIn:
     top = folder / LAB_FILE
     if top.is_symlink() or top.is_file():
         candidates = [top]
-    else:
-        candidates = sorted(p for p in folder.rglob(LAB_FILE) if p.is_file() or p.is_symlink())
+    else:  # the one lab.toml further down (symbolic links to folders are not followed)
+        candidates = []
+        for here, dirs, files in os.walk(folder):
+            depth = len(Path(here).relative_to(folder).parts)
+            dirs[:] = sorted(d for d in dirs if not d.startswith(".")) if depth < _LAB_FILE_DEPTH else []
+            if LAB_FILE in files and (Path(here, LAB_FILE).is_file() or Path(here, LAB_FILE).is_symlink()):
+                candidates.append(Path(here, LAB_FILE))
+        candidates.sort()
     if not candidates:
         return HandIn(student, folder, None, f"no {LAB_FILE} in the folder")
     if len(candidates) > 1:
@@ -492,8 +507,7 @@ def _run_pool(tasks: list[tuple[str, Path]], jobs: int, timeout_s: float):
                 key, lab_file = w.task
                 if w.conn in ready:
                     try:
-                        got_key, outcome = w.conn.recv()
-                        assert got_key == key
+                        _, outcome = w.conn.recv()
                     except (EOFError, OSError):
                         outcome = _error(f"the check stopped (its process ended with status {w.process.exitcode})",
                                          None)
@@ -734,7 +748,8 @@ def check_class(class_dir: str | os.PathLike, *, out_dir: str | os.PathLike | No
     if progress is not None and done:
         progress(done)
     if tasks:
-        _warm_up()
+        if len(tasks) > jobs:  # workers will take several labs each: start them warm
+            _warm_up()
         for key, outcome in _run_pool([(k, hs[0].lab_file) for k, hs in tasks.items()], jobs, timeout_s):
             for h in tasks[key]:
                 outcomes[h.student] = outcome

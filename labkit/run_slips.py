@@ -107,8 +107,8 @@ def run_slips(part: Part) -> tuple[Slip, ...]:
     known = getattr(rc, "known_as", None)
     if known is not None:
         found.append(Slip("known_run", known))
-    if part.made_with_design or part.identification is None or rc.sample_time_ok is False:
-        return tuple(found)
+    if part.identification is None or rc.sample_time_ok is False or not part.verdict.off:
+        return tuple(found)  # no law, another T, or nothing off from the design for a slip to explain
     design = part.lab.controller
     K_typed = _typed(design.K, TYPED_GAIN_DECIMALS)
     if _fits(part, dataclasses.replace(design, two_K=2.0 * design.two_K)):
