@@ -133,8 +133,8 @@ def _inside(path: Path, folder: Path) -> bool:
     return path == folder or folder in path.parents
 
 
-#: The lab file's keys that name files: [design]'s file keys, and [part_a]/[part_b]'s.
 def _file_keys() -> tuple[tuple[str, str], ...]:
+    """The lab file's keys that name files: [design]'s file keys, and [part_a]/[part_b]'s."""
     from labkit.config import DESIGN_KEYS
 
     design = tuple(("design", k.key) for k in DESIGN_KEYS if k.kind == "file")
@@ -843,8 +843,7 @@ def html_text(rows: Iterable[Mapping[str, str]], summary: str, title: str) -> st
              "<thead><tr>" + "".join(f"<th>{e(h)}</th>" for h, _ in cols) + "</tr></thead>", "<tbody>"]
     for r in rows:
         css = "v-" + r["verdict"].replace(" ", "-")
-        cells = "".join(f'<td class="{"flags" if h == "flags" else ""}">{e(get(r))}</td>'.replace(' class=""', "")
-                        for h, get in cols)
+        cells = "".join(('<td class="flags">' if h == "flags" else "<td>") + f"{e(get(r))}</td>" for h, get in cols)
         lines.append(f'<tr class="{css}">{cells}</tr>')
     lines += ["</tbody>", "</table>", "</body>", "</html>", ""]
     return "\n".join(lines)

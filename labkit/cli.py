@@ -552,18 +552,20 @@ def _cmd_calibrate(args: argparse.Namespace) -> None:
 def _cmd_class_check(args: argparse.Namespace) -> None:
     from labkit.classcheck import check_class
 
-    bar = None
-    if sys.stderr.isatty():
-        import tqdm
+    bars = []
 
-        tqdm.tqdm.monitor_interval = 0  # no monitor thread: the workers are forked
-        bar = tqdm.tqdm(total=None, unit="lab", file=sys.stderr, leave=False)
+    def start(total: int) -> None:  # a progress bar on a terminal only: on a pipe, nothing but the summary
+        if sys.stderr.isatty():
+            import tqdm
+
+            tqdm.tqdm.monitor_interval = 0  # no monitor thread: the workers are forked
+            bars.append(tqdm.tqdm(total=total, unit="lab", file=sys.stderr, leave=False))
+
     try:
         result = check_class(args.class_dir, out_dir=args.out, jobs=args.jobs, timeout_s=args.timeout,
-                             only=args.only, progress=None if bar is None else bar.update,
-                             on_start=None if bar is None else bar.reset)
+                             only=args.only, on_start=start, progress=lambda n: [b.update(n) for b in bars])
     finally:
-        if bar is not None:
+        for bar in bars:
             bar.close()
     print(result.summary)
 

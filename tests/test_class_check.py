@@ -267,6 +267,24 @@ def test_the_page_is_self_contained_and_escapes_what_students_typed(made_class, 
     assert "<b>x</b>" not in classcheck.html_text(rows, result.summary, "t")
 
 
+@pytest.mark.book
+def test_the_page_shows_every_row_and_the_summary_offline_in_chromium(made_class) -> None:
+    from browser import chromium
+
+    _, truth, result, _ = made_class
+    with chromium() as browser:
+        context = browser.new_context(offline=True)
+        page = context.new_page()
+        asked = []
+        page.on("request", lambda r: asked.append(r.url))
+        page.goto(result.html_path.as_uri())
+        assert page.locator("tbody tr").count() == len(truth)
+        assert page.locator("tbody tr.v-error").count() == sum(t.verdict == "error" for t in truth.values())
+        assert result.summary in page.inner_text("p.summary")
+        context.close()
+    assert asked == [result.html_path.as_uri()]
+
+
 def test_a_formula_typed_by_a_student_is_not_one_in_the_csv(made_class) -> None:
     root, _, _, _ = made_class
     text = (root / classcheck.CSV_NAME).read_text(encoding="utf-8")
@@ -316,6 +334,25 @@ def test_the_instructors_mistakes_exit_2_with_one_line(tmp_path, capsys) -> None
         assert len(err) == 1 and words in err[0], err
 
 
+class Terminal(io.StringIO):
+    """stderr as a terminal: what is written to it is kept."""
+
+    def isatty(self) -> bool:
+        return True
+
+
+def test_a_progress_bar_on_a_terminal_and_nothing_but_the_summary_on_a_pipe(tmp_path, monkeypatch, capsys) -> None:
+    student_lab(tmp_path / "one", seed=3)
+    summary = "1 lab: 0 made, 0 not made, 1 not recorded, 0 file missing, 0 errors; 0 with copied runs\n"
+    assert main(["class-check", str(tmp_path)]) == 0
+    assert capsys.readouterr() == (summary, "")
+    terminal = Terminal()
+    monkeypatch.setattr("sys.stderr", terminal)
+    assert main(["class-check", str(tmp_path)]) == 0
+    assert capsys.readouterr().out == summary
+    assert "1/1" in terminal.getvalue() and "lab" in terminal.getvalue()
+
+
 def slow_check(original, slow: str):
     def check(lab_file: Path):
         if lab_file.parent.name == slow:
@@ -347,11 +384,12 @@ def test_identical_labs_are_computed_once_and_the_outputs_repeat(tmp_path) -> No
     shutil.copytree(tmp_path / "one", tmp_path / "two")
     shutil.copytree(tmp_path / "one", tmp_path / "three")
     (tmp_path / "three" / "lab.toml").write_text((tmp_path / "three" / "lab.toml").read_text() + "\n")
-    first = classcheck.check_class(tmp_path, jobs=2)
+    first = classcheck.check_class(tmp_path, jobs=2, out_dir=tmp_path / "marks")
+    assert [r["student"] for r in first.rows] == ["one", "three", "two"]  # the output folder is no student
     keys = {h.student: h.key for h in classcheck.find_hand_ins(tmp_path)}
     assert keys["one"] == keys["two"] != keys["three"]
     csv_bytes, html_bytes = first.csv_path.read_bytes(), first.html_path.read_bytes()
-    again = classcheck.check_class(tmp_path, jobs=1)
+    again = classcheck.check_class(tmp_path, jobs=1, out_dir=tmp_path / "marks")
     assert again.csv_path.read_bytes() == csv_bytes and again.html_path.read_bytes() == html_bytes
     assert [r["verdict"] for r in again.rows] == ["not recorded"] * 3
 
