@@ -35,10 +35,14 @@ Copied work (:func:`same_runs`)
     the same set point on every sample, and on every sample the output position and the motor
     position within one encoder count (:data:`SAME_RUN_COUNTS`) and the drive within one PWM
     unit (:data:`SAME_RUN_PWM`) of each other. That is what a copy re-saved, re-typed or
-    touched up by a count looks like; two honest runs never are: the encoders' sub-count phase
+    touched up by a count looks like. Two honest runs are not: the encoders' sub-count phase
     differs from one run to the next, and through the rig's friction and gear play two runs of
-    one design on one rig drift apart by many counts and PWM units. Both rows are flagged
-    (``flags``: ``part_a: same run as <student>``).
+    one design on one rig drift apart by many counts and PWM units. (On the virtual rig, whose
+    only run-to-run noise is that phase, two runs replay each other only when both encoders'
+    phases agree within a few thousandths of a count.) Both rows are flagged (``flags``:
+    ``part_a: same run as <student>``). Pairs are first sifted by a necessary condition on sums
+    over blocks of samples (:func:`_candidate_pairs`), so a class of hundreds of distinct runs
+    is compared in well under a second.
 
 The outputs (:data:`COLUMNS`), written into DIR unless ``--out`` names another folder:
 ``class-check.csv`` (one row per student, sorted by folder name) and ``class-check.html``
@@ -568,6 +572,34 @@ def replay_each_other(a: RunTrace, b: RunTrace) -> bool:
                 and np.max(np.abs(a.pwm - b.pwm), initial=0) <= SAME_RUN_PWM)
 
 
+#: Samples per block of :func:`_candidate_pairs`' necessary condition.
+_BLOCK = 25
+
+
+def _candidate_pairs(traces: list[RunTrace]):
+    """Pairs (i, j), i < j, of runs of one length that may be the same run: a necessary condition, vectorised.
+
+    Two runs within ``b`` of each other on every sample have block sums (over :data:`_BLOCK`
+    samples) within ``_BLOCK·b`` of each other, for the output and motor positions and the drive;
+    only pairs that pass are compared sample by sample.
+    """
+    import numpy as np
+
+    if len(traces) < 2:
+        return
+    n = traces[0].output.size
+    starts = np.arange(0, n, _BLOCK)
+    sums = [np.array([np.add.reduceat(getattr(t, name), starts) for t in traces])
+            for name in ("output", "motor", "pwm")]
+    limits = (_BLOCK * SAME_RUN_COUNTS, _BLOCK * SAME_RUN_COUNTS, _BLOCK * SAME_RUN_PWM)
+    for i in range(len(traces) - 1):
+        ok = np.ones(len(traces) - i - 1, dtype=bool)
+        for block_sums, limit in zip(sums, limits):
+            ok &= np.max(np.abs(block_sums[i + 1:] - block_sums[i]), axis=1) <= limit
+        for j in np.flatnonzero(ok):
+            yield i, i + 1 + int(j)
+
+
 def same_runs(runs: Mapping[tuple[str, str], RunTrace]) -> dict[tuple[str, str], tuple[tuple[str, str], ...]]:
     """Which runs of a class are the same run (:func:`replay_each_other`), across students and within one.
 
@@ -589,17 +621,10 @@ def same_runs(runs: Mapping[tuple[str, str], RunTrace]) -> dict[tuple[str, str],
         groups.setdefault((t.setpoint.shape, round(t.sample_time_s, 9), t.setpoint.tobytes()), []).append(d)
     linked: dict[str, set[str]] = {d: {d} for d in unique}
     for digests in groups.values():
-        # |sum(a − b)| ≤ n·bound is needed for the same run: only such pairs are compared sample by sample
-        n = unique[digests[0]].setpoint.size
-        ordered = sorted(digests, key=lambda d: int(unique[d].output.sum()))
-        sums = [int(unique[d].output.sum()) for d in ordered]
-        for i, d in enumerate(ordered):
-            for j in range(i + 1, len(ordered)):
-                if sums[j] - sums[i] > n * SAME_RUN_COUNTS:
-                    break
-                if replay_each_other(unique[d], unique[ordered[j]]):
-                    linked[d].add(ordered[j])
-                    linked[ordered[j]].add(d)
+        for i, j in _candidate_pairs([unique[d] for d in digests]):
+            if replay_each_other(unique[digests[i]], unique[digests[j]]):
+                linked[digests[i]].add(digests[j])
+                linked[digests[j]].add(digests[i])
     out = {}
     for who, trace in runs.items():
         others = sorted(o for d in linked[trace.digest] for o in by_digest[d] if o != who)

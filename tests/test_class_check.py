@@ -15,6 +15,8 @@ import shutil
 import time
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
 import pytest
 
 pytest.importorskip("labkit.ran_design", reason="class-check needs issue 21's ran design (branch runs-core)")
@@ -27,7 +29,7 @@ from labkit.errors import LabkitError
 from labkit.design import design_chain
 from labkit.io import read_run, write_run
 from labkit.lab import Lab
-from labkit.rig import course_profile, load_params, simulate_run
+from labkit.rig import course_profile, load_params, simulate_run, simulate_runs_batch
 
 SHIPPED = DEFAULT_LAB.parent
 
@@ -228,21 +230,24 @@ def test_copies_are_flagged_in_both_rows_and_honest_runs_are_not(made_class) -> 
 
 
 def test_two_honest_runs_of_one_design_do_not_replay_each_other(tmp_path) -> None:
-    lab = design_of()
-    params, sp = load_params(), course_profile()
-    traces = []
-    for seed in (1, 2, 3):
-        path = tmp_path / f"A_{seed}.M"
-        write_run(path, simulate_run(params, 445, sp, lab.controller, seed=seed, warn=False).frame())
-        traces.append(classcheck.run_trace(path))
-    for i in range(3):
-        for j in range(i + 1, 3):
-            assert not classcheck.replay_each_other(traces[i], traces[j])
+    # the virtual rig's run-to-run noise is the encoders' sub-count phase: ten runs of one design, phases 0.1 count apart
+    lab, sp = design_of(), course_profile()
+    phases = np.array([[i / 10 for i in range(10)], [(3 * i % 10) / 10 + 0.05 for i in range(10)]])
+    b = simulate_runs_batch(load_params(), 445, sp, [lab.controller] * 10, encoder_offsets=phases, warn=False)
+    traces = {}
+    for k in range(10):
+        frame = {"time_s": b.time_s, "setpoint_counts": sp, "motor_counts": b.motor_counts[:, k],
+                 "output_counts": b.output_counts[:, k], "error_counts": sp - b.output_counts[:, k],
+                 "motor_speed_counts_per_s": b.motor_speed_counts_per_s[:, k], "pwm": b.pwm[:, k]}
+        write_run(tmp_path / f"A_{k}.M", pd.DataFrame(frame))
+        traces[(f"s{k}", "part_a")] = classcheck.run_trace(tmp_path / f"A_{k}.M")
+    assert classcheck.same_runs(traces) == {}
     near_copy(tmp_path / "A_1.M", tmp_path / "copy.M")
     copy = classcheck.run_trace(tmp_path / "copy.M")
-    assert copy.digest != traces[0].digest and classcheck.replay_each_other(traces[0], copy)
-    found = classcheck.same_runs({("x", "part_a"): traces[0], ("y", "part_a"): traces[1], ("z", "part_b"): copy})
-    assert found == {("x", "part_a"): (("z", "part_b"),), ("z", "part_b"): (("x", "part_a"),)}
+    assert copy.digest != traces[("s1", "part_a")].digest
+    assert classcheck.replay_each_other(traces[("s1", "part_a")], copy)
+    found = classcheck.same_runs({**traces, ("z", "part_b"): copy})
+    assert found == {("s1", "part_a"): (("z", "part_b"),), ("z", "part_b"): (("s1", "part_a"),)}
 
 
 def test_the_summary_counts_the_rows(made_class) -> None:
