@@ -340,8 +340,8 @@ def _num(x: float | None, fmt: str = ".6g") -> str:
     return format(float(x) + 0.0, fmt)
 
 
-def _error(message: str, folder: Path | None, cells: Mapping[str, str] = {}) -> Outcome:  # noqa: B006 - read only
-    return Outcome({**cells, "status": "error", "message": _one_line(message, folder), "verdict": "error"})
+def _error(message: str, folder: Path | None, cells: Mapping[str, str] | None = None) -> Outcome:
+    return Outcome({**(cells or {}), "status": "error", "message": _one_line(message, folder), "verdict": "error"})
 
 
 _SLIP_WORDS = {
@@ -436,7 +436,8 @@ def check_lab(lab_file: Path) -> Outcome:
             return _error(str(exc), folder, cells)
         except Exception as exc:  # noqa: BLE001 - a student's file must never stop the batch
             return _error(f"internal error: {type(exc).__name__}: {exc}", folder, cells)
-    seen = dict.fromkeys([*checks, *(str(w.message) for w in caught)])
+    # the lab's own checks, and the package's warnings (LabkitWarning, RigWarning); not numpy's arithmetic
+    seen = dict.fromkeys([*checks, *(str(w.message) for w in caught if issubclass(w.category, UserWarning))])
     cells.update(status="ok", message="", warnings=" | ".join(_one_line(m, folder) for m in seen))
     return Outcome(cells, runs)
 
