@@ -19,8 +19,6 @@ import numpy as np
 import pandas as pd
 import pytest
 
-pytest.importorskip("labkit.ran_design", reason="class-check needs issue 21's ran design (branch runs-core)")
-
 from labkit import classcheck
 from labkit.checklist import typed_value
 from labkit.cli import main
