@@ -70,9 +70,9 @@ from typing import Any
 
 from labkit.errors import LabkitError
 
-__all__ = ["COLUMNS", "CSV_NAME", "HTML_NAME", "LAB_VERDICTS", "SAME_RUN_COUNTS", "SAME_RUN_PWM", "ClassCheck",
-           "MAX_FILE_BYTES", "HandIn", "Outcome", "RunTrace", "check_class", "check_lab", "find_hand_ins", "lab_verdict", "named_files",
-           "replay_each_other", "same_runs", "summary_line"]
+__all__ = ["COLUMNS", "CSV_NAME", "HTML_NAME", "LAB_VERDICTS", "MAX_FILE_BYTES", "SAME_RUN_COUNTS", "SAME_RUN_PWM",
+           "ClassCheck", "HandIn", "Outcome", "RunTrace", "check_class", "check_lab", "csv_text", "find_hand_ins",
+           "html_text", "lab_verdict", "named_files", "replay_each_other", "run_trace", "same_runs", "summary_line"]
 
 CSV_NAME = "class-check.csv"
 HTML_NAME = "class-check.html"
@@ -88,8 +88,9 @@ SAME_RUN_PWM = 1
 #: A lab's verdict (:func:`lab_verdict`), in the summary's order.
 LAB_VERDICTS = ("made", "not made", "not recorded", "file missing", "error")
 PARTS = ("part_a", "part_b")
-_RAN = ("A", "B", "tau", "T", "K")
+#: The ran design's columns (``part_a_ran_B`` ...) and their keys in :data:`labkit.ran_design.DESIGN_NUMBERS`.
 _RAN_KEYS = {"A": "A", "B": "B", "tau": "tau", "T": "sample_time", "K": "K"}
+_RAN = tuple(_RAN_KEYS)
 
 #: The columns of class-check.csv, in order (the README's instructor section says what each holds).
 COLUMNS = (
@@ -513,10 +514,10 @@ def _run_pool(tasks: list[tuple[str, Path]], jobs: int, timeout_s: float):
                 if w.conn in ready:
                     try:
                         _, outcome = w.conn.recv()
-                    except (EOFError, OSError):
+                    except (EOFError, OSError):  # the worker died: say how, and replace it
+                        w.stop(kill=True)
                         outcome = _error(f"the check stopped (its process ended with status {w.process.exitcode})",
                                          None)
-                        w.stop(kill=True)
                         workers[i] = _Worker(ctx)
                     else:
                         w.task = None

@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import io
+import os
 import shutil
 import time
 from pathlib import Path
@@ -356,30 +357,34 @@ def test_a_progress_bar_on_a_terminal_and_nothing_but_the_summary_on_a_pipe(tmp_
     assert "1/1" in terminal.getvalue() and "lab" in terminal.getvalue()
 
 
-def slow_check(original, slow: str):
+def slow_check(original, slow: str, crash: str):
     def check(lab_file: Path):
         if lab_file.parent.name == slow:
             time.sleep(3600)  # a test hook: this lab never ends
+        if lab_file.parent.name == crash:
+            os._exit(3)  # and this one ends its process
         return original(lab_file)
     return check
 
 
-def test_a_slow_lab_is_a_timeout_row_and_the_batch_goes_on(tmp_path, monkeypatch, capsys) -> None:
+def test_a_slow_lab_is_a_timeout_row_a_crash_an_error_row_and_the_batch_goes_on(tmp_path, monkeypatch, capsys) -> None:
     lab = design_of()
     student_lab(tmp_path / "a_slow", controller_a=lab.controller, controller_b=lab.controller, seed=1)
     student_lab(tmp_path / "b_quick", seed=2)
     (tmp_path / "c_broken").mkdir()
     (tmp_path / "c_broken" / "lab.toml").write_text("[design]\n")
-    monkeypatch.setattr(classcheck, "check_lab", slow_check(classcheck.check_lab, "a_slow"))
+    student_lab(tmp_path / "d_crash", seed=4)
+    monkeypatch.setattr(classcheck, "check_lab", slow_check(classcheck.check_lab, "a_slow", "d_crash"))
     started = time.perf_counter()
     assert main(["class-check", str(tmp_path), "--jobs", "1", "--timeout", "4"]) == 0
     assert time.perf_counter() - started < 60
     out = capsys.readouterr().out
-    assert out == "3 labs: 0 made, 0 not made, 1 not recorded, 0 file missing, 2 errors; 0 with copied runs\n"
+    assert out == "4 labs: 0 made, 0 not made, 1 not recorded, 0 file missing, 3 errors; 0 with copied runs\n"
     rows = rows_of(tmp_path / classcheck.CSV_NAME)
     assert (rows["a_slow"]["status"], rows["a_slow"]["message"]) == ("error", "timeout")
     assert rows["b_quick"]["status"] == "ok" and rows["b_quick"]["verdict"] == "not recorded"
     assert rows["c_broken"]["message"] == "lab.toml: [design] missing key 'gear_ratio'"
+    assert rows["d_crash"]["message"] == "the check stopped (its process ended with status 3)"
 
 
 def test_identical_labs_are_computed_once_and_the_outputs_repeat(tmp_path) -> None:
