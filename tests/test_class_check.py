@@ -387,12 +387,21 @@ def test_a_slow_lab_is_a_timeout_row_a_crash_an_error_row_and_the_batch_goes_on(
     assert rows["d_crash"]["message"] == "the check stopped (its process ended with status 3)"
 
 
-def test_identical_labs_are_computed_once_and_the_outputs_repeat(tmp_path) -> None:
+def test_identical_labs_are_computed_once_and_the_outputs_repeat(tmp_path, monkeypatch) -> None:
     student_lab(tmp_path / "one", seed=5, name="Same")
     shutil.copytree(tmp_path / "one", tmp_path / "two")
     shutil.copytree(tmp_path / "one", tmp_path / "three")
     (tmp_path / "three" / "lab.toml").write_text((tmp_path / "three" / "lab.toml").read_text() + "\n")
+    computed, original = tmp_path / "computed.txt", classcheck.check_lab
+
+    def counted(lab_file: Path):  # the workers are forked: they tell the test through a file
+        with computed.open("a") as fh:
+            fh.write(f"{lab_file.parent.name}\n")
+        return original(lab_file)
+
+    monkeypatch.setattr(classcheck, "check_lab", counted)
     first = classcheck.check_class(tmp_path, jobs=2, out_dir=tmp_path / "marks")
+    assert sorted(computed.read_text().split()) == ["one", "three"]
     assert [r["student"] for r in first.rows] == ["one", "three", "two"]  # the output folder is no student
     keys = {h.student: h.key for h in classcheck.find_hand_ins(tmp_path)}
     assert keys["one"] == keys["two"] != keys["three"]
