@@ -669,7 +669,8 @@ def _cmd_class_check(args: argparse.Namespace) -> None:
             import tqdm
 
             tqdm.tqdm.monitor_interval = 0  # no monitor thread: the workers are forked
-            bars.append(tqdm.tqdm(total=total, unit="lab", file=sys.stderr, leave=False))
+            # every lab drawn (mininterval 0): a batch that ends within tqdm's default 0.1 s still shows its count
+            bars.append(tqdm.tqdm(total=total, unit="lab", file=sys.stderr, leave=False, mininterval=0))
 
     try:
         result = check_class(args.class_dir, out_dir=args.out, jobs=args.jobs, timeout_s=args.timeout,
