@@ -27,9 +27,10 @@ pass them through here. The package's modules:
 - :mod:`~labkit.display.loops`: the root locus's numbers, the rig's inputs, the drive's table (chapters 3-5);
 - :mod:`~labkit.display.runs`: a Part's plant and controller, and the tables of its checks and comparisons (chapters 6-7);
 - :mod:`~labkit.display.virtual`: the table of the virtual rig's gap shares (chapter 6);
+- :mod:`~labkit.display.stages`: the markers that show a Markdown cell only in its case (``only``);
 - :mod:`~labkit.display.report`: the published report's audit (chapters 7-9);
 - :mod:`~labkit.display.explorer`: the explorer of τ and T, live and on the page (chapter 10);
-- :mod:`~labkit.display.handin`: the hand-in report's title page.
+- :mod:`~labkit.display.handin`: the hand-in report's title page and its table of files.
 
 Everything public is a name of this package, so a chapter writes ``display.number(...)``; each
 is imported from its module on first use. Nothing here imports IPython or matplotlib (the
@@ -41,27 +42,31 @@ from labkit._lazy import lazy_package
 # Each name is imported from its submodule on first use (labkit._lazy): the command line, which
 # uses number and values, imports numbers and equations only.
 lazy_package(__name__, {
-    **dict.fromkeys(("and_list", "change", "Format", "format_latex", "format_text", "FORMATS", "Markdown",
-                     "Number", "number", "POLE", "same", "Text", "twice"), "numbers"),
-    **dict.fromkeys(("design_of", "Equation", "Equations", "equations", "factors_latex", "LEFT_SIDES",
-                     "poly_latex", "tf_latex", "together", "transfer_function", "Values", "values"), "equations"),
+    **dict.fromkeys(("and_list", "change", "Format", "format_latex", "format_text", "FORMATS", "Markdown", "Number",
+                     "number", "POLE", "same", "Text", "twice"), "numbers"),
+    **dict.fromkeys(("design_of", "Equation", "Equations", "equations", "factors_latex", "Numbered", "numbered",
+                     "NumberedEquation", "LEFT_SIDES", "poly_latex", "tf_latex", "together", "transfer_function",
+                     "Values", "values"), "equations"),
     **dict.fromkeys(("Block", "listing", "Note", "Table", "table"), "tables"),
     **dict.fromkeys(("Figure", "figure"), "figures"),
-    **dict.fromkeys(("span", "step_label", "step_table", "STEP_HEADER", "time_cell"), "steps"),
+    **dict.fromkeys(("counts_text", "span", "step_label", "step_table", "STEP_HEADER", "tally", "time_cell"), "steps"),
     **dict.fromkeys(("RECORD_STATES", "record_state", "record_table", "TypedNumbers", "typed_numbers"), "checklist"),
-    **dict.fromkeys(("changed_values", "commands", "data_origin", "files_table", "lab_file", "LINE_CHARACTERS",
-                     "path", "Scales", "scales"), "files"),
+    **dict.fromkeys(("changed_values", "commands", "data_origin", "files_table", "lab_file", "LINE_CHARACTERS", "path",
+                     "Scales", "scales"), "files"),
     **dict.fromkeys(("fit_table", "plant_choice_table", "plant_match_table", "plant_name", "zoh_terms"), "plant"),
-    **dict.fromkeys(("complex_text", "demand_table", "locus_equations", "locus_values", "LocusEquations",
-                     "LocusValues", "rig_error", "rig_inputs_table"), "loops"),
-    **dict.fromkeys(("arm_plant", "arm_table", "clip_table", "controller_equation", "law_table", "pole_table",
-                     "pole_text", "rival_table", "run_check_table"), "runs"),
+    **dict.fromkeys(("complex_text", "demand_table", "locus_equations", "locus_values", "LocusEquations", "LocusValues",
+                     "rig_error", "rig_inputs_table"), "loops"),
+    **dict.fromkeys(("arm_plant", "arm_table", "clip_table", "controller_equation", "DESIGN_SYMBOLS", "design_table",
+                     "design_values", "law_table", "pole_table", "pole_text", "rival_table", "run_check_table",
+                     "with_error"), "runs"),
     **dict.fromkeys(("gap_table", "SHARE"), "virtual"),
-    **dict.fromkeys(("EXPLORER_CLASS", "Explorer", "explorer", "explorer_readouts", "explorer_values",
-                     "ExplorerValues", "slider_labels"), "explorer"),
+    **dict.fromkeys(("only",), "stages"),
+    **dict.fromkeys(("EXPLORER_CLASS", "Explorer", "explorer", "explorer_readouts", "explorer_values", "ExplorerValues",
+                     "slider_labels"), "explorer"),
     **dict.fromkeys(("audit_label", "AUDIT_LABELS", "audit_table", "audit_values", "AuditValues", "CAUSE_WORDS",
                      "inputs_table", "lab_audit_table", "printed_format", "report_plant_note", "routes_table"), "report"),
-    **dict.fromkeys(("STUDENT_LABELS", "student_lines"), "handin"),
+    **dict.fromkeys(("coefficient_names", "design_numbers", "REPORT_DPI", "report_files_table", "STUDENT_LABELS",
+                     "student_lines"), "handin"),
 })
 
 __all__ = [
@@ -81,9 +86,13 @@ __all__ = [
     "commands",
     "complex_text",
     "controller_equation",
+    "counts_text",
     "data_origin",
     "demand_table",
     "design_of",
+    "DESIGN_SYMBOLS",
+    "design_table",
+    "design_values",
     "Equation",
     "equations",
     "Equations",
@@ -118,6 +127,7 @@ __all__ = [
     "Note",
     "Number",
     "number",
+    "only",
     "path",
     "plant_choice_table",
     "plant_match_table",
@@ -147,8 +157,16 @@ __all__ = [
     "step_table",
     "STUDENT_LABELS",
     "student_lines",
+    "REPORT_DPI",
+    "report_files_table",
+    "coefficient_names",
+    "design_numbers",
+    "Numbered",
+    "numbered",
+    "NumberedEquation",
     "Table",
     "table",
+    "tally",
     "Text",
     "tf_latex",
     "time_cell",
@@ -159,5 +177,6 @@ __all__ = [
     "TypedNumbers",
     "Values",
     "values",
+    "with_error",
     "zoh_terms",
 ]

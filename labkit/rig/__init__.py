@@ -25,7 +25,8 @@ from labkit._lazy import lazy_package
 # Each name is imported from its submodule on first use (labkit._lazy), so that the design's
 # checks, which ask labkit.rig.is_virtual, do not import the numba-compiled simulation.
 lazy_package(__name__, {
-    **dict.fromkeys(("REPORT_DESIGN", "course_profile", "make_data", "report_controller"), "data"),
+    **dict.fromkeys(("REPORT_DESIGN", "course_profile", "make_data", "report_controller", "shipped_controller",
+                     "shipped_design"), "data"),
     **dict.fromkeys(("SHIPPED_FILES", "SHIPPED_RUN_ARMS_MM", "is_virtual", "shipped_file", "shipped_run_arm_mm"),
                     "shipped"),
     **dict.fromkeys(("Fidelity", "RunFigures", "StepTestFigures", "fidelity"), "fidelity"),
@@ -67,6 +68,8 @@ __all__ = [
     "params_text",
     "replay",
     "report_controller",
+    "shipped_controller",
+    "shipped_design",
     "round_controller",
     "save_params",
     "simulate_run",
