@@ -31,9 +31,12 @@ check_lab = $(call stop_on_mistake,$(shell $(PY) -m labkit.preflight --make))
 stop_on_mistake = $(if $(filter-out 0,$(.SHELLSTATUS)),$\
 	$(error $(or $1,python -m labkit.preflight failed with status $(.SHELLSTATUS) (see above))))
 
-# Build the HTML from clean, executing every notebook once (JOBS chapters at a time); any
-# warning fails the build. The build goes to _build/next and replaces _build/html only when it
-# succeeded: a failed build keeps the last good book, and its logs go to _build/reports.
+# Build the HTML when anything it is built from changed (the lab file and the files it names, the
+# chapters, _config.yml, _toc.yml, book/_ext, labkit: content hashes, recorded in
+# _build/html/_labkit_build.json), executing the notebooks JOBS at a time in warm kernels (only the
+# chapters that changed, when nothing else did); nothing changed, nothing runs. Any warning fails
+# the build. The build goes to _build/next and replaces _build/html only when it succeeded: a
+# failed build keeps the last good book, and its logs go to _build/reports.
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 book: $(STAMP)
 	@$(check_lab)
@@ -60,7 +63,7 @@ check: $(STAMP)
 
 # The whole suite: unit, property, real-data and nbmake tests, the checks of the built pages in
 # Chromium and of every chapter in JupyterLab, for the shipped lab and another student's. The
-# book is built first (from clean) so that the page checks read this very tree; tests that
+# book is built first (when this tree changed) so that the page checks read this very tree; tests that
 # share a build or a JupyterLab run stay on one worker (--dist loadgroup).
 test: book
 	$(PY) -m pytest -n 2 --dist loadgroup --nbmake tests book

@@ -18,6 +18,7 @@ import hashlib
 import importlib.util
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -218,8 +219,7 @@ Traceback (most recent call last):
     raise CellExecutionError.from_cell_and_msg(cell, exec_reply_content)
 nbclient.exceptions.CellExecutionError: An error occurred while executing the following cell:
 ------------------
-lab = Lab.load()
-part = lab.part_a
+x = 1
 ------------------
 
 
@@ -243,7 +243,7 @@ def test_a_chapters_error_is_its_own_message_in_one_line():
 
 def fake_jupyter_book(html_files: dict[str, str], warnings_text: str = "", status: int = 0):
     """Stands in for ``jupyter-book build``: writes ``html_files`` into the build's html folder."""
-    def run(argv, jobs):
+    def run(argv, jobs, write_all=False):
         stage = Path(argv[argv.index("--path-output") + 1])
         for name, text in html_files.items():
             path = stage / "_build" / "html" / name
@@ -276,7 +276,7 @@ def run_build(book: Path, monkeypatch, fake) -> tuple[int, list[str]]:
     said = []
     monkeypatch.setattr(build, "_jupyter_book", fake)
     monkeypatch.chdir(book)
-    status = build.build([".", "--builder", "html", "-n", "-W", "--keep-going"], 2, say=said.append)
+    status = build.build([".", "--builder", "html", "-n", "-W", "--keep-going"], 2, say=said.append, warm=False)
     assert not (book / "_build" / "next").exists(), "the staging folder is left behind"
     return status, said
 
@@ -290,13 +290,16 @@ def test_a_failed_chapter_is_named_last_with_its_error_and_the_last_good_book_st
                              " [mystnb.eval]\n", status=1)
     status, said = run_build(last_good_book, monkeypatch, fake)
     assert status == 1
-    assert said[-1] == ("book/06_part_a.ipynb: LabkitError: /x/lab.toml: [part_a] run_file: no such file (/x/A.M);"
-                        " record the run, or point the key at it")
-    assert "the last good book is kept in _build/html" in said[-2] and "_build/reports" in said[-2], said
+    where = 'book/06_part_a.ipynb: cell [2], under the heading "A chapter", line 2:'
+    message = "LabkitError: /x/lab.toml: [part_a] run_file: no such file (/x/A.M); record the run, or point the key at it"
+    assert said[-3:] == [where, "    --> 139     raise LabkitError(", f"    {message}"], said
+    assert "the last good book is kept in _build/html" in said[-4] and "_build/reports" in said[-4], said
     assert "NameError" not in "\n".join(said), "a warning that follows from the failure is shown"
     assert tree_hash(last_good_book / "_build" / "html") == before
     reports = last_good_book / "_build" / "reports"
-    assert (reports / "book" / "06_part_a.err.log").read_text(encoding="utf-8") == REPORT
+    report = (reports / "book" / "06_part_a.err.log").read_text(encoding="utf-8")
+    assert "\x1b[" not in report, "the chapter's report has ANSI colour codes"
+    assert report.startswith(f"{where}\n") and build._ANSI.sub("", REPORT) in report
     assert "NameError: name 'v'" in (reports / "warnings.log").read_text(encoding="utf-8")
     assert "reading sources" in (reports / "build.log").read_text(encoding="utf-8")
 
@@ -331,13 +334,14 @@ def test_a_good_build_replaces_the_book_and_says_where_it_is(last_good_book, mon
     assert status == 0
     out = last_good_book / "_build"
     assert (out / "html" / "index.html").read_text(encoding="utf-8") == "the new book"
-    assert not (out / "reports").exists() and not (out / ".doctrees").exists()
+    assert not (out / "reports").exists()
+    assert (out / ".doctrees").is_dir(), "Sphinx's environment is not kept for the next build"
     assert len(said) == 2 and said[-1].endswith("open _build/html/index.html"), said
 
 
 @pytest.mark.book
 def test_a_real_failing_chapter_is_named_at_the_end_of_the_build(tmp_path):
-    """A one-chapter book whose cell raises: the build's last line is the chapter and its error."""
+    """A one-chapter book whose cell raises: the build's last lines are the chapter, its cell and its error."""
     (tmp_path / "_config.yml").write_text("title: t\nexecute:\n  execute_notebooks: inline\n", encoding="utf-8")
     (tmp_path / "_toc.yml").write_text("format: jb-book\nroot: ch\n", encoding="utf-8")
     notebook(tmp_path / "ch.ipynb", "from labkit.errors import LabkitError\n"
@@ -349,7 +353,52 @@ def test_a_real_failing_chapter_is_named_at_the_end_of_the_build(tmp_path):
                          cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=600)
     lines = run.stdout.splitlines()
     assert run.returncode == 1, run.stdout
-    assert lines[-1] == "ch.ipynb: LabkitError: /x/lab.toml: [design] tau: expected a positive number", run.stdout
+    assert lines[-2:] == ['ch.ipynb: cell [1], under the heading "A chapter":',
+                          "    LabkitError: /x/lab.toml: [design] tau: expected a positive number"], run.stdout
     assert "Kernel is running over TCP" not in run.stdout and "\x1b[" not in run.stdout
     assert (tmp_path / "_build" / "html" / "index.html").read_text(encoding="utf-8") == "the last good book"
     assert (tmp_path / "_build" / "reports" / "ch.err.log").is_file()
+
+
+def named_paths(text: str, cwd: Path) -> set[str]:
+    """The paths a log names: absolute ones, and those under _build (relative to the book's folder)."""
+    found = set()
+    for token in re.split(r"[\s'\"(),\[\]]+", text):
+        token = re.sub(r":\d+$", "", token.rstrip(".:;,"))
+        if (token.startswith("/") and len(token) > 1) or token.startswith("_build/"):
+            found.add(token)
+    return found
+
+
+@pytest.mark.book
+def test_a_chapter_with_a_name_error_is_found_by_its_heading_and_line_and_its_logs_hold(tmp_path):
+    """A copy of a chapter with a typo, built as the only chapter of a temporary book with ``make book``."""
+    book = tmp_path
+    for name in ("Makefile", "_config.yml", "pyproject.toml"):
+        shutil.copy2(ROOT / name, book / name)  # mtimes kept: the environment stays up to date
+    shutil.copytree(ROOT / "book" / "_ext", book / "book" / "_ext", ignore=shutil.ignore_patterns("__pycache__"))
+    (book / ".venv").symlink_to(ROOT / ".venv")
+    (book / "_toc.yml").write_text("format: jb-book\nroot: book/04_root_locus\n", encoding="utf-8")
+    nb = json.loads((ROOT / "book" / "04_root_locus.ipynb").read_text(encoding="utf-8"))
+    index, cell = next((i, c) for i, c in enumerate(nb["cells"]) if c["cell_type"] == "code" and i > 1)
+    lines = "".join(cell["source"]).splitlines()
+    cell["source"] = "\n".join([*lines[:1], "outr.plot()", *lines[1:]])
+    heading = next(line.lstrip("#").strip() for c in reversed(nb["cells"][:index]) if c["cell_type"] == "markdown"
+                   for line in reversed("".join(c["source"]).splitlines()) if re.match(r"^#{1,6} ", line))
+    (book / "book" / "04_root_locus.ipynb").write_text(json.dumps(nb, indent=1), encoding="utf-8")
+    run = make("book", book)
+    out = run.stdout.splitlines()
+    assert run.returncode != 0, run.stdout[-3000:]
+    at = next(i for i, line in enumerate(out) if line.startswith("book/04_root_locus.ipynb: "))
+    assert f'under the heading "{heading}", line 2:' in out[at], out[at]
+    assert out[at + 1:at + 3] == ["    ----> 2 outr.plot()", "    NameError: name 'outr' is not defined"], out[at:]
+    assert "\x1b[" not in run.stdout
+    logs = [p for p in (book / "_build" / "reports").rglob("*") if p.is_file()]
+    assert {p.name for p in logs} >= {"build.log", "warnings.log", "04_root_locus.err.log"}
+    for log in logs:
+        text = log.read_text(encoding="utf-8")
+        assert "\x1b[" not in text, f"{log.name} has ANSI colour codes"
+        missing = [p for p in named_paths(text, book) if not (Path(p) if p.startswith("/") else book / p).exists()]
+        assert not missing, f"{log.name} names paths that do not exist after the build: {missing[:5]}"
+    report = (book / "_build" / "reports" / "book" / "04_root_locus.err.log").read_text(encoding="utf-8")
+    assert report.startswith(out[at] + "\n"), report[:500]
