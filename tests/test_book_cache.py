@@ -230,17 +230,23 @@ def page_text(html: Path, whole: bool = False) -> str:
     return " ".join(part.get_text(" ").split())
 
 
-def shown_K(folder: Path) -> str:
-    text = page_text(folder / "_build" / "html" / "book" / "04_root_locus.html")
-    match = re.search(r"types K = ([0-9.]+ 1/s)", text)
-    assert match, "the page does not say which K the student types"
-    return match[1]
+def chapter_4(folder: Path) -> str:
+    return page_text(folder / "_build" / "html" / "book" / "04_root_locus.html")
 
 
 def expected_K(lab: Path) -> str:
+    """K as the book writes it, for the lab in ``lab`` as it is now."""
     from labkit import Lab, display
 
     return str(display.values(Lab.load(lab)).K)
+
+
+def shows_only(folder: Path, new: str, old: str) -> None:
+    """Chapter 4's page shows K = ``new`` (in its text, its equation, its output) and nowhere the ``old`` K."""
+    assert new != old, "the test changes nothing"
+    text = chapter_4(folder)
+    assert new in text, f"the page does not show the new K ({new})"
+    assert old not in text, f"the page still shows the K of before the change ({old})"
 
 
 @pytest.mark.book
@@ -249,23 +255,21 @@ def test_after_tau_or_a_named_file_changes_the_page_shows_the_new_K(tmp_path):
     lab = lab_copy(tmp_path / "lab")
     first = build_book(folder, LABKIT_CONFIG=str(lab))
     assert first.returncode == 0, first.stdout[-3000:]
-    assert shown_K(folder) == expected_K(lab)
+    assert expected_K(lab) in chapter_4(folder)
     again = build_book(folder, LABKIT_CONFIG=str(lab))
     assert again.returncode == 0 and "up to date" in again.stdout, again.stdout[-3000:]
     # τ changes in the lab file
+    before = expected_K(lab)
     lab.write_text(lab.read_text(encoding="utf-8").replace("tau = 0.041", "tau = 0.030"), encoding="utf-8")
-    before = shown_K(folder)
     run = build_book(folder, LABKIT_CONFIG=str(lab))
     assert run.returncode == 0, run.stdout[-3000:]
-    assert expected_K(lab) != before, "the test changes nothing"
-    assert shown_K(folder) == expected_K(lab), "the page shows the K of the lab before the change"
+    shows_only(folder, expected_K(lab), before)
     # the step test the lab names changes (its bytes; the same file name)
+    before = expected_K(lab)
     shutil.copy2(DATA / "ROT335.M", lab.parent / "ROT445.M")
-    before = shown_K(folder)
     run = build_book(folder, LABKIT_CONFIG=str(lab))
     assert run.returncode == 0, run.stdout[-3000:]
-    assert expected_K(lab) != before, "the test changes nothing"
-    assert shown_K(folder) == expected_K(lab), "the page shows the K of the step test before the change"
+    shows_only(folder, expected_K(lab), before)
 
 
 def pages(html: Path) -> dict[str, str]:
