@@ -144,6 +144,8 @@ class _Server:
             self.refusal = f"an import warned: {caught[0]}"
         elif early:
             self.refusal = f"{early[0]} was imported before the kernel"
+        elif getattr(getattr(sys.modules.get("zmq"), "Context", None), "_instance", None) is not None:
+            self.refusal = "the imports made a ZMQ context"
         elif _threads() != 1 or threading.active_count() != 1:
             self.refusal = f"the imports left {_threads()} threads running"
         self.env = _kernel_env(dict(os.environ))
