@@ -103,6 +103,32 @@ def open_page(browser: object, path: Path) -> dict:
         page.close()
 
 
+#: The most words of text chapters 6 and 7 show on their built page (issue 21: the most important first).
+PART_CHAPTER_WORDS = 1600
+
+
+def page_words(source: str) -> int:
+    """The words of a built page's text without its code cells (their source and their outputs).
+
+    The page's article, each code cell taken out whole but for the captions of the figures it holds
+    (a Markdown cell's caption, placed there by book/_ext/cell_figures.py); a formula counts as one
+    word, and a word is anything with a letter or a digit in it.
+    """
+    from bs4 import BeautifulSoup
+
+    article = BeautifulSoup(source, "html.parser").select_one("article")
+    for element in article.select("script, style, .headerlink"):
+        element.decompose()
+    for formula in article.select("span.math, div.math"):
+        formula.replace_with(" formula ")
+    captions = []
+    for cell in article.select("div.cell"):
+        captions += [c.get_text(" ") for c in cell.select("figcaption")]
+        cell.decompose()
+    text = " ".join([article.get_text(" "), *captions])
+    return sum(1 for w in text.split() if re.search(r"[^\W_]", w))
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -187,16 +213,23 @@ _NOTEBOOK_JS = """
 () => {
   const notebook = window.jupyterapp.shell.currentWidget.content;
   const nb = notebook.node;
+  // the elements the reader sees: none in a cell that a marker of labkit.display.only hides (by its
+  // style, or by its marker: jupyterlab-myst renders the notebook's expressions again, cell by cell,
+  // for a while after Run All, and a hidden cell shows for a moment each time its style is replaced)
+  const all = sel => Array.from(nb.querySelectorAll(sel)).filter(e => {
+    const cell = e.closest('.jp-Cell');
+    return !cell || (getComputedStyle(cell).display !== 'none' && !cell.querySelector('.labkit-only-hidden'));
+  });
   const cells = Array.from(nb.querySelectorAll('.jp-CodeCell'));
   const models = notebook.widgets.filter(w => w.model.type === 'code').map(w => w.model);
   // what the reader sees: rendered Markdown and the outputs (not the code cells' source)
-  const shown = Array.from(nb.querySelectorAll(
-    '.jp-MarkdownCell .jp-InputArea > .myst, .jp-MarkdownCell .jp-RenderedMarkdown, .jp-OutputArea'));
+  const shown = all(
+    '.jp-MarkdownCell .jp-InputArea > .myst, .jp-MarkdownCell .jp-RenderedMarkdown, .jp-OutputArea');
   return {
     text: shown.map(e => e.innerText).join('\\n'),
     // formulas: jupyterlab-myst typesets Markdown with KaTeX, JupyterLab typesets outputs with MathJax
-    formulas: nb.querySelectorAll('.katex').length + nb.querySelectorAll('mjx-container').length,
-    images: nb.querySelectorAll('.jp-OutputArea-output img').length,
+    formulas: all('.katex').length + all('mjx-container').length,
+    images: all('.jp-OutputArea-output img').length,
     errors: Array.from(nb.querySelectorAll(
       '.jp-OutputArea-output[data-mime-type="application/vnd.jupyter.stderr"], ' +
       '.jp-OutputArea-output[data-mime-type="application/vnd.jupyter.error"], .myst-RenderedExpressionError'
@@ -205,7 +238,7 @@ _NOTEBOOK_JS = """
     // number ("Figure 2.1:"), its caption without the formulas, and whether the code cell right
     // above it shows a loaded image (the figure's image is that cell's output); jupyterlab-myst
     // renders a numbered table directive as a <figure> too, which the book does not: not counted
-    figures: Array.from(nb.querySelectorAll('.jp-MarkdownCell figure')).filter(f => !f.querySelector('table')).map(f => {
+    figures: all('.jp-MarkdownCell figure').filter(f => !f.querySelector('table')).map(f => {
       const all = Array.from(nb.querySelectorAll('.jp-Cell'));
       const above = all[all.indexOf(f.closest('.jp-Cell')) - 1];
       const img = above && above.classList.contains('jp-CodeCell') ? above.querySelector('.jp-OutputArea-output img') : null;
@@ -217,9 +250,9 @@ _NOTEBOOK_JS = """
               image: !!(img && img.complete && img.naturalWidth > 0)};
     }),
     // cross-references jupyterlab-myst resolved ([target, text]), and those it could not (a warning sign)
-    references: Array.from(nb.querySelectorAll('.jp-MarkdownCell a.hover-link[href^="#"]'))
+    references: all('.jp-MarkdownCell a.hover-link[href^="#"]')
       .map(a => [a.getAttribute('href').slice(1), a.innerText]),
-    unresolved: Array.from(nb.querySelectorAll('.jp-MarkdownCell [title="Cross Reference Not Found"]'))
+    unresolved: all('.jp-MarkdownCell [title="Cross Reference Not Found"]')
       .map(e => e.innerText.slice(0, 80)),
     // each code cell: collapsed (its source behind a placeholder) or not, and its first line
     code: cells.map(c => {
@@ -227,6 +260,9 @@ _NOTEBOOK_JS = """
       const lines = placeholder ? [placeholder.innerText] : Array.from(c.querySelectorAll('.jp-InputArea .cm-line')).map(l => l.textContent);
       return {collapsed: !!placeholder, first: (lines.find(l => l.trim()) || '').trim()};
     }),
+    // inline expressions of the Markdown whose output is not rendered yet (an HTML one waits until the
+    // notebook is trusted, which Run All makes it: until then a marker that hides its cell does not)
+    pending: nb.querySelectorAll('.jp-MarkdownCell .not-prose.inline-block:empty').length,
     // read from the cells' models: a collapsed cell shows no prompt
     running: models.filter(m => m.executionState === 'running').length,
     unrun: models.filter(m => m.executionCount === null).length,
@@ -281,7 +317,7 @@ def _start_session(url: str, path: str) -> threading.Thread:
     return thread
 
 
-def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 120.0) -> dict[str, dict]:
+def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 300.0) -> dict[str, dict]:
     """Open each ``book/<notebook>`` in JupyterLab, Run All Cells, and report what it then shows.
 
     One JupyterLab page (its app loaded once, exposed to the page as ``window.jupyterapp``)
@@ -322,14 +358,15 @@ def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 
                     raise AssertionError(f"{name}: Run All did not finish in {timeout_s:.0f} s")
                 page.wait_for_timeout(200)
                 report = page.evaluate(_NOTEBOOK_JS)
-                # not done while a cell runs or waits, unless one failed (Run All stops there)
-                if report["running"] or (report["unrun"] and not report["errors"]):
+                # not done while a cell runs or waits, unless one failed (Run All stops there), nor while
+                # an expression of the Markdown is still to show
+                if report["running"] or (report["unrun"] and not report["errors"]) or report["pending"]:
                     continue
                 # Markdown renders (and its math is typeset) once the cells above it have run:
-                # done when three looks in a row agree
+                # done when five looks in a row agree
                 same = last is not None and last["formulas"] == report["formulas"] and last["text"] == report["text"]
                 last, alike = report, (alike + 1 if same else 0)
-                if alike >= 2:
+                if alike >= 4:   # a second: the Markdown after the last cell, and the markers' styles, have settled
                     break
             report["seconds"] = time.monotonic() - started
             reports[name] = report

@@ -27,9 +27,10 @@ pass them through here. The package's modules:
 - :mod:`~labkit.display.loops`: the root locus's numbers, the rig's inputs, the drive's table (chapters 3-5);
 - :mod:`~labkit.display.runs`: a Part's plant and controller, and the tables of its checks and comparisons (chapters 6-7);
 - :mod:`~labkit.display.virtual`: the table of the virtual rig's gap shares (chapter 6);
+- :mod:`~labkit.display.stages`: the markers that show a Markdown cell only in its case (``only``);
 - :mod:`~labkit.display.report`: the published report's audit (chapters 7-9);
 - :mod:`~labkit.display.explorer`: the explorer of τ and T, live and on the page (chapter 10);
-- :mod:`~labkit.display.handin`: the hand-in report's title page.
+- :mod:`~labkit.display.handin`: the hand-in report's title page and its table of files.
 
 Everything public is imported here, so a chapter writes ``display.number(...)``. Nothing here
 imports IPython or matplotlib (the command line uses :func:`number` and :func:`values`).
@@ -56,6 +57,9 @@ from labkit.display.equations import (
     Equations,
     equations,
     factors_latex,
+    Numbered,
+    numbered,
+    NumberedEquation,
     LEFT_SIDES,
     poly_latex,
     tf_latex,
@@ -76,10 +80,12 @@ from labkit.display.figures import (
     figure,
 )
 from labkit.display.steps import (
+    counts_text,
     span,
     step_label,
     step_table,
     STEP_HEADER,
+    tally,
     time_cell,
 )
 from labkit.display.checklist import (
@@ -122,15 +128,22 @@ from labkit.display.runs import (
     arm_table,
     clip_table,
     controller_equation,
+    DESIGN_SYMBOLS,
+    design_table,
+    design_values,
     law_table,
     pole_table,
     pole_text,
     rival_table,
     run_check_table,
+    with_error,
 )
 from labkit.display.virtual import (
     gap_table,
     SHARE,
+)
+from labkit.display.stages import (
+    only,
 )
 from labkit.display.explorer import (
     EXPLORER_CLASS,
@@ -155,6 +168,10 @@ from labkit.display.report import (
     routes_table,
 )
 from labkit.display.handin import (
+    coefficient_names,
+    design_numbers,
+    REPORT_DPI,
+    report_files_table,
     STUDENT_LABELS,
     student_lines,
 )
@@ -176,9 +193,13 @@ __all__ = [
     "commands",
     "complex_text",
     "controller_equation",
+    "counts_text",
     "data_origin",
     "demand_table",
     "design_of",
+    "DESIGN_SYMBOLS",
+    "design_table",
+    "design_values",
     "Equation",
     "equations",
     "Equations",
@@ -213,6 +234,7 @@ __all__ = [
     "Note",
     "Number",
     "number",
+    "only",
     "path",
     "plant_choice_table",
     "plant_match_table",
@@ -242,8 +264,16 @@ __all__ = [
     "step_table",
     "STUDENT_LABELS",
     "student_lines",
+    "REPORT_DPI",
+    "report_files_table",
+    "coefficient_names",
+    "design_numbers",
+    "Numbered",
+    "numbered",
+    "NumberedEquation",
     "Table",
     "table",
+    "tally",
     "Text",
     "tf_latex",
     "time_cell",
@@ -254,5 +284,6 @@ __all__ = [
     "TypedNumbers",
     "Values",
     "values",
+    "with_error",
     "zoh_terms",
 ]

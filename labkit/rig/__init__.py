@@ -27,6 +27,8 @@ from labkit.rig.data import (
     is_virtual,
     make_data,
     report_controller,
+    shipped_controller,
+    shipped_design,
     shipped_file,
     shipped_run_arm_mm,
 )
@@ -94,6 +96,8 @@ __all__ = [
     "params_text",
     "replay",
     "report_controller",
+    "shipped_controller",
+    "shipped_design",
     "round_controller",
     "save_params",
     "simulate_run",
