@@ -35,12 +35,7 @@ from typing import Any
 import numpy as np
 
 from labkit.errors import LabkitError
-from labkit.io import read_run
-from labkit.rig.calibrate import ARMS, RUN_FILES, STEP_DT_S, load_measurements
-from labkit.rig.data import report_controller
 from labkit.rig.params import FULL, RigParams, Switches, params_text, read_params_file
-from labkit.rig.replay import gap_shares, replay, step_fidelity
-from labkit.rig.simulate import STEP_T_S, simulate_step_tests_batch
 
 __all__ = [
     "SIGNIFICANT_FIGURES",
@@ -190,6 +185,15 @@ def measure_fidelity(params: RigParams, data_dir: str | Path, fitted_runs: tuple
     LabkitError
         A missing or malformed measured file, or an unknown run.
     """
+    # The rig's model and the course's files are imported here, where they are measured: reading the
+    # figures (fidelity(), find()), which the lab's checks do for every run file, needs neither numba
+    # nor pandas.
+    from labkit.io import read_run
+    from labkit.rig.calibrate import ARMS, RUN_FILES, STEP_DT_S, load_measurements
+    from labkit.rig.data import report_controller
+    from labkit.rig.replay import gap_shares, replay, step_fidelity
+    from labkit.rig.simulate import STEP_T_S, simulate_step_tests_batch
+
     unknown = sorted(set(fitted_runs) - set(RUN_FILES))
     if unknown:
         raise LabkitError(f"fitted runs: expected 'A' and/or 'B', got {unknown[0]!r}")
