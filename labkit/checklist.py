@@ -20,35 +20,18 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from labkit.units import RIG_GAIN_FACTOR, TYPED_COEFFICIENT_DECIMALS, TYPED_GAIN_DECIMALS
+from labkit.units import RIG_GAIN_FACTOR, TYPED_DECIMALS, typed
 
 if TYPE_CHECKING:  # pragma: no cover
     from labkit.lab import Lab, Part
 
 __all__ = ["Checklist", "ProfileFacts", "RUN_NAME", "RunItem", "STEP_TEST_NAME", "StepTestItem", "TypedNumber",
-           "checklist", "typed_value"]
+           "checklist"]
 
 #: The course's name of a step test: ``ROT`` and the arm's length in mm (``ROT445.M``).
 STEP_TEST_NAME = re.compile(r"^ROT(\d+)\.M$", re.IGNORECASE)
 #: The course's name of a Part's run: the Part's letter, an underscore and a name (``A_MORRIS.M``).
 RUN_NAME = re.compile(r"^([AB])_(\w+)\.M$", re.IGNORECASE)
-
-
-def typed_value(x: float, decimals: int) -> float:
-    """``x`` as it is typed with ``decimals`` decimals (halves away from zero, as a person rounds).
-
-    Parameters
-    ----------
-    x : float
-    decimals : int
-
-    Returns
-    -------
-    float
-    """
-    from decimal import ROUND_HALF_UP, Decimal
-
-    return float(Decimal(repr(float(x))).quantize(Decimal(1).scaleb(-decimals), rounding=ROUND_HALF_UP))
 
 
 @dataclass(frozen=True)
@@ -61,17 +44,20 @@ class TypedNumber:
         ``"a1"``, ``"a2"``, ``"c0"``, ``"c1"`` or ``"K"``.
     value : float
         The design's value (a1, a2 dimensionless; c0, c1 in V per rad/s; K in 1/s).
-    decimals : int
-        The decimals it is typed with (:data:`labkit.units.TYPED_COEFFICIENT_DECIMALS`,
-        :data:`labkit.units.TYPED_GAIN_DECIMALS` for K).
-    typed : float
-        ``value`` rounded to them: what is typed.
     """
 
     name: str
     value: float
-    decimals: int
-    typed: float
+
+    @property
+    def decimals(self) -> int:
+        """The decimals it is typed with (:data:`labkit.units.TYPED_DECIMALS`)."""
+        return TYPED_DECIMALS[self.name]
+
+    @property
+    def typed(self) -> float:
+        """``value`` as it is typed with them (:func:`labkit.units.typed`)."""
+        return typed(self.value, self.name)
 
     @property
     def rounding_change(self) -> float:
@@ -322,14 +308,11 @@ def checklist(lab: Lab) -> Checklist:
     from labkit.verdict import TOLERANCE
 
     ri = lab.rig_inputs
-    typed = tuple(TypedNumber(name, value, decimals, typed_value(value, decimals)) for name, value, decimals in (
-        ("a1", ri.a1, TYPED_COEFFICIENT_DECIMALS), ("a2", ri.a2, TYPED_COEFFICIENT_DECIMALS),
-        ("c0", ri.c0, TYPED_COEFFICIENT_DECIMALS), ("c1", ri.c1, TYPED_COEFFICIENT_DECIMALS),
-        ("K", ri.K, TYPED_GAIN_DECIMALS)))
+    numbers = tuple(TypedNumber(name=n, value=getattr(ri, n)) for n in TYPED_DECIMALS)
     runs = (_run_item(lab.part_a), _run_item(lab.part_b))  # raises for a lab of values alone
     sp = lab.setpoints
     profile = ProfileFacts(path=sp.path, shipped=sp.shipped, n_samples=int(sp.counts.size),
                            duration_s=float(sp.counts.size) * lab.T_s, levels_counts=_levels(sp.counts))
-    return Checklist(typed=typed, two_K_typed=RIG_GAIN_FACTOR * typed[-1].typed, verdict_tolerance=TOLERANCE,
+    return Checklist(typed=numbers, two_K_typed=RIG_GAIN_FACTOR * numbers[-1].typed, verdict_tolerance=TOLERANCE,
                      T_s=lab.T_s, profile=profile, step_tests=_step_items(lab), runs=runs,
                      lab_folder=None if lab.config.path is None else lab.config.path.parent)

@@ -387,13 +387,11 @@ def lab_verdict(states: Iterable[str]) -> str:
 
 
 def _lab_cells(lab) -> dict[str, str]:
-    from labkit.checklist import typed_value
-    from labkit.units import TYPED_COEFFICIENT_DECIMALS as CD, TYPED_GAIN_DECIMALS as KD
+    from labkit.units import TYPED_DECIMALS, typed
 
     ri = lab.rig_inputs
     cells = {"A": _num(lab.A), "B": _num(lab.B), "tau": _num(lab.tau_s), "T": _num(lab.T_s),
-             **{n: f"{typed_value(getattr(ri, n), CD):.{CD}f}" for n in ("a1", "a2", "c0", "c1")},
-             "K": f"{typed_value(ri.K, KD):.{KD}f}"}
+             **{n: f"{typed(getattr(ri, n), n):.{d}f}" for n, d in TYPED_DECIMALS.items()}}
     parts = (lab.part_a, lab.part_b)
     for part in parts:
         cells.update(_part_cells(part))

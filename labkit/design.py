@@ -66,13 +66,7 @@ import numpy as np
 from labkit.errors import LabkitError, LabkitWarning, finite
 from labkit.fit import StepFit
 from labkit.plant import VelocityPlant, velocity_plant
-from labkit.units import (
-    RAD_PER_COUNT,
-    RIG_GAIN_FACTOR,
-    TYPED_COEFFICIENT_DECIMALS,
-    TYPED_GAIN_DECIMALS,
-    VOLT_LIMIT,
-)
+from labkit.units import RAD_PER_COUNT, RIG_GAIN_FACTOR, TYPED_DECIMALS, VOLT_LIMIT, typed
 
 if TYPE_CHECKING:  # pragma: no cover; python-control is imported when a transfer function is first asked for
     import control
@@ -581,10 +575,10 @@ def outer_loop(inner: InnerDesign, gear_ratio: float) -> OuterLoop:
     )
 
 
-def _typed(value: float, decimals: int) -> float | None:
-    """``value`` as typed with ``decimals`` decimals, or None if that keeps it within the tolerance."""
-    typed = round(value, decimals) + 0.0  # no "-0.00000"
-    return None if abs(typed - value) <= _TYPED_TOLERANCE * abs(value) else typed
+def _typed_far(value: float, kind: str) -> float | None:
+    """``value`` as typed into the rig (:func:`labkit.units.typed`), or None if that keeps it within the tolerance."""
+    as_typed = typed(value, kind)
+    return None if abs(as_typed - value) <= _TYPED_TOLERANCE * abs(value) else as_typed
 
 
 def _warn_implausible(design: Design) -> None:
@@ -604,15 +598,11 @@ def _warn_implausible(design: Design) -> None:
             f"c0 = {i.c0:.4g} V per rad/s turns one count of speed change per sample into {one_count_volts:.3g} V, "
             f"beyond the rig's {VOLT_LIMIT:g} V clip"
         )
-    for name, value in (("a2", i.a2), ("c0", i.c0), ("c1", i.c1)):
-        typed = _typed(value, TYPED_COEFFICIENT_DECIMALS)
-        if typed is not None:
-            hints.append(f"{name} = {value:.4g} typed with {TYPED_COEFFICIENT_DECIMALS} decimals is "
-                         f"{typed:.{TYPED_COEFFICIENT_DECIMALS}f}")
-    typed = _typed(o.K_break, TYPED_GAIN_DECIMALS)
-    if typed is not None:
-        hints.append(f"K = {o.K_break:.4g} typed with {TYPED_GAIN_DECIMALS} decimals is {typed:.{TYPED_GAIN_DECIMALS}f}"
-                     f" (2K = {RIG_GAIN_FACTOR * typed:.{TYPED_GAIN_DECIMALS}f})")
+    for name, value in (("a2", i.a2), ("c0", i.c0), ("c1", i.c1), ("K", o.K_break)):
+        as_typed, d = _typed_far(value, name), TYPED_DECIMALS[name]
+        if as_typed is not None:
+            hints.append(f"{name} = {value:.4g} typed with {d} decimals is {as_typed:.{d}f}"
+                         + (f" (2K = {RIG_GAIN_FACTOR * as_typed:.{d}f})" if name == "K" else ""))
     if hints:
         warnings.warn(
             f"implausible design (A={p.A_counts_per_s_per_V:g}, B={B:g} s, T={T:g} s, tau={tau:g} s, "

@@ -34,7 +34,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from labkit.units import RIG_GAIN_FACTOR, TYPED_COEFFICIENT_DECIMALS, TYPED_GAIN_DECIMALS
+from labkit.units import RIG_GAIN_FACTOR, TYPED_COEFFICIENT_DECIMALS, typed, typed_with
 
 if TYPE_CHECKING:  # pragma: no cover
     from labkit.lab import Part
@@ -76,12 +76,6 @@ def _fits(part: Part, controller) -> bool:
     return verdict.same_T and verdict.identification is not None and not verdict.off
 
 
-def _typed(x: float, decimals: int) -> float:
-    from labkit.checklist import typed_value
-
-    return typed_value(x, decimals)
-
-
 def run_slips(part: Part) -> tuple[Slip, ...]:
     """The slips a Part's recorded run shows (see the module docstring), in the order of :data:`SLIP_CODES`.
 
@@ -110,11 +104,11 @@ def run_slips(part: Part) -> tuple[Slip, ...]:
     if part.identification is None or rc.sample_time_ok is False or not part.verdict.off:
         return tuple(found)  # no law, another T, or nothing off from the design for a slip to explain
     design = part.lab.controller
-    K_typed = _typed(design.K, TYPED_GAIN_DECIMALS)
+    K_typed = typed(design.K, "K")
     if _fits(part, dataclasses.replace(design, two_K=2.0 * design.two_K)):
         found.append(Slip("two_K_for_K"))
     for decimals in range(TYPED_COEFFICIENT_DECIMALS - 1, 0, -1):
-        rounded = {name: _typed(getattr(design, name), decimals) for name in ("a1", "a2", "c0", "c1")}
+        rounded = {name: typed_with(getattr(design, name), decimals) for name in ("a1", "a2", "c0", "c1")}
         if rounded["c0"] == 0.0 and rounded["c1"] == 0.0:
             break
         if _fits(part, dataclasses.replace(design, **rounded, two_K=RIG_GAIN_FACTOR * K_typed)):

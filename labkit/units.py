@@ -1,6 +1,20 @@
-"""The rig's fixed scales: encoder counts, PWM units and volts (one place for each)."""
+"""The rig's fixed scales: encoder counts, PWM units and volts, and how numbers are typed into it (one place for each).
+
+Typing into the rig
+    The student types a1, a2, c0, c1 and K into the rig software with a fixed number of
+    decimals (:data:`TYPED_DECIMALS`), rounding as a person does: the number as it is
+    written (its shortest decimal form, ``repr``), halves away from zero (0.123455 is typed
+    0.12346, −0.123455 is typed −0.12346). :func:`typed` is that rule, written once: the
+    checklist, the design's warnings, the display, the command line and the virtual rig call it.
+    It lives here, at the bottom of the package (this module imports nothing of labkit),
+    beside the decimals it rounds to, because it is a fact of the rig's input as the
+    scales above are of its signals: every layer above may use it, none has to be imported
+    for it.
+"""
 
 import math
+from decimal import ROUND_HALF_UP, Context, Decimal
+from types import MappingProxyType
 
 #: Encoder counts per revolution (motor and output shaft).
 COUNTS_PER_REV = 8192
@@ -26,3 +40,47 @@ STEP_DRIVE_VOLTS = STEP_DRIVE_PWM * VOLTS_PER_PWM
 TYPED_COEFFICIENT_DECIMALS = 5
 #: Decimals the position gain K is typed into the rig with.
 TYPED_GAIN_DECIMALS = 2
+#: Enough digits for any finite float with its decimals (quantize refuses results longer than the precision).
+_TYPING = Context(prec=400, rounding=ROUND_HALF_UP)
+#: Decimals each of the five numbers typed into the rig has (the rig forms 2K from the K typed).
+TYPED_DECIMALS = MappingProxyType({"a1": TYPED_COEFFICIENT_DECIMALS, "a2": TYPED_COEFFICIENT_DECIMALS,
+                                   "c0": TYPED_COEFFICIENT_DECIMALS, "c1": TYPED_COEFFICIENT_DECIMALS,
+                                   "K": TYPED_GAIN_DECIMALS})
+
+
+def typed_with(x: float, decimals: int) -> float:
+    """``x`` as a person types it with ``decimals`` decimals: its written form rounded, halves away from zero.
+
+    Parameters
+    ----------
+    x : float
+        The number (its shortest decimal form, ``repr``, is what is rounded: 0.123455 is a
+        half, although its binary value lies just below it).
+    decimals : int
+        Decimals typed, at least 0.
+
+    Returns
+    -------
+    float
+        The typed number (never a negative zero); ``x`` itself when it is not finite.
+    """
+    x = float(x)
+    if not math.isfinite(x):
+        return x
+    return float(Decimal(repr(x)).quantize(Decimal(1).scaleb(-decimals), context=_TYPING)) + 0.0
+
+
+def typed(x: float, kind: str) -> float:
+    """``x`` as it is typed into the rig: :func:`typed_with` the decimals of its kind (:data:`TYPED_DECIMALS`).
+
+    Parameters
+    ----------
+    x : float
+    kind : str
+        ``"a1"``, ``"a2"``, ``"c0"``, ``"c1"`` or ``"K"`` (K, not 2K: the rig forms 2K itself).
+
+    Returns
+    -------
+    float
+    """
+    return typed_with(x, TYPED_DECIMALS[kind])

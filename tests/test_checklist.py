@@ -7,13 +7,12 @@ import os
 import re
 import subprocess
 import sys
-from decimal import Decimal
 from pathlib import Path
 
 import pytest
 
 from labkit import Lab, display
-from labkit.checklist import RUN_NAME, STEP_TEST_NAME, checklist, typed_value
+from labkit.checklist import RUN_NAME, STEP_TEST_NAME, checklist
 from labkit.config import DEFAULT_LAB
 from labkit.errors import LabkitError
 from labkit.units import RIG_GAIN_FACTOR
@@ -55,12 +54,6 @@ def before(tmp_path_factory):
     path = folder / "lab.toml"
     path.write_text(BEFORE.format(data=DATA), encoding="utf-8")
     return Lab.load(path)
-
-
-@pytest.mark.parametrize(("x", "decimals", "typed"), [(0.123455, 5, "0.12346"), (-0.123455, 5, "-0.12346"),
-                                                      (111.395, 2, "111.40"), (0.912177459, 5, "0.91218")])
-def test_a_number_is_typed_as_a_person_rounds_it(x, decimals, typed):
-    assert Decimal(repr(typed_value(x, decimals))) == Decimal(typed)
 
 
 def test_the_five_numbers_are_the_designs_with_the_decimals_they_are_typed_with(shipped):

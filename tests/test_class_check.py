@@ -21,7 +21,6 @@ import pandas as pd
 import pytest
 
 from labkit import classcheck
-from labkit.checklist import typed_value
 from labkit.cli import main
 from labkit.config import DEFAULT_LAB
 from labkit.errors import LabkitError
@@ -29,6 +28,7 @@ from labkit.design import design_chain
 from labkit.io import read_run, write_run
 from labkit.lab import Lab
 from labkit.rig import course_profile, load_params, simulate_run, simulate_runs_batch
+from labkit.units import typed_with
 
 SHIPPED = DEFAULT_LAB.parent
 
@@ -124,7 +124,7 @@ def made_class(tmp_path_factory):
     student_lab(root / "carol", controller_a=dataclasses.replace(c, two_K=2 * c.two_K), controller_b=c, seed=30)
     truth["carol"] = Truth("not made", "not made", "made", B, B, slips_a="2K typed for K")
     slow = design_of(tau=0.074).controller  # its c0 and c1 typed with 2 decimals move by about 2 %
-    two = dataclasses.replace(slow, **{k: typed_value(getattr(slow, k), 2) for k in ("a1", "a2", "c0", "c1")})
+    two = dataclasses.replace(slow, **{k: typed_with(getattr(slow, k), 2) for k in ("a1", "a2", "c0", "c1")})
     student_lab(root / "dave", controller_a=two, seed=40, tau=0.074)
     truth["dave"] = Truth("not made", "not made", "not recorded", slips_a="coefficients typed with 2 decimals")
     student_lab(root / "erin", seed=50)
@@ -201,8 +201,8 @@ def test_the_design_and_the_five_numbers_are_the_books(made_class) -> None:
     ri = lab.rig_inputs
     assert float(r["B"]) == pytest.approx(lab.B, rel=1e-5) and float(r["T"]) == lab.T_s
     for n in ("a1", "a2", "c0", "c1"):
-        assert r[n] == f"{typed_value(getattr(ri, n), 5):.5f}"
-    assert r["K"] == f"{typed_value(ri.K, 2):.2f}"
+        assert r[n] == f"{typed_with(getattr(ri, n), 5):.5f}"
+    assert r["K"] == f"{typed_with(ri.K, 2):.2f}"
     assert r["name"] == "Alice"
 
 
