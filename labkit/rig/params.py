@@ -363,7 +363,7 @@ class Switches:
     delay : bool
         The computation delay ``computation_delay_s`` (off: none).
     coefficient_rounding : bool
-        Controller coefficients rounded to 5 decimals and K to 2 (off: as given).
+        The controller as typed into the rig (:func:`labkit.units.typed`; off: as given).
     encoder_slip : bool
         The closed-loop program's motor count losing ``encoder_slip_counts`` once per
         motor turn (the report's "encoder error"; off: a perfect count).

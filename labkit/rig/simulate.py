@@ -33,8 +33,8 @@ speed decrement that cannot reverse the motion (so sticking is exact).
 Non-idealities and their switches (:class:`Switches`): saturation (the ±126 clip),
 backlash, compliance, friction, quantisation (integer counts and PWM), computation
 delay (``computation_delay_s`` between reading the encoders and applying the PWM),
-coefficient rounding (the controller's coefficients rounded to 5 decimals and K
-to 2, as typed into the rig) and encoder slip (the report's "encoder error").
+coefficient rounding (the controller's coefficients and K as typed into the rig,
+:func:`labkit.units.typed`) and encoder slip (the report's "encoder error").
 With all switches off the model reduces to the report's first-order plant,
 A = 8192/(2π ke), B = R (J_m + J_arm/N²)/(kt ke) (:meth:`RigParams.first_order`),
 and the closed loop to the report's linear diagram (tests check both).
@@ -58,7 +58,7 @@ from labkit.errors import LabkitError
 from labkit.law import RigController
 from labkit.rig.kernel import advance_kernel, integration_coefficients, kernel_arrays, runs_kernel, substep_weights
 from labkit.rig.params import FULL, IDEAL, RigParams, Switches, check_arm
-from labkit.units import COUNTS_PER_REV, VOLTS_PER_PWM
+from labkit.units import COUNTS_PER_REV, RIG_GAIN_FACTOR, VOLTS_PER_PWM, typed
 
 #: Step tests: +127 for 1 s, then −127 logged (a small braking voltage applied), 720 rows at 2 ms.
 STEP_T_S = 0.002
@@ -71,7 +71,7 @@ RUN_T_S = 0.008
 
 
 def round_controller(controller: RigController) -> RigController:
-    """The controller as typed into the rig: coefficients to 5 decimals, K to 2.
+    """The controller as typed into the rig (:func:`labkit.units.typed`): a1, a2, c0, c1 and K, the rig forming 2K.
 
     Parameters
     ----------
@@ -81,7 +81,7 @@ def round_controller(controller: RigController) -> RigController:
     -------
     RigController
     """
-    return RigController(*_rounded(_coeffs(controller)))
+    return RigController(*_as_typed(_coeffs(controller)))
 
 
 # ----------------------------------------------------------------------------- batches of closed-loop runs
@@ -101,13 +101,15 @@ def _broadcast(*seqs: list) -> list[list]:
     return out
 
 
-def _rounded(c: tuple[float, ...]) -> tuple[float, ...]:
+def _as_typed(c: tuple[float, ...]) -> tuple[float, ...]:
+    """(a1, a2, c0, c1, 2K) of a controller as the rig holds them: the five numbers typed, 2K formed from the K typed."""
     a1, a2, c0, c1, two_K = c
-    return (round(a1, 5), round(a2, 5), round(c0, 5), round(c1, 5), 2.0 * round(two_K / 2.0, 2))
+    return (typed(a1, "a1"), typed(a2, "a2"), typed(c0, "c0"), typed(c1, "c1"),
+            RIG_GAIN_FACTOR * typed(two_K / RIG_GAIN_FACTOR, "K"))
 
 
 def _law_arrays(controllers: list[tuple[float, ...]], switches: list[Switches]) -> tuple[np.ndarray, ...]:
-    rows = [_rounded(c) if sw.coefficient_rounding else c for c, sw in zip(controllers, switches)]
+    rows = [_as_typed(c) if sw.coefficient_rounding else c for c, sw in zip(controllers, switches)]
     return tuple(np.array(rows, dtype=float).T)
 
 
