@@ -359,6 +359,14 @@ def _law_text(a1: float, a2: float, c0: float, c1: float) -> str:
     return f"m(k) = {a1.bare} m(k-1) {_term(a2)} m(k-2) {_term(c0)} e(k) {_term(c1)} e(k-1)"
 
 
+def _K_text(K: float) -> str:
+    """The line that says which K to type into the rig, and the 2K the rig forms from it, in the book's format."""
+    from labkit.display import number, twice
+
+    typed = number(K, "K")
+    return f"Type K = {typed.bare} into the rig (its software multiplies the position error by 2K = {twice(typed).bare})."
+
+
 def _negative(n):
     """The display Number ``-n``, in ``n``'s format."""
     return replace(n, value=-n.value)
@@ -385,7 +393,7 @@ def _print_design(lab) -> None:
     print(f"  {_law_text(lab.inner.a1, lab.inner.a2, lab.inner.c0, lab.inner.c1)}")
     print(f"Outer loop (gear {v.gear}, rig gain 2K): G(z) = {v.k.bare} K (z {_term(v.z1)}) / ((z - 1){_factor(v.zp)})")
     print(f"  breakaway at z = {v.zb.bare}: K = {v.K.bare}, closed-loop time constant {v.cl_tau}")
-    print(f"Type K = {v.K.bare} into the rig (its software multiplies the position error by 2K = {v.two_K.bare}).")
+    print(_K_text(lab.outer.K_break))
 
 
 def _emit(args: argparse.Namespace, summary: dict[str, object], text) -> None:

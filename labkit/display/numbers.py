@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from labkit.units import TYPED_GAIN_DECIMALS
+from labkit.units import TYPED_DECIMALS, typed_with
 
 __all__ = [
     "MINUS",
@@ -75,6 +75,10 @@ class Format:
         Drop trailing zeros after the decimal point (``8 ms``, ``38.4``), for the lab's inputs.
     sign : bool
         Write ``+`` before positive numbers (for changes).
+    as_typed : bool
+        Round to ``decimals`` as the number is typed into the rig (:func:`labkit.units.typed_with`:
+        the written number, halves away from zero), not the binary value to the nearest: the
+        five numbers typed show the digits typed (0.123455 is written 0.12346).
     """
 
     sig: int | None = 5
@@ -86,10 +90,13 @@ class Format:
     small_sig: int = 4
     trim: bool = False
     sign: bool = False
+    as_typed: bool = False
 
     def __post_init__(self) -> None:
         if (self.sig is None) == (self.decimals is None):
             raise ValueError("a Format has either sig or decimals")
+        if self.as_typed and self.decimals is None:
+            raise ValueError("a Format as typed has decimals")
         if (self.sig is not None and self.sig < 1) or (self.decimals is not None and self.decimals < 0):
             raise ValueError("sig must be at least 1 and decimals at least 0")
 
@@ -133,7 +140,7 @@ def _parts(x: float, f: Format) -> tuple[str, str, int | None]:
         # rounding may carry into the next decade (9.99996 -> 10.000): one decimal fewer
         if mag > 0 and decimals > 0 and float(f"{mag:.{decimals}f}") >= 10.0 ** (exponent + 1):
             decimals -= 1
-    digits = f"{mag:.{decimals}f}"
+    digits = f"{typed_with(mag, decimals) if f.as_typed else mag:.{decimals}f}"
     if float(digits) >= f.large:  # rounded up to the threshold (9999999.9): the powers-of-ten form
         return _parts(math.copysign(float(digits), value) / f.scale, f)
     if f.trim and "." in digits:
@@ -249,8 +256,10 @@ def number(x: Any, kind: str | None = None, **fmt: Any) -> Number:
     return Number(x, replace(base, **fmt) if fmt else base)
 
 
-#: Poles, zeros and the coefficients typed into the rig: five decimals.
+#: Poles and zeros: five decimals.
 POLE = Format(sig=None, decimals=5)
+#: The coefficients a1, a2, c0, c1 as they are typed into the rig (:data:`labkit.units.TYPED_DECIMALS`).
+_TYPED = {n: Format(sig=None, decimals=TYPED_DECIMALS[n], as_typed=True) for n in ("a1", "a2", "c0", "c1")}
 _MS = Format(sig=4, unit="ms", scale=1e3, trim=True)
 
 
@@ -276,15 +285,12 @@ FORMATS: Mapping[str, Format] = MappingProxyType({
     # the speed loop
     "zp": POLE,
     "b0": POLE,
-    "a1": POLE,
-    "a2": POLE,
-    "c0": POLE,
-    "c1": POLE,
+    **_TYPED,
     # the position loop
     "k": Format(sig=4, unit="s", small=1e-2),
-    # K as the rig takes it (typed with TYPED_GAIN_DECIMALS decimals); tiny gains, which cannot be
+    # K as the rig takes it (as typed, with TYPED_DECIMALS["K"] decimals); tiny gains, which cannot be
     # typed that way (the design warns), in powers of ten
-    "K": Format(sig=None, decimals=TYPED_GAIN_DECIMALS, unit="1/s", small=10.0**-TYPED_GAIN_DECIMALS),
+    "K": Format(sig=None, decimals=TYPED_DECIMALS["K"], unit="1/s", small=10.0 ** -TYPED_DECIMALS["K"], as_typed=True),
     # a gain that is not typed (where the locus re-enters the axis, the stability limit)
     "gain": Format(sig=5, unit="1/s", large=1e5),  # 2.0158 × 10⁵, not 201580: no more digits than it has figures
     "zb": POLE,
