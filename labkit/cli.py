@@ -22,8 +22,8 @@ file's values.
 ``design`` and ``verify-run`` compute through :class:`labkit.lab.Lab`, as the book
 does, so that a lab gives the same numbers and the same verdict in both. The text
 output writes each number in the book's format for its kind
-(:data:`labkit.display.FORMATS`: the rig's coefficients with 5 decimals, K with 5
-significant figures, small magnitudes as powers of ten); ``--json`` gives every
+(:data:`labkit.display.FORMATS`: the rig's coefficients and K as they are typed,
+:func:`labkit.units.typed`, small magnitudes as powers of ten); ``--json`` gives every
 number at full precision. Shares of a run's samples are written as counts.
 
 With ``--config``, ``design`` and ``verify-run`` also check the lab's inputs against
