@@ -105,6 +105,10 @@ def test_the_evidence_draws_the_fitted_slopes_and_the_accepted_band(part_a):
 def test_the_evidence_draws_no_slope_where_the_run_has_another_shape(part_a):
     """The fitted δc and δK assume the design's zero and a2: against a design for another τ (a2 is far off) the
     figure shows the samples alone, no number from a model the run does not fit."""
+    import matplotlib.pyplot as plt
+
+    from labkit import plots
+
     other = part_a.lab.with_values(tau=0.030).part_a
     assert not other.verdict.shape_matches
     fig = plots.verdict_evidence(other)

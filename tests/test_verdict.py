@@ -362,6 +362,8 @@ def test_evidence_is_the_residual_of_the_rigs_law_written_out(virtual_runs, repo
 
 
 def test_evidence_of_a_run_at_rest_has_no_fit(report_design) -> None:
+    import pandas as pd
+
     from labkit.verdict import evidence
 
     n = 50
