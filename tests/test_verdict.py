@@ -204,7 +204,10 @@ def synthetic_run(controller: RigController, seed: int, n: int = 600) -> pd.Data
 
     rng = np.random.default_rng(seed)
     g = RAD_PER_COUNT * PWM_PER_VOLT * controller.c0
-    S = 20.0 / g  # a speed change that moves the PWM by about 20 units
+    # a speed change that moves the PWM by about 40 units: the logged PWM is rounded, and least squares on
+    # rounded past outputs is biased by about var(rounding)/var(PWM); at 20 units a law with a small a2
+    # (0.03) was found off from itself in a2 by 3.4 standard errors (1 lab in 150), at 40 in none of 150
+    S = 40.0 / g
     err = np.round(rng.normal(0.0, S / (3.0 * controller.two_K), n))
     noise = rng.normal(0.0, S, n)
     state = (0.0, 0.0, 0.0)
