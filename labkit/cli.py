@@ -490,16 +490,14 @@ def _ran_design_json(ran) -> dict[str, object]:
 
 def _ran_design_text(ran, differs: tuple[str, ...] | None = None) -> str:
     """The design the rig ran, in one line (and, given the lab's, where it differs)."""
-    from labkit.display import number
+    from labkit.display import number, with_error
     from labkit.ran_design import RanDesign
 
     if not isinstance(ran, RanDesign):
         value = "" if ran.value is None else number(ran.value, "a").bare
         return f"  Its law is the Ragazzini design of no plant: {_NOT_A_DESIGN[ran.cause].format(value=value)}."
-    parts = []
-    for key, (name, kind) in _DESIGN_WORDS.items():
-        se = ran.stderr[key]
-        parts.append(f"{name} = {number(ran.value(key), kind)}" + (f" ± {number(se, kind)}" if se else ""))
+    # each to the decimal of its error's first figure, as the book writes it (an exact T as it is)
+    parts = [f"{name} = {with_error(ran.value(key), ran.stderr[key], kind)}" for key, (name, kind) in _DESIGN_WORDS.items()]
     line = "  It is the design for " + ", ".join(parts)
     if differs is None:
         return line + "."

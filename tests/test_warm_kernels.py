@@ -77,6 +77,7 @@ def test_a_warm_kernel_is_the_kernel_a_cold_start_gives(tmp_path, monkeypatch):
     warm_kernels = _load("warm_kernels")
     for key, value in warm_kernels.ONE_THREAD.items():
         monkeypatch.setenv(key, value)  # as the build sets them, for its cold kernels too
+    monkeypatch.delenv("MPLBACKEND", raising=False)  # as `make book` starts (tests/conftest.py sets Agg)
     cold = probe(tmp_path)
     with warm_kernels.WarmKernels():
         warm = [probe(tmp_path), probe(tmp_path)]

@@ -114,12 +114,15 @@ def lab_inputs(lab_file: Path) -> dict[str, str]:
     """The lab file and every file its lab reads, by absolute path: each one's SHA-256.
 
     The files are those the lab file names (each ``*_file`` key of its sections: step tests, runs,
-    set-point profile; one that is not there, a run not recorded yet, is left out) and the shipped
-    set-point profile when it names none. A lab file that cannot be read gives itself alone (the
-    build then says why).
+    set-point profile; one that is not there, a run not recorded yet, is left out), the shipped
+    set-point profile when it names none, and the virtual rig's parameters, whose simulations the
+    chapters show: the files the hand-in lists (:func:`labkit.handin.report_files`), so that
+    ``make pdf`` finds each of them recorded. A lab file that cannot be read gives itself alone
+    (the build then says why).
     """
     from labkit.config import SHIPPED_PROFILE, load_lab
     from labkit.errors import LabkitError
+    from labkit.rig.params import DEFAULT_PARAMS_PATH
 
     lab_file = lab_file.resolve()
     paths = [lab_file]
@@ -134,6 +137,7 @@ def lab_inputs(lab_file: Path) -> dict[str, str]:
                     paths.append(getattr(section, field.name).resolve())
         if config.design.setpoint_file is None:
             paths.append(SHIPPED_PROFILE.resolve())
+        paths.append(Path(DEFAULT_PARAMS_PATH).resolve())
     digests = {str(path): sha256(path) for path in dict.fromkeys(paths)}
     return {path: digest for path, digest in digests.items() if digest is not None}
 
