@@ -443,7 +443,7 @@ _DESIGN_WORDS = {"A": ("A", "A"), "B": ("B", "B"), "tau": ("tau", "tau"), "sampl
 
 def _reason_text(r) -> str:
     """One reason of a verdict (labkit.verdict.Verdict.reasons), worded."""
-    from labkit.display import number
+    from labkit.display import number, twice
 
     if r.code == "sample_time":
         if r.same:
@@ -457,8 +457,10 @@ def _reason_text(r) -> str:
     if r.code == "coefficient":
         kind = "K" if r.name == "two_K" else r.name
         verdict = "off" if r.off else "not off"
+        # the design's 2K as the book writes it: twice the K typed into the rig
+        design = twice(number(r.design / 2, kind)) if r.name == "two_K" else number(r.design, kind)
         return (f"{_LAW_NAMES[r.name]}: the run's law has {number(r.identified, kind)} ± {number(r.stderr, kind)},"
-                f" the design's {number(r.design, kind)} ({number(100 * r.rel_diff, 'change')}): {verdict}.")
+                f" the design's {design} ({number(100 * r.rel_diff, 'change')}): {verdict}.")
     if r.code == "shape":
         same = "the design's within three standard errors" if r.matches else "not the design's"
         return (f"Its zero -c1/c0 is {number(r.zero_identified, 'a')} ± {number(r.zero_stderr, 'a')} (the design's"
