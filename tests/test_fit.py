@@ -136,7 +136,10 @@ def _ar1(rng: np.random.Generator, n: int, phi: float, sigma: float) -> np.ndarr
 def test_standard_errors_allow_for_correlated_residuals():
     """Monte Carlo: with AR(1) noise (φ = 0.6) on the logged speed the Newey–West errors match the
     spread of the estimates; errors that ignore the correlation (lag 0) are about half of it."""
-    A, B, reps = 11667.0, 0.143, 300
+    # 150 runs (two fits each): the spread is then known to about 6 % (1/sqrt(2·150)), so the ±25 % band is
+    # 4 of its standard errors wide and the errors that ignore the correlation (0.46 and 0.49 of the spread
+    # here) stay 3 of them below 0.65; 300 runs cost 1 s more of CPU for the same verdicts.
+    A, B, reps = 11667.0, 0.143, 150
     base = course_step(A, B)
     rng = np.random.default_rng(7)
     est, se, se0 = [], [], []
@@ -157,7 +160,8 @@ def test_standard_errors_allow_for_correlated_residuals():
 
 
 def test_standard_errors_of_independent_noise_match_its_spread():
-    A, B, reps = 11667.0, 0.143, 200
+    # 120 runs: the spread known to about 6.5 % (1/sqrt(2·120)), the ±20 % band 3 of its standard errors wide
+    A, B, reps = 11667.0, 0.143, 120
     base = course_step(A, B)
     rng = np.random.default_rng(3)
     fits = []

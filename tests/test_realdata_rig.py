@@ -7,6 +7,7 @@ was held out, so its figures are a validation, not a fit.
 from __future__ import annotations
 
 import tomllib
+from pathlib import Path
 from dataclasses import replace
 
 import numpy as np
@@ -158,6 +159,22 @@ def test_gap_shares_name_saturation_as_the_largest_single_cause(real_data_dir, p
 
 
 def test_quick_calibration_writes_nothing_without_out(real_data_dir, capsys, tmp_path, monkeypatch):
+    from labkit.rig import calibrate as calibration
+
+    # The command is run twice, to print and to write: the second time the fit (1.5 s of CPU) is not made
+    # again, but given back for the same arguments (the data folder from LABKIT_REAL_DATA, --data's default, and
+    # the same options), so that what is tested the second time is what the command writes.
+    fitted = {}
+    fit = calibration.calibrate
+
+    def fit_once(data, **options):
+        key = (str(Path(data).resolve()), tuple(sorted(options.items())))
+        if not fitted:
+            fitted[key] = fit(data, **options)
+        assert key in fitted, (key, list(fitted))  # the same fit, asked for the same way
+        return fitted[key]
+
+    monkeypatch.setattr(calibration, "calibrate", fit_once)
     shipped = rig.DEFAULT_PARAMS_PATH.read_bytes()
     monkeypatch.chdir(tmp_path)
     assert main(["rig", "calibrate", "--quick", "--data", str(real_data_dir)]) == 0
