@@ -66,11 +66,16 @@ def pytest_collection_modifyitems(config, items) -> None:
 
 
 @pytest.fixture(scope="session")
-def configured_lab():
+def configured_lab(shipped_lab):
     """``Lab.load()``, once per session: a pure object, each of whose results is computed on first use, so
-    that the test files which read the configured lab share its fits, simulations and sweeps."""
+    that the test files which read the configured lab share its fits, simulations and sweeps. When the
+    configured lab is the shipped one ($LABKIT_CONFIG unset, as in make check), it is :func:`shipped_lab`
+    itself: a Lab is its lab file's contents alone, so the two would compute the same results twice."""
+    from labkit.config import DEFAULT_LAB, config_path
     from labkit.lab import Lab
 
+    if config_path().resolve() == DEFAULT_LAB.resolve():
+        return shipped_lab
     return Lab.load()
 
 
