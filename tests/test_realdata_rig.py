@@ -6,9 +6,10 @@ was held out, so its figures are a validation, not a fit.
 
 from __future__ import annotations
 
+import importlib
 import tomllib
-from pathlib import Path
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -159,22 +160,26 @@ def test_gap_shares_name_saturation_as_the_largest_single_cause(real_data_dir, p
 
 
 def test_quick_calibration_writes_nothing_without_out(real_data_dir, capsys, tmp_path, monkeypatch):
-    from labkit.rig import calibrate as calibration
+    calibration, fidelity = (importlib.import_module(f"labkit.rig.{m}") for m in ("calibrate", "fidelity"))
 
-    # The command is run twice, to print and to write: the second time the fit (1.5 s of CPU) is not made
-    # again, but given back for the same arguments (the data folder from LABKIT_REAL_DATA, --data's default, and
-    # the same options), so that what is tested the second time is what the command writes.
-    fitted = {}
-    fit = calibration.calibrate
+    # The command is run twice, to print and to write: the second time the fit (1.5 s of CPU) and its figures
+    # are not computed again, but given back for the same arguments (the data folder from LABKIT_REAL_DATA,
+    # --data's default, and the same options), so that what is tested the second time is what the command
+    # writes. (That the figures are the same each time they are measured: the two tests below.)
+    def once(compute):
+        done = {}
 
-    def fit_once(data, **options):
-        key = (str(Path(data).resolve()), tuple(sorted(options.items())))
-        if not fitted:
-            fitted[key] = fit(data, **options)
-        assert key in fitted, (key, list(fitted))  # the same fit, asked for the same way
-        return fitted[key]
+        def computed(*args, **options):
+            key = (tuple(str(Path(a).resolve()) if isinstance(a, (str, Path)) else repr(a) for a in args),
+                   tuple(sorted((k, repr(v)) for k, v in options.items())))
+            if not done:
+                done[key] = compute(*args, **options)
+            assert key in done, (key, list(done))  # the same computation, asked for the same way
+            return done[key]
+        return computed
 
-    monkeypatch.setattr(calibration, "calibrate", fit_once)
+    monkeypatch.setattr(calibration, "calibrate", once(calibration.calibrate))
+    monkeypatch.setattr(fidelity, "measure_fidelity", once(fidelity.measure_fidelity))
     shipped = rig.DEFAULT_PARAMS_PATH.read_bytes()
     monkeypatch.chdir(tmp_path)
     assert main(["rig", "calibrate", "--quick", "--data", str(real_data_dir)]) == 0
