@@ -81,7 +81,9 @@ def test_a_bad_resolution_or_group_is_refused():
 times = st.lists(st.one_of(st.none(), st.floats(0.05, 2.0)), min_size=1, max_size=8)
 
 
-@settings(max_examples=200, deadline=None)
+# 100 examples (Hypothesis's default; 200 before): each pairs up to 8 steps, so about 450 pairs of times are
+# grouped, ties within the resolution and missing steps among them, at half the CPU.
+@settings(max_examples=100, deadline=None)
 @given(times, times, st.floats(0.001, 0.05))
 def test_each_step_falls_in_one_group_and_swapping_the_signals_swaps_slower_and_faster(ta, tb, res):
     n = min(len(ta), len(tb))

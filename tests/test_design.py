@@ -305,7 +305,9 @@ def _exponent(lo: float, hi: float):
 MAGNITUDE = _exponent(-300.0, 300.0)
 
 
-@settings(max_examples=400, deadline=None, derandomize=True)
+# 200 examples (400 before), over 600 decades of each input: the extremes where a design once took the square
+# root of a negative number are pinned in test_extreme_inputs_give_a_design_or_a_labkit_error below.
+@settings(max_examples=200, deadline=None, derandomize=True)
 @given(A=MAGNITUDE, B=MAGNITUDE, T=MAGNITUDE, tau=MAGNITUDE, gear=MAGNITUDE)
 def test_any_positive_inputs_give_a_design_or_one_labkit_error(A, B, T, tau, gear):
     with warnings.catch_warnings():

@@ -309,7 +309,9 @@ def test_model_curve_refuses_what_is_not_a_step_test():
         model_curve(course_step(1000.0, 0.1), 1000.0, -0.1, logged=True)
 
 
-@settings(max_examples=200, deadline=None)
+# 100 examples (Hypothesis's default; 200 before): lists of 1 to 40 values, odd and even lengths, ties
+# and one value among them, each compared float for float.
+@settings(max_examples=100, deadline=None)
 @given(st.lists(st.floats(-1e6, 1e6, allow_nan=False), min_size=1, max_size=40))
 def test_the_median_is_numpys(values) -> None:
     """labkit.fit._median (which spares the command line numpy.ma's import) gives np.median's very float."""

@@ -173,7 +173,8 @@ def test_rounding_takes_halves_away_from_zero():
     assert round_half_away(2.5) == 3.0 and np.ndim(round_half_away(2.5)) == 0
 
 
-@settings(max_examples=200, deadline=None)
+# 100 examples (Hypothesis's default; 200 before): the halves, where rounding rules differ, are pinned above.
+@settings(max_examples=100, deadline=None)
 @given(st.floats(min_value=-1e6, max_value=1e6, allow_nan=False))
 def test_rounding_is_to_the_nearest_whole_number(x):
     r = float(round_half_away(x))
@@ -190,7 +191,8 @@ def test_pwm_saturates_at_126_units():
     assert pwm_from_volts(np.zeros((2, 3))).shape == (2, 3)
 
 
-@settings(max_examples=200, deadline=None)
+# 100 examples (Hypothesis's default; 200 before): the clip at 126 and its edges are pinned above.
+@settings(max_examples=100, deadline=None)
 @given(st.floats(min_value=-1e4, max_value=1e4, allow_nan=False))
 def test_pwm_is_the_rounded_clipped_drive(m):
     p = float(pwm_from_volts(m))

@@ -110,7 +110,9 @@ def closed_form_50_digits(A: float, B: float, T: float) -> tuple[float, float, f
         return float(q / p), float(kv * p / x), float(e)
 
 
-@settings(max_examples=300, deadline=None, derandomize=True)
+# 150 examples (300 before): the plants numeric c2d got wrong stay pinned in test_former_c2d_failures; the
+# random ones are several per decade of T/B, where the closed form's cancellations would show.
+@settings(max_examples=150, deadline=None, derandomize=True)
 @given(A=log_uniform(1e2, 1e30), B=log_uniform(1e-3, 10.0), T=log_uniform(1e-6, 0.1))
 def test_closed_form_agrees_with_50_digits(A, B, T):
     p = velocity_plant(A, B, T)

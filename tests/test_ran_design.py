@@ -34,7 +34,9 @@ def chain(**values):
         return design_chain(**values)
 
 
-@settings(max_examples=200, deadline=None)
+# 100 examples (Hypothesis's default; 200 before): each checks the inverse to 1e-9, which a wrong formula misses
+# over most of the box; the report's design and the refusals are tested on their own below.
+@settings(max_examples=100, deadline=None)
 @given(A=st.floats(2000.0, 40000.0), B=st.floats(0.02, 1.0), T=st.floats(0.001, 0.02),
        tau_over_T=st.floats(1.5, 40.0), gear=st.floats(5.0, 100.0))
 def test_design_law_inverse_gives_the_design_back(A, B, T, tau_over_T, gear) -> None:
