@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import argparse
 import codecs
+import functools
 import math
 import numbers
 import os
@@ -756,6 +757,13 @@ def _quiet_stdout() -> None:
     os.close(devnull)
 
 
+@functools.cache
+def _parser() -> argparse.ArgumentParser:
+    """:func:`build_parser`, built once per process: parsing changes nothing in it (3.6 ms a build, which
+    the tests that call :func:`main` in process paid a few hundred times)."""
+    return build_parser()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line.
 
@@ -773,7 +781,7 @@ def main(argv: list[str] | None = None) -> int:
     _spell_out_unencodable()
     try:
         try:
-            args = build_parser().parse_args(argv)
+            args = _parser().parse_args(argv)
         except SystemExit as exc:  # --help, --version: argparse printed them (its errors raise LabkitError)
             return int(exc.code or 0)
         if args.command is None:
