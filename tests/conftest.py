@@ -12,8 +12,8 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 # One OpenBLAS thread per process, in every test and in the processes they start (set before numpy loads:
 # no plugin imports it before this file). The suite runs one worker per core, and the matrices of its fits
 # are small (a few thousand rows by a few columns): a second thread per worker only spins, waiting for a
-# core the other worker holds. It made identify_run's least squares and SVDs three times as costly in CPU
-# (39 ms a call instead of 14), the whole of make check 74 s of CPU instead of 61.
+# core the other worker holds: it made identify_run's least squares and SVDs about three times as costly in
+# CPU, and make check about a fifth more.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 ROOT = Path(__file__).resolve().parents[1]
