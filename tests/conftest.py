@@ -9,6 +9,12 @@ import pytest
 
 # Figures are drawn off-screen, in every test and in the processes they start (set before matplotlib loads).
 os.environ.setdefault("MPLBACKEND", "Agg")
+# One OpenBLAS thread per process, in every test and in the processes they start (set before numpy loads:
+# no plugin imports it before this file). The suite runs one worker per core, and the matrices of its fits
+# are small (a few thousand rows by a few columns): a second thread per worker only spins, waiting for a
+# core the other worker holds: it made identify_run's least squares and SVDs about three times as costly in
+# CPU, and make check about a fifth more.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_REAL_DATA = ROOT.parent / "shared" / "rig-data"
@@ -60,11 +66,16 @@ def pytest_collection_modifyitems(config, items) -> None:
 
 
 @pytest.fixture(scope="session")
-def configured_lab():
+def configured_lab(shipped_lab):
     """``Lab.load()``, once per session: a pure object, each of whose results is computed on first use, so
-    that the test files which read the configured lab share its fits, simulations and sweeps."""
+    that the test files which read the configured lab share its fits, simulations and sweeps. When the
+    configured lab is the shipped one ($LABKIT_CONFIG unset, as in make check), it is :func:`shipped_lab`
+    itself: a Lab is its lab file's contents alone, so the two would compute the same results twice."""
+    from labkit.config import DEFAULT_LAB, config_path
     from labkit.lab import Lab
 
+    if config_path().resolve() == DEFAULT_LAB.resolve():
+        return shipped_lab
     return Lab.load()
 
 
