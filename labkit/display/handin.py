@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
-from dataclasses import replace
 from typing import Any
 
-from labkit.display.numbers import FORMATS, Format, Markdown, and_list, format_text, number
+from labkit.display.numbers import FORMATS, Markdown, and_list, format_text, number
+from labkit.display.runs import with_error
 from labkit.display.tables import Table, table
 
 __all__ = [
@@ -92,17 +91,6 @@ def coefficient_names(names: Sequence[str]) -> Markdown:
     return Markdown(and_list([f"${_SYMBOLS[n][0]}$" for n in names]))
 
 
-def _with_error(x: float, se: float, kind: str) -> str:
-    """``0.1454 ± 0.0015 s``: a value to the decimal of its standard error's second significant figure."""
-    f = FORMATS[kind]
-    if not se > 0.0:
-        return format_text(x, f)
-    shown = se * f.scale
-    decimals = max(0, 1 - math.floor(math.log10(shown)))
-    at = replace(f, sig=None, decimals=decimals, small=0.0, trim=False)
-    return f"{format_text(x, at, unit=False)} ± {format_text(se, at)}"
-
-
 def design_numbers(differences: Sequence[Any], ran: bool) -> Markdown:
     """Numbers of the design the rig ran (:attr:`labkit.lab.Part.ran_design_differences`), or of the lab file's.
 
@@ -111,7 +99,8 @@ def design_numbers(differences: Sequence[Any], ran: bool) -> Markdown:
     differences : sequence of labkit.ran_design.DesignDifference
         The numbers to name, in their order; at least one.
     ran : bool
-        The ran design's values with their standard errors (``$B$ = 0.1454 ± 0.0015 s``), else
+        The ran design's values with their standard errors, as chapters 6 and 7 write them
+        (:func:`labkit.display.with_error`: ``$B$ = 0.145 ± 0.002 s``), else
         the lab file's design's (``$B$ = 0.1039 s``).
 
     Returns
@@ -121,7 +110,7 @@ def design_numbers(differences: Sequence[Any], ran: bool) -> Markdown:
     """
     def one(d: Any) -> str:
         symbol, kind = _SYMBOLS[d.key]
-        value = _with_error(d.ran, d.stderr, kind) if ran else format_text(d.lab, FORMATS[kind])
+        value = with_error(d.ran, d.stderr, kind) if ran else format_text(d.lab, FORMATS[kind])
         return f"${symbol}$ = {value}"
 
     return Markdown(and_list([one(d) for d in differences]))
