@@ -99,6 +99,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_explore.py
 	$(PY) benchmarks/bench_cli.py
 	$(PY) benchmarks/bench_suite.py
+	$(PY) benchmarks/bench_class_check.py
 
 clean:
 	rm -rf _build
