@@ -9,26 +9,16 @@ non-ideality off a linear loop, whose rise time is the same on every step.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import pytest
 
 from labkit import Lab, display
 from labkit.compare import compare_steps
 from labkit.metrics import StepMetrics
+from labkit.ran_design import DesignDifference
 
 
-@dataclass(frozen=True)
-class Diff:   # a labkit.ran_design.DesignDifference, as the display reads it
-    key: str
-    lab: float
-    ran: float
-    stderr: float
-    differs: bool
-
-    @property
-    def rel_diff(self) -> float:
-        return self.ran / self.lab - 1.0
+def Diff(key, lab, ran, stderr, differs):   # a ran design's number against the lab file's, by keyword
+    return DesignDifference(key=key, lab=lab, ran=ran, stderr=stderr, differs=differs)
 
 
 def step(t, r0, r1, rise, settle):
