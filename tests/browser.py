@@ -39,6 +39,16 @@ CHROMIUM_ARGS = [
 ]
 
 
+def notebook(path: Path, *sources: str) -> Path:
+    """A chapter of a heading and one code cell per source, unexecuted, written to ``path`` (for the build's tests)."""
+    cells = [{"cell_type": "markdown", "metadata": {}, "source": "# A chapter"}]
+    cells += [{"cell_type": "code", "metadata": {}, "source": s, "outputs": [], "execution_count": None}
+              for s in sources]
+    path.write_text(json.dumps({"cells": cells, "metadata": {}, "nbformat": 4, "nbformat_minor": 5}),
+                    encoding="utf-8")
+    return path
+
+
 def need(ok: bool, why: str) -> None:
     """Skip (or, when the checks are demanded, fail) with ``why`` unless ``ok``."""
     if not ok:

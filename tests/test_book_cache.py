@@ -25,7 +25,7 @@ from pathlib import Path
 
 import pytest
 
-from browser import ROOT
+from browser import ROOT, notebook
 
 DATA = ROOT / "data"
 SHIPPED = (DATA / "lab.toml").read_text(encoding="utf-8")
@@ -46,15 +46,6 @@ def lab_copy(folder: Path, old: str = "", new: str = "") -> Path:
         shutil.copy2(DATA / name, folder / name)
     path = folder / "lab.toml"
     path.write_text(SHIPPED.replace(old, new), encoding="utf-8")
-    return path
-
-
-def notebook(path: Path, *sources: str) -> Path:
-    cells = [{"cell_type": "markdown", "metadata": {}, "source": "# A chapter"}]
-    cells += [{"cell_type": "code", "metadata": {}, "source": s, "outputs": [], "execution_count": None}
-              for s in sources]
-    path.write_text(json.dumps({"cells": cells, "metadata": {}, "nbformat": 4, "nbformat_minor": 5}),
-                    encoding="utf-8")
     return path
 
 

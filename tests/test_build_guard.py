@@ -27,7 +27,7 @@ from pathlib import Path
 
 import pytest
 
-from browser import ROOT, need
+from browser import ROOT, need, notebook
 from labkit import preflight
 from labkit.errors import LabkitWarning
 
@@ -145,15 +145,6 @@ def test_make_book_with_a_bad_lab_stops_in_one_line_and_keeps_the_book(mistake, 
 
 
 # ----------------------------------------------------------------------------- one lab, one book
-
-
-def notebook(path: Path, *sources: str) -> Path:
-    cells = [{"cell_type": "markdown", "metadata": {}, "source": "# A chapter"}]
-    cells += [{"cell_type": "code", "metadata": {}, "source": s, "outputs": [], "execution_count": None}
-              for s in sources]
-    path.write_text(json.dumps({"cells": cells, "metadata": {}, "nbformat": 4, "nbformat_minor": 5}),
-                    encoding="utf-8")
-    return path
 
 
 def test_a_lab_load_that_changes_the_lab_is_found_in_the_chapters_code(tmp_path):
