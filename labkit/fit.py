@@ -74,6 +74,7 @@ Standard errors of ``"lsq"``
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -88,6 +89,7 @@ __all__ = [
     "FIT_METHODS",
     "FitDifference",
     "fit_difference",
+    "lsq_differences",
     "ONE_TAU_FRACTION",
     "ModelCurve",
     "StepFit",
@@ -618,3 +620,28 @@ def fit_difference(A: float, B: float, reference: StepFit) -> FitDifference:
     return FitDifference(A_counts_per_s_per_V=A, B_s=B, reference=reference, dA_counts_per_s_per_V=dA, dB_s=dB,
                          A_rel=dA / reference.A_counts_per_s_per_V, B_rel=dB / reference.B_s,
                          A_in_stderr=abs(dA) / reference.A_stderr, B_in_stderr=abs(dB) / reference.B_stderr)
+
+
+def lsq_differences(fits: Mapping[str, StepFit],
+                    given: tuple[float, float] | None = None) -> dict[str, FitDifference]:
+    """How far each plant lies from the least-squares fit (:func:`fit_difference`), by plant.
+
+    Parameters
+    ----------
+    fits : mapping of str to StepFit
+        The readings of a step test by method (may be empty).
+    given : (float, float), optional
+        A (counts/s per volt) and B (s) of a plant the lab gives, keyed ``"given"``.
+
+    Returns
+    -------
+    dict of str to FitDifference
+        The given plant first, then each reading (the least-squares fit against itself);
+        empty without a least-squares fit among ``fits``.
+    """
+    reference = fits.get("lsq")
+    if reference is None:
+        return {}
+    plants = {"given": given} if given is not None else {}
+    plants.update({m: (f.A_counts_per_s_per_V, f.B_s) for m, f in fits.items()})
+    return {key: fit_difference(A, B, reference) for key, (A, B) in plants.items()}

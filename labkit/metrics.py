@@ -67,6 +67,11 @@ class StepMetrics:
     setpoint_from_counts: float
     setpoint_to_counts: float
 
+    @property
+    def seen_overshoot_pct(self) -> float:
+        """The overshoot as the encoder can show it, % of the step (:func:`seen_overshoot_pct`)."""
+        return seen_overshoot_pct(self)
+
 
 def _as_1d(name: str, x: Any) -> np.ndarray:
     try:

@@ -177,6 +177,11 @@ class Audit:
     design: Design
     findings: tuple[Finding, ...]
 
+    @property
+    def inputs(self) -> tuple[Printed, ...]:
+        """The report's inputs as printed, A and B (the chain starts from them; nothing to check)."""
+        return (PRINTED["A"], PRINTED["B"])
+
     def __getitem__(self, key: str) -> Finding:
         for f in self.findings:
             if f.key == key:

@@ -22,7 +22,7 @@ from hypothesis import strategies as st
 from labkit.config import DEFAULT_LAB
 from labkit.design import cancellation, design_chain, double_pole_time, outer_loop, ragazzini
 from labkit.errors import LabkitError
-from labkit.fit import fit_difference, fit_step
+from labkit.fit import fit_difference, fit_step, lsq_differences
 from labkit.lab import Lab
 from labkit.locus import root_locus
 from labkit.metrics import step_metrics
@@ -209,6 +209,16 @@ def test_fit_difference_counts_the_least_squares_standard_errors():
     assert fit_difference(q.A_counts_per_s_per_V, q.B_s, q).A_in_stderr == 0.0
     with pytest.raises(LabkitError, match="no standard errors"):
         fit_difference(11667.0, 0.143, g)
+
+
+def test_lsq_differences_set_every_plant_against_the_least_squares_fit():
+    lab = Lab.load(DEFAULT_LAB)
+    fits = dict(lab.fits)
+    d = lsq_differences(fits, given=(11667.0, 0.143))
+    assert list(d) == ["given", "graphical", "lsq"]  # the given plant first, as the fit table's rows
+    assert d["given"] == fit_difference(11667.0, 0.143, fits["lsq"])
+    assert d["lsq"].A_in_stderr == d["lsq"].B_in_stderr == 0.0  # the fit against itself
+    assert lsq_differences({"graphical": fits["graphical"]}, given=(11667.0, 0.143)) == {}  # no least squares
 
 
 def test_a_given_plant_is_set_against_the_step_test_it_matches(tmp_path):

@@ -20,7 +20,7 @@ from labkit import display
 from labkit.config import DEFAULT_LAB
 from labkit.design import design_chain
 from labkit.display.numbers import MINUS
-from labkit.fit import fit_curve, fit_difference
+from labkit.fit import fit_curve, fit_difference, lsq_differences
 from labkit.lab import Lab, plant_choices
 from labkit.saturation import drive_demand
 from labkit.sim import simulate_linear
@@ -297,7 +297,7 @@ def test_the_demand_table_is_the_demand_facts():
 def test_fit_table_rows_are_the_fits_and_their_distance_from_least_squares(shipped):
     fits, step = shipped.fits, shipped.step
     curves = {m: fit_curve(step, f) for m, f in fits.items()}
-    rows = display.fit_table(fits, "graphical", curves=curves).rows
+    rows = display.fit_table(fits, "graphical", curves=curves, differences=lsq_differences(fits)).rows
     assert [r[0] for r in rows] == ["graphical reading (used)", "least squares"]
     g, q = fits["graphical"], fits["lsq"]
     d = fit_difference(g.A_counts_per_s_per_V, g.B_s, q)

@@ -15,7 +15,8 @@ import pytest
 
 from labkit import Lab, display, report
 from labkit.errors import LabkitError
-from labkit.lab import file_origins, lab_files
+from labkit.lab import changed_in_code, file_origins, lab_files
+from labkit.verdict import TOLERANCE
 
 SHIPPED = Path(str(resources.files("labkit.shipped")))
 NEGATIVE_ZERO = re.compile(r"(?<![\d.])-0(?:\.0+)?(?![\d.])")
@@ -54,7 +55,7 @@ def test_the_rigs_scales_come_from_labkit_units():
 
 def test_the_files_table_has_a_row_per_file_the_lab_names():
     lab = Lab.load()
-    t = display.files_table(lab)
+    t = display.files_table(lab_files(lab))
     assert [r[0] for r in t.rows] == [f.role for f in lab_files(lab)] == [
         "design step test", "Part A run", "Part B run", "Part B step test"]
     assert t.rows[0][1:] == ("data/ROT445.M", "step test", "720", "2", "yes")  # Δt = 2 ms, 720 rows (rig-facts)
@@ -72,11 +73,8 @@ def test_file_origins_tell_the_virtual_the_other_and_the_missing_files(tmp_path)
     o = file_origins(lab)
     assert o == type(o)(virtual=("Part B run", "Part B step test"), other=("design step test",),
                         missing=("Part A run",))
-    row = next(r for r in display.files_table(lab).rows if r[0] == "Part A run")
+    row = next(r for r in display.files_table(lab_files(lab)).rows if r[0] == "Part A run")
     assert row[2:] == ("to record", "–", "–", "–")
-    text = display.data_origin(lab)  # chapter 0's sentences still name each group by its roles
-    for role in (*o.virtual, *o.other, *o.missing):
-        assert role in text, role
 
 
 # ---------------------------------------------------------------- the audit's tables (chapter 8)
@@ -130,7 +128,7 @@ def test_the_audits_facts_are_what_the_text_quotes():
 
 
 def test_audit_values_are_magnitudes_where_the_text_says_how_far():
-    r = display.audit_values(report.audit(), report.slips())
+    r = display.audit_values(report.audit(), report.slips(), report.PRINTED, TOLERANCE)
     for name in ("K_change", "Kv_change", "c0_spread", "K_spread", "coefficient_change", "largest_difference"):
         assert not getattr(r, name).bare.startswith(("-", "+", "\u2212")), name
     assert (r.n_agree.value + r.n_differ.value, r.n_design.bare, r.n_routes.bare) == (r.n_design.value, "17", "5")
@@ -174,12 +172,17 @@ def test_what_a_labs_numbers_beside_the_printed_ones_can_show(tmp_path, design, 
 # ---------------------------------------------------------------- the lab file and its commands (chapter 9)
 def test_lab_file_shows_the_file_and_changed_values_name_what_code_changed():
     lab = Lab.load()
-    shown = display.lab_file(lab)._repr_markdown_()
+    shown = display.lab_file(lab.config.path)._repr_markdown_()
     assert shown == "```toml\n" + lab.config.path.read_text(encoding="utf-8").rstrip("\n") + "\n```"
-    assert display.changed_values(lab) == ""
-    assert display.changed_values(Lab.load(tau=0.03, fit="lsq")) == "tau = 30 ms; fit = lsq"
+    assert display.changed_values(changed_in_code(lab)) == ""
+    assert display.changed_values(changed_in_code(Lab.load(tau=0.03, fit="lsq"))) == "tau = 30 ms; fit = lsq"
     with pytest.raises(LabkitError, match="no lab file"):
-        display.lab_file(report.report_lab())
+        display.lab_file(report.report_lab().config.path)
+
+
+def _commands(lab):
+    """The commands a lab's chapter 9 shows."""
+    return display.commands(lab.config, changed_in_code(lab), lab.plant_given)
 
 
 def _command_lines(block) -> list[str]:
@@ -192,7 +195,7 @@ def test_the_commands_shown_run_and_carry_the_changes(changes, capsys):
     from labkit.cli import main
 
     lab = Lab.load(**changes)
-    lines = " ".join(_command_lines(display.commands(lab))).replace(" \\    ", " ").replace("\\ ", "")
+    lines = " ".join(_command_lines(_commands(lab))).replace(" \\    ", " ").replace("\\ ", "")
     commands = [c for c in re.split(r"(?=labkit )", lines) if c.strip()]
     assert [shlex.split(c)[1] for c in commands] == ["design", "verify-run", "verify-run"]
     assert main(shlex.split(commands[0])[1:]) == 0
@@ -200,14 +203,14 @@ def test_the_commands_shown_run_and_carry_the_changes(changes, capsys):
     assert main(shlex.split(commands[1])[1:]) == 0
     assert "made with this design" in capsys.readouterr().out
     with pytest.raises(LabkitError, match="no lab file"):
-        display.commands(report.report_lab())
+        _commands(report.report_lab())
 
 
 def test_long_commands_are_continued_an_option_a_line(tmp_path):
     deep = tmp_path / ("a_rather_long_folder_name_for_a_students_lab" * 2)
     deep.mkdir()
     lab = Lab.load(lab_toml(deep, "step_file = \"" + str(SHIPPED / "ROT445.M") + "\"\n" + GIVEN.split("\n", 2)[2]))
-    lines = _command_lines(display.commands(lab.with_values(tau=0.03)))
+    lines = _command_lines(_commands(lab.with_values(tau=0.03)))
     assert len(lines) > 3  # continued
     for line in lines:
         # each line short, or one piece (the command and its file, or one option and its value)
@@ -218,12 +221,12 @@ def test_long_commands_are_continued_an_option_a_line(tmp_path):
 # ---------------------------------------------------------------- the report's Part B plant (chapter 7's note)
 def test_the_report_plant_note_only_on_the_reports_arm(tmp_path):
     shipped_b = Lab.load().part_b
-    note = display.report_plant_note(shipped_b)
     c = report.part_b_plant()
+    note = display.report_plant_note(shipped_b, report.PRINTED, c)
     assert note is not None and note.title == "The report's Part B plant"
     # the zero a ZOH plant with the printed pole has (≈ 0.974, rig-facts), computed, not typed
     assert display.number(c.z1_zoh, "z1").latex in note.body and report.PRINTED["b_z1"].text in note.body
     path = tmp_path / "lab.toml"
     path.write_text(lab_toml(tmp_path, GIVEN).read_text(encoding="utf-8").replace("arm_mm = 335", "arm_mm = 225")
                     .replace("ROT335", "ROT225"), encoding="utf-8")
-    assert display.report_plant_note(Lab.load(path).part_b) is None
+    assert display.report_plant_note(Lab.load(path).part_b, report.PRINTED, c) is None

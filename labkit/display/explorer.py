@@ -197,8 +197,6 @@ def _live(exploration: Any, figure: Any, first: Any) -> Any:
     """The ipywidgets explorer: sliders over the grid, each change computed through the pipeline."""
     import ipywidgets as widgets
 
-    from labkit.explore import Choice
-
     grid = exploration.grid
     labels = slider_labels(grid)
     values = {"tau": grid.tau_s, "T": grid.T_s, "fit": grid.fits}
@@ -220,7 +218,7 @@ def _live(exploration: Any, figure: Any, first: Any) -> Any:
         at = {name: s.value for name, s in sliders.items()}
         for name, s in sliders.items():
             shown[name].value = escape(labels[name][at[name]])
-        choice = Choice(tau_s=grid.tau_s[at["tau"]], T_s=grid.T_s[at["T"]], fit=grid.fits[at.get("fit", 0)])
+        choice = replace(grid.lab, tau_s=grid.tau_s[at["tau"]], T_s=grid.T_s[at["T"]], fit=grid.fits[at.get("fit", 0)])
         frame = exploration.frame(choice)
         view.value = style + _view_html(figure.svg(frame), explorer_readouts(frame))
 

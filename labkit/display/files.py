@@ -2,20 +2,23 @@
 
 from __future__ import annotations
 
+import shlex
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
-from labkit.display.numbers import Number, Text, and_list, number
+from labkit import units
+from labkit.display.numbers import Number, Text, number
 from labkit.display.tables import Block, Table, listing, table
+from labkit.errors import LabkitError
 
 __all__ = [
     "path",
     "Scales",
     "scales",
     "files_table",
-    "data_origin",
     "lab_file",
     "changed_values",
     "commands",
@@ -91,8 +94,6 @@ def scales() -> Scales:
     -------
     Scales
     """
-    from labkit import units
-
     full_pwm = units.PWM_PER_VOLT * units.REPORT_DRIVE_VOLTS
     return Scales(
         counts_per_rev=number(units.COUNTS_PER_REV, "counts_per_rev"),
@@ -110,12 +111,13 @@ def scales() -> Scales:
 _KIND_NAMES = {"step": "step test", "run": "closed-loop run"}
 
 
-def files_table(lab: Any) -> Table:
-    """The data files a lab names (:func:`labkit.lab.lab_files`): role, file, kind, rows, sample time, virtual?
+def files_table(files: Sequence[Any]) -> Table:
+    """The data files a lab names: role, file, kind, rows, sample time, virtual?
 
     Parameters
     ----------
-    lab : labkit.lab.Lab
+    files : sequence of labkit.lab.NamedFile
+        The lab's files (:func:`labkit.lab.lab_files`).
 
     Returns
     -------
@@ -124,10 +126,8 @@ def files_table(lab: Any) -> Table:
         says whether the file is one of the virtual rig's shipped files. A run not recorded
         yet has the kind "to record" and dashes.
     """
-    from labkit.lab import lab_files
-
     rows = []
-    for f in lab_files(lab):
+    for f in files:
         if not f.exists:
             rows.append((f.role, path(f.path), "to record", None, None, None))
             continue
@@ -136,77 +136,38 @@ def files_table(lab: Any) -> Table:
     return table(("role", "file", "kind", "rows", "sampling (ms)", "virtual?"), rows)
 
 
-def data_origin(lab: Any) -> Text:
-    """Which of a lab's files are the virtual rig's shipped files, in one or two sentences (chapter 0).
-
-    Kept for chapter 0 until its Markdown says it from :func:`labkit.lab.file_origins`, the
-    fact these sentences stand for.
-
-    Parameters
-    ----------
-    lab : labkit.lab.Lab
-
-    Returns
-    -------
-    Text
-    """
-    from labkit.lab import file_origins
-
-    o = file_origins(lab)
-    if not o.named:
-        return Text("This lab names no data files.")
-    virtual, other, missing = ([f"the {r}" for r in roles] for roles in (o.virtual, o.other, o.missing))
-
-    def be(items: list[str]) -> str:
-        return "is" if len(items) == 1 else "are"
-
-    out = ""
-    if virtual and not other:
-        out = (f"Every file this lab names{' that exists' if missing else ''} is one of the virtual rig's shipped "
-               "files: the model's output, not measurements.")
-    elif other and not virtual:
-        out = "None of the files this lab names is one of the virtual rig's shipped files."
-    elif virtual:
-        out = (f"Of the files this lab names, {and_list(virtual)} {be(virtual)} the virtual rig's shipped files "
-               f"(the model's output, not measurements); {and_list(other)} {be(other)} not.")
-    if missing:
-        late = f"{and_list(missing)} {be(missing)} not recorded yet."
-        out += " " + late[0].upper() + late[1:]
-    return Text(out.strip())
-
-
 #: How each design value changed in code is written (its lab.toml key → format kind).
 _KEY_KINDS = MappingProxyType({"sample_time": "T", "tau": "tau", "gear_ratio": "gear", "A": "A", "B": "B", "arm_mm": "arm"})
 
 
-def changed_values(lab: Any) -> Text:
-    """The design values changed in code (:func:`labkit.lab.changed_in_code`), as ``tau = 30 ms; fit = lsq``.
+def changed_values(changes: Mapping[str, Any]) -> Text:
+    """The design values changed in code, as ``tau = 30 ms; fit = lsq``.
 
     Parameters
     ----------
-    lab : labkit.lab.Lab
+    changes : mapping
+        lab.toml key → the value used (:func:`labkit.lab.changed_in_code`).
 
     Returns
     -------
     Text
         Empty when the lab file is used as it is.
     """
-    from labkit.lab import changed_in_code
-
     def written(key: str, value: Any) -> str:
         if key in _KEY_KINDS:
             return f"{key} = {number(value, _KEY_KINDS[key])}"
         return f"{key} = {getattr(value, 'name', value)}"
 
-    return Text("; ".join(written(k, v) for k, v in changed_in_code(lab).items()))
+    return Text("; ".join(written(k, v) for k, v in changes.items()))
 
 
-def lab_file(lab: Any) -> Block:
+def lab_file(lab_path: Path | None) -> Block:
     """The lab file a lab was loaded from, as it reads (a TOML listing).
 
     Parameters
     ----------
-    lab : labkit.lab.Lab
+    lab_path : Path or None
+        The lab file (``lab.config.path``; None for a lab given by its values alone).
 
     Returns
     -------
@@ -217,11 +178,9 @@ def lab_file(lab: Any) -> Block:
     LabkitError
         A lab given by its values alone, which has no lab file.
     """
-    if lab.config.path is None:
-        from labkit.errors import LabkitError
-
+    if lab_path is None:
         raise LabkitError("a lab given by its values alone (Lab.from_values) has no lab file to show")
-    return listing(lab.config.path.read_text(encoding="utf-8"), "toml")
+    return listing(Path(lab_path).read_text(encoding="utf-8"), "toml")
 
 
 #: Command lines longer than this are continued on the next line (with a backslash), one option a line:
@@ -234,7 +193,7 @@ _OPTIONS = MappingProxyType({"sample_time": "--sample-time", "tau": "--tau", "ge
                              "fit": "--fit", "A": "--A", "B": "--B"})
 
 
-def commands(lab: Any) -> Block:
+def commands(config: Any, changes: Mapping[str, Any], plant_given: bool) -> Block:
     """The command lines that give this lab's design and check its runs, with its own paths.
 
     Paths are written as :func:`path` writes them (from the project folder, where the
@@ -244,7 +203,14 @@ def commands(lab: Any) -> Block:
 
     Parameters
     ----------
-    lab : labkit.lab.Lab
+    config : labkit.config.LabConfig
+        The lab's lab file as read (``lab.config``), with the values changed in code.
+    changes : mapping
+        lab.toml key → the value used, for the values changed in code
+        (:func:`labkit.lab.changed_in_code`).
+    plant_given : bool
+        The lab gives its plant as A and B (``lab.plant_given``): a step test changed in
+        code is then not fitted, and not named on the command line.
 
     Returns
     -------
@@ -252,23 +218,16 @@ def commands(lab: Any) -> Block:
         ``labkit design --config ...`` and ``labkit verify-run RUN --config ...`` for each
         Part, as a listing.
     """
-    import shlex
-
-    from labkit.lab import changed_in_code
-
-    if lab.config.path is None:
-        from labkit.errors import LabkitError
-
+    if config.path is None:
         raise LabkitError("a lab given by its values alone (Lab.from_values) has no lab file for --config")
-    changes = changed_in_code(lab)
-    options = [("--config", str(path(lab.config.path)))]
+    options = [("--config", str(path(config.path)))]
     for key, value in changes.items():
         if key in _OPTIONS:
             options.append((_OPTIONS[key], format(value, ".10g") if isinstance(value, float) else str(value)))
-    step = changes.get("step_file") if not lab.plant_given else None
+    step = changes.get("step_file") if not plant_given else None
     step_words = [str(path(step))] if step else []
     lines = [(["labkit", "design", *step_words], options)]
-    for part in (lab.config.part_a, lab.config.part_b):
+    for part in (config.part_a, config.part_b):
         if part.run_file is None:  # no run named yet: nothing to verify
             continue
         lines.append((["labkit", "verify-run", str(path(part.run_file))],

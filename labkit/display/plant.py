@@ -51,7 +51,8 @@ def plant_name(lab_or_part: Any) -> Text:
 
 
 def fit_table(fits: Mapping[str, Any], used: str, given: tuple[float, float] | None = None,
-              curves: Mapping[str, Any] | None = None, early_s: float = 0.050,
+              curves: Mapping[str, Any] | None = None, differences: Mapping[str, Any] | None = None,
+              early_s: float = 0.050,
               header: Sequence[str] = ("plant", "A (counts/s/V)", "± A (counts/s/V)", "B (s)", "± B (ms)",
                                        "RMS (counts/s)", "A off (σ)", "B off (σ)", "early share (%)")) -> Table:
     """Each plant's A and B, their standard errors, its misfit, and how far it lies from the least-squares fit.
@@ -66,12 +67,15 @@ def fit_table(fits: Mapping[str, Any], used: str, given: tuple[float, float] | N
         A (counts/s/V) and B (s) of a plant the lab gives; its row comes first.
     curves : mapping of str to labkit.fit.ModelCurve, optional
         Each plant's model beside the logged speed (by the keys of ``fits`` and ``"given"``).
+    differences : mapping of str to labkit.fit.FitDifference, optional
+        Each plant's distance from the least-squares fit, by the same keys
+        (:func:`labkit.fit.lsq_differences`).
     early_s : float
         The start of the drive whose share of the squared residuals is shown, s.
     header : sequence of str
         The nine column titles: plant, A, its standard error, B, its standard error, the RMS of
         the logged minus the model speed, |A − A_lsq| and |B − B_lsq| in the least-squares
-        standard errors (:func:`labkit.fit.fit_difference`), and the share of the sum of
+        standard errors (``differences``), and the share of the sum of
         squared residuals in the first ``early_s`` of the drive.
 
     Returns
@@ -79,16 +83,13 @@ def fit_table(fits: Mapping[str, Any], used: str, given: tuple[float, float] | N
     Table
         A dash where there is nothing to show (no step test, or no least-squares fit).
     """
-    from labkit.fit import fit_difference
-
-    curves = curves or {}
-    ref = fits.get("lsq")
+    curves, differences = curves or {}, differences or {}
     plants = ({"given": (given[0], given[1], None, None)} if given is not None else {})
     plants.update({m: (f.A_counts_per_s_per_V, f.B_s, f.A_stderr, f.B_stderr) for m, f in fits.items()})
     rows = []
     for key, (A, B, A_se, B_se) in plants.items():
         c = curves.get(key)
-        d = fit_difference(A, B, ref) if ref is not None else None
+        d = differences.get(key)
         rows.append((PLANT_NAMES[key] + (" (used)" if key == used else ""), number(A, "A"),
                      None if A_se is None else number(A_se, "A_stderr"), number(B, "B"),
                      None if B_se is None else number(B_se, "B_stderr"),

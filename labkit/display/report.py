@@ -98,6 +98,7 @@ def audit_table(audit: Any) -> Table:
     Parameters
     ----------
     audit : labkit.report.Audit
+        With its printed inputs (:attr:`labkit.report.Audit.inputs`).
 
     Returns
     -------
@@ -105,10 +106,8 @@ def audit_table(audit: Any) -> Table:
         Columns: quantity (with unit), where the report prints it, printed, chain, agrees?
         (yes, input, or "no:" and the cause's word, :data:`CAUSE_WORDS`).
     """
-    from labkit.report import PRINTED
-
     rows = []
-    inputs = [(PRINTED[k], PRINTED[k].value, "input") for k in ("A", "B")]
+    inputs = [(p, p.value, "input") for p in audit.inputs]
     found = [(f.printed, f.chain, "yes" if f.agrees else f"no: {CAUSE_WORDS[f.cause]}") for f in audit.findings]
     for p, chain, word in inputs + found:
         fmt = printed_format(p)
@@ -136,11 +135,9 @@ def lab_audit_table(audit: Any, comparison: Any) -> Table | None:
     """
     if not comparison.same:
         return None
-    from labkit.report import PRINTED
-
     rows = []
     repeats = ("zp_eq18", "z1_eq19")  # the same numbers printed again: nothing more to compare
-    for p in [PRINTED["A"], PRINTED["B"]] + [f.printed for f in audit.findings if f.key not in repeats]:
+    for p in [*audit.inputs, *(f.printed for f in audit.findings if f.key not in repeats)]:
         ours = comparison.numbers[p.key]
         change = 0.0 if p.agrees(ours) else (ours - p.value) / abs(p.value)
         rows.append([audit_label(p.key), Number(p.value, printed_format(p)), _lab_cell(p.key, ours, p),
@@ -298,23 +295,26 @@ class AuditValues:
     b_B_zero: Number
 
 
-def audit_values(audit: Any, slips: Any) -> AuditValues:
+def audit_values(audit: Any, slips: Any, printed_numbers: Mapping[str, Any], tolerance: float) -> AuditValues:
     """The numbers chapter 8's prose quotes, in the book's formats (printed ones to their digits).
 
     Parameters
     ----------
     audit : labkit.report.Audit
     slips : labkit.report.Slips
+    printed_numbers : mapping of str to labkit.report.Printed
+        The report's numbers as printed (:data:`labkit.report.PRINTED`).
+    tolerance : float
+        How far a run's controller may be from a design's and still count as made with it,
+        fraction (:data:`labkit.verdict.TOLERANCE`).
 
     Returns
     -------
     AuditValues
     """
-    from labkit.report import PRINTED
-    from labkit.verdict import TOLERANCE
 
     def printed(key: str, unit: str = "") -> Number:
-        return Number(PRINTED[key].value, printed_format(PRINTED[key], unit))
+        return Number(printed_numbers[key].value, printed_format(printed_numbers[key], unit))
 
     def pct(x: float) -> Number:
         return number(x, "percent", scale=100.0)
@@ -328,13 +328,13 @@ def audit_values(audit: Any, slips: Any) -> AuditValues:
     high, low = sorted((p.real for p in s.printed_K_poles), reverse=True)
     return AuditValues(
         A=printed("A", "counts/s/V"), A_plot=printed("A_plot", "counts/s/V"), B=printed("B", "s"),
-        T=number(PRINTED["T"].value, "T"), tau=number(PRINTED["tau"].value, "tau"),
-        gear=number(PRINTED["gear"].value, "gear"), arm=number(PRINTED["arm"].value, "arm"),
-        arm_b=number(PRINTED["arm_b"].value, "arm"),
+        T=number(printed_numbers["T"].value, "T"), tau=number(printed_numbers["tau"].value, "tau"),
+        gear=number(printed_numbers["gear"].value, "gear"), arm=number(printed_numbers["arm"].value, "arm"),
+        arm_b=number(printed_numbers["arm_b"].value, "arm"),
         n_design=Number(len(audit.findings), count), n_agree=Number(len(audit.agreeing), count),
         n_differ=Number(len(audit.differing), count), n_routes=Number(len(audit.with_route()), count),
         largest_difference=pct(audit.largest_relative_difference),
-        coefficient_change=pct(s.largest_coefficient_change), tolerance=pct(TOLERANCE),
+        coefficient_change=pct(s.largest_coefficient_change), tolerance=pct(tolerance),
         Kv=printed("Kv", "rad/s/V"), Kv_chain=Number(kv.chain, printed_format(kv.printed, "rad/s/V")),
         Kv_change=pct(abs(kv.relative_difference)),
         A_low=number(s.A_for_printed_Kv[0], "A", sig=7), A_high=number(s.A_for_printed_Kv[1], "A", sig=7),
@@ -358,27 +358,29 @@ def audit_values(audit: Any, slips: Any) -> AuditValues:
     )
 
 
-def report_plant_note(part: Any) -> Note | None:
+def report_plant_note(part: Any, printed_numbers: Mapping[str, Any], consistency: Any) -> Note | None:
     """The note on the report's printed Part B plant, when the Part is on the report's Part B arm (else None).
 
     The report prints g(z + z1)/(z(z − a)) for the 335 mm arm at T = 8 ms; a zero-order
-    hold ties the zero to the pole (:func:`labkit.report.part_b_plant`), and the printed
-    zero is not the one its pole implies.
+    hold ties the zero to the pole, and the printed zero is not the one its pole implies.
 
     Parameters
     ----------
     part : labkit.lab.Part
+    printed_numbers : mapping of str to labkit.report.Printed
+        The report's numbers as printed (:data:`labkit.report.PRINTED`).
+    consistency : labkit.plant.ZohConsistency
+        The printed Part B plant against the zero-order hold (:func:`labkit.report.part_b_plant`).
 
     Returns
     -------
     Note or None
     """
-    from labkit.report import PRINTED, part_b_plant
-
-    arm, g, z1, a = PRINTED["arm_b"], PRINTED["b_g"].text, PRINTED["b_z1"].text, PRINTED["b_a"].text
+    arm = printed_numbers["arm_b"]
+    g, z1, a = (printed_numbers[key].text for key in ("b_g", "b_z1", "b_a"))
     if part.arm_mm != arm.value:
         return None
-    c = part_b_plant()
+    c = consistency
     printed = f"G_{{v,B}}(z) = \\dfrac{{{g}\\,(z + {z1})}}{{z\\,(z - {a})}}"
     # inline math: display math in a cell's output would be numbered in JupyterLab but not in the book
     body = (f"For the {number(arm.value, 'arm')} arm at $T$ = {number(c.T_s, 'T')} the report prints "

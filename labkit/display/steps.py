@@ -46,10 +46,8 @@ def step_table(signals: Mapping[str, Sequence[Any]], steps: int | None = None,
     Table
         Times in ms to 3 significant figures (– where the window does not reach the
         measure), overshoot in % to 2 significant figures, 0 below the encoder's half count
-        (:func:`labkit.metrics.seen_overshoot_pct`), final error in whole counts.
+        (:attr:`labkit.metrics.StepMetrics.seen_overshoot_pct`), final error in whole counts.
     """
-    from labkit.metrics import seen_overshoot_pct
-
     by_time: dict[float, dict[str, Any]] = {}
     for name, measures in signals.items():
         for m in measures:
@@ -65,7 +63,7 @@ def step_table(signals: Mapping[str, Sequence[Any]], steps: int | None = None,
                 rows.append((step, name, None, None, None, None))
                 continue
             rows.append((step, name, time_cell(m.rise_time_s), time_cell(m.settling_time_s),
-                         number(seen_overshoot_pct(m), "percent"), _whole(m.steady_state_error_counts)))
+                         number(m.seen_overshoot_pct, "percent"), _whole(m.steady_state_error_counts)))
     return table(header, rows)
 
 
