@@ -51,6 +51,7 @@ from dataclasses import replace
 
 from labkit import __version__
 from labkit.errors import LabkitError, positive
+from labkit.keys import FIT_METHODS, design_option_keys
 
 EXIT_USAGE = 2
 #: Exit status when stdout is closed early (128 + SIGPIPE, what a shell shows for a killed writer).
@@ -156,12 +157,15 @@ def _whole(name: str):
 
 
 def _add_design_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--sample-time", type=_positive("--sample-time"), metavar="T", help="control period, s")
-    p.add_argument("--tau", type=_positive("--tau"), metavar="TAU", help="inner-loop time constant, s")
-    p.add_argument("--gear-ratio", type=_positive("--gear-ratio"), metavar="N", help="motor turns per output turn")
-    p.add_argument("--fit", choices=("graphical", "lsq"), help="how to fit the step test (default graphical)")
-    p.add_argument("--A", type=_positive("--A"), metavar="A", help="plant gain, counts/s per volt (instead of a step test)")
-    p.add_argument("--B", type=_positive("--B"), metavar="B", help="plant time constant, s (instead of a step test)")
+    """The design's options, one per [design] key that has one (:data:`labkit.keys.DESIGN_KEYS`), then --config.
+
+    Each option's value lands under the key's lab.toml name (``args.sample_time``).
+    """
+    for k in design_option_keys():
+        if k.kind == "fit":
+            p.add_argument(k.option, dest=k.key, choices=FIT_METHODS, help=k.help)
+        else:
+            p.add_argument(k.option, dest=k.key, type=_positive(k.option), metavar=k.metavar, help=k.help)
     p.add_argument("--config", metavar="FILE", help="take the design values from this lab.toml")
 
 
@@ -263,12 +267,12 @@ def _lab(args: argparse.Namespace, step_file: str | None, step_option: str):
         raise LabkitError(f"{step_option} and --A/--B both give the plant: give a step test to fit, or --A and --B")
     if args.A is not None and args.fit is not None:
         raise LabkitError("--fit with --A and --B: nothing is fitted when A and B are given; drop --fit")
-    given = {"sample_time": args.sample_time, "tau": args.tau, "gear_ratio": args.gear_ratio}
-    given = {key: value for key, value in given.items() if value is not None}
+    required = [k for k in design_option_keys() if "design" in k.required_in]  # T, tau, gear ratio
+    given = {k.key: getattr(args, k.key) for k in required if getattr(args, k.key) is not None}
     if args.config is None:
-        for key, option in (("sample_time", "--sample-time"), ("tau", "--tau"), ("gear_ratio", "--gear-ratio")):
-            if key not in given:
-                raise LabkitError(f"missing {option} (give it, or --config FILE)")
+        for k in required:
+            if k.key not in given:
+                raise LabkitError(f"missing {k.option} (give it, or --config FILE)")
         if args.A is not None:
             return Lab.from_values(A=args.A, B=args.B, **given)
         if step_file is None:
@@ -282,9 +286,9 @@ def _lab(args: argparse.Namespace, step_file: str | None, step_option: str):
         )
     if lab.plant_given and step_file is not None:  # the step test replaces the lab file's A and B
         d = lab.config.design
-        values = {"sample_time": d.sample_time_s, "tau": d.tau_s, "gear_ratio": d.gear_ratio, **given}
+        values = {**{k.key: getattr(d, k.field) for k in required}, **given}
         return Lab.from_step_test(step_file, fit=args.fit or d.fit, **values)
-    changes = {**given, "fit": args.fit, "A": args.A, "B": args.B, "step_file": step_file}
+    changes = {**{k.key: getattr(args, k.key) for k in design_option_keys()}, "step_file": step_file}
     return lab.with_values(**{key: value for key, value in changes.items() if value is not None})
 
 

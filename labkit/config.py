@@ -14,9 +14,10 @@ closed-loop run of each part and its arm length; ``step_file`` there is the step
 test of that part's arm (optional in ``[part_a]``, where it defaults to the
 design's).
 
-The ``[design]`` keys are declared once, in :data:`DESIGN_KEYS`: the lab file,
-``Lab.load(...)`` and ``lab.with_values(...)`` take the same names (``T`` is another
-name for ``sample_time``) and check them the same way (:func:`change_design`).
+Every section's keys are declared once, in :mod:`labkit.keys` (:data:`DESIGN_KEYS` is
+its ``[design]`` keys): the lab file, ``Lab.load(...)`` and ``lab.with_values(...)`` take
+the same names (``T`` is another name for ``sample_time``) and check them the same way
+(:func:`change_design`).
 
 An optional ``[student]`` section names who hands the report in, for the title page
 of the hand-in (``make pdf``): ``name``, ``student_number``, ``group``, ``bench`` and
@@ -46,10 +47,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from labkit.errors import LabkitError, positive
-from labkit.fit import FIT_METHODS
+from labkit.keys import DESIGN_KEYS, FIT_METHODS, PART_KEYS, SECTIONS, STUDENT_KEYS, LabKey
 
-__all__ = ["DESIGN_KEYS", "DEFAULT_LAB", "SHIPPED_LAB_TOML", "SHIPPED_PROFILE", "DesignConfig", "DesignKey",
-           "LabConfig", "PartConfig", "StudentConfig", "change_design", "config_path", "design_key", "load_lab"]
+__all__ = ["DESIGN_KEYS", "DEFAULT_LAB", "SHIPPED_LAB_TOML", "SHIPPED_PROFILE", "DesignConfig", "LabConfig", "PartConfig", "StudentConfig", "change_design", "config_path", "design_key", "load_lab"]
 
 #: The shipped data/lab.toml, pointing at the virtual rig's files.
 SHIPPED_LAB_TOML = """\
@@ -82,48 +82,10 @@ DEFAULT_LAB = SHIPPED_DIR / "lab.toml"
 SHIPPED_PROFILE = SHIPPED_DIR / "INPUT.TXT"
 
 
-@dataclass(frozen=True)
-class DesignKey:
-    """One key of the lab file's ``[design]`` section.
-
-    Attributes
-    ----------
-    key : str
-        Its name in lab.toml, in ``Lab.load(...)`` and ``lab.with_values(...)``.
-    field : str
-        The :class:`DesignConfig` attribute that holds it.
-    kind : str
-        ``"number"`` (positive, finite), ``"fit"`` (one of :data:`labkit.fit.FIT_METHODS`)
-        or ``"file"`` (a path that must exist).
-    unit : str
-        Its unit (``"s"``, ``"mm"`` ...; empty for none).
-    aliases : tuple of str
-        Other names code may use for it (``T`` for ``sample_time``).
-    """
-
-    key: str
-    field: str
-    kind: str
-    unit: str = ""
-    aliases: tuple[str, ...] = ()
-
-
-#: The [design] keys, declared once: lab.toml, Lab.load(...), lab.with_values(...) and the checks read this.
-DESIGN_KEYS: tuple[DesignKey, ...] = (
-    DesignKey("step_file", "step_file", "file"),
-    DesignKey("sample_time", "sample_time_s", "number", "s", ("T",)),
-    DesignKey("tau", "tau_s", "number", "s"),
-    DesignKey("gear_ratio", "gear_ratio", "number"),
-    DesignKey("fit", "fit", "fit"),
-    DesignKey("A", "A_counts_per_s_per_V", "number", "counts/s per volt"),
-    DesignKey("B", "B_s", "number", "s"),
-    DesignKey("arm_mm", "arm_mm", "number", "mm"),
-    DesignKey("setpoint_file", "setpoint_file", "file"),
-)
 _BY_NAME = {name: k for k in DESIGN_KEYS for name in (k.key, *k.aliases)}
 
 
-def design_key(name: str) -> DesignKey:
+def design_key(name: str) -> LabKey:
     """The [design] key called ``name`` (its lab.toml name or an alias such as ``T``).
 
     Parameters
@@ -132,7 +94,7 @@ def design_key(name: str) -> DesignKey:
 
     Returns
     -------
-    DesignKey
+    labkit.keys.LabKey
 
     Raises
     ------
@@ -145,14 +107,13 @@ def design_key(name: str) -> DesignKey:
         raise LabkitError(f"unknown value {name!r}; expected one of {', '.join(_BY_NAME)}") from None
 
 
-_PART_KEYS = {"run_file": str, "step_file": str, "arm_mm": float}
+#: The [part_a]/[part_b] keys and the type each value must have (their checks: :func:`_value`).
+_PART_KEYS = {k.key: float if k.kind == "number" else str for k in PART_KEYS}
 #: The optional [student] section's keys, in the order the title page lists them.
-_STUDENT_KEYS = ("name", "student_number", "group", "bench", "date")
-_REQUIRED = {
-    "design": {"sample_time", "tau", "gear_ratio"},
-    "part_a": {"arm_mm"},
-    "part_b": {"step_file", "arm_mm"},
-}
+_STUDENT_KEYS = tuple(k.key for k in STUDENT_KEYS)
+#: The keys each required section must give.
+_REQUIRED = {section: {k.key for k in keys if section in k.required_in}
+             for section, keys in SECTIONS.items() if section != "student"}
 
 
 @dataclass(frozen=True)
@@ -362,7 +323,7 @@ def _student(file: Path, doc: dict) -> StudentConfig:
     return StudentConfig(**{k: _value(file, "student", k, v, str) for k, v in raw.items()})
 
 
-def _design_value(k: DesignKey, raw: object, where: str, folder: Path, eq: str = " = ") -> object:
+def _design_value(k: LabKey, raw: object, where: str, folder: Path, eq: str = " = ") -> object:
     """One [design] value checked as its key's kind says; ``where`` names it in the message."""
     if k.kind == "number":
         if isinstance(raw, bool) or not isinstance(raw, (int, float)):
@@ -467,7 +428,7 @@ def load_lab(path: str | os.PathLike | None = None) -> LabConfig:
         doc = tomllib.loads(file.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise LabkitError(f"{file}: not a valid TOML file ({exc})") from None
-    unknown = sorted(set(doc) - set(_REQUIRED) - {"student"})
+    unknown = sorted(set(doc) - set(SECTIONS))
     if unknown:
         raise LabkitError(
             f"{file}: unknown section [{unknown[0]}]; expected [design], [part_a], [part_b] (and optionally [student])"

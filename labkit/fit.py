@@ -82,6 +82,7 @@ import numpy as np
 
 from labkit.errors import LabkitError, finite, positive
 from labkit.io import is_frame, table_columns
+from labkit.keys import FIT_METHODS  # the fitting methods, declared with the lab file's keys
 from labkit.metrics import first_crossing
 from labkit.units import REPORT_DRIVE_VOLTS, STEP_DRIVE_PWM, VOLTS_PER_PWM
 
@@ -104,8 +105,6 @@ __all__ = [
 #: Fraction of the final value reached after one time constant, 1 − e^(−1).
 ONE_TAU_FRACTION = 1.0 - math.exp(-1.0)
 
-#: The fitting methods: the report's reading of the plot, and least squares.
-FIT_METHODS = ("graphical", "lsq")
 _MIN_SAMPLES = 10
 # Relative tolerances of the least-squares solver (far below any error the data allow).
 _LSQ_TOL = 1e-12

@@ -38,8 +38,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from labkit.plant import ZohConsistency
 
 __all__ = [
+    "AUDITED_KEYS",
     "CAUSES",
-    "DESIGN_KEYS",
     "INPUTS",
     "PRINTED",
     "Audit",
@@ -57,8 +57,8 @@ __all__ = [
 ]
 
 
-#: The printed design numbers the audit checks, in the order of the report's derivation.
-DESIGN_KEYS = ("Kv", "gpz", "z1", "a", "g", "s", "zp", "b0", "c0", "c1", "a1", "a2", "zp_eq18", "k", "z1_eq19",
+#: The printed design numbers the audit checks (the report's numbered quantities), in the order of its derivation.
+AUDITED_KEYS = ("Kv", "gpz", "z1", "a", "g", "s", "zp", "b0", "c0", "c1", "a1", "a2", "zp_eq18", "k", "z1_eq19",
                "K", "kK")
 
 #: Why a printed number differs from the chain on the report's inputs, in plain words.
@@ -171,7 +171,7 @@ class Audit:
     design : labkit.design.Design
         The chain on :data:`INPUTS`.
     findings : tuple of Finding
-        One per key of :data:`DESIGN_KEYS`, in that order.
+        One per key of :data:`AUDITED_KEYS`, in that order.
     """
 
     design: Design
@@ -221,7 +221,7 @@ def audit() -> Audit:
     chain = _design_numbers(design)
     routes = _routes()
     findings = []
-    for key in DESIGN_KEYS:
+    for key in AUDITED_KEYS:
         p = PRINTED[key]
         agrees = p.agrees(chain[key])
         cause = "" if agrees else _CAUSE_OF.get(key, "unexplained")

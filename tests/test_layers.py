@@ -101,6 +101,8 @@ def test_every_module_is_in_one_layer():
     assert not unplaced, f"modules in no layer (add them to LAYERS in {Path(__file__).name}): {unplaced}"
     named = [p for layer in LAYERS for p in layer.modules.split()]
     assert len(named) == len(set(named)), "a module named in two layers"
+    gone = [p for p in named if not p.endswith(".*") and ("labkit." + p if p != "labkit" else p) not in MODULES]
+    assert not gone, f"LAYERS names modules that are not there: {gone}"
     for layer in LAYERS:
         assert set(layer.uses.split()) <= set(BY_NAME), layer.name
 

@@ -27,7 +27,7 @@ from labkit import Lab, report
 from labkit.config import load_lab
 from labkit.design import design_chain
 from labkit.errors import LabkitError
-from labkit.report import CAUSES, DESIGN_KEYS, INPUTS, PRINTED, Printed
+from labkit.report import AUDITED_KEYS, CAUSES, INPUTS, PRINTED, Printed
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = Path(str(resources.files("labkit.shipped")))
@@ -116,7 +116,7 @@ def audit():
 
 
 def test_the_audit_checks_every_design_number_in_order(audit):
-    assert tuple(f.key for f in audit.findings) == DESIGN_KEYS
+    assert tuple(f.key for f in audit.findings) == AUDITED_KEYS
     assert audit.design.plant.A_counts_per_s_per_V == INPUTS["A"]
 
 
@@ -273,7 +273,7 @@ REPORT_VALUES = "sample_time = 0.008\ntau = 0.041\ngear_ratio = 38.4"
 def test_the_shipped_lab_is_the_reports_design_on_virtual_data():
     c = report.compare_lab(Lab.load())
     assert c.same and c.differences == () and c.plant == "virtual" and not c.plant_is_reports
-    assert set(DESIGN_KEYS) | {"A", "B"} <= set(c.numbers)
+    assert set(AUDITED_KEYS) | {"A", "B"} <= set(c.numbers)
 
 
 def test_a_lab_giving_the_reports_A_and_B_repeats_the_chain(tmp_path, audit):

@@ -6,7 +6,7 @@ import json
 import re
 from pathlib import Path
 
-from labkit import config
+from labkit import keys
 from test_notebooks_clean import figures
 
 NOTEBOOK = Path(__file__).resolve().parents[1] / "book" / "09_your_lab.ipynb"
@@ -31,9 +31,9 @@ def test_the_keys_table_names_every_key_the_lab_file_takes():
     text = _markdown()
     table = text[text.index("| section | key |"):]
     table = table[:table.index("\n\n")]
-    for key in {k.key for k in config.DESIGN_KEYS} | set(config._PART_KEYS):
+    for key in {k.key for k in (*keys.DESIGN_KEYS, *keys.PART_KEYS)}:
         assert f"`{key}`" in table, key
-    for section in config._REQUIRED:
+    for section in set(keys.SECTIONS) - {"student"}:  # the sections every lab file has
         assert f"`[{section}]`" in table, section
 
 

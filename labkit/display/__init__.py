@@ -65,7 +65,7 @@ lazy_package(__name__, {
                      "slider_labels"), "explorer"),
     **dict.fromkeys(("audit_label", "AUDIT_LABELS", "audit_table", "audit_values", "AuditValues", "CAUSE_WORDS",
                      "inputs_table", "lab_audit_table", "printed_format", "report_plant_note", "routes_table"), "report"),
-    **dict.fromkeys(("coefficient_names", "design_numbers", "REPORT_DPI", "report_files_table", "STUDENT_LABELS",
+    **dict.fromkeys(("coefficient_names", "design_numbers", "REPORT_DPI", "report_files_table",
                      "student_lines"), "handin"),
 })
 
@@ -154,7 +154,6 @@ __all__ = [
     "STEP_HEADER",
     "step_label",
     "step_table",
-    "STUDENT_LABELS",
     "student_lines",
     "REPORT_DPI",
     "report_files_table",

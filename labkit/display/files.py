@@ -13,6 +13,7 @@ from labkit import units
 from labkit.display.numbers import Number, Text, number
 from labkit.display.tables import Block, Table, listing, table
 from labkit.errors import LabkitError
+from labkit.keys import DESIGN_KEYS
 
 __all__ = [
     "path",
@@ -136,8 +137,8 @@ def files_table(files: Sequence[Any]) -> Table:
     return table(("role", "file", "kind", "rows", "sampling (ms)", "virtual?"), rows)
 
 
-#: How each design value changed in code is written (its lab.toml key → format kind).
-_KEY_KINDS = MappingProxyType({"sample_time": "T", "tau": "tau", "gear_ratio": "gear", "A": "A", "B": "B", "arm_mm": "arm"})
+#: The [design] keys by name: each says its format kind and its command-line option (labkit.keys).
+_DESIGN_KEYS = MappingProxyType({k.key: k for k in DESIGN_KEYS})
 
 
 def changed_values(changes: Mapping[str, Any]) -> Text:
@@ -146,7 +147,8 @@ def changed_values(changes: Mapping[str, Any]) -> Text:
     Parameters
     ----------
     changes : mapping
-        lab.toml key → the value used (:func:`labkit.lab.changed_in_code`).
+        lab.toml key → the value used (:func:`labkit.lab.changed_in_code`), written in
+        the key's format kind (:data:`labkit.keys.DESIGN_KEYS`).
 
     Returns
     -------
@@ -154,8 +156,9 @@ def changed_values(changes: Mapping[str, Any]) -> Text:
         Empty when the lab file is used as it is.
     """
     def written(key: str, value: Any) -> str:
-        if key in _KEY_KINDS:
-            return f"{key} = {number(value, _KEY_KINDS[key])}"
+        k = _DESIGN_KEYS.get(key)
+        if k is not None and k.format:
+            return f"{key} = {number(value, k.format)}"
         return f"{key} = {getattr(value, 'name', value)}"
 
     return Text("; ".join(written(k, v) for k, v in changes.items()))
@@ -188,17 +191,12 @@ def lab_file(lab_path: Path | None) -> Block:
 LINE_CHARACTERS = 68
 
 
-#: The command-line option of each design value changed in code.
-_OPTIONS = MappingProxyType({"sample_time": "--sample-time", "tau": "--tau", "gear_ratio": "--gear-ratio",
-                             "fit": "--fit", "A": "--A", "B": "--B"})
-
-
 def commands(config: Any, changes: Mapping[str, Any], plant_given: bool) -> Block:
     """The command lines that give this lab's design and check its runs, with its own paths.
 
     Paths are written as :func:`path` writes them (from the project folder, where the
     commands are run, when they are inside it). Values changed in code become options,
-    which override the lab file's. A line longer than :data:`LINE_CHARACTERS` is continued
+    which override the lab file's (each key's option: :data:`labkit.keys.DESIGN_KEYS`). A line longer than :data:`LINE_CHARACTERS` is continued
     with a backslash, one option a line.
 
     Parameters
@@ -222,8 +220,9 @@ def commands(config: Any, changes: Mapping[str, Any], plant_given: bool) -> Bloc
         raise LabkitError("a lab given by its values alone (Lab.from_values) has no lab file for --config")
     options = [("--config", str(path(config.path)))]
     for key, value in changes.items():
-        if key in _OPTIONS:
-            options.append((_OPTIONS[key], format(value, ".10g") if isinstance(value, float) else str(value)))
+        k = _DESIGN_KEYS.get(key)
+        if k is not None and k.option:
+            options.append((k.option, format(value, ".10g") if isinstance(value, float) else str(value)))
     step = changes.get("step_file") if not plant_given else None
     step_words = [str(path(step))] if step else []
     lines = [(["labkit", "design", *step_words], options)]

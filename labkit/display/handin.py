@@ -8,10 +8,10 @@ from typing import Any
 from labkit.display.numbers import FORMATS, Markdown, and_list, format_text, number
 from labkit.display.runs import with_error
 from labkit.display.tables import Table, table
+from labkit.keys import STUDENT_KEYS
 
 __all__ = [
     "REPORT_DPI",
-    "STUDENT_LABELS",
     "coefficient_names",
     "design_numbers",
     "report_files_table",
@@ -21,11 +21,6 @@ __all__ = [
 #: The resolution of the report's figures, dots per inch: twice the book's, so that a figure printed
 #: across the text width of A4 is as sharp as its text.
 REPORT_DPI = 200
-
-#: The ``[student]`` keys of the lab file, in the order the title page lists them, with their labels.
-STUDENT_LABELS = {"name": "Name", "student_number": "Student number", "group": "Group", "bench": "Bench",
-                  "date": "Date"}
-
 
 def _escape(text: str) -> str:
     """A value typed by a student, as literal Markdown text (no emphasis, no roles, no math)."""
@@ -42,10 +37,11 @@ def student_lines(student: Any) -> Markdown:
     Returns
     -------
     Markdown
-        One line per value given (what the file leaves out is left out), the name first;
+        One line per value given, labelled and in the order of :data:`labkit.keys.STUDENT_KEYS`
+        (what the file leaves out is left out), the name first;
         empty when the lab file gives none.
     """
-    given = [(label, getattr(student, key)) for key, label in STUDENT_LABELS.items() if getattr(student, key)]
+    given = [(k.label, getattr(student, k.field)) for k in STUDENT_KEYS if getattr(student, k.field)]
     return Markdown("\\\n".join(f"**{label}:** {_escape(value)}" for label, value in given))
 
 

@@ -9,6 +9,7 @@ from typing import Any
 
 from labkit.display.numbers import Format, Number, number
 from labkit.display.tables import Note, Table, table
+from labkit.keys import DESIGN_KEYS
 
 __all__ = [
     "printed_format",
@@ -160,15 +161,16 @@ def inputs_table(comparison: Any) -> Table:
     """
     rows = []
     for d in comparison.inputs:
-        label, kind = _INPUT_LABELS[d.key]
+        key = _INPUT_KEYS[d.key]
+        label, kind = key.label, key.format
         ours = None if d.lab is None else number(d.lab, kind)
         rows.append([label, ours, number(d.report, kind), "yes" if d.same else "no"])
     return table(["input", "this lab", "report", "same?"], rows)
 
 
-#: The inputs of :func:`inputs_table`: label (with unit) and format kind.
-_INPUT_LABELS = MappingProxyType({"arm": ("arm (mm)", "arm"), "T": ("$T$ (ms)", "T"), "tau": ("$\\tau$ (ms)", "tau"),
-                                  "gear": ("$N$", "gear")})
+#: The lab file's key of each input of :func:`inputs_table` (``"T"``, ``"tau"``, ``"gear"``, ``"arm"``: its
+#: format kind), for its label and format (labkit.keys).
+_INPUT_KEYS = MappingProxyType({k.format: k for k in DESIGN_KEYS if k.label})
 
 
 def routes_table(audit: Any) -> Table:
