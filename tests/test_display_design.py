@@ -17,6 +17,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from labkit import display
+from labkit.display.equations import tf_latex
+from labkit.display.numbers import change, FORMATS
 from labkit.config import DEFAULT_LAB
 from labkit.design import design_chain
 from labkit.display.numbers import MINUS
@@ -83,7 +85,7 @@ def test_each_kind_has_its_format(x, kind, text):
     assert str(display.number(x, kind)) == text
 
 
-@pytest.mark.parametrize("kind", sorted(display.FORMATS))
+@pytest.mark.parametrize("kind", sorted(FORMATS))
 @pytest.mark.parametrize("x", [-0.34429, -1.5e-7, -2.0e8, -12.0])
 def test_one_minus_sign_in_text_and_a_hyphen_in_latex(kind, x):
     n = display.number(x, kind)
@@ -117,13 +119,13 @@ def test_significant_figures_round_to_the_value(x, sig, negative):
        st.sampled_from(["A", "B", "c0", "K", "z1", "a2"]))
 def test_a_change_is_zero_exactly_when_both_values_are_written_alike(old, rel, kind):
     new = old * (1.0 + rel)
-    c = display.change(new, old, "rel_change", of=kind)
+    c = change(new, old, "rel_change", of=kind)
     alike = display.number(new, kind).bare == display.number(old, kind).bare
     if alike:
         assert c.value == 0.0 and c.bare == "0"
     else:
         assert c.value == pytest.approx(100.0 * (new / old - 1.0))
-    assert display.change(old, old, "rel_change").bare == "0"  # two identical inputs: 0, not −1.6 × 10⁻⁵
+    assert change(old, old, "rel_change").bare == "0"  # two identical inputs: 0, not −1.6 × 10⁻⁵
 
 
 def test_same_says_equal_or_names_both_values():
@@ -196,7 +198,7 @@ def test_equations_carry_the_designs_numbers(report):
 
 
 def test_transfer_function_zpk_reads_back(report):
-    tex = display.tf_latex(report.inner.Gc, form="zpk")
+    tex = tf_latex(report.inner.Gc, form="zpk")
     assert "(z - 1)" in tex and "(z - 0.94559)" in tex and "(z + 0.08781)" in tex and "z\\," in tex
 
 

@@ -14,6 +14,8 @@ from pathlib import Path
 import pytest
 
 from labkit import Lab, display, report
+from labkit.display.files import LINE_CHARACTERS
+from labkit.display.report import audit_label, CAUSE_WORDS, printed_format
 from labkit.errors import LabkitError
 from labkit.lab import changed_in_code, file_origins, lab_files
 from labkit.verdict import TOLERANCE
@@ -80,13 +82,13 @@ def test_file_origins_tell_the_virtual_the_other_and_the_missing_files(tmp_path)
 # ---------------------------------------------------------------- the audit's tables (chapter 8)
 def test_printed_numbers_are_written_with_their_printed_digits():
     for p in report.PRINTED.values():
-        text = display.Number(p.value, display.printed_format(p)).bare
+        text = display.Number(p.value, printed_format(p)).bare
         if abs(p.value) >= 1e-3:
             assert text == p.text.replace("-", "\u2212"), p.key   # the report's hyphen is the book's minus sign
         else:  # 0.00003728 is written 3.728 × 10⁻⁵: the same significant figures
             digits = text.split(" × ")[0].replace(".", "")
             assert digits == p.text.replace("0.", "").lstrip("0"), p.key
-    assert str(display.Number(3.72747e-5, display.printed_format(report.PRINTED["k"]))) == "3.727 × 10⁻⁵"
+    assert str(display.Number(3.72747e-5, printed_format(report.PRINTED["k"]))) == "3.727 × 10⁻⁵"
 
 
 def test_the_audit_table_says_which_printed_numbers_the_chain_gives():
@@ -97,7 +99,7 @@ def test_the_audit_table_says_which_printed_numbers_the_chain_gives():
     for r, f in zip(t.rows[2:], audit.findings):
         assert (r[2] == r[3]) == f.agrees, f.key  # written to the printed digits, agreeing reads the same
         if not f.agrees:
-            assert r[4] == f"no: {display.CAUSE_WORDS[f.cause]}"
+            assert r[4] == f"no: {CAUSE_WORDS[f.cause]}"
     cells = " ".join(" ".join(r) for r in t.rows)
     assert not re.search(r"0\.0000\d", cells), "a small number written out in decimals"
     assert not NEGATIVE_ZERO.search(cells)
@@ -106,11 +108,11 @@ def test_the_audit_table_says_which_printed_numbers_the_chain_gives():
 def test_the_routes_table_gives_back_the_printed_digits():
     audit = report.audit()
     t = display.routes_table(audit)
-    assert [r[0] for r in t.rows] == [display.audit_label(f.key) for f in audit.with_route()]
+    assert [r[0] for r in t.rows] == [audit_label(f.key) for f in audit.with_route()]
     assert len(t.rows) == 5 and len(audit.differing) - len(audit.with_route()) == 3  # Kv, K, zp of eq. 18: none
     for row, f in zip(t.rows, audit.with_route()):
         assert row[1] == row[3]  # printed == the route written to the printed digits
-        assert row[4] == display.CAUSE_WORDS[f.cause]
+        assert row[4] == CAUSE_WORDS[f.cause]
 
 
 def test_the_audits_facts_are_what_the_text_quotes():
@@ -159,7 +161,7 @@ def test_what_a_labs_numbers_beside_the_printed_ones_can_show(tmp_path, design, 
     audit = report.audit()
     t = display.lab_audit_table(audit, here)
     keys = ["A", "B", *(f.key for f in audit.findings if f.key not in ("zp_eq18", "z1_eq19"))]
-    assert [r[0].replace("\u2212", "-") for r in t.rows] == [display.audit_label(k) for k in keys]  # tables write −
+    assert [r[0].replace("\u2212", "-") for r in t.rows] == [audit_label(k) for k in keys]  # tables write −
     for row, key in zip(t.rows, keys):
         p = report.PRINTED[key]
         # a number that gives the printed digits is "0" (under the printed resolution), never "1.6 × 10⁻⁵ %"
@@ -214,7 +216,7 @@ def test_long_commands_are_continued_an_option_a_line(tmp_path):
     assert len(lines) > 3  # continued
     for line in lines:
         # each line short, or one piece (the command and its file, or one option and its value)
-        assert len(line) <= display.LINE_CHARACTERS or len(shlex.split(line.rstrip(" \\"))) <= 3, line
+        assert len(line) <= LINE_CHARACTERS or len(shlex.split(line.rstrip(" \\"))) <= 3, line
     assert sum(line.startswith("labkit ") for line in lines) == 3 and lines[-1].startswith("    --")
 
 

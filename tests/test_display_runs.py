@@ -140,19 +140,3 @@ def test_whole_counts_in_a_table_take_the_minus_sign_of_the_equations():
     assert display.step_table({"run": [step(0.0, 0.0, 5.0, 0.3, error=-0.4)]}).rows[0][5] == "0"
 
 
-def test_the_rival_table_writes_a_change_under_the_formats_resolution_as_zero(shipped):
-    """The least-squares reading gives the same 2K to the book's two decimals: its change is 0, not +0.00018 %."""
-    from labkit.lab import rival_designs
-    from labkit.verdict import separation
-
-    lab = shipped
-    rivals = {k: (d, separation(lab.part_a.prediction.run_frame, lab.controller, d.controller(), sample_time_s=lab.T_s))
-              for k, d in rival_designs(lab).items()}
-    (design, sep), = rivals.values()
-    c = design.controller()
-    assert display.number(c.two_K, "K").bare == display.number(lab.controller.two_K, "K").bare
-    assert sep.two_K_rel_diff != 0.0                    # the designs' 2K differ, under the format's resolution
-    row = display.rival_table(rivals, tuple("abcdefg"), {}).rows[0]
-    assert row[4] == f"{display.number(c.two_K, 'K').bare} (0 %)"
-    assert row[3] == f"{display.number(c.c0, 'c0').bare} ({display.number(100 * sep.c0_rel_diff, 'change')})"
-    assert display.number(c.c0, "c0").bare != display.number(lab.controller.c0, "c0").bare

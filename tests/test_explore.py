@@ -23,6 +23,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from labkit import display, explore
+from labkit.display.explorer import explorer_readouts, slider_labels
 from labkit.errors import LabkitError, LabkitWarning
 from labkit.explore import Choice
 from labkit.lab import Lab
@@ -146,8 +147,8 @@ def test_the_speed_step_is_F_z_in_closed_form(small_frames):
 def test_an_implausible_choice_is_recorded_not_raised(ex):
     frame = ex.frame(Choice(tau_s=0.020, T_s=0.025, fit="graphical"))  # T longer than τ
     assert frame.warnings and "not shorter than the desired time constant" in frame.warnings[0]
-    assert display.explorer_readouts(frame)["warning"] == "; ".join(frame.warnings)
-    assert display.explorer_readouts(ex.frame(ex.grid.lab))["warning"] == ""
+    assert explorer_readouts(frame)["warning"] == "; ".join(frame.warnings)
+    assert explorer_readouts(ex.frame(ex.grid.lab))["warning"] == ""
 
 
 def test_a_fit_the_lab_does_not_have_is_refused():
@@ -156,7 +157,7 @@ def test_a_fit_the_lab_does_not_have_is_refused():
     assert e.grid.fits == (None,)
     with pytest.raises(LabkitError, match="fit='lsq'"):
         e.frame(Choice(tau_s=0.041, T_s=0.008, fit="lsq"))
-    assert set(display.slider_labels(e.grid)) == {"tau", "T"}   # no fit slider
+    assert set(slider_labels(e.grid)) == {"tau", "T"}   # no fit slider
 
 
 # ------------------------------------------------------------------ what the explorer shows
@@ -164,12 +165,12 @@ def test_a_fit_the_lab_does_not_have_is_refused():
 
 def test_the_labels_and_readouts_are_written_as_the_book_writes_them(lab, ex):
     v = display.values(lab)
-    labels = display.slider_labels(ex.grid)
+    labels = slider_labels(ex.grid)
     g = ex.grid
     assert labels["tau"][g.tau_s.index(lab.tau_s)] == "τ = 41 ms"
     assert labels["T"][g.T_s.index(lab.T_s)] == "T = 8 ms"
     assert labels["fit"] == ("fit: graphical reading", "fit: least squares")
-    r = display.explorer_readouts(ex.frame(g.lab))
+    r = explorer_readouts(ex.frame(g.lab))
     assert r["K"] == "K = 111.40 1/s" == f"K = {v.K}"
     assert r["c0"] == f"c0 = {v.c0} V per rad/s"
     assert r["zp"].endswith(f"zp = {v.zp}") and r["zb"].endswith(f"zb = {v.zb}")
@@ -195,9 +196,9 @@ def test_the_static_explorer_holds_every_frame_and_starts_at_the_labs_own(small,
     assert data["sizes"] == [len(g.tau_s), len(g.T_s), len(g.fits)]
     assert len(data["frames"]) == len(g) == len(small_frames)
     for (layer, texts), frame in zip(data["frames"], small_frames):
-        assert texts == list(display.explorer_readouts(frame).values())
+        assert texts == list(explorer_readouts(frame).values())
     assert data["first"] == g.index(g.lab)
-    own = display.explorer_readouts(small_frames[g.index(g.lab)])
+    own = explorer_readouts(small_frames[g.index(g.lab)])
     for key in ("K", "c0", "zp", "zb", "peak"):  # the page before any script runs, and its printed copy
         assert html.count(f'<li data-readout="{key}">{own[key]}</li>') == 2
     values = dict(re.findall(r'data-name="(\w+)" min="0" max="\d+" step="1" value="(\d+)"', html))

@@ -8,6 +8,7 @@ import dataclasses
 import pytest
 
 from labkit import config, display, keys
+from labkit.display.numbers import FORMATS
 from labkit.cli import build_parser
 
 
@@ -25,7 +26,7 @@ def test_each_key_names_a_field_of_its_sections_dataclass(section, holder):
 
 def test_each_declared_format_is_one_the_display_knows():
     formats = {k.format for ks in keys.SECTIONS.values() for k in ks if k.format}
-    assert formats <= set(display.FORMATS)
+    assert formats <= set(FORMATS)
 
 
 @pytest.mark.parametrize("command", ["design", "verify-run"])

@@ -136,3 +136,53 @@ def test_no_module_of_labkit_imports_the_books_tooling():
                      [node.module or ""] if isinstance(node, ast.ImportFrom) and not node.level else [])
             assert not {n.split(".")[0] for n in names} & tooling, module
             assert "_ext" not in " ".join(names), module
+
+
+# ---------------------------------------------------------------- labkit.display's exports
+def _display_names_used(source: str) -> set[str]:
+    """The names of labkit.display a source uses: ``display.X`` (after ``from labkit import display [as d]`` or
+    ``import labkit.display as d``), ``labkit.display.X``, and ``from labkit.display import X``."""
+    tree = ast.parse(source)
+    aliases, names = set(), set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            aliases |= {a.asname for a in node.names if a.name == "labkit.display" and a.asname}
+        elif isinstance(node, ast.ImportFrom) and not node.level:
+            if node.module == "labkit":
+                aliases |= {a.asname or a.name for a in node.names if a.name == "display"}
+            elif node.module == "labkit.display":
+                names |= {a.name for a in node.names}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute):
+            v = node.value
+            if isinstance(v, ast.Name) and v.id in aliases:
+                names.add(node.attr)
+            elif isinstance(v, ast.Attribute) and v.attr == "display" and isinstance(v.value, ast.Name) \
+                    and v.value.id == "labkit":
+                names.add(node.attr)
+    return names
+
+
+def _chapter_code(path: Path) -> str:
+    import json
+
+    cells = json.loads(path.read_text(encoding="utf-8"))["cells"]
+    return "\n".join("".join(c["source"]) for c in cells if c["cell_type"] == "code")
+
+
+def test_display_exports_what_the_chapters_and_the_rest_of_labkit_use():
+    import labkit.display as display
+
+    assert set(display._LAZY_NAMES) == set(display.__all__), "the lazy map and __all__ list other names"
+    users: dict[str, list[str]] = {}
+    sources = {p.name: _chapter_code(p) for p in sorted((ROOT / "book").glob("*.ipynb"))}
+    sources |= {m: f.read_text(encoding="utf-8") for m, f in MODULES.items() if layer_of(m).name != "display"}
+    for where, source in sources.items():
+        for name in _display_names_used(source):
+            users.setdefault(name, []).append(where)
+    unused = sorted(set(display.__all__) - set(users))
+    assert not unused, f"exported by labkit.display but used by no chapter and nothing in labkit outside it: {unused}"
+    missing = sorted(set(users) - set(display.__all__))
+    assert not missing, f"used as labkit.display names but not exported: { {n: users[n] for n in missing} }"
+    for name in display.__all__:
+        assert getattr(display, name) is not None, name

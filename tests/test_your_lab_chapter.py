@@ -74,7 +74,7 @@ def test_the_difference_equation_is_not_printed_again():
 
 def test_no_code_line_runs_off_a_printed_page():
     """Every line of a code cell or of a code block in the Markdown fits the width a listing has on A4."""
-    from labkit.display import LINE_CHARACTERS
+    from labkit.display.files import LINE_CHARACTERS
 
     for kind, source in _cells():
         blocks = [source] if kind == "code" else re.findall(r"```[a-z]*\n(.*?)\n```", source, flags=re.S)

@@ -10,7 +10,6 @@ from labkit.display.numbers import Format, Number, number
 from labkit.display.tables import Table, table
 
 __all__ = [
-    "RECORD_STATES",
     "record_state",
     "record_table",
     "TypedNumbers",
@@ -19,7 +18,7 @@ __all__ = [
 
 
 #: The state words of :func:`record_table` (chapter 11 says what each means).
-RECORD_STATES = ("made", "not made", "mismatch", "to record", "not found", "recorded")
+_RECORD_STATES = ("made", "not made", "mismatch", "to record", "not found", "recorded")
 #: A run's word for each :attr:`labkit.lab.Part.state` (a recorded run off the lab's terms is a "mismatch").
 _RUN_STATES = {"made": "made", "not made": "not made", "not recorded": "to record", "file missing": "not found"}
 

@@ -17,14 +17,10 @@ from labkit.display.numbers import FORMATS, Format, Number, POLE, Text, format_l
 
 __all__ = [
     "Equation",
-    "poly_latex",
-    "factors_latex",
     "tf_latex",
-    "LEFT_SIDES",
     "transfer_function",
     "together",
     "Values",
-    "design_of",
     "design_parts",
     "values",
     "Equations",
@@ -69,7 +65,7 @@ def _coeffs(tf: Any) -> tuple[np.ndarray, np.ndarray, float | None]:
     return trim(num), trim(den), (None if (dt is None or dt is True or dt == 0) else float(dt))
 
 
-def poly_latex(coeffs: Sequence[float], var: str = "z", f: Format = POLE) -> str:
+def _poly_latex(coeffs: Sequence[float], var: str = "z", f: Format = POLE) -> str:
     """LaTeX of a polynomial, highest power first: ``0.36410 z^{2} - 0.34429 z``.
 
     Zero terms are left out and a coefficient that is written as 1 is not written.
@@ -103,7 +99,7 @@ def poly_latex(coeffs: Sequence[float], var: str = "z", f: Format = POLE) -> str
     return " ".join(terms) if terms else "0"
 
 
-def factors_latex(roots: Iterable[complex], var: str = "z", f: Format = POLE, tol: float = 1e-9) -> str:
+def _factors_latex(roots: Iterable[complex], var: str = "z", f: Format = POLE, tol: float = 1e-9) -> str:
     """LaTeX of the product of ``(var - r)``: ``z\\,(z - 0.94559)``; a root at 0 gives a bare ``z``.
 
     Parameters
@@ -132,7 +128,7 @@ def factors_latex(roots: Iterable[complex], var: str = "z", f: Format = POLE, to
         whole = abs(r - round(r)) <= tol  # the integrator: (z - 1), not (z - 1.00000)
         pieces.append(f"({var} {sign} {abs(round(r)) if whole else format_latex(abs(r), f)})")
     for r in sorted((r for r in rs if r.imag > tol), key=lambda c: (-c.real, c.imag)):
-        pieces.append(f"({poly_latex([1.0, -2.0 * r.real, abs(r) ** 2], var, f)})")
+        pieces.append(f"({_poly_latex([1.0, -2.0 * r.real, abs(r) ** 2], var, f)})")
     out: list[str] = []
     for piece in pieces:  # repeated factors as powers
         if out and out[-1][0] == piece:
@@ -165,13 +161,13 @@ def tf_latex(tf: Any, lhs: str | None = None, form: str = "poly", f: Format = PO
     num, den, dt = _coeffs(tf)
     var = "s" if dt is None else "z"
     if form == "poly":
-        top = poly_latex(num / den[0], var, f)
-        bottom = poly_latex(den / den[0], var, f)
+        top = _poly_latex(num / den[0], var, f)
+        bottom = _poly_latex(den / den[0], var, f)
         body = top if bottom == "1" else f"\\frac{{{top}}}{{{bottom}}}"
     elif form == "zpk":
         k = format_latex(num[0] / den[0], gain or Format(sig=5))
-        top = factors_latex(np.roots(num) if len(num) > 1 else [], var, f)
-        bottom = factors_latex(np.roots(den) if len(den) > 1 else [], var, f)
+        top = _factors_latex(np.roots(num) if len(num) > 1 else [], var, f)
+        bottom = _factors_latex(np.roots(den) if len(den) > 1 else [], var, f)
         top = f"{k}\\,{top}" if top else k
         body = f"\\frac{{{top}}}{{{bottom}}}" if bottom else top
     else:
@@ -180,7 +176,7 @@ def tf_latex(tf: Any, lhs: str | None = None, form: str = "poly", f: Format = PO
 
 
 #: Left-hand sides a chapter can name for :func:`transfer_function` (so it writes no LaTeX).
-LEFT_SIDES: Mapping[str, str] = MappingProxyType({
+_LEFT_SIDES: Mapping[str, str] = MappingProxyType({
     "Gp(s)": "G_p(s)", "Gp(z)": "G_p(z)", "Gv(z)": "G_v(z)", "Gv,B(z)": "G_{v,B}(z)", "F(z)": "F(z)", "Gc(z)": "G_c(z)", "G(z)": "G(z)",
     "closed speed loop": "\\frac{G_c(z)\\,G_v(z)}{1 + G_c(z)\\,G_v(z)}",
     # the speed loop's drive per speed request, and its speed per volt of disturbance at the plant's input
@@ -198,7 +194,7 @@ def transfer_function(tf: Any, lhs: str | None = None, form: str = "poly", gain:
     ----------
     tf : control.TransferFunction
     lhs : str, optional
-        Left-hand side: a key of :data:`LEFT_SIDES` (``"Gc(z)"``, ``"closed speed loop"``).
+        Left-hand side: a key of :data:`_LEFT_SIDES` (``"Gc(z)"``, ``"closed speed loop"``).
     form : {"poly", "zpk"}
     gain : str, optional
         The kind of quantity the ``"zpk"`` gain is (a key of :data:`FORMATS`, e.g. ``"b0"``),
@@ -208,9 +204,9 @@ def transfer_function(tf: Any, lhs: str | None = None, form: str = "poly", gain:
     -------
     Equation
     """
-    if lhs is not None and lhs not in LEFT_SIDES:
-        raise ValueError(f"lhs={lhs!r}: expected one of {', '.join(LEFT_SIDES)}")
-    side = LEFT_SIDES[lhs] if lhs is not None else None
+    if lhs is not None and lhs not in _LEFT_SIDES:
+        raise ValueError(f"lhs={lhs!r}: expected one of {', '.join(_LEFT_SIDES)}")
+    side = _LEFT_SIDES[lhs] if lhs is not None else None
     return Equation(tf_latex(tf, lhs=side, form=form, gain=FORMATS[gain] if gain else None))
 
 
@@ -312,20 +308,6 @@ def design_parts(x: Any) -> tuple[Any, Any, Any]:
     if hasattr(x, "gv") and hasattr(x, "z1"):  # a VelocityPlant (asked without making its transfer functions)
         return x, None, None
     raise TypeError(f"expected a lab, a design, a loop or a plant, got {type(x).__name__}")
-
-
-def design_of(lab_or_design: Any) -> Any:
-    """The design of a lab, or the design itself.
-
-    Parameters
-    ----------
-    lab_or_design : labkit.lab.Lab or labkit.design.Design
-
-    Returns
-    -------
-    labkit.design.Design
-    """
-    return getattr(lab_or_design, "design", lab_or_design)
 
 
 def values(lab: Any) -> Values:

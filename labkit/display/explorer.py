@@ -30,11 +30,11 @@ from typing import Any
 from labkit.display.numbers import Number, Text, number
 from labkit.display.plant import PLANT_NAMES
 
-__all__ = ["EXPLORER_CLASS", "Explorer", "ExplorerValues", "explorer", "explorer_readouts", "explorer_values",
+__all__ = ["Explorer", "ExplorerValues", "explorer", "explorer_readouts", "explorer_values",
            "slider_labels"]
 
 #: The class of the explorer's container, in JupyterLab and on the page.
-EXPLORER_CLASS = "labkit-explorer"
+_EXPLORER_CLASS = "labkit-explorer"
 
 
 def slider_labels(grid: Any) -> dict[str, tuple[Text, ...]]:
@@ -185,7 +185,7 @@ def _static_html(exploration: Any, figure: Any, frames: tuple) -> str:
     packed = gzip.compress(json.dumps(data, ensure_ascii=False, separators=(",", ":")).encode("utf-8"), mtime=0)
     payload = base64.b64encode(packed).decode("ascii")
     view = _view_html(figure.svg(first), texts)
-    return (f'<div class="{EXPLORER_CLASS}"><style>{_asset("explorer.css")}</style>'
+    return (f'<div class="{_EXPLORER_CLASS}"><style>{_asset("explorer.css")}</style>'
             f'<div class="labkit-explorer-controls">{controls}</div>'
             f'<div class="labkit-explorer-live">{view}</div>'
             f'<div class="labkit-explorer-print">{view}</div>'
@@ -225,7 +225,7 @@ def _live(exploration: Any, figure: Any, first: Any) -> Any:
     for s in sliders.values():
         s.observe(redraw, names="value")
     box = widgets.VBox([widgets.VBox(rows), view])
-    box.add_class(EXPLORER_CLASS)
+    box.add_class(_EXPLORER_CLASS)
     return box
 
 

@@ -13,7 +13,6 @@ from labkit.keys import DESIGN_KEYS
 
 __all__ = [
     "printed_format",
-    "AUDIT_LABELS",
     "audit_label",
     "audit_table",
     "lab_audit_table",
@@ -49,7 +48,7 @@ def printed_format(printed: Any, unit: str = "") -> Format:
 
 
 #: How the audit names each number in its tables (Markdown, with math), and its unit.
-AUDIT_LABELS: Mapping[str, tuple[str, str]] = MappingProxyType({
+_AUDIT_LABELS: Mapping[str, tuple[str, str]] = MappingProxyType({
     "A": ("$A$", "counts/s/V"), "B": ("$B$", "s"), "Kv": ("$K_v$", "rad/s/V"), "gpz": ("$g\\,T$", "rad/V"),
     "z1": ("$z_1$", ""), "a": ("$a$", ""), "g": ("$g$", "rad/s/V"), "s": ("$-1/\\tau$", "1/s"), "zp": ("$z_p$", ""),
     "b0": ("$b_0$", ""), "c0": ("$c_0$", "V per rad/s"), "c1": ("$c_1$", "V per rad/s"), "a1": ("$a_1$", ""),
@@ -76,13 +75,13 @@ def audit_label(key: str) -> str:
     Parameters
     ----------
     key : str
-        A key of :data:`AUDIT_LABELS`.
+        A key of :data:`_AUDIT_LABELS`.
 
     Returns
     -------
     str
     """
-    name, unit = AUDIT_LABELS[key]
+    name, unit = _AUDIT_LABELS[key]
     return f"{name} ({unit})" if unit else name
 
 

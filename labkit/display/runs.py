@@ -23,14 +23,12 @@ __all__ = [
     "arm_table",
     "clip_table",
     "controller_equation",
-    "DESIGN_SYMBOLS",
     "design_table",
     "design_values",
     "law_table",
     "with_error",
     "pole_table",
     "pole_text",
-    "rival_table",
     "run_check_table",
 ]
 
@@ -134,7 +132,7 @@ def law_table(differences: Sequence[Any], header: Sequence[str]) -> Table:
 
 
 #: The numbers of a design (:data:`labkit.ran_design.DESIGN_NUMBERS`): their symbol and format.
-DESIGN_SYMBOLS = {"A": ("A", "A"), "B": ("B", "B"), "tau": ("τ", "tau"), "sample_time": ("T", "T"), "K": ("K", "K")}
+_DESIGN_SYMBOLS = {"A": ("A", "A"), "B": ("B", "B"), "tau": ("τ", "tau"), "sample_time": ("T", "T"), "K": ("K", "K")}
 #: The same symbols in LaTeX, with the unit of the design table's row.
 _LATEX = {"A": "$A$ (counts/s/V)", "B": "$B$ (s)", "tau": "$\\tau$ (ms)", "sample_time": "$T$ (ms)", "K": "$K$ (1/s)"}
 
@@ -190,7 +188,7 @@ def design_table(differences: Sequence[Any], header: Sequence[str]) -> Table:
     """
     rows = []
     for d in differences:
-        kind = DESIGN_SYMBOLS[d.key][1]
+        kind = _DESIGN_SYMBOLS[d.key][1]
         exact = not d.stderr > 0.0
         change = number(100 * d.rel_diff, "change")
         rows.append((_LATEX[d.key], number(d.lab, kind), with_error(d.ran, d.stderr, kind, unit=False),
@@ -222,7 +220,7 @@ def design_values(differences: Sequence[Any], side: str = "ran", errors: bool = 
         return Text("")
     parts = []
     for d in named:
-        symbol, kind = DESIGN_SYMBOLS[d.key]
+        symbol, kind = _DESIGN_SYMBOLS[d.key]
         value = with_error(d.ran, d.stderr, kind, error=errors) if side == "ran" else number(d.lab, kind)
         parts.append(str(value) if side == "lab" and len(named) == 1 else f"{symbol} = {value}")
     return Text(and_list(parts))
@@ -232,43 +230,6 @@ def _se(x: float, kind: str) -> str:
     """A standard error with the decimals of its quantity's format (two significant figures for the rest)."""
     f = FORMATS[kind]
     return format_text(x, replace(f, small=0.0) if f.decimals is not None else Format(sig=2), unit=False)
-
-
-def rival_table(rivals: Mapping[str, tuple[Any, Any]], header: Sequence[str], names: Mapping[str, str]) -> Table:
-    """Other designs of the lab and what the verdict makes of them (:func:`labkit.verdict.separation`).
-
-    Parameters
-    ----------
-    rivals : mapping of str to (labkit.design.Design, labkit.verdict.Separation)
-        By the design's key (``"graphical"``, ``"lsq"``, ``"report"``).
-    header : sequence of str
-        Seven column titles: design, A, B, c0, 2K, δc, δK.
-    names : mapping of str to str
-        What each design is called in the table.
-
-    Returns
-    -------
-    Table
-        A, B and c0 and 2K of each design (the differences of c0 and 2K from this lab's
-        design in %), and the δc and δK the verdict fits, ± their standard errors.
-    """
-    rows = []
-    for key, (design, sep) in rivals.items():
-        v, c = sep.verdict, design.controller()
-        rows.append((names.get(key, key), number(design.plant.A_counts_per_s_per_V, "A"), number(design.plant.B_s, "B"),
-                     _against(c.c0, sep.c0_rel_diff, "c0"), _against(c.two_K, sep.two_K_rel_diff, "K"),
-                     _fitted(v.gain_error, v.gain_error_stderr), _fitted(v.two_K_error, v.two_K_error_stderr)))
-    return table(header, rows)
-
-
-def _against(x: float, rel: float, kind: str) -> str:
-    """A rival's number and its change from this design's, 0 when both are written alike in ``kind``'s format."""
-    same = number(x, kind).bare == number(x / (1.0 + rel), kind).bare
-    return f"{number(x, kind).bare} ({number(0.0 if same else 100 * rel, 'change')})"
-
-
-def _fitted(x: float, se: float) -> str:
-    return f"{number(100 * x, 'change').bare} ± {number(100 * se, 'percent')}"
 
 
 def pole_text(mode: Any, f: Format = POLE) -> str:

@@ -9,7 +9,6 @@ from labkit.display.numbers import Number, Text, number
 from labkit.display.tables import Table, table
 
 __all__ = [
-    "STEP_HEADER",
     "counts_text",
     "span",
     "step_label",
@@ -20,11 +19,11 @@ __all__ = [
 
 
 #: Columns of :func:`step_table` (a chapter may pass its own).
-STEP_HEADER = ("step (counts)", "signal", "rise (ms)", "settling (ms)", "overshoot (%)", "error (counts)")
+_STEP_HEADER = ("step (counts)", "signal", "rise (ms)", "settling (ms)", "overshoot (%)", "error (counts)")
 
 
 def step_table(signals: Mapping[str, Sequence[Any]], steps: int | None = None,
-               header: Sequence[str] = STEP_HEADER) -> Table:
+               header: Sequence[str] = _STEP_HEADER) -> Table:
     """The step-measures table: for each set-point step, one row per signal.
 
     The same step of different signals is found by its time, not by its place in the list,
