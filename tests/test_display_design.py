@@ -17,10 +17,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from labkit import display
+from labkit.display.equations import tf_latex
+from labkit.display.numbers import change, FORMATS
 from labkit.config import DEFAULT_LAB
 from labkit.design import design_chain
 from labkit.display.numbers import MINUS
-from labkit.fit import fit_curve, fit_difference
+from labkit.fit import fit_curve, fit_difference, lsq_differences
 from labkit.lab import Lab, plant_choices
 from labkit.saturation import drive_demand
 from labkit.sim import simulate_linear
@@ -83,7 +85,7 @@ def test_each_kind_has_its_format(x, kind, text):
     assert str(display.number(x, kind)) == text
 
 
-@pytest.mark.parametrize("kind", sorted(display.FORMATS))
+@pytest.mark.parametrize("kind", sorted(FORMATS))
 @pytest.mark.parametrize("x", [-0.34429, -1.5e-7, -2.0e8, -12.0])
 def test_one_minus_sign_in_text_and_a_hyphen_in_latex(kind, x):
     n = display.number(x, kind)
@@ -117,13 +119,13 @@ def test_significant_figures_round_to_the_value(x, sig, negative):
        st.sampled_from(["A", "B", "c0", "K", "z1", "a2"]))
 def test_a_change_is_zero_exactly_when_both_values_are_written_alike(old, rel, kind):
     new = old * (1.0 + rel)
-    c = display.change(new, old, "rel_change", of=kind)
+    c = change(new, old, "rel_change", of=kind)
     alike = display.number(new, kind).bare == display.number(old, kind).bare
     if alike:
         assert c.value == 0.0 and c.bare == "0"
     else:
         assert c.value == pytest.approx(100.0 * (new / old - 1.0))
-    assert display.change(old, old, "rel_change").bare == "0"  # two identical inputs: 0, not −1.6 × 10⁻⁵
+    assert change(old, old, "rel_change").bare == "0"  # two identical inputs: 0, not −1.6 × 10⁻⁵
 
 
 def test_same_says_equal_or_names_both_values():
@@ -196,7 +198,7 @@ def test_equations_carry_the_designs_numbers(report):
 
 
 def test_transfer_function_zpk_reads_back(report):
-    tex = display.tf_latex(report.inner.Gc, form="zpk")
+    tex = tf_latex(report.inner.Gc, form="zpk")
     assert "(z - 1)" in tex and "(z - 0.94559)" in tex and "(z + 0.08781)" in tex and "z\\," in tex
 
 
@@ -297,7 +299,7 @@ def test_the_demand_table_is_the_demand_facts():
 def test_fit_table_rows_are_the_fits_and_their_distance_from_least_squares(shipped):
     fits, step = shipped.fits, shipped.step
     curves = {m: fit_curve(step, f) for m, f in fits.items()}
-    rows = display.fit_table(fits, "graphical", curves=curves).rows
+    rows = display.fit_table(fits, "graphical", curves=curves, differences=lsq_differences(fits)).rows
     assert [r[0] for r in rows] == ["graphical reading (used)", "least squares"]
     g, q = fits["graphical"], fits["lsq"]
     d = fit_difference(g.A_counts_per_s_per_V, g.B_s, q)

@@ -9,7 +9,6 @@ from labkit.display.numbers import Number, Text, number
 from labkit.display.tables import Table, table
 
 __all__ = [
-    "STEP_HEADER",
     "counts_text",
     "span",
     "step_label",
@@ -20,11 +19,11 @@ __all__ = [
 
 
 #: Columns of :func:`step_table` (a chapter may pass its own).
-STEP_HEADER = ("step (counts)", "signal", "rise (ms)", "settling (ms)", "overshoot (%)", "error (counts)")
+_STEP_HEADER = ("step (counts)", "signal", "rise (ms)", "settling (ms)", "overshoot (%)", "error (counts)")
 
 
 def step_table(signals: Mapping[str, Sequence[Any]], steps: int | None = None,
-               header: Sequence[str] = STEP_HEADER) -> Table:
+               header: Sequence[str] = _STEP_HEADER) -> Table:
     """The step-measures table: for each set-point step, one row per signal.
 
     The same step of different signals is found by its time, not by its place in the list,
@@ -46,10 +45,8 @@ def step_table(signals: Mapping[str, Sequence[Any]], steps: int | None = None,
     Table
         Times in ms to 3 significant figures (– where the window does not reach the
         measure), overshoot in % to 2 significant figures, 0 below the encoder's half count
-        (:func:`labkit.metrics.seen_overshoot_pct`), final error in whole counts.
+        (:attr:`labkit.metrics.StepMetrics.seen_overshoot_pct`), final error in whole counts.
     """
-    from labkit.metrics import seen_overshoot_pct
-
     by_time: dict[float, dict[str, Any]] = {}
     for name, measures in signals.items():
         for m in measures:
@@ -65,7 +62,7 @@ def step_table(signals: Mapping[str, Sequence[Any]], steps: int | None = None,
                 rows.append((step, name, None, None, None, None))
                 continue
             rows.append((step, name, time_cell(m.rise_time_s), time_cell(m.settling_time_s),
-                         number(seen_overshoot_pct(m), "percent"), _whole(m.steady_state_error_counts)))
+                         number(m.seen_overshoot_pct, "percent"), _whole(m.steady_state_error_counts)))
     return table(header, rows)
 
 
