@@ -1,7 +1,7 @@
 """The published report's numbers, exactly as printed: the digits, where they stand, the inputs.
 
 :data:`PRINTED` keeps each number as its printed string, so that the printed digits are
-known; :data:`INPUTS` are the report's inputs to the design chain. :mod:`labkit.report`
+known; :data:`INPUTS` are the report's inputs to the design chain. :mod:`labkit.published`
 audits them, and :mod:`labkit.rig` makes the shipped runs with the controller of
 :data:`INPUTS`; both import them from here, which imports nothing of labkit's.
 """

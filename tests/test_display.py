@@ -1,5 +1,5 @@
 """labkit.display: figures and listings (the formatters of each chapter's values are tested in
-tests/test_display_design.py, test_display_runs.py and test_display_report.py)."""
+tests/test_display_design.py, test_display_runs.py and test_display_published.py)."""
 
 from __future__ import annotations
 

@@ -41,7 +41,7 @@ LAYERS = (
     # the Lab facade: one pipeline from a lab file through the chain
     Layer("lab", "lab lab.*", uses="bottom domain"),
     # what is computed from a Lab: the audit of the published report, the explorer, the checklist, the what-ifs
-    Layer("on the lab", "labkit report explore checklist rival run_slips alone", uses="bottom domain lab"),
+    Layer("on the lab", "labkit published explore checklist rival run_slips alone", uses="bottom domain lab"),
     # formatting: takes numbers and dataclasses, imports nothing that computes them
     Layer("display", "display display.*", uses="bottom"),
     # figures: drawn from the chain's results, their numbers written as the display writes them

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from labkit import Lab, report
+from labkit import Lab, published
 
 
 # --- chapters 8-9: the report's root locus at its K, and the cancellations of Ragazzini's controller
@@ -19,8 +19,8 @@ def test_audit_locus_marks_the_three_gains_where_the_poles_are():
 
     from labkit.design import closed_loop_poles
 
-    outer = report.audit().design.outer
-    K = report.PRINTED["K"].value
+    outer = published.audit().design.outer
+    K = published.PRINTED["K"].value
     fig = plots.audit_locus(outer, K)
     try:
         assert len(fig.axes) == 2

@@ -28,7 +28,7 @@ pass them through here. The package's modules:
 - :mod:`~labkit.display.runs`: a Part's plant and controller, and the tables of its checks and comparisons (chapters 6-7);
 - :mod:`~labkit.display.virtual`: the table of the virtual rig's gap shares (chapter 6);
 - :mod:`~labkit.display.stages`: the markers that show a Markdown cell only in its case (``only``);
-- :mod:`~labkit.display.report`: the published report's audit (chapters 7-9);
+- :mod:`~labkit.display.published`: the published report's audit (chapters 7-9);
 - :mod:`~labkit.display.explorer`: the explorer of τ and T, live and on the page (chapter 10);
 - :mod:`~labkit.display.handin`: the hand-in report's title page and its table of files.
 
@@ -61,7 +61,7 @@ lazy_package(__name__, {
     **dict.fromkeys(("only",), "stages"),
     **dict.fromkeys(("explorer", "explorer_values"), "explorer"),
     **dict.fromkeys(("audit_table", "audit_values", "inputs_table", "lab_audit_table", "report_plant_note",
-                     "routes_table"), "report"),
+                     "routes_table"), "published"),
     **dict.fromkeys(("coefficient_names", "design_numbers", "REPORT_DPI", "report_files_table", "student_lines"), "handin"),
 })
 

@@ -6,7 +6,7 @@
 - :mod:`~labkit.plots.loops`: the speed loop, the root locus, the block diagram, the drive (chapters 3-5);
 - :mod:`~labkit.plots.runs`: a Part's run beside the models, the verdict, the gap shares, the sweep
   (chapters 6-7);
-- :mod:`~labkit.plots.report`: the published report's design (chapters 8-9);
+- :mod:`~labkit.plots.published`: the published report's design (chapters 8-9);
 - :mod:`~labkit.plots.explorer`: the explorer's figure, as SVG (chapter 10).
 
 Each figure function takes labkit's results and returns a matplotlib Figure;
@@ -57,7 +57,7 @@ from labkit.plots.explorer import (
     ExplorerFigure,
     explorer_figure,
 )
-from labkit.plots.report import (
+from labkit.plots.published import (
     audit_locus,
     cancellations,
 )

@@ -34,7 +34,7 @@ def printed_format(printed: Any, unit: str = "") -> Format:
 
     Parameters
     ----------
-    printed : labkit.report.Printed
+    printed : labkit.published.Printed
     unit : str
         Unit written after the number in text.
 
@@ -64,7 +64,7 @@ _AUDIT_KINDS = MappingProxyType({
 })
 
 
-#: The audit tables' word for each cause of a difference (labkit.report.CAUSES says it in full; the chapter explains each).
+#: The audit tables' word for each cause of a difference (labkit.published.CAUSES says it in full; the chapter explains each).
 CAUSE_WORDS: Mapping[str, str] = MappingProxyType({"slip": "slip", "kv": "$K_v$", "rounding": "rounding",
                                                    "click": "click", "typing": "typing"})
 
@@ -97,8 +97,8 @@ def audit_table(audit: Any) -> Table:
 
     Parameters
     ----------
-    audit : labkit.report.Audit
-        With its printed inputs (:attr:`labkit.report.Audit.inputs`).
+    audit : labkit.published.Audit
+        With its printed inputs (:attr:`labkit.published.Audit.inputs`).
 
     Returns
     -------
@@ -121,8 +121,8 @@ def lab_audit_table(audit: Any, comparison: Any) -> Table | None:
 
     Parameters
     ----------
-    audit : labkit.report.Audit
-    comparison : labkit.report.LabComparison
+    audit : labkit.published.Audit
+    comparison : labkit.published.LabComparison
 
     Returns
     -------
@@ -150,7 +150,7 @@ def inputs_table(comparison: Any) -> Table:
 
     Parameters
     ----------
-    comparison : labkit.report.LabComparison
+    comparison : labkit.published.LabComparison
 
     Returns
     -------
@@ -177,12 +177,12 @@ def routes_table(audit: Any) -> Table:
 
     Parameters
     ----------
-    audit : labkit.report.Audit
+    audit : labkit.published.Audit
 
     Returns
     -------
     Table
-        One row per finding with a route (:meth:`labkit.report.Audit.with_route`): printed,
+        One row per finding with a route (:meth:`labkit.published.Audit.with_route`): printed,
         the route's value written to two more digits than printed (so that its rounding can
         be seen), the route rounded to the printed digits, and the cause's word
         (:data:`CAUSE_WORDS`).
@@ -301,10 +301,10 @@ def audit_values(audit: Any, slips: Any, printed_numbers: Mapping[str, Any], tol
 
     Parameters
     ----------
-    audit : labkit.report.Audit
-    slips : labkit.report.Slips
-    printed_numbers : mapping of str to labkit.report.Printed
-        The report's numbers as printed (:data:`labkit.report.PRINTED`).
+    audit : labkit.published.Audit
+    slips : labkit.published.Slips
+    printed_numbers : mapping of str to labkit.published.Printed
+        The report's numbers as printed (:data:`labkit.published.PRINTED`).
     tolerance : float
         How far a run's controller may be from a design's and still count as made with it,
         fraction (:data:`labkit.verdict.TOLERANCE`).
@@ -368,10 +368,10 @@ def report_plant_note(part: Any, printed_numbers: Mapping[str, Any], consistency
     Parameters
     ----------
     part : labkit.lab.Part
-    printed_numbers : mapping of str to labkit.report.Printed
-        The report's numbers as printed (:data:`labkit.report.PRINTED`).
+    printed_numbers : mapping of str to labkit.published.Printed
+        The report's numbers as printed (:data:`labkit.published.PRINTED`).
     consistency : labkit.plant.ZohConsistency
-        The printed Part B plant against the zero-order hold (:func:`labkit.report.part_b_plant`).
+        The printed Part B plant against the zero-order hold (:func:`labkit.published.part_b_plant`).
 
     Returns
     -------

@@ -1,6 +1,6 @@
-"""labkit.display.report and labkit.display.files: the audit's tables, a lab against the report, the lab's files.
+"""labkit.display.published and labkit.display.files: the audit's tables, a lab against the report, the lab's files.
 
-What each table shows is tested against the facts it stands for (labkit.report, labkit.lab),
+What each table shows is tested against the facts it stands for (labkit.published, labkit.lab),
 not against sentences: the chapters' sentences are their Markdown.
 """
 
@@ -13,9 +13,9 @@ from pathlib import Path
 
 import pytest
 
-from labkit import Lab, display, report
+from labkit import Lab, display, published
 from labkit.display.files import LINE_CHARACTERS
-from labkit.display.report import audit_label, CAUSE_WORDS, printed_format
+from labkit.display.published import audit_label, CAUSE_WORDS, printed_format
 from labkit.errors import LabkitError
 from labkit.lab import changed_in_code, file_origins, lab_files
 from labkit.verdict import TOLERANCE
@@ -81,18 +81,18 @@ def test_file_origins_tell_the_virtual_the_other_and_the_missing_files(tmp_path)
 
 # ---------------------------------------------------------------- the audit's tables (chapter 8)
 def test_printed_numbers_are_written_with_their_printed_digits():
-    for p in report.PRINTED.values():
+    for p in published.PRINTED.values():
         text = display.Number(p.value, printed_format(p)).bare
         if abs(p.value) >= 1e-3:
             assert text == p.text.replace("-", "\u2212"), p.key   # the report's hyphen is the book's minus sign
         else:  # 0.00003728 is written 3.728 × 10⁻⁵: the same significant figures
             digits = text.split(" × ")[0].replace(".", "")
             assert digits == p.text.replace("0.", "").lstrip("0"), p.key
-    assert str(display.Number(3.72747e-5, printed_format(report.PRINTED["k"]))) == "3.727 × 10⁻⁵"
+    assert str(display.Number(3.72747e-5, printed_format(published.PRINTED["k"]))) == "3.727 × 10⁻⁵"
 
 
 def test_the_audit_table_says_which_printed_numbers_the_chain_gives():
-    audit = report.audit()
+    audit = published.audit()
     t = display.audit_table(audit)
     assert [r[4] for r in t.rows[:2]] == ["input", "input"]
     assert [r[4] == "yes" for r in t.rows[2:]] == [f.agrees for f in audit.findings]
@@ -106,7 +106,7 @@ def test_the_audit_table_says_which_printed_numbers_the_chain_gives():
 
 
 def test_the_routes_table_gives_back_the_printed_digits():
-    audit = report.audit()
+    audit = published.audit()
     t = display.routes_table(audit)
     assert [r[0] for r in t.rows] == [audit_label(f.key) for f in audit.with_route()]
     assert len(t.rows) == 5 and len(audit.differing) - len(audit.with_route()) == 3  # Kv, K, zp of eq. 18: none
@@ -116,7 +116,7 @@ def test_the_routes_table_gives_back_the_printed_digits():
 
 
 def test_the_audits_facts_are_what_the_text_quotes():
-    audit, s = report.audit(), report.slips()
+    audit, s = published.audit(), published.slips()
     assert audit.largest_relative_difference == max(abs(f.relative_difference) for f in audit.differing)
     low, high = s.c0_for_B_range
     assert s.c0_half_spread == pytest.approx((high - low) / 2 / audit.design.inner.c0, rel=1e-12)
@@ -130,7 +130,7 @@ def test_the_audits_facts_are_what_the_text_quotes():
 
 
 def test_audit_values_are_magnitudes_where_the_text_says_how_far():
-    r = display.audit_values(report.audit(), report.slips(), report.PRINTED, TOLERANCE)
+    r = display.audit_values(published.audit(), published.slips(), published.PRINTED, TOLERANCE)
     for name in ("K_change", "Kv_change", "c0_spread", "K_spread", "coefficient_change", "largest_difference"):
         assert not getattr(r, name).bare.startswith(("-", "+", "\u2212")), name
     assert (r.n_agree.value + r.n_differ.value, r.n_design.bare, r.n_routes.bare) == (r.n_design.value, "17", "5")
@@ -142,13 +142,13 @@ def test_audit_values_are_magnitudes_where_the_text_says_how_far():
 
 # ---------------------------------------------------------------- a lab beside the report (chapter 8)
 def test_a_labs_inputs_beside_the_reports(tmp_path):
-    student = report.compare_lab(Lab.load(lab_toml(tmp_path, STUDENT, 335)))
+    student = published.compare_lab(Lab.load(lab_toml(tmp_path, STUDENT, 335)))
     t = display.inputs_table(student)
     assert [r[0] for r in t.rows] == ["arm (mm)", "$T$ (ms)", "$\\tau$ (ms)", "$N$"]
     assert [r[1:] for r in t.rows] == [("335", "445", "no"), ("5", "8", "no"), ("30", "41", "no"), ("38.4", "38.4", "yes")]
     assert (student.same, student.n_same, [d.key for d in student.differences]) == (False, 1, ["arm", "T", "tau"])
-    assert display.lab_audit_table(report.audit(), student) is None  # not the report's design: nothing to compare
-    unknown = report.compare_lab(report.report_lab())  # no arm can be told
+    assert display.lab_audit_table(published.audit(), student) is None  # not the report's design: nothing to compare
+    unknown = published.compare_lab(published.report_lab())  # no arm can be told
     assert display.inputs_table(unknown).rows[0][1:] == ("–", "445", "no")
 
 
@@ -156,14 +156,14 @@ def test_a_labs_inputs_beside_the_reports(tmp_path):
                                               (GIVEN.replace("11667", "12000"), "given")])
 def test_what_a_labs_numbers_beside_the_printed_ones_can_show(tmp_path, design, case):
     lab = Lab.load() if design is None else Lab.load(lab_toml(tmp_path, design))
-    here = report.compare_lab(lab)
+    here = published.compare_lab(lab)
     assert here.same and here.n_same == 4 and here.case == case
-    audit = report.audit()
+    audit = published.audit()
     t = display.lab_audit_table(audit, here)
     keys = ["A", "B", *(f.key for f in audit.findings if f.key not in ("zp_eq18", "z1_eq19"))]
     assert [r[0].replace("\u2212", "-") for r in t.rows] == [audit_label(k) for k in keys]  # tables write −
     for row, key in zip(t.rows, keys):
-        p = report.PRINTED[key]
+        p = published.PRINTED[key]
         # a number that gives the printed digits is "0" (under the printed resolution), never "1.6 × 10⁻⁵ %"
         assert (row[3] == "0") == p.agrees(here.numbers[key]), key
         assert "×" not in row[3], key
@@ -179,7 +179,7 @@ def test_lab_file_shows_the_file_and_changed_values_name_what_code_changed():
     assert display.changed_values(changed_in_code(lab)) == ""
     assert display.changed_values(changed_in_code(Lab.load(tau=0.03, fit="lsq"))) == "tau = 30 ms; fit = lsq"
     with pytest.raises(LabkitError, match="no lab file"):
-        display.lab_file(report.report_lab().config.path)
+        display.lab_file(published.report_lab().config.path)
 
 
 def _commands(lab):
@@ -205,7 +205,7 @@ def test_the_commands_shown_run_and_carry_the_changes(changes, capsys):
     assert main(shlex.split(commands[1])[1:]) == 0
     assert "made with this design" in capsys.readouterr().out
     with pytest.raises(LabkitError, match="no lab file"):
-        _commands(report.report_lab())
+        _commands(published.report_lab())
 
 
 def test_long_commands_are_continued_an_option_a_line(tmp_path):
@@ -223,12 +223,12 @@ def test_long_commands_are_continued_an_option_a_line(tmp_path):
 # ---------------------------------------------------------------- the report's Part B plant (chapter 7's note)
 def test_the_report_plant_note_only_on_the_reports_arm(tmp_path):
     shipped_b = Lab.load().part_b
-    c = report.part_b_plant()
-    note = display.report_plant_note(shipped_b, report.PRINTED, c)
+    c = published.part_b_plant()
+    note = display.report_plant_note(shipped_b, published.PRINTED, c)
     assert note is not None and note.title == "The report's Part B plant"
     # the zero a ZOH plant with the printed pole has (≈ 0.974, rig-facts), computed, not typed
-    assert display.number(c.z1_zoh, "z1").latex in note.body and report.PRINTED["b_z1"].text in note.body
+    assert display.number(c.z1_zoh, "z1").latex in note.body and published.PRINTED["b_z1"].text in note.body
     path = tmp_path / "lab.toml"
     path.write_text(lab_toml(tmp_path, GIVEN).read_text(encoding="utf-8").replace("arm_mm = 335", "arm_mm = 225")
                     .replace("ROT335", "ROT225"), encoding="utf-8")
-    assert display.report_plant_note(Lab.load(path).part_b, report.PRINTED, c) is None
+    assert display.report_plant_note(Lab.load(path).part_b, published.PRINTED, c) is None

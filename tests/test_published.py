@@ -1,4 +1,4 @@
-"""labkit.report: the report's numbers as printed, the audit against the chain, its slips, a lab against it.
+"""labkit.published: the report's numbers as printed, the audit against the chain, its slips, a lab against it.
 
 References: the report's own text (each printed number must stand where PRINTED says), the
 numbers in conftest.REPORT (typed independently from the report), closed-form identities and
@@ -23,11 +23,11 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from labkit import Lab, report
+from labkit import Lab, published
 from labkit.config import load_lab
 from labkit.design import design_chain
 from labkit.errors import LabkitError
-from labkit.report import AUDITED_KEYS, CAUSES, INPUTS, PRINTED, Printed
+from labkit.published import AUDITED_KEYS, CAUSES, INPUTS, PRINTED, Printed
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = Path(str(resources.files("labkit.shipped")))
@@ -112,7 +112,7 @@ def test_a_number_agrees_exactly_when_it_rounds_to_the_printed_digits(mantissa, 
 # ---------------------------------------------------------------- the audit
 @pytest.fixture(scope="module")
 def audit():
-    return report.audit()
+    return published.audit()
 
 
 def test_the_audit_checks_every_design_number_in_order(audit):
@@ -156,7 +156,7 @@ def test_every_difference_has_a_cause_and_every_route_gives_the_printed_digits(a
 
 def test_eq4s_Kv_explains_the_gain_of_Gp_z_c0_and_c1(audit):
     A = PRINTED["Kv"].value * 8192 / (2 * math.pi)
-    lab = report.report_lab(A=A)
+    lab = published.report_lab(A=A)
     assert PRINTED["c0"].agrees(lab.inner.c0) and PRINTED["c1"].agrees(lab.inner.c1)
     assert PRINTED["gpz"].agrees(lab.plant.gp_z_gain)
     assert {f.cause for f in audit.differing if f.key in ("gpz", "c0", "c1")} == {"kv"}
@@ -164,18 +164,18 @@ def test_eq4s_Kv_explains_the_gain_of_Gp_z_c0_and_c1(audit):
 
 def test_report_lab_refuses_unknown_inputs():
     with pytest.raises(LabkitError, match="unknown input 'zeta'"):
-        report.report_lab(zeta=0.7)
+        published.report_lab(zeta=0.7)
 
 
 def test_importing_the_module_computes_nothing():
-    code = "import sys, labkit.report; assert 'control' not in sys.modules and 'scipy' not in sys.modules"
+    code = "import sys, labkit.published; assert 'control' not in sys.modules and 'scipy' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
 
 
 # ---------------------------------------------------------------- the slips
 @pytest.fixture(scope="module")
 def slips():
-    return report.slips()
+    return published.slips()
 
 
 def test_the_printed_Kv_needs_an_unrounded_A(slips):
@@ -193,7 +193,7 @@ def test_the_reading_of_B_moves_c0_far_more_than_K(slips):
     K_low, K_high = slips.K_for_B_range
     assert abs(K_high - K_low) / slips.K_break < 1e-5 < (c_high - c_low) / PRINTED["c0"].value
     # with the interpolated crossing of the measured ROT445.M, c0 would be 0.3617 (the notes' figure)
-    assert report.report_lab(B=0.14204).inner.c0 == pytest.approx(0.3617, abs=5e-5)
+    assert published.report_lab(B=0.14204).inner.c0 == pytest.approx(0.3617, abs=5e-5)
 
 
 def test_the_24_V_convention_moves_A_and_c0_by_128_over_127_and_not_K(slips, audit):
@@ -235,7 +235,7 @@ def test_the_printed_K_is_a_click_just_short_of_the_breakaway(slips):
 
 def test_the_part_b_plant_is_no_single_zero_order_hold(slips, report):
     from labkit.plant import velocity_plant, zoh_consistency
-    from labkit.report import part_b_plant
+    from labkit.published import part_b_plant
 
     T = INPUTS["T"]
     # the printed plant of eq. 21, and the ZOH check of it that the slips and chapter 7's note both use
@@ -271,14 +271,14 @@ REPORT_VALUES = "sample_time = 0.008\ntau = 0.041\ngear_ratio = 38.4"
 
 
 def test_the_shipped_lab_is_the_reports_design_on_virtual_data():
-    c = report.compare_lab(Lab.load())
+    c = published.compare_lab(Lab.load())
     assert c.same and c.differences == () and c.plant == "virtual" and not c.plant_is_reports
     assert set(AUDITED_KEYS) | {"A", "B"} <= set(c.numbers)
 
 
 def test_a_lab_giving_the_reports_A_and_B_repeats_the_chain(tmp_path, audit):
     lab = Lab.load(_lab_file(tmp_path, f"A = 11667\nB = 0.143\n{REPORT_VALUES}"))
-    c = report.compare_lab(lab)
+    c = published.compare_lab(lab)
     assert c.same and c.plant == "given" and c.plant_is_reports
     for f in audit.findings:
         assert c.numbers[f.key] == f.chain, f.key
@@ -287,7 +287,7 @@ def test_a_lab_giving_the_reports_A_and_B_repeats_the_chain(tmp_path, audit):
 def test_another_students_lab_is_not_compared(tmp_path):
     lab = Lab.load(_lab_file(tmp_path, f'step_file = "{SHIPPED}/ROT335.M"\nsample_time = 0.005\ntau = 0.030\n'
                                        'gear_ratio = 38.4\nfit = "lsq"', part_a_arm=335))
-    c = report.compare_lab(lab)
+    c = published.compare_lab(lab)
     assert not c.same and c.numbers == {}
     assert [(d.key, d.lab, d.report) for d in c.differences] == [("arm", 335.0, 445.0), ("T", 0.005, 0.008),
                                                                   ("tau", 0.030, 0.041)]
@@ -296,8 +296,8 @@ def test_another_students_lab_is_not_compared(tmp_path):
 def test_the_gear_ratio_and_part_As_arm_count(tmp_path):
     lab = Lab.load(_lab_file(tmp_path, f"A = 11667\nB = 0.143\nsample_time = 0.008\ntau = 0.041\ngear_ratio = 38.7",
                              part_a_arm=335))
-    assert [d.key for d in report.compare_lab(lab).differences] == ["arm", "gear"]
-    unknown = report.compare_lab(report.report_lab())
+    assert [d.key for d in published.compare_lab(lab).differences] == ["arm", "gear"]
+    unknown = published.compare_lab(published.report_lab())
     assert [(d.key, d.lab) for d in unknown.differences] == [("arm", None)] and not unknown.same
 
 
@@ -305,7 +305,7 @@ def test_the_gear_ratio_and_part_As_arm_count(tmp_path):
 def test_a_lab_on_the_measured_step_test_is_compared_as_a_file(tmp_path, real_data_dir):
     lab = Lab.load(_lab_file(tmp_path, f'step_file = "{real_data_dir}/ROT445.M"\n{REPORT_VALUES}',
                              data=real_data_dir, run_a="A_MORRIS.M", run_b="B_MORRIS.M"))
-    c = report.compare_lab(lab)
+    c = published.compare_lab(lab)
     assert c.same and c.plant == "file"
     assert c.numbers["B"] == pytest.approx(0.142, abs=0.001)  # the interpolated 63.2 % crossing
 
@@ -314,14 +314,14 @@ def test_a_lab_on_the_measured_step_test_is_compared_as_a_file(tmp_path, real_da
 def test_the_reports_lab_file_loads_and_gives_the_reports_design(tmp_path, audit):
     shutil.copy(SHIPPED / "ROT335.M", tmp_path / "ROT335.M")
     path = tmp_path / "lab.toml"
-    path.write_text(report.lab_toml(), encoding="utf-8")
+    path.write_text(published.lab_toml(), encoding="utf-8")
     config = load_lab(path)
     assert (config.design.A_counts_per_s_per_V, config.design.B_s) == (INPUTS["A"], INPUTS["B"])
     lab = Lab.load(path)
     assert lab.design.inner.c0 == audit.design.inner.c0 and lab.outer.K_break == audit.design.outer.K_break
-    assert report.compare_lab(lab).same
+    assert published.compare_lab(lab).same
 
 
 def test_the_reports_lab_file_refuses_names_that_break_it():
     with pytest.raises(LabkitError, match="run_a=.*without quotes"):
-        report.lab_toml(run_a='A".M')
+        published.lab_toml(run_a='A".M')
