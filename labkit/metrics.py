@@ -85,6 +85,16 @@ def _as_1d(name: str, x: Any) -> np.ndarray:
     return a
 
 
+def _signals(time_s: Any, setpoint: Any, name: str, signal: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``time_s``, ``setpoint`` and the signal called ``name`` as 1-D arrays of one length, at least 2 samples."""
+    t, r, x = _as_1d("time_s", time_s), _as_1d("setpoint", setpoint), _as_1d(name, signal)
+    if not (t.size == r.size == x.size):
+        raise LabkitError(f"time_s, setpoint and {name} differ in length ({t.size}, {r.size}, {x.size})")
+    if t.size < 2:
+        raise LabkitError("need at least 2 samples")
+    return t, r, x
+
+
 def first_crossing(t: np.ndarray, x: np.ndarray, level: float) -> float | None:
     """First time ``x`` reaches ``level`` from below, interpolated linearly between samples.
 
@@ -212,13 +222,7 @@ def segment_metrics(time_s: Any, setpoint: Any, output: Any, initial: float = 0.
     tuple of StepMetrics
         One per step, in time order.
     """
-    t = _as_1d("time_s", time_s)
-    r = _as_1d("setpoint", setpoint)
-    y = _as_1d("output", output)
-    if not (t.size == r.size == y.size):
-        raise LabkitError(f"time_s, setpoint and output differ in length ({t.size}, {r.size}, {y.size})")
-    if t.size < 2:
-        raise LabkitError("need at least 2 samples")
+    t, r, y = _signals(time_s, setpoint, "output", output)
     starts, before = _step_starts(r, initial)
     result = []
     for j, i in enumerate(starts):
@@ -304,13 +308,7 @@ def limit_time_s(time_s: Any, setpoint: Any, pwm: Any, limit: float = PWM_LIMIT,
     tuple of float
         One per step: samples with ``|pwm| >= limit`` in the step's window, times the sample time.
     """
-    t = _as_1d("time_s", time_s)
-    r = _as_1d("setpoint", setpoint)
-    p = _as_1d("pwm", pwm)
-    if not (t.size == r.size == p.size):
-        raise LabkitError(f"time_s, setpoint and pwm differ in length ({t.size}, {r.size}, {p.size})")
-    if t.size < 2:
-        raise LabkitError("need at least 2 samples")
+    t, r, p = _signals(time_s, setpoint, "pwm", pwm)
     dt = float(t[1] - t[0])
     starts = _step_starts(r, initial)[0].tolist() + [t.size]
     at_limit = np.abs(p) >= positive("limit", limit)
