@@ -366,7 +366,8 @@ def _law_text(a1: float, a2: float, c0: float, c1: float) -> str:
 
 def _K_text(K: float) -> str:
     """The line that says which K to type into the rig, and the 2K the rig forms from it, in the book's format."""
-    from labkit.display import number, twice
+    from labkit.display import number
+    from labkit.display.numbers import twice
 
     typed = number(K, "K")
     return f"Type K = {typed.bare} into the rig (its software multiplies the position error by 2K = {twice(typed).bare})."
@@ -448,7 +449,8 @@ _DESIGN_WORDS = {"A": ("A", "A"), "B": ("B", "B"), "tau": ("tau", "tau"), "sampl
 
 def _reason_text(r) -> str:
     """One reason of a verdict (labkit.verdict.Verdict.reasons), worded."""
-    from labkit.display import number, twice
+    from labkit.display import number
+    from labkit.display.numbers import twice
 
     if r.code == "sample_time":
         if r.same:
@@ -497,7 +499,8 @@ def _ran_design_json(ran) -> dict[str, object]:
 
 def _ran_design_text(ran, differs: tuple[str, ...] | None = None) -> str:
     """The design the rig ran, in one line (and, given the lab's, where it differs)."""
-    from labkit.display import number, with_error
+    from labkit.display import number
+    from labkit.display.runs import with_error
     from labkit.ran_design import RanDesign
 
     if not isinstance(ran, RanDesign):

@@ -170,18 +170,20 @@ def _chapter_code(path: Path) -> str:
     return "\n".join("".join(c["source"]) for c in cells if c["cell_type"] == "code")
 
 
-def test_display_exports_what_the_chapters_and_the_rest_of_labkit_use():
+def test_display_exports_what_the_chapters_use():
+    """Every name of labkit.display is used by a chapter; the rest of labkit imports what else it needs from
+    display's modules; and every name used as a labkit.display name is exported."""
     import labkit.display as display
 
     assert set(display._LAZY_NAMES) == set(display.__all__), "the lazy map and __all__ list other names"
+    chapters = {p.name: _chapter_code(p) for p in sorted((ROOT / "book").glob("*.ipynb"))}
+    package = {m: f.read_text(encoding="utf-8") for m, f in MODULES.items() if layer_of(m).name != "display"}
     users: dict[str, list[str]] = {}
-    sources = {p.name: _chapter_code(p) for p in sorted((ROOT / "book").glob("*.ipynb"))}
-    sources |= {m: f.read_text(encoding="utf-8") for m, f in MODULES.items() if layer_of(m).name != "display"}
-    for where, source in sources.items():
+    for where, source in (chapters | package).items():
         for name in _display_names_used(source):
             users.setdefault(name, []).append(where)
-    unused = sorted(set(display.__all__) - set(users))
-    assert not unused, f"exported by labkit.display but used by no chapter and nothing in labkit outside it: {unused}"
+    unused = sorted(n for n in display.__all__ if not set(users.get(n, ())) & set(chapters))
+    assert not unused, f"exported by labkit.display but used by no chapter: { {n: users.get(n, []) for n in unused} }"
     missing = sorted(set(users) - set(display.__all__))
     assert not missing, f"used as labkit.display names but not exported: { {n: users[n] for n in missing} }"
     for name in display.__all__:

@@ -45,7 +45,7 @@ from labkit._lazy import lazy_package
 # Each name is imported from its submodule on first use (labkit._lazy): the command line, which
 # uses number and values, imports numbers and equations only.
 lazy_package(__name__, {
-    **dict.fromkeys(("and_list", "Format", "Number", "number", "same", "Text", "twice"), "numbers"),
+    **dict.fromkeys(("and_list", "Format", "Number", "number", "same", "Text"), "numbers"),
     **dict.fromkeys(("Equation", "equations", "numbered", "together", "transfer_function", "values"), "equations"),
     **dict.fromkeys(("listing", "table"), "tables"),
     **dict.fromkeys(("figure",), "figures"),
@@ -56,7 +56,7 @@ lazy_package(__name__, {
     **dict.fromkeys(("complex_text", "demand_table", "locus_equations", "locus_values", "rig_error",
                      "rig_inputs_table"), "loops"),
     **dict.fromkeys(("arm_plant", "arm_table", "clip_table", "controller_equation", "design_table", "design_values",
-                     "law_table", "pole_table", "pole_text", "run_check_table", "with_error"), "runs"),
+                     "law_table", "pole_table", "pole_text", "run_check_table"), "runs"),
     **dict.fromkeys(("gap_table", "SHARE"), "virtual"),
     **dict.fromkeys(("only",), "stages"),
     **dict.fromkeys(("explorer", "explorer_values"), "explorer"),
@@ -130,9 +130,7 @@ __all__ = [
     "time_cell",
     "together",
     "transfer_function",
-    "twice",
     "typed_numbers",
     "values",
-    "with_error",
     "zoh_terms",
 ]
