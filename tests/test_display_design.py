@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from labkit import display
 from labkit.display.equations import tf_latex
-from labkit.display.numbers import change, FORMATS
+from labkit.display.numbers import change, FORMATS, twice
 from labkit.config import DEFAULT_LAB
 from labkit.design import design_chain
 from labkit.display.numbers import MINUS
@@ -164,7 +164,7 @@ def test_values_of_one_step_hold_that_steps_numbers_only(report):
 @given(st.floats(min_value=1e-9, max_value=1e6, allow_nan=False))
 def test_two_K_is_twice_the_K_shown_digit_for_digit(x):
     K = display.number(x, "K")
-    two = display.twice(K)
+    two = twice(K)
     plain = lambda n: n.bare.translate(SUPERSCRIPTS).replace(" × 10", "e")  # noqa: E731
     assert Decimal(plain(two)) == 2 * Decimal(plain(K))
     # and it is 2K to the digits shown: off by at most twice half a unit of K's last digit
@@ -176,7 +176,7 @@ def test_two_K_is_twice_the_K_shown_digit_for_digit(x):
 def test_two_K_never_disagrees_with_K():
     # K = 111.4449 is shown as 111.44; 2K rounded on its own would be 222.89, twice the K shown is 222.88
     K = display.number(111.4449, "K")
-    assert (K.bare, display.twice(K).bare) == ("111.44", "222.88")
+    assert (K.bare, twice(K).bare) == ("111.44", "222.88")
     v = display.values(design_chain(A=11700.0, B=0.082, T=0.008, tau=0.041, gear_ratio=38.4))
     assert Decimal(v.two_K.bare) == 2 * Decimal(v.K.bare)
 

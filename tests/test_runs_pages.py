@@ -13,6 +13,7 @@ import pytest
 
 from labkit import Lab, display
 from labkit.compare import compare_steps
+from labkit.display.runs import with_error
 from labkit.metrics import StepMetrics
 from labkit.ran_design import DesignDifference
 
@@ -34,7 +35,7 @@ def step(t, r0, r1, rise, settle):
     (0.008, 0.0, "T", "8 ms"),                            # exact: as the book writes it
 ])
 def test_a_value_is_written_to_its_standard_error(x, se, kind, written):
-    assert str(display.with_error(x, se, kind)) == written
+    assert str(with_error(x, se, kind)) == written
 
 
 def test_the_ran_design_is_named_by_the_numbers_that_differ():

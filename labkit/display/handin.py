@@ -96,7 +96,7 @@ def design_numbers(differences: Sequence[Any], ran: bool) -> Markdown:
         The numbers to name, in their order; at least one.
     ran : bool
         The ran design's values with their standard errors, as chapters 6 and 7 write them
-        (:func:`labkit.display.with_error`: ``$B$ = 0.145 ± 0.002 s``), else
+        (:func:`labkit.display.runs.with_error`: ``$B$ = 0.145 ± 0.002 s``), else
         the lab file's design's (``$B$ = 0.1039 s``).
 
     Returns
