@@ -5,7 +5,8 @@ is run with ``bash -c`` in a fresh temporary folder (not the repository), with t
 environment on PATH, as after ``source .venv/bin/activate``. Its first line, ``labkit rig
 make-data --out mylab``, must write everything the later lines read. The two ``calibrate`` lines
 read the course's measured files (``$LABKIT_REAL_DATA``): they have their own test, which skips
-without them (and fails in CI, where the variable is set).
+without them (and fails in CI, where the variable is set); it runs the refit with ``--quick`` (the
+same command and files, fewer iterations: the whole refit takes a minute).
 """
 
 from __future__ import annotations
@@ -86,6 +87,8 @@ def test_the_calibrate_examples_run(folder, real_data_dir):
     assert len(lines) == 2
     for line in lines:
         (work / "my_params.toml").unlink(missing_ok=True)
+        if "--params" not in line:  # the refit as a smoke test, the same command with fewer iterations (the whole refit takes about a minute)
+            line = line.replace(" --out ", " --quick --out ", 1)
         run = _shell(line, work, env)
         assert run.returncode == 0, f"{line}\n{run.stderr}"
         assert (work / "my_params.toml").is_file(), line
