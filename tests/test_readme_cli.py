@@ -87,7 +87,7 @@ def test_the_calibrate_examples_run(folder, real_data_dir):
     assert len(lines) == 2
     for line in lines:
         (work / "my_params.toml").unlink(missing_ok=True)
-        if "--params" not in line:  # the refit as a smoke test, the same command with fewer iterations (the whole refit takes about a minute)
+        if "--params" not in line:  # the refit as a smoke test: fewer iterations (the whole refit takes a minute)
             line = line.replace(" --out ", " --quick --out ", 1)
         run = _shell(line, work, env)
         assert run.returncode == 0, f"{line}\n{run.stderr}"
