@@ -453,7 +453,11 @@ def test_a_book_out_of_date_against_its_lab_is_refused_with_one_line(held_out, m
 
 # ================================================================== the three reports, as the lecturer reads them
 
-REPORTS = ["shipped", "student", "held_out"]
+#: The three reports, each in the group of the tests that share its fixture (pytest-xdist's --dist loadgroup
+#: runs a group on one worker): a report is built and printed once, not once on each worker.
+GROUPS = {"shipped": "handin", "student": "handin-student", "held_out": "handin-held-out"}
+REPORTS = [pytest.param(name, marks=pytest.mark.xdist_group(group)) for name, group in GROUPS.items()]
+STUDENTS_REPORTS = [report for report in REPORTS if report.values[0] != "shipped"]
 
 
 def printed(request, name: str) -> tuple[Path, Path, int]:
@@ -566,7 +570,7 @@ def test_every_figure_spans_at_least_80_percent_of_the_text_width(request, name)
     assert not narrow, f"figures narrower than 80 % of the text width ({width:.0f} pt): {narrow}"
 
 
-@pytest.mark.parametrize("name", ["student", "held_out"])
+@pytest.mark.parametrize("name", STUDENTS_REPORTS)
 def test_every_font_of_the_students_reports_is_embedded(request, name):
     pdf, _, _ = printed(request, name)
     rows = poppler("pdffonts", str(pdf)).splitlines()[2:]

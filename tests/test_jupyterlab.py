@@ -19,6 +19,7 @@ Skips with a reason when the book is not built or Chromium is missing, unless ``
 from __future__ import annotations
 
 import html
+import json
 import re
 from pathlib import Path
 
@@ -31,6 +32,19 @@ pytestmark = [pytest.mark.book, pytest.mark.xdist_group("jupyterlab")]
 
 CHAPTERS = [page.rsplit("/", 1)[-1] for page in toc_pages()]
 NOTEBOOKS = [ROOT / "book" / f"{name}.ipynb" for name in CHAPTERS]
+
+
+def _cases(name: str) -> bool:
+    """Whether a chapter shows some of its Markdown cells only in some labs (a ``display.only`` marker)."""
+    cells = json.loads((ROOT / "book" / f"{name}.ipynb").read_text(encoding="utf-8"))["cells"]
+    return any("display.only(" in "".join(c["source"]) for c in cells if c["cell_type"] == "code")
+
+
+#: The chapters whose shown cells depend on the lab's case (runs recorded or not, made with the design or
+#: not, the plant's source...): another student's lab runs these in JupyterLab (tests/test_student_book.py).
+#: The shipped lab runs every chapter; in the others only the numbers change, and the pages' checks read
+#: them for both labs.
+CASE_CHAPTERS = [name for name in CHAPTERS if _cases(name)]
 BUILT = ROOT / "_build" / "html"
 
 #: What a renderer leaves when it does not know a role or directive.

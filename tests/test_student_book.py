@@ -3,7 +3,8 @@
 The book is built once (into a temporary folder) with ``LABKIT_CONFIG`` pointing at a lab with
 another design arm, sample time, time constant and fit, whose Part B is on yet another arm, and
 whose runs were not made with its design. Every page must then show that student's design (as
-the lab pipeline computes it), and every chapter must show in JupyterLab what its page shows.
+the lab pipeline computes it), and every chapter whose shown cells depend on the lab's case
+(``CASE_CHAPTERS``, those with a ``display.only`` marker) must show in JupyterLab what its page shows.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from browser import PART_CHAPTER_WORDS, ROOT, chromium, need, open_page, page_words, toc_pages
-from test_jupyterlab import DESIGN_NUMBERS, check_chapters
+from test_jupyterlab import CASE_CHAPTERS, DESIGN_NUMBERS, check_chapters
 
 pytestmark = [pytest.mark.book, pytest.mark.xdist_group("student")]
 
@@ -84,6 +85,6 @@ def test_the_students_book_shows_the_students_design(student):
 
 def test_the_students_chapters_in_jupyterlab_show_what_their_pages_show(student, tmp_path):
     lab_file, html = student
-    problems, seen = check_chapters(html, lab_file, tmp_path)
+    problems, seen = check_chapters(html, lab_file, tmp_path, CASE_CHAPTERS)
     assert not problems, "\n".join(problems)
     assert seen == set(DESIGN_NUMBERS), f"design numbers no page shows: {sorted(set(DESIGN_NUMBERS) - seen)}"
