@@ -281,6 +281,12 @@ _NOTEBOOK_JS = """
 """
 
 
+#: No animation or transition on the JupyterLab page: its spinners and the editor's blinking cursor repaint
+#: the page many times a second for as long as it is open (in headless Chromium a fifth of a core, idle),
+#: and nothing the checks read depends on them.
+_STILL = "*, *::before, *::after { animation: none !important; transition: none !important; }"
+
+
 #: Open a notebook in the running JupyterLab app and wait until its kernel is up.
 _OPEN_JS = """
 async (path) => {
@@ -353,6 +359,7 @@ def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 
         page.wait_for_function("() => window.jupyterapp && window.jupyterapp.commands.hasCommand('docmanager:open')"
                                " && window.jupyterapp.commands.hasCommand('notebook:run-all-cells')", timeout=60_000)
         page.evaluate("async () => { await window.jupyterapp.restored; }")
+        page.add_style_tag(content=_STILL)
         starting = _start_session(url, f"book/{notebooks[0]}") if notebooks else None
         for i, name in enumerate(notebooks):
             started = time.monotonic()
