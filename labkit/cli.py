@@ -443,8 +443,14 @@ _NOT_A_DESIGN = {
     "pole_outside": "its speed-loop pole 1 - a2(1 + z1)/z1 = {value} is not between 0 and 1",
     "c0_not_positive": "c0 = {value} is not positive",
 }
-#: The ran design's numbers: their names in the text and their display formats.
-_DESIGN_WORDS = {"A": ("A", "A"), "B": ("B", "B"), "tau": ("tau", "tau"), "sample_time": ("T", "T"), "K": ("K", "K")}
+def _design_words() -> dict[str, tuple[str, str]]:
+    """The ran design's numbers (:data:`labkit.ran_design.DESIGN_NUMBERS`): their names in the terminal's text
+    (a lab file key's first alias or the key: ``T``, ``tau``) and their display formats (:mod:`labkit.keys`)."""
+    from labkit.keys import DESIGN_KEYS
+    from labkit.ran_design import DESIGN_NUMBERS
+
+    keys = {k.key: ((*k.aliases, k.key)[0], k.format) for k in DESIGN_KEYS}
+    return {key: keys.get(key, (key, key)) for key in DESIGN_NUMBERS}  # K, the design's gain, is no key
 
 
 def _reason_text(r) -> str:
@@ -507,11 +513,12 @@ def _ran_design_text(ran, differs: tuple[str, ...] | None = None) -> str:
         value = "" if ran.value is None else number(ran.value, "a").bare
         return f"  Its law is the Ragazzini design of no plant: {_NOT_A_DESIGN[ran.cause].format(value=value)}."
     # each to the decimal of its error's first figure, as the book writes it (an exact T as it is)
-    parts = [f"{name} = {with_error(ran.value(key), ran.stderr[key], kind)}" for key, (name, kind) in _DESIGN_WORDS.items()]
+    words = _design_words()
+    parts = [f"{name} = {with_error(ran.value(key), ran.stderr[key], kind)}" for key, (name, kind) in words.items()]
     line = "  It is the design for " + ", ".join(parts)
     if differs is None:
         return line + "."
-    names = [_DESIGN_WORDS[k][0] for k in differs]
+    names = [words[k][0] for k in differs]
     return line + ("; it differs from this design in " + ", ".join(names) + "." if names
                    else "; no number of it differs from this design's beyond its error.")
 

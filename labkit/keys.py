@@ -53,6 +53,8 @@ class LabKey:
     label : str
         How a table names it (Markdown, with the unit the format writes it in:
         ``$T$ (ms)``); empty when no table does.
+    symbol : str
+        Its symbol in a sentence, plain text (``τ``, ``T``); empty when no sentence names it.
     option : str
         Its option on the command line (``--sample-time``); empty for none.
     metavar, help : str
@@ -67,6 +69,7 @@ class LabKey:
     required_in: tuple[str, ...] = ()
     format: str = ""
     label: str = ""
+    symbol: str = ""
     option: str = ""
     metavar: str = ""
     help: str = ""
@@ -76,15 +79,16 @@ class LabKey:
 DESIGN_KEYS: tuple[LabKey, ...] = (
     LabKey("step_file", "step_file", "file"),
     LabKey("sample_time", "sample_time_s", "number", "s", ("T",), ("design",), format="T", label="$T$ (ms)",
-           option="--sample-time", metavar="T", help="control period, s"),
+           symbol="T", option="--sample-time", metavar="T", help="control period, s"),
     LabKey("tau", "tau_s", "number", "s", required_in=("design",), format="tau", label="$\\tau$ (ms)",
-           option="--tau", metavar="TAU", help="inner-loop time constant, s"),
+           symbol="τ", option="--tau", metavar="TAU", help="inner-loop time constant, s"),
     LabKey("gear_ratio", "gear_ratio", "number", required_in=("design",), format="gear", label="$N$",
-           option="--gear-ratio", metavar="N", help="motor turns per output turn"),
+           symbol="N", option="--gear-ratio", metavar="N", help="motor turns per output turn"),
     LabKey("fit", "fit", "fit", option="--fit", help="how to fit the step test (default graphical)"),
-    LabKey("A", "A_counts_per_s_per_V", "number", "counts/s per volt", format="A", option="--A", metavar="A",
+    LabKey("A", "A_counts_per_s_per_V", "number", "counts/s per volt", format="A", label="$A$ (counts/s/V)",
+           symbol="A", option="--A", metavar="A",
            help="plant gain, counts/s per volt (instead of a step test)"),
-    LabKey("B", "B_s", "number", "s", format="B", option="--B", metavar="B",
+    LabKey("B", "B_s", "number", "s", format="B", label="$B$ (s)", symbol="B", option="--B", metavar="B",
            help="plant time constant, s (instead of a step test)"),
     LabKey("arm_mm", "arm_mm", "number", "mm", format="arm", label="arm (mm)"),
     LabKey("setpoint_file", "setpoint_file", "file"),

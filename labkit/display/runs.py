@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
+from types import MappingProxyType
 from typing import Any
 
 import math
@@ -17,6 +18,7 @@ from labkit.display.equations import Equation, tf_latex
 from labkit.display.numbers import FORMATS, POLE, Format, Text, and_list, format_text, number, twice
 from labkit.display.steps import step_label, time_cell
 from labkit.display.tables import Table, table
+from labkit.keys import DESIGN_KEYS, LabKey
 
 __all__ = [
     "arm_plant",
@@ -131,10 +133,10 @@ def law_table(differences: Sequence[Any], header: Sequence[str]) -> Table:
     return table(header, rows)
 
 
-#: The numbers of a design (:data:`labkit.ran_design.DESIGN_NUMBERS`): their symbol and format.
-_DESIGN_SYMBOLS = {"A": ("A", "A"), "B": ("B", "B"), "tau": ("τ", "tau"), "sample_time": ("T", "T"), "K": ("K", "K")}
-#: The same symbols in LaTeX, with the unit of the design table's row.
-_LATEX = {"A": "$A$ (counts/s/V)", "B": "$B$ (s)", "tau": "$\\tau$ (ms)", "sample_time": "$T$ (ms)", "K": "$K$ (1/s)"}
+#: The numbers of a design (:data:`labkit.ran_design.DESIGN_NUMBERS`): the lab file's keys (:mod:`labkit.keys`:
+#: symbol, format and label) and the position gain K, which is no key of the lab file.
+_DESIGN_NUMBERS = MappingProxyType({**{k.key: k for k in DESIGN_KEYS if k.symbol},
+                                    "K": LabKey("K", "K", "number", "1/s", format="K", label="$K$ (1/s)", symbol="K")})
 
 
 def with_error(x: float, stderr: float, kind: str, error: bool = True, unit: bool = True) -> Text:
@@ -188,10 +190,10 @@ def design_table(differences: Sequence[Any], header: Sequence[str]) -> Table:
     """
     rows = []
     for d in differences:
-        kind = _DESIGN_SYMBOLS[d.key][1]
+        kind = _DESIGN_NUMBERS[d.key].format
         exact = not d.stderr > 0.0
         change = number(100 * d.rel_diff, "change")
-        rows.append((_LATEX[d.key], number(d.lab, kind), with_error(d.ran, d.stderr, kind, unit=False),
+        rows.append((_DESIGN_NUMBERS[d.key].label, number(d.lab, kind), with_error(d.ran, d.stderr, kind, unit=False),
                      change.bare if exact else f"{change.bare} ± {number(100 * d.stderr / d.lab, 'percent').bare}",
                      "yes" if d.differs else "no"))
     return table(header, rows)
@@ -220,7 +222,7 @@ def design_values(differences: Sequence[Any], side: str = "ran", errors: bool = 
         return Text("")
     parts = []
     for d in named:
-        symbol, kind = _DESIGN_SYMBOLS[d.key]
+        symbol, kind = _DESIGN_NUMBERS[d.key].symbol, _DESIGN_NUMBERS[d.key].format
         value = with_error(d.ran, d.stderr, kind, error=errors) if side == "ran" else number(d.lab, kind)
         parts.append(str(value) if side == "lab" and len(named) == 1 else f"{symbol} = {value}")
     return Text(and_list(parts))
