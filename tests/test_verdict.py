@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from labkit import rig
@@ -204,9 +204,9 @@ def synthetic_run(controller: RigController, seed: int, n: int = 600) -> pd.Data
 
     rng = np.random.default_rng(seed)
     g = RAD_PER_COUNT * PWM_PER_VOLT * controller.c0
-    # a speed change that moves the PWM by about 40 units: the logged PWM is rounded, and least squares on
-    # rounded past outputs is biased by about var(rounding)/var(PWM); at 20 units a law with a small a2
-    # (0.03) was found off from itself in a2 by 3.4 standard errors (1 lab in 150), at 40 in none of 150
+    # a speed change that moves the PWM by about 40 units (a few per cent of the samples at the clip); the
+    # logged PWM is rounded, and plain least squares on its rounded past puts a small a2 0.1-0.3 standard
+    # errors high, where the identification's two-stage fit leaves it within 0.1 (200 runs of a2 = 0.02, 0.03)
     S = 40.0 / g
     err = np.round(rng.normal(0.0, S / (3.0 * controller.two_K), n))
     noise = rng.normal(0.0, S, n)
@@ -226,13 +226,20 @@ controllers = st.builds(
 
 @settings(max_examples=25, deadline=None)
 @given(controllers, st.integers(0, 2**32 - 1), st.floats(0.03, 0.1), st.sampled_from([-1.0, 1.0]))
+# found by hypothesis: a2 = 0.029 from a run made with itself comes out 3.06 standard errors (4.3 %) low, "off"
+@example(controller=RigController(a1=0.970703125, a2=0.029296875, c0=0.7923515487747048, c1=-0.7420903376899564, two_K=65.75),
+         seed=6223, size=0.0625, sign=-1.0)
 def test_any_law_is_told_from_itself_scaled(controller, seed, size, sign) -> None:
     run = synthetic_run(controller, seed)
     same = judge_run(run, controller, sample_time_s=T)
-    assert same.off == ()
+    # The law itself comes out within its standard errors: never 4.5 of them away (once in 150 000 by chance).
+    # "Off" it can be, by chance, as any run made with its design: beyond 3 standard errors once in 370 for a
+    # number whose 3 standard errors exceed the 1.5 % tolerance, as a2's do in most examples (so that
+    # `same.off == ()` failed about one CI run in 20, 25 examples each, with estimates that are not biased).
+    assert all(abs(d.stderrs) < 4.5 for d in same.differences), same.differences
     v = judge_run(run, scaled(controller, gain=sign * size), sample_time_s=T)
     assert not v.made_with_design
-    assert {"c0", "c1"} & set(v.off) and "a2" not in v.off
+    assert {"c0", "c1"} & set(v.off) and set(v.off) - {"c0", "c1"} <= set(same.off)
     for d in v.differences:  # c0 and c1 come out the scaling's inverse (c1 is negative: its sign turns)
         if d.name in ("c0", "c1"):
             expected = (1 / (1 + sign * size) - 1) * (1 if d.name == "c0" else -1)
