@@ -93,6 +93,12 @@ class _Logged:
     speed: np.ndarray
 
 
+def _replay_inputs(run: Any, controller: Any, params: RigParams | None) -> tuple[_Logged, tuple, RigParams]:
+    """A run's logged signals, the controller as (a1, a2, c0, c1, 2K) and the rig's parameters (default: the
+    shipped ones), each checked: what a replay of the run's set points starts from."""
+    return _logged(run), as_controller(controller), params if params is not None else load_params()
+
+
 def _logged(run: Any) -> _Logged:
     """The logged signals of a closed-loop run, checked as :func:`labkit.law.run_arrays` checks a run.
 
@@ -320,9 +326,7 @@ def gap_shares(
     -------
     GapShares
     """
-    lg = _logged(run)
-    ctl = as_controller(controller)
-    p = params if params is not None else load_params()
+    lg, ctl, p = _replay_inputs(run, controller, params)
     arm = check_arm(arm_mm, warn)
     if slip_phase_counts is None:
         phase = estimate_slip_phase(p, arm, run, ctl, dt_s=dt_s)

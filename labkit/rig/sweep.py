@@ -18,9 +18,9 @@ import pandas as pd
 
 from labkit.errors import LabkitError
 from labkit.metrics import StepMetrics, largest_overshoot, overshoot_counts, segment_metrics
-from labkit.rig.params import ARM_RANGE_MM, FULL, RigParams, Switches, check_arm, load_params
-from labkit.rig.replay import _logged, estimate_slip_phase
-from labkit.rig.simulate import as_controller, simulate_runs_batch
+from labkit.rig.params import ARM_RANGE_MM, FULL, RigParams, Switches, check_arm
+from labkit.rig.replay import _replay_inputs, estimate_slip_phase
+from labkit.rig.simulate import simulate_runs_batch
 
 if TYPE_CHECKING:  # pragma: no cover
     from labkit.io import LabFile
@@ -221,9 +221,7 @@ def sweep(
     -------
     Sweep
     """
-    lg = _logged(run)
-    ctl = as_controller(controller)
-    p = params if params is not None else load_params()
+    lg, ctl, p = _replay_inputs(run, controller, params)
     run_arm = check_arm(run_arm_mm, warn)
     arms = tuple(check_arm(a, warn) for a in arms_mm)
     try:
