@@ -42,14 +42,16 @@ import dataclasses
 import datetime
 import importlib.util
 import os
+import math
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
 from labkit.errors import LabkitError, positive
 from labkit.keys import DESIGN_KEYS, FIT_METHODS, PART_KEYS, SECTIONS, STUDENT_KEYS, LabKey
 
-__all__ = ["DESIGN_KEYS", "DEFAULT_LAB", "SHIPPED_LAB_TOML", "SHIPPED_PROFILE", "DesignConfig", "LabConfig", "PartConfig", "StudentConfig", "change_design", "config_path", "design_key", "load_lab"]
+__all__ = ["DESIGN_KEYS", "DEFAULT_LAB", "SHIPPED_LAB_TOML", "SHIPPED_PROFILE", "DesignConfig", "LabConfig", "PartConfig", "StudentConfig", "change_design", "config_path", "design_key", "lab_text", "load_lab"]
 
 #: The shipped data/lab.toml, pointing at the virtual rig's files.
 SHIPPED_LAB_TOML = """\
@@ -401,6 +403,75 @@ def change_design(design: DesignConfig, changes: dict[str, object], where: str =
         new[k.field] = _design_value(k, raw, f"{where}: {name}", Path.cwd(), eq="=")
     fit_given = "fit" in new
     return _checked_design(dataclasses.replace(design, **new), f"{where}: ", fit_given)
+
+
+def _toml_string(text: str) -> str:
+    """``text`` as a TOML basic string (quotes, backslashes and control characters escaped)."""
+    escaped = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r"}
+    return '"' + "".join(escaped.get(c, f"\\u{ord(c):04X}" if ord(c) < 0x20 or ord(c) == 0x7F else c)
+                         for c in text) + '"'
+
+
+def _toml_value(where: str, value: object) -> str:
+    if isinstance(value, bool):
+        raise LabkitError(f"{where}: expected a number, a string, a path or a date, got {value!r}")
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return repr(value) if math.isfinite(value) else ("nan" if math.isnan(value) else ("inf" if value > 0 else "-inf"))
+    if isinstance(value, (str, os.PathLike)):
+        return _toml_string(os.fspath(value))
+    if isinstance(value, datetime.date) and not isinstance(value, datetime.datetime):
+        return value.isoformat()
+    raise LabkitError(f"{where}: expected a number, a string, a path or a date, got {value!r}")
+
+
+def lab_text(*, comment: str = "", **sections: Mapping[str, object] | None) -> str:
+    """The text of a lab file with the given sections: the one writer of lab files.
+
+    Parameters
+    ----------
+    comment : str, optional
+        A comment written first (each of its lines as a ``#`` line).
+    **sections : mapping of str to value, or None
+        ``design``, ``part_a``, ``part_b``, ``student`` (:data:`labkit.keys.SECTIONS`): each its
+        keys (their lab.toml names, not aliases) and values, written in the declaration's order, with
+        the key's unit as a comment. A number is written exactly (an int as it is, a float as its
+        ``repr``), a string or a path as a quoted TOML string, a date as a TOML date; a value None
+        leaves its key out, a section None or not given leaves it out (an empty mapping writes the
+        section's header alone). The values are not checked: :func:`load_lab` checks them.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    LabkitError
+        An unknown section or key (the message names it and lists the known ones), or a value
+        of another type (a bool, a list ...).
+    """
+    lines = [f"# {line}".rstrip() for line in comment.splitlines()]
+    for section in sections:
+        if section not in SECTIONS:
+            raise LabkitError(f"lab_text: unknown section [{section}]; expected one of {', '.join(SECTIONS)}")
+    for section, declared in SECTIONS.items():
+        values = sections.get(section)
+        if values is None:
+            continue
+        by_key = {k.key: k for k in declared}
+        unknown = [key for key in values if key not in by_key]
+        if unknown:
+            raise LabkitError(f"lab_text: [{section}] unknown key {unknown[0]!r}; expected one of {', '.join(by_key)}")
+        if lines:
+            lines.append("")
+        lines.append(f"[{section}]")
+        for k in declared:
+            if values.get(k.key) is not None:
+                text = _toml_value(f"lab_text: [{section}] {k.key}", values[k.key])
+                unit = f"  # {k.unit}" if k.unit and isinstance(values[k.key], (int, float)) else ""
+                lines.append(f"{k.key} = {text}{unit}")
+    return "\n".join(lines) + "\n"
 
 
 def load_lab(path: str | os.PathLike | None = None) -> LabConfig:

@@ -88,22 +88,39 @@ def shipped_lab():
     return Lab.load(DEFAULT_LAB)
 
 
+@pytest.fixture
+def lab_toml(tmp_path):
+    """``lab_toml(**sections) -> Path``: a lab file written by :func:`labkit.config.lab_text` from its sections
+    (``design={"A": 11667, ...}, part_a={"run_file": DATA / "A_VIRTUAL.M", "arm_mm": 445}``), as the test's
+    ``tmp_path / "lab.toml"``, or ``path=`` (its folders made). Tests of a malformed file write its text."""
+    from labkit.config import lab_text
+
+    def write(path: Path | None = None, **sections) -> Path:
+        path = tmp_path / "lab.toml" if path is None else Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(lab_text(**sections), encoding="utf-8")
+        return path
+
+    return write
+
+
 @pytest.fixture(scope="session")
 def given_335(tmp_path_factory) -> Path:
     """A lab giving A and B as read off ROT335.M (graphical), with the shipped runs: Part A on the 445 mm arm
     (with its step test), Part B on the 335 mm arm. The chapters executed for it are executed once
     (tests/test_lab_stages_chapters.py, tests/test_chapters_design.py)."""
+    from labkit.config import lab_text
     from labkit.fit import fit_step
     from labkit.io import read_step_test
 
     data = ROOT / "data"
     f = fit_step(read_step_test(data / "ROT335.M"), method="graphical")
     path = tmp_path_factory.mktemp("given") / "lab.toml"
-    path.write_text(f"[design]\nA = {round(f.A_counts_per_s_per_V)}\nB = {round(f.B_s, 4)}\nsample_time = 0.008\n"
-                    "tau = 0.041\ngear_ratio = 38.4\n\n"
-                    f'[part_a]\nrun_file = "{data}/A_VIRTUAL.M"\nstep_file = "{data}/ROT445.M"\narm_mm = 445\n\n'
-                    f'[part_b]\nrun_file = "{data}/B_VIRTUAL.M"\nstep_file = "{data}/ROT335.M"\narm_mm = 335\n',
-                    encoding="utf-8")
+    path.write_text(lab_text(
+        design={"A": round(f.A_counts_per_s_per_V), "B": round(f.B_s, 4), "sample_time": 0.008, "tau": 0.041,
+                "gear_ratio": 38.4},
+        part_a={"run_file": data / "A_VIRTUAL.M", "step_file": data / "ROT445.M", "arm_mm": 445},
+        part_b={"run_file": data / "B_VIRTUAL.M", "step_file": data / "ROT335.M", "arm_mm": 335}), encoding="utf-8")
     return path
 
 
