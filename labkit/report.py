@@ -21,13 +21,13 @@ but this module; only :func:`compare_lab` reads a lab. Nothing is computed at im
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
+from labkit.config import lab_text
 from labkit.errors import LabkitError
 from labkit.printed import INPUTS, PRINTED, Printed
 from labkit.units import RAD_PER_COUNT, REPORT_DRIVE_VOLTS, RIG_GAIN_FACTOR, STEP_DRIVE_VOLTS
@@ -542,28 +542,8 @@ def compare_lab(lab: Lab) -> LabComparison:
 # ----------------------------------------------------------------------------- the report's lab file
 
 
-_TOML = """\
-# The report's design, with its plant given as the numbers it read off its plot.
-[design]
-A = {A}  # counts/s per volt
-B = {B}  # s
-sample_time = {T}  # s
-tau = {tau}  # s
-gear_ratio = {gear_ratio}
-
-[part_a]
-run_file = "{run_a}"
-arm_mm = {arm}
-
-[part_b]
-run_file = "{run_b}"
-step_file = "{step_b}"
-arm_mm = {arm_b}
-"""
-
-
 def lab_toml(run_a: str = "A_YOURS.M", run_b: str = "B_YOURS.M", step_b: str = "ROT335.M") -> str:
-    """A lab file for the report's design, its plant given as A and B.
+    """A lab file for the report's design, its plant given as A and B (written by :func:`labkit.config.lab_text`).
 
     Parameters
     ----------
@@ -577,10 +557,10 @@ def lab_toml(run_a: str = "A_YOURS.M", run_b: str = "B_YOURS.M", step_b: str = "
     str
         The text of the lab file.
     """
-    for name, value in (("run_a", run_a), ("run_b", run_b), ("step_b", step_b)):
-        if not value or re.search(r'["\\\n]', value):
-            raise LabkitError(f"lab_toml: {name}={value!r}: expected a file name without quotes or backslashes")
-    printed = {key: PRINTED[key].text for key in ("A", "B", "T", "tau", "gear", "arm", "arm_b")}
-    return _TOML.format(A=printed["A"], B=printed["B"], T=printed["T"], tau=printed["tau"],
-                        gear_ratio=printed["gear"], arm=printed["arm"], arm_b=printed["arm_b"],
-                        run_a=run_a, run_b=run_b, step_b=step_b)
+    number = {key: int(p.text) if p.decimals == 0 else p.value for key, p in PRINTED.items()}
+    return lab_text(
+        comment="The report's design, with its plant given as the numbers it read off its plot.",
+        design={"A": number["A"], "B": number["B"], "sample_time": number["T"], "tau": number["tau"],
+                "gear_ratio": number["gear"]},
+        part_a={"run_file": run_a, "arm_mm": number["arm"]},
+        part_b={"run_file": run_b, "step_file": step_b, "arm_mm": number["arm_b"]})

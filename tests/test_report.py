@@ -258,16 +258,13 @@ def test_rounding_moves_the_coefficients_by_less_than_a_ten_thousandth(slips, au
 
 
 # ---------------------------------------------------------------- a lab against the report
-def _lab_file(tmp_path: Path, design: str, part_a_arm: int = 445, data: Path = SHIPPED, run_a: str = "A_VIRTUAL.M",
-              run_b: str = "B_VIRTUAL.M") -> Path:
-    text = (f"[design]\n{design}\n\n[part_a]\nrun_file = \"{data}/{run_a}\"\narm_mm = {part_a_arm}\n\n"
-            f"[part_b]\nrun_file = \"{data}/{run_b}\"\nstep_file = \"{SHIPPED}/ROT335.M\"\narm_mm = 335\n")
-    path = tmp_path / "lab.toml"
-    path.write_text(text, encoding="utf-8")
-    return path
+def _parts(part_a_arm: int = 445, data: Path = SHIPPED, run_a: str = "A_VIRTUAL.M", run_b: str = "B_VIRTUAL.M") -> dict:
+    """The [part_a] and [part_b] sections of a lab against the report."""
+    return {"part_a": {"run_file": data / run_a, "arm_mm": part_a_arm},
+            "part_b": {"run_file": data / run_b, "step_file": SHIPPED / "ROT335.M", "arm_mm": 335}}
 
 
-REPORT_VALUES = "sample_time = 0.008\ntau = 0.041\ngear_ratio = 38.4"
+REPORT_VALUES = {"sample_time": 0.008, "tau": 0.041, "gear_ratio": 38.4}
 
 
 def test_the_shipped_lab_is_the_reports_design_on_virtual_data():
@@ -276,35 +273,35 @@ def test_the_shipped_lab_is_the_reports_design_on_virtual_data():
     assert set(AUDITED_KEYS) | {"A", "B"} <= set(c.numbers)
 
 
-def test_a_lab_giving_the_reports_A_and_B_repeats_the_chain(tmp_path, audit):
-    lab = Lab.load(_lab_file(tmp_path, f"A = 11667\nB = 0.143\n{REPORT_VALUES}"))
+def test_a_lab_giving_the_reports_A_and_B_repeats_the_chain(lab_toml, audit):
+    lab = Lab.load(lab_toml(design={"A": 11667, "B": 0.143, **REPORT_VALUES}, **_parts()))
     c = report.compare_lab(lab)
     assert c.same and c.plant == "given" and c.plant_is_reports
     for f in audit.findings:
         assert c.numbers[f.key] == f.chain, f.key
 
 
-def test_another_students_lab_is_not_compared(tmp_path):
-    lab = Lab.load(_lab_file(tmp_path, f'step_file = "{SHIPPED}/ROT335.M"\nsample_time = 0.005\ntau = 0.030\n'
-                                       'gear_ratio = 38.4\nfit = "lsq"', part_a_arm=335))
+def test_another_students_lab_is_not_compared(lab_toml):
+    lab = Lab.load(lab_toml(design={"step_file": SHIPPED / "ROT335.M", "sample_time": 0.005, "tau": 0.030,
+                                    "gear_ratio": 38.4, "fit": "lsq"}, **_parts(part_a_arm=335)))
     c = report.compare_lab(lab)
     assert not c.same and c.numbers == {}
     assert [(d.key, d.lab, d.report) for d in c.differences] == [("arm", 335.0, 445.0), ("T", 0.005, 0.008),
                                                                   ("tau", 0.030, 0.041)]
 
 
-def test_the_gear_ratio_and_part_As_arm_count(tmp_path):
-    lab = Lab.load(_lab_file(tmp_path, f"A = 11667\nB = 0.143\nsample_time = 0.008\ntau = 0.041\ngear_ratio = 38.7",
-                             part_a_arm=335))
+def test_the_gear_ratio_and_part_As_arm_count(lab_toml):
+    lab = Lab.load(lab_toml(design={"A": 11667, "B": 0.143, **REPORT_VALUES, "gear_ratio": 38.7},
+                            **_parts(part_a_arm=335)))
     assert [d.key for d in report.compare_lab(lab).differences] == ["arm", "gear"]
     unknown = report.compare_lab(report.report_lab())
     assert [(d.key, d.lab) for d in unknown.differences] == [("arm", None)] and not unknown.same
 
 
 @pytest.mark.realdata
-def test_a_lab_on_the_measured_step_test_is_compared_as_a_file(tmp_path, real_data_dir):
-    lab = Lab.load(_lab_file(tmp_path, f'step_file = "{real_data_dir}/ROT445.M"\n{REPORT_VALUES}',
-                             data=real_data_dir, run_a="A_MORRIS.M", run_b="B_MORRIS.M"))
+def test_a_lab_on_the_measured_step_test_is_compared_as_a_file(lab_toml, real_data_dir):
+    lab = Lab.load(lab_toml(design={"step_file": real_data_dir / "ROT445.M", **REPORT_VALUES},
+                            **_parts(data=real_data_dir, run_a="A_MORRIS.M", run_b="B_MORRIS.M")))
     c = report.compare_lab(lab)
     assert c.same and c.plant == "file"
     assert c.numbers["B"] == pytest.approx(0.142, abs=0.001)  # the interpolated 63.2 % crossing
@@ -322,6 +319,10 @@ def test_the_reports_lab_file_loads_and_gives_the_reports_design(tmp_path, audit
     assert report.compare_lab(lab).same
 
 
-def test_the_reports_lab_file_refuses_names_that_break_it():
-    with pytest.raises(LabkitError, match="run_a=.*without quotes"):
-        report.lab_toml(run_a='A".M')
+def test_the_reports_lab_file_names_any_file(tmp_path):
+    shutil.copy(SHIPPED / "ROT335.M", tmp_path / 'B "335"\\.M')
+    path = tmp_path / "lab.toml"
+    path.write_text(report.lab_toml(run_a='A".M', run_b="B\\x.M", step_b='B "335"\\.M'), encoding="utf-8")
+    config = load_lab(path)
+    assert (config.part_a.run_file.name, config.part_b.run_file.name) == ('A".M', "B\\x.M")
+    assert config.part_b.step_file == (tmp_path / 'B "335"\\.M').resolve()
