@@ -235,26 +235,10 @@ def test_a_plant_given_twice_is_refused(capsys, argv, match) -> None:
     assert match in run_error(capsys, *argv)
 
 
-LAB_WITH_A_AND_B = """\
-[design]
-A = 11667
-B = 0.143
-sample_time = 0.008
-tau = 0.041
-gear_ratio = 38.4
-[part_a]
-run_file = "A_NOT_YET.M"
-arm_mm = 445
-[part_b]
-run_file = "B_NOT_YET.M"
-step_file = "{data}/ROT335.M"
-arm_mm = 335
-"""
-
-
-def test_a_lab_with_A_and_B_and_no_runs_yet_designs_from_them(capsys, tmp_path) -> None:
-    lab = tmp_path / "lab.toml"
-    lab.write_text(LAB_WITH_A_AND_B.format(data=DATA))
+def test_a_lab_with_A_and_B_and_no_runs_yet_designs_from_them(capsys, lab_toml) -> None:
+    lab = lab_toml(design={"A": 11667, "B": 0.143, "sample_time": 0.008, "tau": 0.041, "gear_ratio": 38.4},
+                   part_a={"run_file": "A_NOT_YET.M", "arm_mm": 445},
+                   part_b={"run_file": "B_NOT_YET.M", "step_file": DATA / "ROT335.M", "arm_mm": 335})
     from_lab = run_json(capsys, "design", "--config", str(lab))
     explicit = run_json(capsys, "design", *REPORT_PLANT, *REPORT_DESIGN)
     assert from_lab == explicit and "fit" not in from_lab
@@ -268,7 +252,8 @@ def test_a_lab_with_A_and_B_and_no_runs_yet_designs_from_them(capsys, tmp_path) 
 
 def test_the_shipped_lab_designs_before_its_runs_exist(capsys, tmp_path) -> None:
     lab = tmp_path / "lab.toml"
-    lab.write_text((DATA / "lab.toml").read_text().replace('"ROT', f'"{DATA}/ROT'))
+    for name in ("lab.toml", "ROT445.M", "ROT335.M"):
+        shutil.copy(DATA / name, tmp_path / name)
     assert not (tmp_path / "A_VIRTUAL.M").exists()
     out = run_json(capsys, "design", "--config", str(lab))
     assert out == run_json(capsys, "design", str(DATA / "ROT445.M"), *REPORT_DESIGN)
@@ -505,12 +490,11 @@ def test_the_readmes_examples_run(capsys, monkeypatch, tmp_path) -> None:
 # ----------------------------------------------------------------------------- the book's lab, the book's numbers
 
 
-def lab_with_A_and_B(tmp_path: Path) -> Path:
+def lab_with_A_and_B(lab_toml) -> Path:
     """The shipped lab with the plant given as the report's A and B instead of a fit (runs: the shipped ones)."""
-    lab = tmp_path / "lab_AB.toml"
-    lab.write_text(LAB_WITH_A_AND_B.format(data=DATA).replace("A_NOT_YET.M", str(DATA / "A_VIRTUAL.M"))
-                   .replace("B_NOT_YET.M", str(DATA / "B_VIRTUAL.M")))
-    return lab
+    return lab_toml(design={"A": 11667, "B": 0.143, "sample_time": 0.008, "tau": 0.041, "gear_ratio": 38.4},
+                    part_a={"run_file": DATA / "A_VIRTUAL.M", "arm_mm": 445},
+                    part_b={"run_file": DATA / "B_VIRTUAL.M", "step_file": DATA / "ROT335.M", "arm_mm": 335})
 
 
 @pytest.mark.parametrize(
@@ -545,11 +529,11 @@ def test_design_gives_the_books_numbers(capsys, argv, changes) -> None:
 
 @pytest.mark.parametrize("part", ["a", "b"])
 @pytest.mark.parametrize("plant", ["fitted", "A and B"])
-def test_verify_run_gives_the_books_verdict(capsys, tmp_path, plant, part) -> None:
+def test_verify_run_gives_the_books_verdict(capsys, lab_toml, plant, part) -> None:
     """The verdict on a Part's run is the one the book shows for that Part (Lab.part_x.verdict)."""
     from labkit.lab import Lab
 
-    lab_file = DATA / "lab.toml" if plant == "fitted" else lab_with_A_and_B(tmp_path)
+    lab_file = DATA / "lab.toml" if plant == "fitted" else lab_with_A_and_B(lab_toml)
     the_part = getattr(Lab.load(lab_file), f"part_{part}")
     book, run = the_part.verdict, str(the_part.config.run_file)
     out = run_json(capsys, "verify-run", run, "--config", str(lab_file))

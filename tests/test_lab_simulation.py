@@ -17,29 +17,12 @@ DATA = ROOT / "data"
 
 # --- chapters 4-5: the root locus, the design's linear simulation and its drive
 
-LAB = """\
-[design]
-step_file = "{data}/ROT335.M"
-sample_time = 0.005
-tau = 0.030
-gear_ratio = 38.4
-fit = "lsq"
-
-[part_a]
-run_file = "{run}"
-arm_mm = 335
-
-[part_b]
-run_file = "{data}/A_VIRTUAL.M"
-step_file = "{data}/ROT445.M"
-arm_mm = 445
-"""
-
-
-def _lab(tmp_path, run: str) -> Lab:
-    path = tmp_path / "lab.toml"
-    path.write_text(LAB.format(data=DATA, run=run), encoding="utf-8")
-    return Lab.load(path)
+def _lab(lab_toml, run: str | Path, **design) -> Lab:
+    return Lab.load(lab_toml(
+        design={"step_file": DATA / "ROT335.M", "sample_time": 0.005, "tau": 0.030, "gear_ratio": 38.4, "fit": "lsq",
+                **design},
+        part_a={"run_file": run, "arm_mm": 335},
+        part_b={"run_file": DATA / "A_VIRTUAL.M", "step_file": DATA / "ROT445.M", "arm_mm": 445}))
 
 
 def test_the_locus_is_the_designs():
@@ -48,8 +31,8 @@ def test_the_locus_is_the_designs():
     assert lab.locus is lab.locus  # computed once
 
 
-def test_the_design_is_simulated_with_the_labs_profile_at_its_own_sample_time(tmp_path):
-    lab = _lab(tmp_path, f"{DATA}/B_VIRTUAL.M")  # a run logged at 8 ms; the design is at 5 ms
+def test_the_design_is_simulated_with_the_labs_profile_at_its_own_sample_time(lab_toml):
+    lab = _lab(lab_toml, DATA / "B_VIRTUAL.M")  # a run logged at 8 ms; the design is at 5 ms
     shipped = read_profile(DATA / "INPUT.TXT").data["setpoint_counts"].to_numpy()
     assert lab.setpoints.shipped and lab.setpoints.path.name == "INPUT.TXT"
     assert np.array_equal(lab.setpoints.counts, shipped)
@@ -58,23 +41,20 @@ def test_the_design_is_simulated_with_the_labs_profile_at_its_own_sample_time(tm
     assert np.allclose(lab.linear.output_counts, expected.output_counts)
 
 
-def test_the_labs_profile_is_its_setpoint_file(tmp_path):
+def test_the_labs_profile_is_its_setpoint_file(lab_toml, tmp_path):
     """A profile of the lab's own (here the steps halved) is what the design is simulated with."""
     from labkit.io import write_profile
 
     half = read_profile(DATA / "INPUT.TXT").data["setpoint_counts"].to_numpy() / 2
     write_profile(tmp_path / "HALF.TXT", half)
-    path = tmp_path / "lab.toml"
-    path.write_text(LAB.format(data=DATA, run="A_NOT_YET.M").replace('fit = "lsq"', 'fit = "lsq"\nsetpoint_file = "HALF.TXT"'),
-                    encoding="utf-8")
-    lab = Lab.load(path)
+    lab = _lab(lab_toml, "A_NOT_YET.M", setpoint_file="HALF.TXT")
     assert not lab.setpoints.shipped and lab.setpoints.path == tmp_path / "HALF.TXT"
     assert np.array_equal(lab.setpoints.counts, half)
     assert lab.linear.setpoint_counts.max() == 1536
 
 
-def test_a_run_not_yet_recorded_changes_nothing_of_the_design(tmp_path):
-    lab = _lab(tmp_path, "A_NOT_YET.M")
+def test_a_run_not_yet_recorded_changes_nothing_of_the_design(lab_toml):
+    lab = _lab(lab_toml, "A_NOT_YET.M")
     assert lab.setpoints.shipped and lab.setpoints.path.name == "INPUT.TXT"
     assert len(lab.demand.steps) == 5
 

@@ -118,24 +118,13 @@ def test_the_evidence_draws_no_slope_where_the_run_has_another_shape(part_a):
     plt.close(fig)
 
 
-def test_before_the_session_the_overlay_sets_the_linear_model_against_the_prediction(tmp_path):
+def test_before_the_session_the_overlay_sets_the_linear_model_against_the_prediction(lab_toml):
     import matplotlib.pyplot as plt
     from labkit import plots
 
-    lab = tmp_path / "lab.toml"
-    lab.write_text(f'''[design]
-step_file = "{DATA}/ROT445.M"
-sample_time = 0.008
-tau = 0.041
-gear_ratio = 38.4
-[part_a]
-run_file = "A_MINE.M"
-arm_mm = 445
-[part_b]
-run_file = "B_MINE.M"
-step_file = "{DATA}/ROT335.M"
-arm_mm = 335
-''', encoding="utf-8")
+    lab = lab_toml(design={"step_file": DATA / "ROT445.M", "sample_time": 0.008, "tau": 0.041, "gear_ratio": 38.4},
+                   part_a={"run_file": "A_MINE.M", "arm_mm": 445},
+                   part_b={"run_file": "B_MINE.M", "step_file": DATA / "ROT335.M", "arm_mm": 335})
     part = Lab.load(lab).part_a
     fig = plots.run_overlay(part)
     top, _, diff = fig.axes
