@@ -18,27 +18,17 @@ from pathlib import Path
 import pytest
 
 from labkit import Lab, display
-from labkit.config import SHIPPED_PROFILE, StudentConfig, load_lab
+from labkit.config import SHIPPED_PROFILE, StudentConfig, lab_text, load_lab
 from labkit.errors import LabkitError
 from labkit.handin import (BUILD_RECORD, DRAFT_MARK, REPORT_PAGE, _css_string, _once, _page_style, build_record,
                            main, make_handin, missing_student, out_of_date, report_files, to_print)
 
 ROOT = Path(__file__).resolve().parents[1]
 
-LAB = """\
-[design]
-step_file = "ROT445.M"
-sample_time = 0.008
-tau = 0.041
-gear_ratio = 38.4
-[part_a]
-run_file = "A_VIRTUAL.M"
-arm_mm = 445
-[part_b]
-run_file = "B_VIRTUAL.M"
-step_file = "ROT335.M"
-arm_mm = 335
-"""
+#: The lab's sections but [student] (the step tests are the lab_dir's, the runs need not be there).
+LAB = {"design": {"step_file": "ROT445.M", "sample_time": 0.008, "tau": 0.041, "gear_ratio": 38.4},
+       "part_a": {"run_file": "A_VIRTUAL.M", "arm_mm": 445},
+       "part_b": {"run_file": "B_VIRTUAL.M", "step_file": "ROT335.M", "arm_mm": 335}}
 
 
 @pytest.fixture
@@ -48,20 +38,15 @@ def lab_dir(tmp_path: Path) -> Path:
     return tmp_path
 
 
-def write(lab_dir: Path, student: str) -> Path:
-    path = lab_dir / "lab.toml"
-    path.write_text(LAB + student, encoding="utf-8")
-    return path
-
-
 # ------------------------------------------------------------------ [student] in the lab file
 
-def test_a_lab_file_without_student_table_has_no_student(lab_dir):
-    assert load_lab(write(lab_dir, "")).student == StudentConfig()
+def test_a_lab_file_without_student_table_has_no_student(lab_dir, lab_toml):
+    assert load_lab(lab_toml(**LAB)).student == StudentConfig()
 
 
-def test_the_student_table_is_read_and_what_it_leaves_out_is_none(lab_dir):
-    lab = load_lab(write(lab_dir, '[student]\nname = "Ada Lovelace"\nstudent_number = "z1234567"\ndate = 2026-05-14\n'))
+def test_the_student_table_is_read_and_what_it_leaves_out_is_none(lab_dir, lab_toml):
+    lab = load_lab(lab_toml(**LAB, student={"name": "Ada Lovelace", "student_number": "z1234567",
+                                            "date": datetime.date(2026, 5, 14)}))
     assert lab.student == StudentConfig(name="Ada Lovelace", student_number="z1234567", date="2026-05-14")
     assert lab.student.group is None and lab.student.bench is None
 
@@ -74,10 +59,13 @@ def test_the_student_table_is_read_and_what_it_leaves_out_is_none(lab_dir):
     ('[students]\nname = "Ada"\n', r"unknown section \[students\]; expected \[design\], \[part_a\], \[part_b\] "
                                   r"\(and optionally \[student\]\)"),
 ])
-def test_a_bad_student_table_is_refused_with_one_line_naming_the_file_and_key(lab_dir, table, message):
-    path = write(lab_dir, table)
+def test_a_bad_student_table_is_refused_with_one_line_naming_the_file_and_key(lab_dir, lab_toml, table, message):
+    path = lab_toml(**LAB)
+    # a malformed [student] table, written as text (the writer refuses unknown keys and sections)
     if table.startswith("student ="):  # a key at the top level must come before the first table
-        path.write_text(table + LAB, encoding="utf-8")
+        path.write_text(table + lab_text(**LAB), encoding="utf-8")
+    else:
+        path.write_text(lab_text(**LAB) + table, encoding="utf-8")
     with pytest.raises(LabkitError, match=message) as err:
         load_lab(path)
     assert str(path.resolve()) in str(err.value) and "\n" not in str(err.value)
@@ -154,14 +142,13 @@ def test_the_shipped_report_lists_each_file_it_is_computed_from_with_its_size_an
         assert f.digest_prefix == f.sha256[:12]
 
 
-def test_a_run_not_recorded_is_no_input_and_a_named_profile_replaces_the_shipped_one(lab_dir):
+def test_a_run_not_recorded_is_no_input_and_a_named_profile_replaces_the_shipped_one(lab_dir, lab_toml):
     profile = lab_dir / "MINE.TXT"
     profile.write_bytes(SHIPPED_PROFILE.read_bytes())
     for name in ("ROT445.M", "ROT335.M"):
         shutil.copy(ROOT / "data" / name, lab_dir / name)
-    path = write(lab_dir, "")
-    path.write_text(path.read_text().replace('tau = 0.041\n', 'tau = 0.041\nsetpoint_file = "MINE.TXT"\n')
-                    .replace("A_VIRTUAL.M", "A_MINE.M").replace("B_VIRTUAL.M", "B_MINE.M"), encoding="utf-8")
+    path = lab_toml(design={**LAB["design"], "setpoint_file": "MINE.TXT"}, part_a={**LAB["part_a"], "run_file": "A_MINE.M"},
+                    part_b={**LAB["part_b"], "run_file": "B_MINE.M"})
     files = report_files(Lab.load(path))
     assert [f.role for f in files] == ["lab file", "design step test", "set-point profile", "Part B step test",
                                        "virtual rig parameters"]
@@ -248,11 +235,13 @@ def test_without_the_builds_digests_a_file_modified_after_the_book_is_out_of_dat
 @pytest.fixture
 def book_of(tmp_path, monkeypatch):
     """A built book (one page) of a copy of the shipped lab with the [student] table given, up to date."""
-    def make(student: str = '[student]\nname = "Ada Lovelace"\nstudent_number = "z1234567"\n') -> tuple[Path, Path]:
+    def make(student: dict | None = None) -> tuple[Path, Path]:
+        student = {"name": "Ada Lovelace", "student_number": "z1234567"} if student is None else student
         data = tmp_path / "lab"
         shutil.copytree(ROOT / "data", data, ignore=shutil.ignore_patterns("__init__.py", "README.md"))
         lab_file = data / "lab.toml"
-        lab_file.write_text(lab_file.read_text(encoding="utf-8") + student, encoding="utf-8")
+        table = "\n" + lab_text(student=student) if student else ""
+        lab_file.write_text(lab_file.read_text(encoding="utf-8") + table, encoding="utf-8")
         lab = Lab.load(lab_file)
         html_dir = built(tmp_path, record={"lab_file": str(lab_file.resolve()), "inputs": digests(lab)})
         return lab_file.resolve(), html_dir
@@ -282,8 +271,8 @@ def test_a_book_out_of_date_is_refused_with_one_line_naming_the_file(book_of):
         to_print(html_dir)
 
 
-@pytest.mark.parametrize(("student", "keys"), [("", "name and student_number"),
-                                               ('[student]\nname = "Ada Lovelace"\n', "student_number")])
+@pytest.mark.parametrize(("student", "keys"), [({}, "name and student_number"),
+                                               ({"name": "Ada Lovelace"}, "student_number")])
 def test_without_the_students_name_or_number_only_a_draft_is_printed(book_of, student, keys):
     lab_file, html_dir = book_of(student)
     with pytest.raises(LabkitError, match=rf"{re.escape(str(lab_file))}: \[student\] has no {keys}; add .* `make pdf DRAFT=1`"):
@@ -292,7 +281,7 @@ def test_without_the_students_name_or_number_only_a_draft_is_printed(book_of, st
 
 
 def test_the_check_prints_its_one_line_on_stdout_for_make_and_nothing_when_all_is_well(book_of, capsys):
-    _, html_dir = book_of("")
+    _, html_dir = book_of({})
     assert main(["--check", "--html", str(html_dir)]) == 2
     out, err = capsys.readouterr()
     assert out.count("\n") == 1 and "[student] has no name and student_number" in out and not out.strip().endswith(".")
@@ -303,7 +292,7 @@ def test_the_check_prints_its_one_line_on_stdout_for_make_and_nothing_when_all_i
 
 def test_make_pdf_without_the_student_stops_with_one_line_and_status_2(book_of, tmp_path):
     """The Makefile's pdf target, run where the book is built: one line (make's own $(error) line), status 2."""
-    _, html_dir = book_of("")
+    _, html_dir = book_of({})
     work = html_dir.parent  # the build's folder: the Makefile reads _build/html from where it runs
     (work / "_build").mkdir()
     html_dir.rename(work / "_build" / "html")
@@ -354,10 +343,10 @@ def test_an_unknown_paper_is_refused(tmp_path):
         make_handin(tmp_path, tmp_path / "out.pdf", paper="a3")
 
 
-def test_student_dates_keep_the_iso_form(lab_dir):
-    lab = load_lab(write(lab_dir, '[student]\ndate = "14 May 2026"\n'))
+def test_student_dates_keep_the_iso_form(lab_dir, lab_toml):
+    lab = load_lab(lab_toml(**LAB, student={"date": "14 May 2026"}))
     assert lab.student.date == "14 May 2026"
-    assert datetime.date(2026, 5, 14).isoformat() == load_lab(write(lab_dir, "[student]\ndate = 2026-05-14\n")).student.date
+    assert load_lab(lab_toml(**LAB, student={"date": datetime.date(2026, 5, 14)})).student.date == "2026-05-14"
 
 
 # ------------------------------------------------------------------ the build says what is left to write
