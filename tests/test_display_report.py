@@ -22,16 +22,15 @@ from labkit.verdict import TOLERANCE
 
 SHIPPED = Path(str(resources.files("labkit.shipped")))
 NEGATIVE_ZERO = re.compile(r"(?<![\d.])-0(?:\.0+)?(?![\d.])")
-STUDENT = f'step_file = "{SHIPPED}/ROT335.M"\nsample_time = 0.005\ntau = 0.030\ngear_ratio = 38.4\nfit = "lsq"'
-GIVEN = "A = 11667\nB = 0.143\nsample_time = 0.008\ntau = 0.041\ngear_ratio = 38.4"
+STUDENT = {"step_file": SHIPPED / "ROT335.M", "sample_time": 0.005, "tau": 0.030, "gear_ratio": 38.4, "fit": "lsq"}
+REPORTS = {"sample_time": 0.008, "tau": 0.041, "gear_ratio": 38.4}
+GIVEN = {"A": 11667, "B": 0.143, **REPORTS}
 
 
-def lab_toml(tmp_path: Path, design: str, part_a_arm: int = 445, run_a: str = f"{SHIPPED}/A_VIRTUAL.M") -> Path:
-    path = tmp_path / "lab.toml"
-    path.write_text(f"[design]\n{design}\n\n[part_a]\nrun_file = \"{run_a}\"\narm_mm = {part_a_arm}\n\n"
-                    f"[part_b]\nrun_file = \"{SHIPPED}/B_VIRTUAL.M\"\nstep_file = \"{SHIPPED}/ROT335.M\"\n"
-                    "arm_mm = 335\n", encoding="utf-8")
-    return path
+def _sections(design: dict, part_a_arm: int = 445, run_a: Path = SHIPPED / "A_VIRTUAL.M", arm_b: int = 335) -> dict:
+    """A lab's sections: ``design``, Part A's run on ``part_a_arm``, the shipped Part B on ``arm_b``."""
+    return {"design": design, "part_a": {"run_file": run_a, "arm_mm": part_a_arm},
+            "part_b": {"run_file": SHIPPED / "B_VIRTUAL.M", "step_file": SHIPPED / f"ROT{arm_b}.M", "arm_mm": arm_b}}
 
 
 # ---------------------------------------------------------------- the lab's files (chapter 0) and the rig's scales
@@ -66,12 +65,11 @@ def test_the_files_table_has_a_row_per_file_the_lab_names():
     assert o.virtual == tuple(r[0] for r in t.rows) and o.other == () and o.missing == () and o.named == 4
 
 
-def test_file_origins_tell_the_virtual_the_other_and_the_missing_files(tmp_path):
+def test_file_origins_tell_the_virtual_the_other_and_the_missing_files(tmp_path, lab_toml):
     # an edited copy of a shipped step test is no longer the virtual rig's file
     (tmp_path / "ROT445.M").write_text((SHIPPED / "ROT445.M").read_text(encoding="utf-8").replace("18", "19", 1),
                                        encoding="utf-8")
-    lab = Lab.load(lab_toml(tmp_path, f'step_file = "{tmp_path / "ROT445.M"}"\n{GIVEN.split(chr(10), 2)[2]}',
-                            run_a=str(tmp_path / "A_NOT_YET.M")))
+    lab = Lab.load(lab_toml(**_sections({"step_file": tmp_path / "ROT445.M", **REPORTS}, run_a=tmp_path / "A_NOT_YET.M")))
     o = file_origins(lab)
     assert o == type(o)(virtual=("Part B run", "Part B step test"), other=("design step test",),
                         missing=("Part A run",))
@@ -141,8 +139,8 @@ def test_audit_values_are_magnitudes_where_the_text_says_how_far():
 
 
 # ---------------------------------------------------------------- a lab beside the report (chapter 8)
-def test_a_labs_inputs_beside_the_reports(tmp_path):
-    student = report.compare_lab(Lab.load(lab_toml(tmp_path, STUDENT, 335)))
+def test_a_labs_inputs_beside_the_reports(lab_toml):
+    student = report.compare_lab(Lab.load(lab_toml(**_sections(STUDENT, 335))))
     t = display.inputs_table(student)
     assert [r[0] for r in t.rows] == ["arm (mm)", "$T$ (ms)", "$\\tau$ (ms)", "$N$"]
     assert [r[1:] for r in t.rows] == [("335", "445", "no"), ("5", "8", "no"), ("30", "41", "no"), ("38.4", "38.4", "yes")]
@@ -153,9 +151,9 @@ def test_a_labs_inputs_beside_the_reports(tmp_path):
 
 
 @pytest.mark.parametrize(("design", "case"), [(None, "virtual"), (GIVEN, "reports"),
-                                              (GIVEN.replace("11667", "12000"), "given")])
-def test_what_a_labs_numbers_beside_the_printed_ones_can_show(tmp_path, design, case):
-    lab = Lab.load() if design is None else Lab.load(lab_toml(tmp_path, design))
+                                              ({**GIVEN, "A": 12000}, "given")])
+def test_what_a_labs_numbers_beside_the_printed_ones_can_show(lab_toml, design, case):
+    lab = Lab.load() if design is None else Lab.load(lab_toml(**_sections(design)))
     here = report.compare_lab(lab)
     assert here.same and here.n_same == 4 and here.case == case
     audit = report.audit()
@@ -208,10 +206,9 @@ def test_the_commands_shown_run_and_carry_the_changes(changes, capsys):
         _commands(report.report_lab())
 
 
-def test_long_commands_are_continued_an_option_a_line(tmp_path):
+def test_long_commands_are_continued_an_option_a_line(tmp_path, lab_toml):
     deep = tmp_path / ("a_rather_long_folder_name_for_a_students_lab" * 2)
-    deep.mkdir()
-    lab = Lab.load(lab_toml(deep, "step_file = \"" + str(SHIPPED / "ROT445.M") + "\"\n" + GIVEN.split("\n", 2)[2]))
+    lab = Lab.load(lab_toml(path=deep / "lab.toml", **_sections({"step_file": SHIPPED / "ROT445.M", **REPORTS})))
     lines = _command_lines(_commands(lab.with_values(tau=0.03)))
     assert len(lines) > 3  # continued
     for line in lines:
@@ -221,14 +218,12 @@ def test_long_commands_are_continued_an_option_a_line(tmp_path):
 
 
 # ---------------------------------------------------------------- the report's Part B plant (chapter 7's note)
-def test_the_report_plant_note_only_on_the_reports_arm(tmp_path):
+def test_the_report_plant_note_only_on_the_reports_arm(lab_toml):
     shipped_b = Lab.load().part_b
     c = report.part_b_plant()
     note = display.report_plant_note(shipped_b, report.PRINTED, c)
     assert note is not None and note.title == "The report's Part B plant"
     # the zero a ZOH plant with the printed pole has (≈ 0.974, rig-facts), computed, not typed
     assert display.number(c.z1_zoh, "z1").latex in note.body and report.PRINTED["b_z1"].text in note.body
-    path = tmp_path / "lab.toml"
-    path.write_text(lab_toml(tmp_path, GIVEN).read_text(encoding="utf-8").replace("arm_mm = 335", "arm_mm = 225")
-                    .replace("ROT335", "ROT225"), encoding="utf-8")
+    path = lab_toml(**_sections(GIVEN, arm_b=225))
     assert display.report_plant_note(Lab.load(path).part_b, report.PRINTED, c) is None

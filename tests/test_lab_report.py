@@ -17,27 +17,23 @@ SHIPPED = Path(str(resources.files("labkit.shipped")))
 from labkit.lab import changed_in_code, design_arm_mm, design_on  # noqa: E402
 
 
-def _lab_toml(tmp_path: Path, design: str, part_a_arm: int = 445) -> Path:
-    path = tmp_path / "lab.toml"
-    path.write_text(f"[design]\n{design}\n\n[part_a]\nrun_file = \"A.M\"\narm_mm = {part_a_arm}\n\n"
-                    f"[part_b]\nrun_file = \"B.M\"\nstep_file = \"{SHIPPED}/ROT335.M\"\narm_mm = 335\n",
-                    encoding="utf-8")
-    return path
-
-
-VALUES = "sample_time = 0.008\ntau = 0.041\ngear_ratio = 38.4"
+def _sections(part_a_arm: int = 445, **design) -> dict:
+    """A lab's sections: ``design`` with the report's T, tau and N; runs not yet recorded."""
+    return {"design": {**design, "sample_time": 0.008, "tau": 0.041, "gear_ratio": 38.4},
+            "part_a": {"run_file": "A.M", "arm_mm": part_a_arm},
+            "part_b": {"run_file": "B.M", "step_file": SHIPPED / "ROT335.M", "arm_mm": 335}}
 
 
 @pytest.mark.parametrize(("name", "arm"), [("ROT445.M", 445.0), ("rot225.m", 225.0), ("ROT335.csv", 335.0),
                                            ("mystep.M", 123.0), ("step445.M", 123.0)])
-def test_the_design_arm_is_the_step_tests_name_else_part_as(tmp_path, name, arm):
+def test_the_design_arm_is_the_step_tests_name_else_part_as(tmp_path, lab_toml, name, arm):
     (tmp_path / name).write_bytes((SHIPPED / "ROT445.M").read_bytes())
-    lab = Lab.load(_lab_toml(tmp_path, f'step_file = "{name}"\n{VALUES}', part_a_arm=123))
+    lab = Lab.load(lab_toml(**_sections(step_file=name, part_a_arm=123)))
     assert design_arm_mm(lab) == arm
 
 
-def test_the_design_arm_of_a_lab_of_values_is_not_known(tmp_path):
-    assert design_arm_mm(Lab.load(_lab_toml(tmp_path, f"A = 11667\nB = 0.143\n{VALUES}", part_a_arm=445))) == 445.0
+def test_the_design_arm_of_a_lab_of_values_is_not_known(lab_toml):
+    assert design_arm_mm(Lab.load(lab_toml(**_sections(A=11667, B=0.143, part_a_arm=445)))) == 445.0
     assert design_arm_mm(Lab.from_values(A=11667, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4)) is None
 
 
@@ -59,7 +55,7 @@ def test_design_on_part_b_is_the_design_made_on_its_fit():
     assert other.inner.c0 != lab.inner.c0
 
 
-def test_design_on_a_part_without_a_step_test_is_refused(tmp_path):
-    lab = Lab.load(_lab_toml(tmp_path, f"A = 11667\nB = 0.143\n{VALUES}"))
+def test_design_on_a_part_without_a_step_test_is_refused(lab_toml):
+    lab = Lab.load(lab_toml(**_sections(A=11667, B=0.143)))
     with pytest.raises(LabkitError, match="Part A has no step test to design on"):
         design_on(lab.part_a)
