@@ -22,7 +22,7 @@ import pytest
 
 from labkit import classcheck
 from labkit.cli import main
-from labkit.config import DEFAULT_LAB
+from labkit.config import DEFAULT_LAB, lab_text
 from labkit.errors import LabkitError
 from labkit.design import design_chain
 from labkit.io import read_run, write_run
@@ -32,31 +32,13 @@ from labkit.units import typed_with
 
 SHIPPED = DEFAULT_LAB.parent
 
-LAB_TOML = """\
-[student]
-name = "{name}"
-student_number = "{number}"
-
-[design]
-step_file = "ROT445.M"
-sample_time = {T}
-tau = 0.041
-gear_ratio = 38.4
-
-[part_a]
-{run_a}arm_mm = 445
-
-[part_b]
-{run_b}step_file = "ROT335.M"
-arm_mm = 335
-"""
-
-
 def student_lab(folder: Path, *, controller_a=None, controller_b=None, seed: int = 1, T: float = 0.008,
-                run_T: float | None = None, name: str = "", number: str = "", tau: float = 0.041) -> Path:
+                run_T: float | None = None, name: str = "", number: str = "", tau: float = 0.041,
+                run_a_named: str | None = None) -> Path:
     """A student's folder: the shipped step tests, a lab.toml, and a run per Part made with the controller given.
 
-    A Part whose controller is None has no run_file key (before the session). Returns the lab file.
+    A Part whose controller is None has no run_file key (before the session); ``run_a_named`` is the name
+    the lab file gives Part A's run instead of the run's own. Returns the lab file.
     """
     folder.mkdir(parents=True)
     for f in ("ROT445.M", "ROT335.M"):
@@ -65,13 +47,16 @@ def student_lab(folder: Path, *, controller_a=None, controller_b=None, seed: int
     runs = {}
     for part, ctl, arm, k in (("A", controller_a, 445, 0), ("B", controller_b, 335, 1)):
         if ctl is None:
-            runs[part] = ""
+            runs[part] = None
             continue
         sim = simulate_run(params, arm, sp, ctl, T_s=run_T or T, seed=seed + k, warn=False)
         write_run(folder / f"{part}_RUN.M", sim.frame())
-        runs[part] = f'run_file = "{part}_RUN.M"\n'
-    text = LAB_TOML.format(name=name or folder.name.title(), number=number or str(seed), T=T, run_a=runs["A"], run_b=runs["B"]).replace(
-        "tau = 0.041", f"tau = {tau}")
+        runs[part] = f"{part}_RUN.M"
+    # lab_text, not the lab_toml fixture: a class's labs are in folders of their own
+    text = lab_text(student={"name": name or folder.name.title(), "student_number": number or str(seed)},
+                    design={"step_file": "ROT445.M", "sample_time": T, "tau": tau, "gear_ratio": 38.4},
+                    part_a={"run_file": run_a_named or runs["A"], "arm_mm": 445},
+                    part_b={"run_file": runs["B"], "step_file": "ROT335.M", "arm_mm": 335})
     (folder / "lab.toml").write_text(text, encoding="utf-8")
     return folder / "lab.toml"
 
@@ -129,8 +114,7 @@ def made_class(tmp_path_factory):
     truth["dave"] = Truth("not made", "not made", "not recorded", slips_a="coefficients typed with 2 decimals")
     student_lab(root / "erin", seed=50)
     truth["erin"] = Truth("not recorded", "not recorded", "not recorded")
-    lab_file = student_lab(root / "fay", seed=55)
-    lab_file.write_text(lab_file.read_text().replace("arm_mm = 445", 'run_file = "A_FAY.M"\narm_mm = 445'))
+    student_lab(root / "fay", seed=55, run_a_named="A_FAY.M")
     truth["fay"] = Truth("file missing", "file missing", "not recorded")
     student_lab(root / "frank", controller_a=c, controller_b=c, seed=60)
     shutil.copy(root / "alice" / "A_RUN.M", root / "frank" / "A_RUN.M")  # byte for byte
@@ -138,15 +122,14 @@ def made_class(tmp_path_factory):
     student_lab(root / "gus", controller_a=c, controller_b=c, seed=65)
     near_copy(root / "alice" / "A_RUN.M", root / "gus" / "A_RUN.M")
     truth["gus"] = Truth("made", "made", "made", B, B, copies=("alice", "frank"))
-    lab_file = student_lab(root / "hana", controller_a=c, controller_b=c, seed=70)
-    lab_file.write_text(lab_file.read_text().replace('"A_RUN.M"', '"../alice/A_RUN.M"'))
+    student_lab(root / "hana", controller_a=c, controller_b=c, seed=70, run_a_named="../alice/A_RUN.M")
     truth["hana"] = Truth("error", "", "", error="a path outside the lab's folder")
     student_lab(root / "ivan", controller_a=c, controller_b=c, seed=80)
     (root / "ivan" / "A_RUN.M").unlink()
     (root / "ivan" / "A_RUN.M").symlink_to(root / "alice" / "A_RUN.M")
     truth["ivan"] = Truth("error", "", "", error="a symbolic link out of the lab's folder")
     lab_file = student_lab(root / "jack", controller_a=c, controller_b=c, seed=90)
-    lab_file.write_text("[design\nsample_time = 0.008\n")
+    lab_file.write_text("[design\nsample_time = 0.008\n")  # malformed on purpose: not TOML
     truth["jack"] = Truth("error", "", "", error="lab.toml: not a valid TOML file")
     student_lab(root / "kim", controller_a=c, controller_b=c, seed=100)
     (root / "kim" / "B_RUN.M").write_text("RUN = [\n 0 0 0 0 0 0 0\n 8 0 0 0 0 0\n];\n")
@@ -372,7 +355,7 @@ def test_a_slow_lab_is_a_timeout_row_a_crash_an_error_row_and_the_batch_goes_on(
     student_lab(tmp_path / "a_slow", controller_a=lab.controller, controller_b=lab.controller, seed=1)
     student_lab(tmp_path / "b_quick", seed=2)
     (tmp_path / "c_broken").mkdir()
-    (tmp_path / "c_broken" / "lab.toml").write_text("[design]\n")
+    (tmp_path / "c_broken" / "lab.toml").write_text(lab_text(design={}))  # malformed: no key
     student_lab(tmp_path / "d_crash", seed=4)
     monkeypatch.setattr(classcheck, "check_lab", slow_check(classcheck.check_lab, "a_slow", "d_crash"))
     started = time.perf_counter()
@@ -416,8 +399,8 @@ def test_nothing_outside_a_lab_folder_is_read(tmp_path) -> None:
     folder.mkdir()
     for raw, words in (("/etc/hostname", "an absolute path"), ("../x/../../y.M", "a path outside"),
                        ("sub/../../y.M", "a path outside")):
-        (folder / "lab.toml").write_text(f'[part_a]\nrun_file = "{raw}"\n')
+        (folder / "lab.toml").write_text(lab_text(part_a={"run_file": raw}))
         with pytest.raises(LabkitError, match=words):
             classcheck.named_files(folder / "lab.toml")
-    (folder / "lab.toml").write_text('[design]\nstep_file = "sub/../ROT.M"\n')
+    (folder / "lab.toml").write_text(lab_text(design={"step_file": "sub/../ROT.M"}))
     assert classcheck.named_files(folder / "lab.toml") == (("[design] step_file", (folder / "ROT.M").resolve()),)
