@@ -13,7 +13,7 @@ import pytest
 
 from labkit import Lab, display
 from labkit.checklist import RUN_NAME, STEP_TEST_NAME, checklist
-from labkit.config import DEFAULT_LAB
+from labkit.config import DEFAULT_LAB, lab_text
 from labkit.errors import LabkitError
 from labkit.units import RIG_GAIN_FACTOR
 from labkit.verdict import TOLERANCE
@@ -25,22 +25,9 @@ NOTEBOOK = ROOT / "book" / "11_checklist.ipynb"
 #: Another student's lab before the session: the design on the 335 mm arm at 5 ms and 30 ms, by least
 #: squares, Part A on the 445 mm arm with no step test of its own, Part B on the 225 mm arm; no run recorded
 #: (Part A's named where it will be saved, Part B's not named yet).
-BEFORE = """\
-[design]
-step_file = "{data}/ROT335.M"
-sample_time = 0.005
-tau = 0.030
-gear_ratio = 38.4
-fit = "lsq"
-
-[part_a]
-run_file = "A_SMITH.M"
-arm_mm = 445
-
-[part_b]
-step_file = "{data}/ROT225.M"
-arm_mm = 225
-"""
+BEFORE = {"design": {"step_file": DATA / "ROT335.M", "sample_time": 0.005, "tau": 0.030, "gear_ratio": 38.4, "fit": "lsq"},
+          "part_a": {"run_file": "A_SMITH.M", "arm_mm": 445},
+          "part_b": {"step_file": DATA / "ROT225.M", "arm_mm": 225}}
 
 
 @pytest.fixture(scope="module")
@@ -52,7 +39,7 @@ def shipped(configured_lab):
 def before(tmp_path_factory):
     folder = tmp_path_factory.mktemp("before")
     path = folder / "lab.toml"
-    path.write_text(BEFORE.format(data=DATA), encoding="utf-8")
+    path.write_text(lab_text(**BEFORE), encoding="utf-8")  # lab_text: the lab_toml fixture is the test's, not the module's
     return Lab.load(path)
 
 

@@ -9,6 +9,8 @@ import pytest
 from labkit.config import SHIPPED_LAB_TOML, load_lab
 from labkit.errors import LabkitError
 
+# Text, not lab_text: the reader's tests read a file as a student types it (comments, aligned values), and each
+# malformed file below is this text edited (an unknown key, a wrong type, a TOML mistake).
 GOOD = """\
 [design]
 step_file = "ROT445.M"

@@ -221,15 +221,13 @@ def test_lsq_differences_set_every_plant_against_the_least_squares_fit():
     assert lsq_differences({"graphical": fits["graphical"]}, given=(11667.0, 0.143)) == {}  # no least squares
 
 
-def test_a_given_plant_is_set_against_the_step_test_it_matches(tmp_path):
+def test_a_given_plant_is_set_against_the_step_test_it_matches(lab_toml):
     g = fit_step(Lab.load(DEFAULT_LAB).part_b.step, method="graphical")
-    path = tmp_path / "lab.toml"
-    path.write_text(f"[design]\nA = {g.A_counts_per_s_per_V:.0f}\nB = {g.B_s:.4f}\nsample_time = 0.008\n"
-                    "tau = 0.041\ngear_ratio = 38.4\n"
-                    f'[part_a]\nrun_file = "{DATA / "A_VIRTUAL.M"}"\nstep_file = "{DATA / "ROT445.M"}"\narm_mm = 445\n'
-                    f'[part_b]\nrun_file = "{DATA / "B_VIRTUAL.M"}"\nstep_file = "{DATA / "ROT335.M"}"\narm_mm = 335\n',
-                    encoding="utf-8")
-    lab = Lab.load(path)
+    lab = Lab.load(lab_toml(
+        design={"A": round(g.A_counts_per_s_per_V), "B": round(g.B_s, 4), "sample_time": 0.008, "tau": 0.041,
+                "gear_ratio": 38.4},
+        part_a={"run_file": DATA / "A_VIRTUAL.M", "step_file": DATA / "ROT445.M", "arm_mm": 445},
+        part_b={"run_file": DATA / "B_VIRTUAL.M", "step_file": DATA / "ROT335.M", "arm_mm": 335}))
     assert lab.step is None and lab.reference_step.path.name == "ROT335.M"
     assert lab.plant_match.matched.path == lab.reference_step.path
     shipped = Lab.load(DEFAULT_LAB)

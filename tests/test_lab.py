@@ -19,12 +19,10 @@ DATA = ROOT / "data"
 REPORT = {"A": 11667.0, "B": 0.143, "T": 0.008, "tau": 0.041, "gear_ratio": 38.4}
 
 
-def write_lab(tmp_path: Path, design: str, part_a: str = 'run_file = "{d}/A_VIRTUAL.M"\narm_mm = 445',
-              part_b: str = 'run_file = "{d}/B_VIRTUAL.M"\nstep_file = "{d}/ROT335.M"\narm_mm = 335') -> Path:
-    text = f"[design]\n{design}\n\n[part_a]\n{part_a}\n\n[part_b]\n{part_b}\n".replace("{d}", str(DATA))
-    path = tmp_path / "lab.toml"
-    path.write_text(text, encoding="utf-8")
-    return path
+def _sections(part_a: dict | None = None, **design) -> dict:
+    """A lab's sections: ``design``; Part A's run ``part_a`` (the shipped one by default), the shipped Part B."""
+    return {"design": design, "part_a": part_a or {"run_file": DATA / "A_VIRTUAL.M", "arm_mm": 445},
+            "part_b": {"run_file": DATA / "B_VIRTUAL.M", "step_file": DATA / "ROT335.M", "arm_mm": 335}}
 
 
 @pytest.fixture(scope="module")
@@ -77,8 +75,8 @@ def test_a_lab_given_by_its_values_has_the_reports_design():
         lab.part_a.run
 
 
-def test_lab_toml_may_give_A_and_B(tmp_path):
-    lab = Lab.load(write_lab(tmp_path, "A = 11667\nB = 0.143\nsample_time = 0.008\ntau = 0.041\ngear_ratio = 38.4"))
+def test_lab_toml_may_give_A_and_B(lab_toml):
+    lab = Lab.load(lab_toml(**_sections(A=11667, B=0.143, sample_time=0.008, tau=0.041, gear_ratio=38.4)))
     assert lab.plant_given and lab.step is None and lab.fits == {}
     # the shipped runs were made with the graphical reading of ROT445.M (data/README.md), not the report's plant:
     # c0 is 2.3 % away, and the verdict says so
@@ -97,8 +95,8 @@ def test_the_verdict_is_judge_run_on_the_parts_run(shipped):
     assert shipped.same_controller.same
 
 
-def test_a_run_at_another_sample_time_is_simulated_at_its_own(tmp_path):
-    lab = Lab.load(write_lab(tmp_path, f'step_file = "{DATA}/ROT335.M"\nsample_time = 0.005\ntau = 0.030\ngear_ratio = 38.4'))
+def test_a_run_at_another_sample_time_is_simulated_at_its_own(lab_toml):
+    lab = Lab.load(lab_toml(**_sections(step_file=DATA / "ROT335.M", sample_time=0.005, tau=0.030, gear_ratio=38.4)))
     part = lab.part_a
     assert lab.T_s == 0.005 and part.T_s == pytest.approx(0.008)
     assert part.design_plant.T_s == pytest.approx(0.008) and part.design_plant.B_s == lab.B
@@ -113,9 +111,9 @@ def test_the_arms_own_plant_for_part_b(shipped):
     assert shipped.part_a.plant is shipped.part_a.design_plant
 
 
-def test_a_run_not_recorded_yet_is_named(tmp_path):
-    lab = Lab.load(write_lab(tmp_path, f'step_file = "{DATA}/ROT445.M"\nsample_time = 0.008\ntau = 0.041\ngear_ratio = 38.4',
-                             part_a='run_file = "A_NOT_YET.M"\narm_mm = 445'))
+def test_a_run_not_recorded_yet_is_named(lab_toml):
+    lab = Lab.load(lab_toml(**_sections(step_file=DATA / "ROT445.M", sample_time=0.008, tau=0.041, gear_ratio=38.4,
+                                        part_a={"run_file": "A_NOT_YET.M", "arm_mm": 445})))
     assert lab.rig_inputs.K > 0  # the design needs no run
     assert lab.part_a.verdict is None and lab.part_a.state == "file missing"
     with pytest.raises(LabkitError, match=r"\[part_a\] run_file: no such file"):

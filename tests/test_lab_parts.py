@@ -15,26 +15,6 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data"
 
 
-def lab_file(tmp_path: Path, design: str, part_b: str) -> Path:
-    """A lab.toml in tmp_path with the shipped runs, the given [design] body and [part_b] extras."""
-    path = tmp_path / "lab.toml"
-    path.write_text(f"""[design]
-{design}
-sample_time = 0.008
-tau = 0.041
-gear_ratio = 38.4
-
-[part_a]
-run_file = "{DATA}/A_VIRTUAL.M"
-arm_mm = 445
-
-[part_b]
-run_file = "{DATA}/B_VIRTUAL.M"
-{part_b}
-""", encoding="utf-8")
-    return path
-
-
 # --- chapter 7: the loop on Part B's arm, the drive at its limit, other arms and play
 
 
@@ -96,8 +76,11 @@ def test_robustness_sweep_is_the_virtual_rig_of_this_part(shipped):
     np.testing.assert_array_equal(c.output(b.arm_mm), b.virtual)
 
 
-def test_a_part_on_the_design_arm_has_the_design_plants_poles(tmp_path):
-    lab = Lab.load(lab_file(tmp_path, f'step_file = "{DATA}/ROT335.M"\nfit = "lsq"', f'step_file = "{DATA}/ROT335.M"\narm_mm = 335'))
+def test_a_part_on_the_design_arm_has_the_design_plants_poles(lab_toml):
+    lab = Lab.load(lab_toml(
+        design={"step_file": DATA / "ROT335.M", "fit": "lsq", "sample_time": 0.008, "tau": 0.041, "gear_ratio": 38.4},
+        part_a={"run_file": DATA / "A_VIRTUAL.M", "arm_mm": 445},
+        part_b={"run_file": DATA / "B_VIRTUAL.M", "step_file": DATA / "ROT335.M", "arm_mm": 335}))
     b = lab.part_b
     assert (b.plant.a, b.plant.gv) == (b.design_plant.a, b.design_plant.gv)
     assert b.poles == b.design_plant_poles

@@ -312,9 +312,8 @@ def test_make_data_makes_the_runs_with_the_shipped_labs_design_or_a_rival(regene
     assert Lab.load(tmp_path / "lab.toml").part_a.state == "not made"
 
 
-def test_make_data_keeps_an_edited_lab_toml(tmp_path, params):
-    mine = '# my lab\n[design]\nstep_file = "MY_STEP.M"\n'
-    (tmp_path / "lab.toml").write_text(mine)
+def test_make_data_keeps_an_edited_lab_toml(lab_toml, tmp_path, params):
+    mine = lab_toml(design={"step_file": "MY_STEP.M"}).read_text()
     written = rig.make_data(tmp_path, params=params)
     assert (tmp_path / "lab.toml").read_text() == mine
     assert sorted(p.name for p in written) == sorted(set(SHIPPED) - {"lab.toml"})
