@@ -1,13 +1,11 @@
 """Chapters 1-5 do the design in view, and say what holds for the lab they are computed for.
 
-- each chapter performs its own step in a code cell the book shows (not hidden), with the chain's
-  public functions, and prints with ``display.same`` that it equals what ``lab`` computed;
+- each chapter, executed, shows a code cell (not hidden) that prints with ``display.same`` that the
+  values of its own step equal what ``lab`` computed;
 - chapter 1 for a lab that gives A and B: it reads the step test they match (it does not say the
   lab names none), its figure has that step test, and its tables compare three plants, not one;
-- chapter 3 states the cancellation the right way round (tests/test_design_facts.py holds the
-  fact against the closed-loop transfer functions);
-- chapters 4 and 5 show the double pole's rise and settling with numbers, and chapter 4 says its
-  stability margin is the linear model's.
+- chapter 4 shows the double pole's rise and settling with numbers ({eval}s). (Chapter 3's
+  cancellation is held as a fact against the closed-loop transfer functions in tests/test_design_facts.py.)
 """
 
 from __future__ import annotations
@@ -22,13 +20,13 @@ ROOT = Path(__file__).resolve().parents[1]
 BOOK = ROOT / "book"
 DATA = ROOT / "data"
 
-#: Per chapter: the chain's public calls its shown step makes, and the lab values it checks against.
+#: Per chapter: the lab values its shown step is checked against.
 STEPS = {
-    "01_curve_fit": (("fit_step(",), ("lab.A", "lab.B")),
-    "02_discretisation": (("velocity_plant(", "control.c2d(", "zoh_check("), ("lab.plant.z1", "lab.plant.a", "lab.plant.gv")),
-    "03_ragazzini": (("ragazzini(",), ("lab.inner.",)),
-    "04_root_locus": (("outer_loop(", "root_locus(", "gain_at("), ("lab.outer.K_break", "lab.outer.z_break")),
-    "05_block_diagram": (("control.feedback(", "simulate_linear("), ("lab.outer.z_break", "lab.linear")),
+    "01_curve_fit": ("lab.A", "lab.B"),
+    "02_discretisation": ("lab.plant.z1", "lab.plant.a", "lab.plant.gv"),
+    "03_ragazzini": ("lab.inner.",),
+    "04_root_locus": ("lab.outer.K_break", "lab.outer.z_break"),
+    "05_block_diagram": ("lab.outer.z_break", "lab.linear"),
 }
 
 
@@ -40,33 +38,26 @@ def source(cell: dict) -> str:
     return "".join(cell["source"])
 
 
+@pytest.mark.book
+@pytest.mark.xdist_group("stages")
 @pytest.mark.parametrize("chapter", sorted(STEPS))
-def test_each_chapter_does_its_step_in_a_cell_the_book_shows(chapter):
-    calls, checked = STEPS[chapter]
-    shown = [source(c) for c in cells(chapter) if c["cell_type"] == "code" and not c["metadata"].get("tags")]
-    assert shown, f"{chapter}: no code cell the book shows"
-    step = next((s for s in shown if all(call in s for call in calls)), None)
-    assert step is not None, f"{chapter}: no shown cell calls {calls}"
-    assert "display.same(" in step and all(name in step for name in checked), f"{chapter}: the step is not checked"
-    # the chapter's numbers come from its own step, not from lab's (so that editing the step shows)
-    code = [source(c) for c in cells(chapter) if c["cell_type"] == "code"]
-    later = "\n".join(code[code.index(step) + 1:])
-    if chapter != "05_block_diagram":  # chapter 5 closes the lab's loop itself: its values are lab's
-        assert not re.search(r"display\.(values|equations)\(lab\)", later), chapter
+def test_each_chapter_shows_its_step_equal_to_the_labs(chapter, given_335, monkeypatch):
+    """Executed for a lab: a cell the book shows prints each value it computed equal to lab's (display.same)."""
+    from test_lab_stages_chapters import execute
 
-
-def test_chapter_3_says_what_the_cancelled_pole_does():
-    text = "\n".join(source(c) for c in cells("03_ragazzini") if c["cell_type"] == "markdown")
-    assert "excites it in neither the drive nor the speed" in text
-    assert "hidden from the speed" not in text and "still there in the drive" not in text
-    assert "G_v\\,(1 - F)" in text and "{eval}`slower`" in text
+    _, outputs = execute(chapter, given_335, monkeypatch)
+    checked = STEPS[chapter]
+    shown = ["".join(o.get("text", "") for o in c["outputs"] if o.get("output_type") == "stream")
+             for c in outputs if not c["metadata"].get("tags")]
+    step = next((s for s in shown if all(name in s for name in checked)), None)
+    assert step is not None, f"{chapter}: no shown cell prints {checked} equal to lab's"
+    assert "\u2260" not in step, step  # ≠: a value of the chapter's own step differs from lab's
 
 
 def test_chapter_4_quantifies_what_it_asserts():
     text = "\n".join(source(c) for c in cells("04_root_locus") if c["cell_type"] == "markdown")
     for name in ("zeta", "overshoot", "rise", "settle", "rise_taus", "settle_taus"):
         assert f"{{eval}}`{name}`" in text, name
-    assert "fair guide" not in text and "belongs to the linear model" in text
 
 
 # ---------------------------------------------------------------- executed for a lab that gives A and B

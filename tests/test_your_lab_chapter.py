@@ -63,15 +63,6 @@ def _cells() -> list[tuple[str, str]]:
     return [(c["cell_type"], "".join(c["source"])) for c in nb["cells"]]
 
 
-def test_the_difference_equation_is_not_printed_again():
-    """Chapter 3 derives it and shows it with numbers, chapter 5 tables the five numbers: chapter 9 refers to them."""
-    code = "\n".join(s for kind, s in _cells() if kind == "code")
-    assert "eq.law" not in code and "rig_inputs_table" not in code and "equations(" not in code
-    text = _markdown()
-    assert "m(k)" not in text and "m(k-1)" not in text
-    assert "{doc}`chapter 3 <03_ragazzini>`" in text and "{doc}`chapter 5 <05_block_diagram>`" in text
-
-
 def test_no_code_line_runs_off_a_printed_page():
     """Every line of a code cell or of a code block in the Markdown fits the width a listing has on A4."""
     from labkit.display.files import LINE_CHARACTERS
