@@ -104,24 +104,15 @@ def figure_outputs(cells: list[dict], name: str) -> list[dict]:
 
 @pytest.fixture(scope="module")
 def before(tmp_path_factory) -> Path:
+    from labkit.config import lab_text
+
     folder = tmp_path_factory.mktemp("before")
     path = folder / "lab.toml"
-    path.write_text(f"""\
-[design]
-step_file = "{DATA}/ROT445.M"
-sample_time = 0.005
-tau = 0.035
-gear_ratio = 38.4
-
-[part_a]
-run_file = "A_MINE.M"
-arm_mm = 445
-
-[part_b]
-run_file = "B_MINE.M"
-step_file = "{DATA}/ROT335.M"
-arm_mm = 335
-""", encoding="utf-8")
+    path.write_text(lab_text(
+        design={"step_file": DATA / "ROT445.M", "sample_time": 0.005, "tau": 0.035, "gear_ratio": 38.4},
+        part_a={"run_file": "A_MINE.M", "arm_mm": 445},
+        part_b={"run_file": "B_MINE.M", "step_file": DATA / "ROT335.M", "arm_mm": 335}),
+        encoding="utf-8")  # lab_text: the lab_toml fixture is the test's, not the module's
     return path
 
 

@@ -11,14 +11,14 @@ from labkit import Lab, rig
 from labkit.metrics import (OVERSHOOT_RESOLUTION_COUNTS, StepMetrics, largest_overshoot, overshoot_counts,
                             seen_overshoot_pct)
 from labkit.rig import Switches
-from test_lab_parts import lab_file
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 NAMES = Switches.names()
 
 
 def m(pct, size=512.0, settle=0.5, t=0.0):
-    return StepMetrics(0.1, settle, pct, 0.0, t, 0.0, size)
+    return StepMetrics(rise_time_s=0.1, settling_time_s=settle, overshoot_pct=pct, steady_state_error_counts=0.0,
+                       t_step_s=t, setpoint_from_counts=0.0, setpoint_to_counts=size)
 
 
 def test_an_overshoot_under_half_a_count_is_none():
@@ -36,7 +36,8 @@ def _gaps(linear, full, alone, without):
     alone, without = dict(zip(NAMES, alone)), dict(zip(NAMES, without))
     gap = linear - full
     share = {n: (linear - a) / gap if gap else float("nan") for n, a in alone.items()}
-    return GapShares(NAMES, linear, full, alone, share, without, np.zeros(3), 0.0)
+    return GapShares(names=NAMES, linear_rms_counts=linear, full_rms_counts=full, alone_rms_counts=alone,
+                     share=share, without_rms_counts=without, full_output_counts=np.zeros(3), slip_phase_counts=0.0)
 
 
 def test_the_gap_shares_order_and_what_the_full_model_misses_most():
@@ -53,8 +54,10 @@ def _sweep(settle, over):
     """A sweep of one amount of play over two arms, from given step measures (settling s or None, overshoot %)."""
     arms = tuple((m(o, 1000.0, s),) for s, o in zip(settle, over))
     n = len(settle)
-    return rig.Sweep(tuple(float(225 + 100 * k) for k in range(n)), (1.0,), (rig.FULL,), 0.02, 0.0, 0.008,
-                     np.zeros(3), np.zeros(3), np.zeros((3, 1, 1, n)), ((arms,),))
+    return rig.Sweep(arms_mm=tuple(float(225 + 100 * k) for k in range(n)), play_factors=(1.0,),
+                     switches=(rig.FULL,), play_output_rad=0.02, slip_phase_counts=0.0, T_s=0.008,
+                     time_s=np.zeros(3), setpoint_counts=np.zeros(3), output_counts=np.zeros((3, 1, 1, n)),
+                     steps=((arms,),))
 
 
 def test_the_sweep_names_its_slowest_run_the_ones_that_never_settle_and_its_largest_overshoot():
@@ -76,7 +79,7 @@ def test_the_shipped_sweep_agrees_with_its_arrays(configured_lab):
     assert worst in member.steps
 
 
-def test_the_rival_designs_are_the_other_readings_of_the_step_test_the_plant_comes_from(tmp_path, configured_lab):
+def test_the_rival_designs_are_the_other_readings_of_the_step_test_the_plant_comes_from(lab_toml, configured_lab):
     from labkit.fit import fit_step
     from labkit.lab import rival_designs
 
@@ -85,8 +88,10 @@ def test_the_rival_designs_are_the_other_readings_of_the_step_test_the_plant_com
     assert list(rivals) == ["lsq"] and rivals["lsq"].plant.B_s == shipped.fits["lsq"].B_s
     # A and B read off ROT335.M: the rivals are both readings of the step test they match
     f = fit_step(shipped.part_b.step, method="graphical")
-    given = Lab.load(lab_file(tmp_path, f"A = {f.A_counts_per_s_per_V * 1.01}\nB = {f.B_s}",
-                              f'step_file = "{DATA}/ROT335.M"\narm_mm = 335'))
+    given = Lab.load(lab_toml(
+        design={"A": f.A_counts_per_s_per_V * 1.01, "B": f.B_s, "sample_time": 0.008, "tau": 0.041, "gear_ratio": 38.4},
+        part_a={"run_file": DATA / "A_VIRTUAL.M", "arm_mm": 445},
+        part_b={"run_file": DATA / "B_VIRTUAL.M", "step_file": DATA / "ROT335.M", "arm_mm": 335}))
     assert given.plant_match.matched.path.name == "ROT335.M"
     assert set(rival_designs(given)) == {"graphical", "lsq"}
     # a plant that matches no step test: the report's plant, at this lab's sample time and τ
