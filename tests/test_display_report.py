@@ -80,13 +80,13 @@ def test_file_origins_tell_the_virtual_the_other_and_the_missing_files(tmp_path,
 # ---------------------------------------------------------------- the audit's tables (chapter 8)
 def test_printed_numbers_are_written_with_their_printed_digits():
     for p in report.PRINTED.values():
-        text = display.Number(p.value, printed_format(p)).bare
+        text = display.Number(value=p.value, format=printed_format(p)).bare
         if abs(p.value) >= 1e-3:
             assert text == p.text.replace("-", "\u2212"), p.key   # the report's hyphen is the book's minus sign
         else:  # 0.00003728 is written 3.728 × 10⁻⁵: the same significant figures
             digits = text.split(" × ")[0].replace(".", "")
             assert digits == p.text.replace("0.", "").lstrip("0"), p.key
-    assert str(display.Number(3.72747e-5, printed_format(report.PRINTED["k"]))) == "3.727 × 10⁻⁵"
+    assert str(display.Number(value=3.72747e-5, format=printed_format(report.PRINTED["k"]))) == "3.727 × 10⁻⁵"
 
 
 def test_the_audit_table_says_which_printed_numbers_the_chain_gives():

@@ -80,8 +80,8 @@ def test_the_law_table_writes_each_number_with_its_own_decimals(shipped):
 
 
 def test_the_pole_table_gives_each_pole_once_with_its_role():
-    lp = LoopPoles((complex(0.95, 0.02), complex(0.95, -0.02), 0.9095, 0.9095, 0.0021),
-                   (0.9094, 0.0), 0.008)
+    lp = LoopPoles(poles=(complex(0.95, 0.02), complex(0.95, -0.02), 0.9095, 0.9095, 0.0021),
+                   zeros=(0.9094, 0.0), T_s=0.008)
     t = display.pole_table({"loop": lp}, tuple("abcdef"), {"dominant": "D", "dipole": "d", "fast": "f", "other": "o"})
     rows = {r[1]: r for r in t.rows}
     assert set(rows) == {"0.95000 ± 0.02000j", "0.90950 (twice)", "0.00210"}
@@ -108,7 +108,9 @@ def _gaps(linear, full, alone):
     alone = dict(zip(NAMES, alone))
     gap = linear - full
     share = {n: (linear - a) / gap if gap != 0 else float("nan") for n, a in alone.items()}
-    return GapShares(NAMES, linear, full, alone, share, {n: full + i for i, n in enumerate(NAMES)}, np.zeros(3), 0.0)
+    return GapShares(names=NAMES, linear_rms_counts=linear, full_rms_counts=full, alone_rms_counts=alone,
+                     share=share, without_rms_counts={n: full + i for i, n in enumerate(NAMES)},
+                     full_output_counts=np.zeros(3), slip_phase_counts=0.0)
 
 
 def test_gap_table_signs_and_order():

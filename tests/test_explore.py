@@ -72,7 +72,7 @@ def test_any_labs_own_values_are_on_its_grid_once(tau, T):
     assert list(g.tau_s) == sorted(set(g.tau_s)) and list(g.T_s) == sorted(set(g.T_s))
     assert set(explore.TAU_GRID_S) <= set(g.tau_s) or any(math.isclose(t, tau, rel_tol=1e-9) for t in g.tau_s)
     assert g.fits == (None,) and g.lab.fit is None
-    assert g.choices().__next__() == Choice(g.tau_s[0], g.T_s[0], None)
+    assert g.choices().__next__() == Choice(tau_s=g.tau_s[0], T_s=g.T_s[0], fit=None)
     assert g.index(g.lab) == g.tau_s.index(tau) + len(g.tau_s) * g.T_s.index(T)
 
 

@@ -83,12 +83,15 @@ def fidelities(draw):
         return MappingProxyType({n: draw(finite) for n in NAMES})
 
     digest = st.text("0123456789abcdef", min_size=64, max_size=64)
-    steps = {f"ROT{a}.M": StepTestFigures(f"ROT{a}.M", draw(digest), float(a), *(draw(finite) for _ in range(3)))
+    steps = {f"ROT{a}.M": StepTestFigures(file=f"ROT{a}.M", sha256=draw(digest), arm_mm=float(a), drive_pct=draw(finite),
+                                          whole_pct=draw(finite), first_50ms_pct=draw(finite))
              for a in (225, 335, 445)}
-    runs = {name: RunFigures(name, draw(digest), arm, draw(st.booleans()), *(draw(finite) for _ in range(4)),
-                             switches(), switches(), switches())
+    runs = {name: RunFigures(file=name, sha256=draw(digest), arm_mm=arm, fitted=draw(st.booleans()),
+                             replay_rms_counts=draw(finite), pwm_within_2=draw(finite), linear_rms_counts=draw(finite),
+                             full_rms_counts=draw(finite), alone_rms_counts=switches(), share=switches(),
+                             without_rms_counts=switches())
             for name, arm in (("A_MORRIS.M", 445.0), ("B_MORRIS.M", 335.0))}
-    return Fidelity(MappingProxyType(steps), MappingProxyType(runs))
+    return Fidelity(step_tests=MappingProxyType(steps), runs=MappingProxyType(runs))
 
 
 def _rounded(x: float) -> float:

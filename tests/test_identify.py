@@ -13,7 +13,7 @@ from labkit.identify import Identification, identify_run
 from labkit.law import RigController
 
 #: The controller the virtual run is made with: the report's design, not rounded.
-MADE_WITH = RigController(0.912193529, 0.087806471, 0.364093610, -0.344284017, 222.80135)
+MADE_WITH = RigController(a1=0.912193529, a2=0.087806471, c0=0.364093610, c1=-0.344284017, two_K=222.80135)
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +35,7 @@ def test_identify_recovers_the_controller_of_a_virtual_run(virtual_run):
         assert abs(getattr(ident, name) - getattr(MADE_WITH, name)) < 4 * ident.stderr[name] + 1e-3, name
     assert ident.match_within_1_pwm > 0.98
     assert 0 < ident.n_used <= len(virtual_run) - 4
-    assert ident.controller() == RigController(ident.a1, ident.a2, ident.c0, ident.c1, ident.two_K)
+    assert ident.controller() == RigController(a1=ident.a1, a2=ident.a2, c0=ident.c0, c1=ident.c1, two_K=ident.two_K)
 
 
 def test_identify_is_deterministic(virtual_run):

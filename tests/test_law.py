@@ -110,7 +110,7 @@ def test_a_few_samples_computed_by_hand():
     5  -40    125     7.66990e-4·(-9036.2) = -6.93068  23.625 + 0.36410·(-6.93068) - 0.34429·512.610
                                                         = -155.39 -> -23.625                          -126
     """
-    ctl = RigController(0.91219, 0.08781, 0.36410, -0.34429, 222.78)
+    ctl = RigController(a1=0.91219, a2=0.08781, c0=0.36410, c1=-0.34429, two_K=222.78)
     samples = [(10, 0.0), (8, 1000.0), (5, 2500.0), (3000, 0.0), (3000, 0.0), (-40, 125.0)]
     e_hand = [1.70870, 0.59997, -1.06313, 512.6104, 512.6104, -6.93068]
     m_hand = [0.62214, 0.19767, -0.35871, 23.625, 23.625, -23.625]
@@ -242,7 +242,7 @@ def test_replays_are_bit_identical(synthetic_run):
 
 
 def test_verify_detects_wrong_gain(synthetic_run):
-    wrong = RigController(REPORT_LAW.a1, REPORT_LAW.a2, REPORT_LAW.c0, REPORT_LAW.c1, REPORT_LAW.K)
+    wrong = RigController(a1=REPORT_LAW.a1, a2=REPORT_LAW.a2, c0=REPORT_LAW.c0, c1=REPORT_LAW.c1, two_K=REPORT_LAW.K)
     v = verify_run(synthetic_run, wrong)
     assert v.max_abs_pwm_error > 10 and v.match_within_1_pwm < 0.95
 

@@ -138,7 +138,9 @@ def _gaps(linear, full, alone):
 
     alone = dict(zip(NAMES, alone))
     share = {n: (linear - a) / (linear - full) for n, a in alone.items()}
-    return GapShares(NAMES, linear, full, alone, share, {n: full for n in NAMES}, np.zeros(2), 0.0)
+    return GapShares(names=NAMES, linear_rms_counts=linear, full_rms_counts=full, alone_rms_counts=alone,
+                     share=share, without_rms_counts={n: full for n in NAMES}, full_output_counts=np.zeros(2),
+                     slip_phase_counts=0.0)
 
 
 def test_the_gap_bars_show_negative_shares_grey_and_label_every_bar():
@@ -159,7 +161,7 @@ def test_the_gap_bars_show_negative_shares_grey_and_label_every_bar():
         assert grey == (gs.share[n] <= 0)
     texts = {t.get_text() for t in ax.texts}
     # every bar's share as the table writes it, with the minus sign of the equations
-    assert {display.Number(gs.share[n], display.SHARE).bare.replace("-", "\u2212") for n in order} <= texts
+    assert {display.Number(value=gs.share[n], format=display.SHARE).bare.replace("-", "\u2212") for n in order} <= texts
     assert not any(t.startswith("-") for t in texts)
     lo, hi = ax.get_xlim()
     assert lo < 100 * min(gs.share.values()) and hi > 100 * max(gs.share.values()) > 100
@@ -229,8 +231,10 @@ def test_robustness_sweep_marks_runs_that_never_settle(part_b):
     s = part_b.robustness
     steps = [list(row) for row in s.steps[0]]
     m = steps[2][1][0]
-    steps[2][1] = (StepMetrics(m.rise_time_s, None, m.overshoot_pct, m.steady_state_error_counts, m.t_step_s,
-                               m.setpoint_from_counts, m.setpoint_to_counts), *steps[2][1][1:])
+    steps[2][1] = (StepMetrics(rise_time_s=m.rise_time_s, settling_time_s=None, overshoot_pct=m.overshoot_pct,
+                               steady_state_error_counts=m.steady_state_error_counts, t_step_s=m.t_step_s,
+                               setpoint_from_counts=m.setpoint_from_counts,
+                               setpoint_to_counts=m.setpoint_to_counts), *steps[2][1][1:])
     broken = replace(s, steps=(tuple(tuple(r) for r in steps),))
     fig = plots.robustness_sweep(broken, part_b.arm_mm)
     bottom = fig.axes[1]

@@ -74,7 +74,7 @@ def test_a_law_that_is_no_design_says_why(change, cause, value) -> None:
 
 
 def test_no_law_is_no_design_and_a_controller_needs_its_sample_time() -> None:
-    assert ran_design(None) == NotADesign("not_identified", None)
+    assert ran_design(None) == NotADesign(cause="not_identified", value=None)
     with pytest.raises(LabkitError, match="sample_time_s"):
         invert(chain(**REPORT).controller())
     with pytest.raises(LabkitError, match="sample_time_s=0"):

@@ -25,7 +25,8 @@ def runs(real_data_dir):
 
 @pytest.fixture(scope="module")
 def report_law(report):
-    return RigController(report["a1"], report["a2"], report["c0"], report["c1"], 2 * report["K_rlocfind"])
+    return RigController(a1=report["a1"], a2=report["a2"], c0=report["c0"], c1=report["c1"],
+                         two_K=2 * report["K_rlocfind"])
 
 
 def test_report_design_reproduces_logged_pwm(runs, report_law):
@@ -49,7 +50,7 @@ def test_chain_design_reproduces_logged_pwm(runs, report):
 
 
 def test_K_instead_of_2K_misses(runs, report_law):
-    wrong = RigController(report_law.a1, report_law.a2, report_law.c0, report_law.c1, report_law.K)
+    wrong = RigController(a1=report_law.a1, a2=report_law.a2, c0=report_law.c0, c1=report_law.c1, two_K=report_law.K)
     for run in runs.values():
         v = verify_run(run, wrong)
         assert v.max_abs_pwm_error >= 30

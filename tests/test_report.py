@@ -91,7 +91,7 @@ def test_the_inputs_are_the_printed_ones_and_the_rigs():
                          [("0.00003728", 8, 4), ("11670", 0, 5), ("0.24570", 5, 5), ("-24.39024", 5, 7),
                           ("38.4", 1, 3)])
 def test_printed_digits_are_counted(text, decimals, significant):
-    p = Printed("x", text, "eq. 1")
+    p = Printed(key="x", text=text, where="eq. 1")
     assert (p.decimals, p.significant) == (decimals, significant)
 
 
@@ -99,7 +99,7 @@ def test_printed_digits_are_counted(text, decimals, significant):
        st.floats(min_value=0.0, max_value=0.999))
 def test_a_number_agrees_exactly_when_it_rounds_to_the_printed_digits(mantissa, decimals, fraction):
     text = f"{mantissa / 10**decimals:.{decimals}f}"
-    p = Printed("x", text, "eq. 1")
+    p = Printed(key="x", text=text, where="eq. 1")
     step = 10.0 ** -decimals
     for sign in (1.0, -1.0):
         x = p.value + sign * (fraction - 0.5) * step * 0.99  # within half a digit

@@ -245,7 +245,8 @@ def test_encoder_slip_switch_gives_the_logged_count_ratio(profile_runs, params):
 
 
 def test_coefficient_rounding():
-    c = rig.round_controller(RigController(0.912193529, 0.087806470, 0.364093610, -0.344284017, 222.80135))
+    c = rig.round_controller(RigController(a1=0.912193529, a2=0.087806470, c0=0.364093610, c1=-0.344284017,
+                                           two_K=222.80135))
     assert (c.a1, c.a2, c.c0, c.c1) == (0.91219, 0.08781, 0.36409, -0.34428)
     assert c.two_K == pytest.approx(2 * 111.40)
 

@@ -222,7 +222,7 @@ def test_mismatched_loop_poles_are_roots_of_the_characteristic_polynomial(design
 def test_time_constant_and_damping_ratio_of_a_sampled_pole(zeta, wn, T):
     s = complex(-zeta * wn, wn * math.sqrt(1.0 - zeta**2))
     z = complex(np.exp(s * T))
-    poles = LoopPoles((z, z.conjugate()), (), T)
+    poles = LoopPoles(poles=(z, z.conjugate()), zeros=(), T_s=T)
     assert poles.damping_ratio(z) == pytest.approx(zeta, rel=1e-9)
     assert poles.time_constant_s(z) == pytest.approx(1.0 / (zeta * wn), rel=1e-9)
 
@@ -236,7 +236,7 @@ def _loop(zeros, poles, T=0.008):
 
     num, den = np.poly(zeros), np.poly(poles)
     tf = control.tf(num * np.polyval(den, 1.0) / np.polyval(num, 1.0), den, T)
-    return tf, LoopPoles(tuple(complex(p) for p in poles), tuple(complex(z) for z in zeros), T)
+    return tf, LoopPoles(poles=tuple(complex(p) for p in poles), zeros=tuple(complex(z) for z in zeros), T_s=T)
 
 
 def test_a_pole_beside_a_zero_is_a_dipole_and_the_slowest_other_pole_dominates():
