@@ -47,13 +47,11 @@ def shipped(shipped_lab):
     return shipped_lab
 
 
-def _write_lab(folder, design: str, run_a: str = "A_VIRTUAL.M", step_b: str = "ROT335.M") -> Lab:
-    path = folder / "lab.toml"
-    path.write_text(f"[design]\n{design}\nsample_time = 0.008\ntau = 0.041\ngear_ratio = 38.4\n"
-                    f'[part_a]\nrun_file = "{DATA / run_a}"\narm_mm = 445\n'
-                    f'[part_b]\nrun_file = "{DATA / "B_VIRTUAL.M"}"\nstep_file = "{DATA / step_b}"\narm_mm = 335\n',
-                    encoding="utf-8")
-    return Lab.load(path)
+def _sections(run_a: str = "A_VIRTUAL.M", step_b: str = "ROT335.M", **design) -> dict:
+    """A lab's sections: ``design`` with the report's T, tau and N; the shipped runs."""
+    return {"design": {**design, "sample_time": 0.008, "tau": 0.041, "gear_ratio": 38.4},
+            "part_a": {"run_file": DATA / run_a, "arm_mm": 445},
+            "part_b": {"run_file": DATA / "B_VIRTUAL.M", "step_file": DATA / step_b, "arm_mm": 335}}
 
 
 # ---------------------------------------------------------------- numbers
@@ -311,13 +309,13 @@ def test_fit_table_rows_are_the_fits_and_their_distance_from_least_squares(shipp
     assert _float(rows[1][5]) == pytest.approx(q.residual_rms_counts_per_s, rel=1e-3)
 
 
-def test_fit_table_of_a_given_plant_without_a_step_test(tmp_path):
-    lab = _write_lab(tmp_path, "A = 11667\nB = 0.143", step_b="ROT335.M")
+def test_fit_table_of_a_given_plant_without_a_step_test(lab_toml):
+    lab = Lab.load(lab_toml(**_sections(A=11667, B=0.143, step_b="ROT335.M")))
     rows = display.fit_table({}, "given", given=(lab.A, lab.B)).rows
     assert rows == (("A and B given (used)", "11667", "–", "0.1430", "–", "–", "–", "–", "–"),)
 
 
-def test_plant_choice_table_has_a_column_per_plant_and_zero_where_written_alike(shipped, tmp_path):
+def test_plant_choice_table_has_a_column_per_plant_and_zero_where_written_alike(shipped, lab_toml):
     designs = plant_choices(shipped)
     t = display.plant_choice_table(designs)
     assert t.header == ("quantity", "graphical reading (used)", "least squares", "change, least squares (%)")
@@ -328,8 +326,8 @@ def test_plant_choice_table_has_a_column_per_plant_and_zero_where_written_alike(
     assert _float(rows["$c_0$ (V per rad/s)"][3]) == pytest.approx(100 * c0, rel=0.05)
     # A and B given equal to the graphical reading as written: their B row is 0, not a tiny power of ten
     g = shipped.fits["graphical"]
-    given = _write_lab(tmp_path, f"A = {g.A_counts_per_s_per_V:.0f}\nB = {g.B_s:.4f}\n"
-                                 f'step_file = "{DATA / "ROT445.M"}"')
+    given = Lab.load(lab_toml(**_sections(A=round(g.A_counts_per_s_per_V), B=round(g.B_s, 4),
+                                          step_file=DATA / "ROT445.M")))
     rows = {r[0]: r for r in display.plant_choice_table(plant_choices(given)).rows}
     assert rows["$B$ (s)"][4] == "0" and rows["$A$ (counts/s/V)"][4] == "0"
 
@@ -353,8 +351,8 @@ def test_plant_name_says_fit_and_file_or_given():
     assert display.plant_name(lab.with_values(A=11667.0, B=0.143)) == "A and B as given"
 
 
-def test_plant_match_table_rows_are_the_match_facts(tmp_path):
-    lab = _write_lab(tmp_path, "A = 11638\nB = 0.1047")  # the 335 mm arm's graphical reading of the shipped files
+def test_plant_match_table_rows_are_the_match_facts(lab_toml):
+    lab = Lab.load(lab_toml(**_sections(A=11638, B=0.1047)))  # the 335 mm arm's graphical reading of the shipped files
     rows = display.plant_match_table(lab).rows
     assert [r[0] for r in rows] == [m.path.name for m in lab.plant_match.step_tests]
     assert [r[-1] for r in rows] == ["yes" if m.matches else "no" for m in lab.plant_match.step_tests]

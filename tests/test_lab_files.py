@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+from pathlib import Path
 
 import pytest
 from hypothesis import given, settings
@@ -19,12 +20,11 @@ from labkit.lab import lab_files, plant_choices  # noqa: E402
 DATA = DEFAULT_LAB.parent
 
 
-def _lab_toml(tmp_path, design: str, run_a: str, run_b: str, step_b: str) -> Lab:
-    path = tmp_path / "lab.toml"
-    path.write_text(f"[design]\n{design}\nsample_time = 0.008\ntau = 0.041\ngear_ratio = 38.4\n"
-                    f'[part_a]\nrun_file = "{run_a}"\narm_mm = 445\n'
-                    f'[part_b]\nrun_file = "{run_b}"\nstep_file = "{step_b}"\narm_mm = 335\n', encoding="utf-8")
-    return Lab.load(path)
+def _sections(run_a: str | Path, run_b: str | Path, step_b: str | Path, **design) -> dict:
+    """A lab's sections: ``design`` with the report's T, tau and N, Part A on 445 mm, Part B on 335 mm."""
+    return {"design": {**design, "sample_time": 0.008, "tau": 0.041, "gear_ratio": 38.4},
+            "part_a": {"run_file": run_a, "arm_mm": 445},
+            "part_b": {"run_file": run_b, "step_file": step_b, "arm_mm": 335}}
 
 
 def test_the_shipped_labs_files_are_all_the_virtual_rigs():
@@ -35,11 +35,11 @@ def test_the_shipped_labs_files_are_all_the_virtual_rigs():
         ("step", 720, 0.002), ("run", 2000, 0.008), ("run", 2000, 0.008), ("step", 720, 0.002)]
 
 
-def test_lab_files_tell_copies_edits_and_missing_runs_apart(tmp_path):
+def test_lab_files_tell_copies_edits_and_missing_runs_apart(tmp_path, lab_toml):
     shutil.copy(DATA / "ROT445.M", tmp_path / "ROT445.M")  # a shipped file elsewhere is still the virtual rig's
     edited = (DATA / "ROT335.M").read_text(encoding="utf-8").replace("18", "19", 1)  # one character changed
     (tmp_path / "ROT335.M").write_text(edited, encoding="utf-8")
-    lab = _lab_toml(tmp_path, 'step_file = "ROT445.M"', "A_NOT_YET.M", str(DATA / "B_VIRTUAL.M"), "ROT335.M")
+    lab = Lab.load(lab_toml(**_sections("A_NOT_YET.M", DATA / "B_VIRTUAL.M", "ROT335.M", step_file="ROT445.M")))
     files = {f.role: f for f in lab_files(lab)}
     assert files["design step test"].virtual and files["Part B run"].virtual
     assert files["Part B step test"].exists and not files["Part B step test"].virtual
@@ -52,15 +52,15 @@ def test_a_lab_given_by_values_has_no_files():
     assert lab_files(Lab.from_values(A=11667, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4)) == ()
 
 
-def test_plant_choices_put_the_designs_own_plant_first(tmp_path):
+def test_plant_choices_put_the_designs_own_plant_first(lab_toml):
     shipped = Lab.load(DEFAULT_LAB)
     choices = plant_choices(shipped)
     assert list(choices) == ["graphical", "lsq"] and choices["graphical"] is shipped.design
     lsq = shipped.with_values(fit="lsq")
     assert list(plant_choices(lsq)) == ["lsq", "graphical"]
     assert plant_choices(lsq)["graphical"].inner.c0 == pytest.approx(shipped.inner.c0, rel=1e-12)
-    given = _lab_toml(tmp_path, f'A = 11667\nB = 0.143\nstep_file = "{DATA / "ROT445.M"}"', str(DATA / "A_VIRTUAL.M"),
-                      str(DATA / "B_VIRTUAL.M"), str(DATA / "ROT335.M"))
+    given = Lab.load(lab_toml(**_sections(DATA / "A_VIRTUAL.M", DATA / "B_VIRTUAL.M", DATA / "ROT335.M",
+                                          A=11667, B=0.143, step_file=DATA / "ROT445.M")))
     assert list(plant_choices(given)) == ["given", "graphical", "lsq"]
     alone = Lab.from_values(A=11667, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4)
     assert list(plant_choices(alone)) == ["given"]

@@ -78,30 +78,15 @@ def test_identify_recovers_what_the_rig_ran(capsys, real_data_dir, report, run) 
     assert out["match_within_1_pwm"] >= 0.95
 
 
-LAB_ON_THE_COURSES_RUNS = """\
-[design]
-A = 11667
-B = 0.143
-sample_time = 0.008
-tau = 0.041
-gear_ratio = 38.4
-[part_a]
-run_file = "{data}/A_MORRIS.M"
-arm_mm = 445
-[part_b]
-run_file = "{data}/B_MORRIS.M"
-step_file = "{data}/ROT335.M"
-arm_mm = 335
-"""
-
-
 @pytest.mark.parametrize("part", ["a", "b"])
-def test_verify_run_of_a_course_run_is_the_books_verdict(capsys, tmp_path, real_data_dir, part) -> None:
+def test_verify_run_of_a_course_run_is_the_books_verdict(capsys, lab_toml, real_data_dir, part) -> None:
     """A lab file (outside the repository) naming the course's runs, with the report's design."""
     from labkit.lab import Lab
 
-    lab_file = tmp_path / "lab.toml"
-    lab_file.write_text(LAB_ON_THE_COURSES_RUNS.format(data=real_data_dir))
+    lab_file = lab_toml(design={"A": 11667, "B": 0.143, "sample_time": 0.008, "tau": 0.041, "gear_ratio": 38.4},
+                        part_a={"run_file": real_data_dir / "A_MORRIS.M", "arm_mm": 445},
+                        part_b={"run_file": real_data_dir / "B_MORRIS.M", "step_file": real_data_dir / "ROT335.M",
+                                "arm_mm": 335})
     the_part = getattr(Lab.load(lab_file), f"part_{part}")
     out = run_json(capsys, "verify-run", str(the_part.config.run_file), "--config", str(lab_file))
     assert out["made_with_design"] is the_part.verdict.made_with_design is True  # rig-facts: the report's design
