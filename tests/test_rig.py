@@ -245,7 +245,8 @@ def test_encoder_slip_switch_gives_the_logged_count_ratio(profile_runs, params):
 
 
 def test_coefficient_rounding():
-    c = rig.round_controller(RigController(0.912193529, 0.087806470, 0.364093610, -0.344284017, 222.80135))
+    c = rig.round_controller(RigController(a1=0.912193529, a2=0.087806470, c0=0.364093610, c1=-0.344284017,
+                                           two_K=222.80135))
     assert (c.a1, c.a2, c.c0, c.c1) == (0.91219, 0.08781, 0.36409, -0.34428)
     assert c.two_K == pytest.approx(2 * 111.40)
 
@@ -312,9 +313,8 @@ def test_make_data_makes_the_runs_with_the_shipped_labs_design_or_a_rival(regene
     assert Lab.load(tmp_path / "lab.toml").part_a.state == "not made"
 
 
-def test_make_data_keeps_an_edited_lab_toml(tmp_path, params):
-    mine = '# my lab\n[design]\nstep_file = "MY_STEP.M"\n'
-    (tmp_path / "lab.toml").write_text(mine)
+def test_make_data_keeps_an_edited_lab_toml(lab_toml, tmp_path, params):
+    mine = lab_toml(design={"step_file": "MY_STEP.M"}).read_text()
     written = rig.make_data(tmp_path, params=params)
     assert (tmp_path / "lab.toml").read_text() == mine
     assert sorted(p.name for p in written) == sorted(set(SHIPPED) - {"lab.toml"})
