@@ -7,19 +7,18 @@ record and where the lab file expects them, and each run's state (:attr:`labkit.
 made with the design, not made with it, not recorded, or named but not found.
 
 The course names its files ``ROT<arm>.M`` (a step test of the arm of that length in mm) and
-``A_<name>.M``, ``B_<name>.M`` (the Part A and Part B runs of a student): :data:`STEP_TEST_NAME`
-and :data:`RUN_NAME` are those patterns. Nothing here knows the rig software's screens, only
+``A_<name>.M``, ``B_<name>.M`` (the Part A and Part B runs of a student): :data:`labkit.course.STEP_TEST_NAME`
+and :data:`labkit.course.RUN_NAME` are those patterns. Nothing here knows the rig software's screens, only
 what it needs and what it writes.
 """
 
 from __future__ import annotations
 
-import math
-import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from labkit.course import RUN_NAME, STEP_TEST_NAME, step_test_name
 from labkit.units import RIG_GAIN_FACTOR, TYPED_DECIMALS, typed
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -27,11 +26,6 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["Checklist", "ProfileFacts", "RUN_NAME", "RunItem", "STEP_TEST_NAME", "StepTestItem", "TypedNumber",
            "checklist"]
-
-#: The course's name of a step test: ``ROT`` and the arm's length in mm (``ROT445.M``).
-STEP_TEST_NAME = re.compile(r"^ROT(\d+)\.M$", re.IGNORECASE)
-#: The course's name of a Part's run: the Part's letter, an underscore and a name (``A_MORRIS.M``).
-RUN_NAME = re.compile(r"^([AB])_(\w+)\.M$", re.IGNORECASE)
 
 
 @dataclass(frozen=True)
@@ -245,12 +239,6 @@ class Checklist:
         return tuple(s for s in self.step_tests if s.use != "design" and not s.named)
 
 
-def _course_step_file(arm_mm: float | None) -> str | None:
-    if arm_mm is None or not math.isfinite(arm_mm) or arm_mm != round(arm_mm):
-        return None
-    return f"ROT{int(round(arm_mm))}.M"
-
-
 def _levels(counts: Any) -> tuple[float, ...]:
     import numpy as np
 
@@ -276,14 +264,14 @@ def _step_items(lab: Lab) -> tuple[StepTestItem, ...]:
     d = lab.config.design
     if d.step_file is not None:
         arm = lab.design_arm_mm
-        items.append(StepTestItem("design", "[design] step_file", arm, _course_step_file(arm), d.step_file,
+        items.append(StepTestItem("design", "[design] step_file", arm, step_test_name(arm), d.step_file,
                                   d.step_file.is_file()))
     for part in (lab.part_a, lab.part_b):
         own = part.config.step_file
         if own is None and part.on_design_arm:
             continue  # the design's own step test is this arm's
         items.append(StepTestItem(part.config.section, f"[{part.config.section}] step_file", part.arm_mm,
-                                  _course_step_file(part.arm_mm), own, own is not None and own.is_file()))
+                                  step_test_name(part.arm_mm), own, own is not None and own.is_file()))
     return tuple(items)
 
 

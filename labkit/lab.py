@@ -33,7 +33,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-import re
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -43,6 +42,7 @@ from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
 from labkit.config import DESIGN_KEYS, SHIPPED_PROFILE, DesignConfig, LabConfig, PartConfig, change_design, load_lab
+from labkit.course import MATCH_TOLERANCE_A, MATCH_TOLERANCE_B, STEP_TEST_NAME
 from labkit.design import InnerDesign, OuterLoop, design_chain
 from labkit.errors import LabkitError, LabkitWarning
 from labkit.fit import FIT_METHODS, StepFit, fit_step
@@ -52,7 +52,7 @@ from labkit.plant import VelocityPlant, velocity_plant
 if TYPE_CHECKING:  # the law (and numba, which compiles it) is imported only when a run is used
     from labkit.law import RigController
 
-__all__ = ["MEASURED_ON", "PART_STATES", "Check", "DesignArm", "Lab", "NamedFile", "Part", "PlantMatch", "Prediction",
+__all__ = ["MATCH_TOLERANCE_A", "MATCH_TOLERANCE_B", "MEASURED_ON", "PART_STATES", "Check", "DesignArm", "Lab", "NamedFile", "Part", "PlantMatch", "Prediction",
            "PredictedSteps", "RigInputs",
            "RunCheck", "Setpoints", "StepSignals", "StepTestMatch", "lab_files", "plant_choices"]
 
@@ -1010,12 +1010,6 @@ def _predict(part: Part) -> Prediction:
 # --- the lab's inputs checked against each other
 
 
-#: A given A within this fraction of a step test's fit matches it (A is the motor's: it hardly depends on the arm).
-MATCH_TOLERANCE_A = 0.05
-#: A given B within this fraction of a step test's fit matches it (B grows with the arm's inertia).
-MATCH_TOLERANCE_B = 0.10
-
-
 @dataclass(frozen=True)
 class StepTestMatch:
     """One step test the lab names, fitted and set against the A and B the lab gives.
@@ -1273,21 +1267,21 @@ def _checks(lab: Lab):
                         f" and {MATCH_TOLERANCE_B:.0%} in B ({far})")
         d_step = lab.config.design.step_file
         if d_step is not None and match.matched is not None and match.matched.path != d_step:
-            named = _ARM_IN_NAME.match(d_step.name)
+            named = STEP_TEST_NAME.match(d_step.name)
             yield Check("design step test", False,
                         f"{where}[design] step_file {d_step.name} is not the step test that A and B match"
                         f" ({match.matched.path.name}, {_mm(match.matched.arm_mm)})"
                         + (f"; its name says the {named.group(1)} mm arm" if named else ""))
     d = lab.config.design
     if d.arm_mm is not None and d.step_file is not None:
-        named = _ARM_IN_NAME.match(d.step_file.name)
+        named = STEP_TEST_NAME.match(d.step_file.name)
         if named and not math.isclose(float(named.group(1)), d.arm_mm):
             yield Check("design step test", False, f"{where}[design] arm_mm = {d.arm_mm:g}, but its step_file"
                                                    f" {d.step_file.name} is named for the {named.group(1)} mm arm")
     for part in (lab.config.part_a, lab.config.part_b):
         if part is None or part.step_file is None:
             continue
-        named = _ARM_IN_NAME.match(part.step_file.name)
+        named = STEP_TEST_NAME.match(part.step_file.name)
         if named and not math.isclose(float(named.group(1)), part.arm_mm):
             yield Check(f"{part.section} step test", False,
                         f"{where}[{part.section}] step_file {part.step_file.name} is named for the {named.group(1)} mm"
@@ -1339,7 +1333,7 @@ def _named_step_tests(lab: Lab):
     found: dict[Path, list] = {}
     d = lab.config.design
     if d.step_file is not None:
-        m = _ARM_IN_NAME.match(d.step_file.name)
+        m = STEP_TEST_NAME.match(d.step_file.name)
         found[d.step_file] = [["[design] step_file"], d.arm_mm if d.arm_mm is not None else
                               (float(m.group(1)) if m else None)]
     for part in (lab.config.part_a, lab.config.part_b):
@@ -1354,7 +1348,7 @@ def _named_step_tests(lab: Lab):
 
 def _step_file_arm(lab: Lab, path: Path) -> float | None:
     """The arm of the design's step test: its ROTnnn name, else the arm of a Part that names the same file."""
-    m = _ARM_IN_NAME.match(path.name)
+    m = STEP_TEST_NAME.match(path.name)
     if m:
         return float(m.group(1))
     for part in (lab.config.part_a, lab.config.part_b):
@@ -1569,10 +1563,6 @@ def plant_choices(lab: Lab) -> Mapping[str, Any]:
 
 
 # --- chapters 8-9: the lab against the report, and the lab file as used
-
-#: A step test's file name that tells its arm, as the course names them (ROT445.M: 445 mm).
-_ARM_IN_NAME = re.compile(r"^ROT(\d+)\.", re.IGNORECASE)
-
 
 def design_arm_mm(lab: Lab) -> float | None:
     """The arm the design is made for, mm: :attr:`Lab.design_arm_mm` (see :attr:`Lab.design_arm` for the rule).

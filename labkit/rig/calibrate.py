@@ -35,6 +35,7 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import least_squares
 
+from labkit.course import step_test_name
 from labkit.errors import LabkitError
 from labkit.identify import identify_run
 from labkit.io import read_run, read_step_test
@@ -179,7 +180,7 @@ def load_measurements(data_dir: str | Path, runs: tuple[str, ...] = ("A",)) -> M
     d = Path(data_dir)
     if not (d / "ROT445.M").is_file():
         raise LabkitError(f"{d}: the course's measured files (ROT445.M, ...) are not there")
-    steps = [_step_test(d / f"ROT{a}.M") for a in ARMS]
+    steps = [_step_test(d / step_test_name(a)) for a in ARMS]
     t = steps[0]["time_s"].to_numpy(float)
     Y = np.column_stack([s["motor_speed_counts_per_s"].to_numpy(float) for s in steps])
     last = (t >= 0.9 - 1e-9) & (t < 1.0 - 1e-9)

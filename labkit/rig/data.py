@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from labkit.config import SHIPPED_LAB_TOML
+from labkit.course import step_test_name
 from labkit.errors import LabkitError
 from labkit.io import atomic_write, write_profile, write_run, write_step_test
 from labkit.law import RigController
@@ -162,7 +163,7 @@ def make_data(out_dir: str | Path, params: RigParams | str | Path | None = None,
     written: list[Path] = []
     for arm in (225, 335, 445):
         sim = simulate_step_test(p, arm, seed=int(rng.integers(0, 2**31 - 1)))
-        path = out / f"ROT{arm}.M"
+        path = out / step_test_name(arm)
         write_step_test(path, sim.frame())
         written.append(path)
     sp = course_profile()

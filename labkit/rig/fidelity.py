@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from labkit.course import step_test_name
 from labkit.errors import LabkitError
 from labkit.rig.params import FULL, RigParams, Switches, params_text, read_params_file
 
@@ -203,7 +204,7 @@ def measure_fidelity(params: RigParams, data_dir: str | Path, fitted_runs: tuple
     steps = {}
     for i, arm in enumerate(ARMS):
         f = step_fidelity(meas.t_step_s, meas.step_speed[:, i], speed[:, i])
-        name = f"ROT{arm}.M"
+        name = step_test_name(arm)
         steps[name] = StepTestFigures(name, _sha256(Path(data_dir) / name), float(arm), f.drive_pct, f.whole_pct,
                                       f.first_50ms_pct)
     runs = {}
