@@ -55,12 +55,12 @@ def step_alone(part: Any) -> StepAlone:
     -------
     StepAlone
     """
-    from labkit.lab import _physics_step
+    from labkit.lab.prediction import physics_step_s
     from labkit.rig import IDEAL, sweep
 
     names = IDEAL.names()
     switches = (IDEAL, *(dataclasses.replace(IDEAL, **{n: True}) for n in names))
     s = sweep(part.run_frame, part.arm_mm, part.controller, (part.arm_mm,), switches=switches,
-              slip_phase_counts=part.gap_shares.slip_phase_counts, warn=False, dt_s=_physics_step(part.T_s))
+              slip_phase_counts=part.gap_shares.slip_phase_counts, warn=False, dt_s=physics_step_s(part.T_s))
     return StepAlone(none=s.measures(part.arm_mm, switches=IDEAL),
                      alone=MappingProxyType({n: s.measures(part.arm_mm, switches=sw) for n, sw in zip(names, switches[1:])}))

@@ -504,7 +504,7 @@ class LabComparison:
 def compare_lab(lab: Lab) -> LabComparison:
     """Is ``lab`` the report's design, and what are its numbers beside the printed ones?
 
-    The lab is the report's design when its design arm (:func:`labkit.lab.design_arm_mm`),
+    The lab is the report's design when its design arm (:attr:`labkit.lab.Lab.design_arm_mm`),
     sample time, time constant and gear ratio are the report's (445 mm, 8 ms, 41 ms, 38.4).
     Its A and B may differ: they are what the comparison is about.
 
@@ -516,9 +516,7 @@ def compare_lab(lab: Lab) -> LabComparison:
     -------
     LabComparison
     """
-    from labkit.lab import design_arm_mm
-
-    arm = design_arm_mm(lab)
+    arm = lab.design_arm_mm
     checks = (("arm", arm, PRINTED["arm"].value), ("T", lab.T_s, INPUTS["T"]), ("tau", lab.tau_s, INPUTS["tau"]),
               ("gear", lab.gear_ratio, INPUTS["gear_ratio"]))
     inputs = tuple(Difference(key, ours, theirs, ours is not None and math.isclose(ours, theirs, rel_tol=1e-9))

@@ -96,14 +96,14 @@ def rival_run(part: Any, name: str, design: Any) -> RivalRun:
     -------
     RivalRun
     """
-    from labkit.lab import _physics_step
+    from labkit.lab.prediction import physics_step_s
     from labkit.ran_design import design_differences, ran_design
     from labkit.rig import load_params, simulate_run
     from labkit.verdict import judge_run
 
     lab = part.lab
     run = simulate_run(load_params(), part.arm_mm, lab.setpoints.counts, design.controller(), T_s=lab.T_s,
-                       dt_s=_physics_step(lab.T_s), seed=RIVAL_SEED, warn=False).frame()
+                       dt_s=physics_step_s(lab.T_s), seed=RIVAL_SEED, warn=False).frame()
     verdict = judge_run(run, lab.controller, sample_time_s=lab.T_s)
     ran = ran_design(verdict.identification)
     differences = design_differences(ran, lab.design_numbers) if hasattr(ran, "B_s") else ()

@@ -104,7 +104,7 @@ def test_the_record_names_the_lab_file_and_the_hash_of_every_file_it_names(book)
     # no set-point profile named: the shipped one is read, and recorded
     assert any(p.endswith("INPUT.TXT") for p in record["inputs"]), record["inputs"]
     assert record["sources"]["book/a.ipynb"] == hashlib.sha256((folder / "book/a.ipynb").read_bytes()).hexdigest()
-    assert any(p.endswith("labkit/lab.py") for p in record["sources"]), "labkit's files are not recorded"
+    assert any(p.endswith("labkit/lab/core.py") for p in record["sources"]), "labkit's files are not recorded"
     # the working files kept with the book carry the same record
     assert json.loads((folder / "_build" / ".doctrees" / "_labkit_build.json").read_text(encoding="utf-8")) == record
 

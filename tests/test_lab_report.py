@@ -14,7 +14,7 @@ SHIPPED = Path(str(resources.files("labkit.shipped")))
 
 
 # --- chapters 8-9: the lab against the report, and the lab file as used
-from labkit.lab import changed_in_code, design_arm_mm, design_on  # noqa: E402
+from labkit.lab import changed_in_code, design_on  # noqa: E402
 
 
 def _lab_toml(tmp_path: Path, design: str, part_a_arm: int = 445) -> Path:
@@ -33,12 +33,12 @@ VALUES = "sample_time = 0.008\ntau = 0.041\ngear_ratio = 38.4"
 def test_the_design_arm_is_the_step_tests_name_else_part_as(tmp_path, name, arm):
     (tmp_path / name).write_bytes((SHIPPED / "ROT445.M").read_bytes())
     lab = Lab.load(_lab_toml(tmp_path, f'step_file = "{name}"\n{VALUES}', part_a_arm=123))
-    assert design_arm_mm(lab) == arm
+    assert lab.design_arm_mm == arm
 
 
 def test_the_design_arm_of_a_lab_of_values_is_not_known(tmp_path):
-    assert design_arm_mm(Lab.load(_lab_toml(tmp_path, f"A = 11667\nB = 0.143\n{VALUES}", part_a_arm=445))) == 445.0
-    assert design_arm_mm(Lab.from_values(A=11667, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4)) is None
+    assert Lab.load(_lab_toml(tmp_path, f"A = 11667\nB = 0.143\n{VALUES}", part_a_arm=445)).design_arm_mm == 445.0
+    assert Lab.from_values(A=11667, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4).design_arm_mm is None
 
 
 def test_changed_in_code_names_what_differs_from_the_file():

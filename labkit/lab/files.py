@@ -1,0 +1,195 @@
+"""A lab's files: the set points it is simulated with, the data files it names, and what it changes in code.
+
+:class:`Setpoints` is :attr:`labkit.lab.Lab.setpoints`; :func:`lab_files` lists the data files a
+lab names and what each holds, :func:`file_origins` which are the virtual rig's, and
+:func:`changed_in_code` the design values a lab changes from its lab file's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from labkit.config import DESIGN_KEYS, load_lab
+from labkit.io import read_profile
+from labkit.rig import is_virtual
+
+if TYPE_CHECKING:  # the facade imports this module: its class is named here for annotations only
+    from labkit.lab.core import Lab
+
+__all__ = ["FileOrigins", "NamedFile", "Setpoints", "changed_in_code", "file_origins", "lab_files"]
+
+
+def read_only(a: np.ndarray) -> np.ndarray:
+    """``a`` itself, made read-only (a lab's arrays are shared by every chapter that asks for them)."""
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Setpoints:
+    """A set-point sequence, one value per sample: the rig steps through it one value per sample.
+
+    Attributes
+    ----------
+    counts : numpy.ndarray
+        Set point per sample, output counts.
+    path : Path
+        The profile file it came from.
+    shipped : bool
+        True when it is the shipped profile (the lab file names no ``setpoint_file``).
+    """
+
+    counts: Any
+    path: Path
+    shipped: bool
+
+
+@dataclass(frozen=True)
+class NamedFile:
+    """One data file a lab names, and what it holds.
+
+    Attributes
+    ----------
+    role : str
+        What the lab uses it for (``"design step test"``, ``"Part A run"`` ...).
+    key : str
+        Where the lab file names it (``"[part_a] run_file"``).
+    path : Path
+        The file (absolute).
+    exists : bool
+        False for a run not recorded yet.
+    kind : str or None
+        ``"step"``, ``"run"`` or ``"profile"`` (None when the file does not exist).
+    rows : int or None
+        Number of samples (None when the file does not exist).
+    sample_time_s : float or None
+        Its sample time, s (None when the file does not exist, and for a profile, which has none).
+    virtual : bool
+        True when it is one of the virtual rig's shipped files (:func:`labkit.rig.is_virtual`).
+    """
+
+    role: str
+    key: str
+    path: Path
+    exists: bool
+    kind: str | None
+    rows: int | None
+    sample_time_s: float | None
+    virtual: bool
+
+
+def _named(role: str, key: str, path: Path, read) -> NamedFile:
+    if not path.is_file():
+        return NamedFile(role=role, key=key, path=path, exists=False, kind=None, rows=None, sample_time_s=None,
+                         virtual=False)
+    f = read()
+    T = None if f.sample_time_s is None else float(f.sample_time_s)
+    return NamedFile(role=role, key=key, path=path, exists=True, kind=f.kind, rows=len(f.data), sample_time_s=T,
+                     virtual=is_virtual(path))
+
+
+def lab_files(lab: Lab) -> tuple[NamedFile, ...]:
+    """The data files a lab names, in the order of its lab file (each read once, through the lab).
+
+    Parameters
+    ----------
+    lab : Lab
+
+    Returns
+    -------
+    tuple of NamedFile
+        The design's step test (when there is one), its set-point profile (when the lab
+        file names one: else the shipped profile is used), then each Part's run (when the
+        lab file names one) and its own step test (when it names one). A lab given by its
+        values alone has none.
+
+    Raises
+    ------
+    LabkitError
+        A named file that exists but is not a valid step test or run.
+    """
+    out = []
+    d = lab.config.design
+    if d.step_file is not None:
+        out.append(_named("design step test", "[design] step_file", d.step_file, lambda: lab.step))
+    if d.setpoint_file is not None:
+        out.append(_named("set-point profile", "[design] setpoint_file", d.setpoint_file,
+                          lambda: read_profile(d.setpoint_file)))
+    for part in (lab.config.part_a, lab.config.part_b):
+        if part is None:
+            continue
+        p = getattr(lab, part.section)
+        if part.run_file is not None:  # a lab file may name no run yet
+            out.append(_named(f"Part {p.name} run", f"[{part.section}] run_file", part.run_file, lambda p=p: p.run))
+        if part.step_file is not None:
+            out.append(_named(f"Part {p.name} step test", f"[{part.section}] step_file", part.step_file,
+                              lambda p=p: p.step))
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class FileOrigins:
+    """Where the data files a lab names come from (:func:`file_origins`), each by its role (``"Part A run"``).
+
+    Attributes
+    ----------
+    virtual : tuple of str
+        Files that are the virtual rig's shipped files (a model's output, not measurements).
+    other : tuple of str
+        Files that exist and are not (a rig's, or made some other way).
+    missing : tuple of str
+        Files named but not there yet (runs not recorded).
+    """
+
+    virtual: tuple[str, ...]
+    other: tuple[str, ...]
+    missing: tuple[str, ...]
+
+    @property
+    def named(self) -> int:
+        """How many files the lab names."""
+        return len(self.virtual) + len(self.other) + len(self.missing)
+
+
+def file_origins(lab: Lab) -> FileOrigins:
+    """Which of a lab's files (:func:`lab_files`) are the virtual rig's, which are others and which are missing.
+
+    Parameters
+    ----------
+    lab : Lab
+
+    Returns
+    -------
+    FileOrigins
+    """
+    files = lab_files(lab)
+    return FileOrigins(virtual=tuple(f.role for f in files if f.exists and f.virtual),
+                       other=tuple(f.role for f in files if f.exists and not f.virtual),
+                       missing=tuple(f.role for f in files if not f.exists))
+
+
+def changed_in_code(lab: Lab) -> dict[str, Any]:
+    """The design values of ``lab`` that differ from its lab file's, by their lab.toml keys.
+
+    ``Lab.load(tau=0.03)`` or ``lab.with_values(...)`` change values in code; this says
+    which, so that a page can show the file and what was changed beside it.
+
+    Parameters
+    ----------
+    lab : Lab
+
+    Returns
+    -------
+    dict
+        lab.toml key (``"tau"``, ``"sample_time"``, ``"A"`` ...) → the value used (s for
+        times, a Path for ``step_file``); empty for a lab given by values alone.
+    """
+    if lab.config.path is None:
+        return {}
+    on_file = load_lab(lab.config.path).design
+    used = lab.config.design
+    return {k.key: getattr(used, k.field) for k in DESIGN_KEYS if getattr(used, k.field) != getattr(on_file, k.field)}
