@@ -252,17 +252,17 @@ nothing; with --out, writes it and prints each run's figures.
 def _lab(args: argparse.Namespace, step_file: str | None, step_option: str):
     """The lab the options describe (a :class:`labkit.lab.Lab`), options over a ``--config`` file.
 
-    The plant comes from one place: ``step_file`` (fitted), ``--A`` and ``--B``, or the lab file.
-    A plant given twice or by half, and a value missing without a lab file, are refused by name.
+    The plant comes from one place: ``step_file`` (fitted), ``--A`` and ``--B``, or the lab file
+    (:func:`labkit.config.check_plant_source`, with the options' names). A plant given twice or by
+    half, and a value missing without a lab file, are refused by name.
     """
+    from labkit.config import PlantKeys, check_plant_source
     from labkit.lab import Lab
 
-    if (args.A is None) != (args.B is None):
-        raise LabkitError("--A and --B go together: give both, or neither to fit a step test")
-    if args.A is not None and step_file is not None:
-        raise LabkitError(f"{step_option} and --A/--B both give the plant: give a step test to fit, or --A and --B")
-    if args.A is not None and args.fit is not None:
-        raise LabkitError("--fit with --A and --B: nothing is fitted when A and B are given; drop --fit")
+    options = PlantKeys(A="--A", B="--B", step_file=step_option, fit="--fit", assign=" ",
+                        missing=f"no plant: give {step_option} or --config FILE")
+    check_plant_source("", A=args.A, B=args.B, step_file=step_file, fit=args.fit, keys=options,
+                       required=args.config is None, step_file_beside_plant=False)
     given = {"sample_time": args.sample_time, "tau": args.tau, "gear_ratio": args.gear_ratio}
     given = {key: value for key, value in given.items() if value is not None}
     if args.config is None:
@@ -271,8 +271,6 @@ def _lab(args: argparse.Namespace, step_file: str | None, step_option: str):
                 raise LabkitError(f"missing {option} (give it, or --config FILE)")
         if args.A is not None:
             return Lab.from_values(A=args.A, B=args.B, **given)
-        if step_file is None:
-            raise LabkitError(f"no plant: give {step_option}, --A and --B, or --config FILE")
         return Lab.from_step_test(step_file, fit=args.fit or "graphical", **given)
     lab = Lab.load(args.config)
     if lab.plant_given and args.fit is not None and step_file is None:

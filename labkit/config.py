@@ -381,20 +381,77 @@ def _design_value(k: DesignKey, raw: object, where: str, folder: Path, eq: str =
     return path
 
 
+@dataclass(frozen=True)
+class PlantKeys:
+    """How a source of design values names the plant's, in the messages of :func:`check_plant_source`.
+
+    Attributes
+    ----------
+    A, B, step_file, fit : str
+        The names of the plant gain, its time constant, the step test to fit and the fit
+        (the lab file's keys; the command line's options).
+    assign : str
+        What stands between a name and its value (``" = "`` in the lab file, ``" "`` on the command line).
+    missing : str
+        The words for a plant that is not given (``"missing key 'step_file'"``).
+    """
+
+    A: str = "A"
+    B: str = "B"
+    step_file: str = "step_file"
+    fit: str = "fit"
+    assign: str = " = "
+    missing: str = "missing key 'step_file'"
+
+
+def check_plant_source(where: str, *, A: object, B: object, step_file: object, fit: str | None,
+                       keys: PlantKeys = PlantKeys(), required: bool = True, step_file_beside_plant: bool = True) -> None:
+    """The rule that the plant comes from one source: A and B given together, or a step test to fit.
+
+    The lab file and values changed in code (:func:`change_design`) are checked by it, and the
+    command line's options (with their names in ``keys``).
+
+    Parameters
+    ----------
+    where : str
+        What the message starts with (``"lab.toml: [design] "``).
+    A, B, step_file : object or None
+        The values given (None: not given).
+    fit : str or None
+        The fit asked for (None: not asked for).
+    keys : PlantKeys
+        How the source names them (the lab file's keys by default).
+    required : bool
+        A source that gives no plant at all is a mistake (False: the plant comes from elsewhere).
+    step_file_beside_plant : bool
+        A step test may be named beside a given A and B (the lab file's design sets them against it).
+
+    Raises
+    ------
+    LabkitError
+        A without B (or B without A), a fit asked for with A and B given, a step test beside
+        them where none may be, or (``required``) no plant at all.
+    """
+    A_and_B = f"{keys.A} and {keys.B}"
+    if (A is None) != (B is None):
+        raise LabkitError(f"{where}{A_and_B} go together: give both (the plant, as read off a step test),"
+                          f" or neither and a {keys.step_file} to fit")
+    if A is not None and step_file is not None and not step_file_beside_plant:
+        raise LabkitError(f"{where}{keys.step_file} and {keys.A}/{keys.B} both give the plant: give a step test to"
+                          f" fit, or {A_and_B}")
+    if A is not None and fit is not None:
+        raise LabkitError(f"{where}{keys.fit}{keys.assign}{fit!r} cannot be used with {A_and_B}: the plant is given,"
+                          f" nothing is fitted; remove {keys.fit} (or {A_and_B})")
+    if required and A is None and step_file is None:
+        raise LabkitError(f"{where}{keys.missing} (or give the plant as {A_and_B})")
+
+
+__all__ += ["PlantKeys", "check_plant_source"]
+
+
 def _checked_design(d: DesignConfig, where: str, fit_given: bool) -> DesignConfig:
     """The checks across [design]'s keys, the same for the file and for values changed in code."""
-    if (d.A_counts_per_s_per_V is None) != (d.B_s is None):
-        raise LabkitError(
-            f"{where}A and B go together: give both (the plant, as read off a step test),"
-            " or neither and a step_file to fit"
-        )
-    if d.A_counts_per_s_per_V is not None and fit_given:
-        raise LabkitError(
-            f"{where}fit = {d.fit!r} cannot be used with A and B: the plant is given,"
-            " nothing is fitted; remove fit (or A and B)"
-        )
-    if d.A_counts_per_s_per_V is None and d.step_file is None:
-        raise LabkitError(f"{where}missing key 'step_file' (or give the plant as A and B)")
+    check_plant_source(where, A=d.A_counts_per_s_per_V, B=d.B_s, step_file=d.step_file, fit=d.fit if fit_given else None)
     return d
 
 

@@ -224,7 +224,7 @@ def test_rig_replay_warns_in_one_line_outside_the_calibrated_arms(capsys) -> Non
     ("argv", "match"),
     [
         (["design", str(DATA / "ROT445.M"), *REPORT_PLANT, *REPORT_DESIGN], "STEPFILE and --A/--B both give the plant"),
-        (["design", "--fit", "lsq", *REPORT_PLANT, *REPORT_DESIGN], "--fit with --A and --B"),
+        (["design", "--fit", "lsq", *REPORT_PLANT, *REPORT_DESIGN], "--fit 'lsq' cannot be used with --A and --B"),
         (["design", str(DATA / "ROT445.M"), "--fit", "lsq", *REPORT_PLANT, *REPORT_DESIGN], "both give the plant"),
         (["verify-run", str(DATA / "A_VIRTUAL.M"), "--step-file", str(DATA / "ROT445.M"), *REPORT_PLANT,
           *REPORT_DESIGN], "--step-file and --A/--B both give the plant"),
