@@ -138,6 +138,22 @@ def _changes_the_lab(call: ast.Call) -> bool:
     return bool(args or call.keywords)
 
 
+def toc_pages(book: Path) -> list[str]:
+    """The pages ``_toc.yml`` lists, in reading order, as it names them (read as text: no YAML needed).
+
+    Parameters
+    ----------
+    book : Path
+        The folder of ``_toc.yml``.
+
+    Returns
+    -------
+    list of str
+        Each ``root:`` and ``file:`` entry (``book/03_ragazzini``), whether or not its file exists.
+    """
+    return _TOC_ENTRY.findall((Path(book) / "_toc.yml").read_text(encoding="utf-8"))
+
+
 def toc_chapters(book: Path) -> list[Path]:
     """The notebooks ``_toc.yml`` lists, in reading order (relative to the book's folder).
 
@@ -149,12 +165,11 @@ def toc_chapters(book: Path) -> list[Path]:
     Returns
     -------
     list of Path
-        Each entry's notebook (``book/03_ragazzini.ipynb``); entries that are not notebooks
-        (Markdown pages) are left out.
+        Each entry's notebook (``book/03_ragazzini.ipynb``, :func:`toc_pages`); entries that
+        are not notebooks (Markdown pages), or whose file is not there, are left out.
     """
-    text = (book / "_toc.yml").read_text(encoding="utf-8")
     out = []
-    for entry in _TOC_ENTRY.findall(text):
+    for entry in toc_pages(book):
         path = Path(entry)
         path = path if path.suffix else path.with_suffix(".ipynb")
         if path.suffix == ".ipynb" and (book / path).is_file():

@@ -29,6 +29,8 @@ from pathlib import Path
 
 import pytest
 
+from labkit import preflight
+
 ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = os.environ.get("LABKIT_CHROMIUM", "/usr/bin/chromium")
 DEMANDED = bool(os.environ.get("CI") or os.environ.get("LABKIT_BOOK_CHECK"))
@@ -58,9 +60,8 @@ def need(ok: bool, why: str) -> None:
 
 
 def toc_pages() -> list[str]:
-    """The book's pages in reading order (docnames, e.g. ``book/03_ragazzini``)."""
-    text = (ROOT / "_toc.yml").read_text(encoding="utf-8")
-    return re.findall(r"^\s*(?:-\s*)?(?:root|file):\s*(\S+)\s*$", text, flags=re.M)
+    """The book's pages in reading order (docnames, e.g. ``book/03_ragazzini``: :func:`labkit.preflight.toc_pages`)."""
+    return preflight.toc_pages(ROOT)
 
 
 @contextlib.contextmanager

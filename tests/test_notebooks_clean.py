@@ -27,14 +27,15 @@ from pathlib import Path
 
 import pytest
 
+from labkit.preflight import toc_pages
+
 ROOT = Path(__file__).resolve().parents[1]
 BOOK = ROOT / "book"
 
 
 def toc_files() -> list[str]:
-    """Chapter paths named in _toc.yml (read as text: no YAML dependency needed)."""
-    text = (ROOT / "_toc.yml").read_text(encoding="utf-8")
-    return re.findall(r"^\s*(?:-\s*)?(?:root|file):\s*(\S+)\s*$", text, flags=re.M)
+    """Chapter paths named in _toc.yml (:func:`labkit.preflight.toc_pages`)."""
+    return toc_pages(ROOT)
 
 
 def chapter_numbers() -> dict[str, int]:
