@@ -160,13 +160,13 @@ def toc_chapters(book: Path) -> list[Path]:
     Parameters
     ----------
     book : Path
-        The folder of ``_toc.yml``.
+        The book's folder, as for :func:`toc_pages`.
 
     Returns
     -------
     list of Path
-        Each entry's notebook (``book/03_ragazzini.ipynb``, :func:`toc_pages`); entries that
-        are not notebooks (Markdown pages), or whose file is not there, are left out.
+        Each page's notebook (``book/03_ragazzini.ipynb``); pages that are not notebooks
+        (Markdown pages), or whose file is not there, are left out.
     """
     out = []
     for entry in toc_pages(book):

@@ -112,6 +112,7 @@ class Lab:
         Returns
         -------
         Lab
+            The lab file's lab, with the values changed.
 
         Raises
         ------
@@ -137,6 +138,7 @@ class Lab:
         Returns
         -------
         Lab
+            A lab of values alone: no files, no Part A or B.
 
         Raises
         ------
@@ -164,6 +166,7 @@ class Lab:
         Returns
         -------
         Lab
+            Its plant fitted to ``step_file``; no Part A or B.
 
         Raises
         ------

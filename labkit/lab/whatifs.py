@@ -91,6 +91,7 @@ def rival_designs(lab: Lab) -> Mapping[str, Any]:
     Parameters
     ----------
     lab : Lab
+        The lab whose design the rivals stand beside.
 
     Returns
     -------
