@@ -14,7 +14,7 @@ SHIPPED = Path(str(resources.files("labkit.shipped")))
 
 
 # --- chapters 8-9: the lab against the report, and the lab file as used
-from labkit.lab import changed_in_code, design_arm_mm, design_on  # noqa: E402
+from labkit.lab import changed_in_code, design_on  # noqa: E402
 
 
 def _sections(part_a_arm: int = 445, **design) -> dict:
@@ -29,12 +29,12 @@ def _sections(part_a_arm: int = 445, **design) -> dict:
 def test_the_design_arm_is_the_step_tests_name_else_part_as(tmp_path, lab_toml, name, arm):
     (tmp_path / name).write_bytes((SHIPPED / "ROT445.M").read_bytes())
     lab = Lab.load(lab_toml(**_sections(step_file=name, part_a_arm=123)))
-    assert design_arm_mm(lab) == arm
+    assert lab.design_arm_mm == arm
 
 
 def test_the_design_arm_of_a_lab_of_values_is_not_known(lab_toml):
-    assert design_arm_mm(Lab.load(lab_toml(**_sections(A=11667, B=0.143, part_a_arm=445)))) == 445.0
-    assert design_arm_mm(Lab.from_values(A=11667, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4)) is None
+    assert Lab.load(lab_toml(**_sections(A=11667, B=0.143, part_a_arm=445))).design_arm_mm == 445.0
+    assert Lab.from_values(A=11667, B=0.143, T=0.008, tau=0.041, gear_ratio=38.4).design_arm_mm is None
 
 
 def test_changed_in_code_names_what_differs_from_the_file():

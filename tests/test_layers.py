@@ -34,7 +34,7 @@ class Layer:
 #: The layers, bottom first. A module imports modules of its own layer and of the layers it uses, nothing else.
 LAYERS = (
     # the rules every layer shares: units, the one error class, lazy packages, the lab file's keys
-    Layer("bottom", "units errors _lazy keys", uses=""),
+    Layer("bottom", "units errors _lazy keys course", uses=""),
     # the design chain and the virtual rig: numbers in, numbers and dataclasses out
     Layer("domain", "io fit plant design locus law sim metrics identify verdict ran_design config saturation compare "
                     "printed numba_cache rig rig.*", uses="bottom"),
