@@ -129,11 +129,11 @@ def _close_name(path: Path) -> str | None:
 
 def _known_run(path: Path) -> tuple[str | None, str | None, float | None]:
     """(name, "virtual" or "measured", arm mm) of a run file the book knows by its content, else Nones."""
-    from labkit.rig import fidelity  # here: it reads the parameter file (importlib.resources); recorded runs only
-
     arm = shipped_run_arm_mm(path)
     if arm is not None:
         return shipped_file(path), "virtual", arm
+    from labkit.rig import fidelity  # here: it reads and hashes the parameter file; a recorded run of another rig only
+
     fid = fidelity()
     found = fid.find(path)
     if found is not None and found.file in fid.runs:

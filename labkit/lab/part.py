@@ -23,7 +23,7 @@ from labkit.law import RigController
 from labkit.metrics import limit_time_s, segment_metrics
 from labkit.plant import VelocityPlant, velocity_plant
 from labkit.ran_design import RanDesign, design_differences, ran_design
-from labkit.rig import is_virtual
+from labkit.rig import FULL, is_virtual
 from labkit.sim import LinearSim, loop_poles, simulate_linear
 from labkit.verdict import judge_law
 
@@ -372,8 +372,6 @@ class Part:
         A :class:`labkit.rig.Sweep` with switches ``(FULL, FULL without saturation)`` and
         arms ``(other arm, this arm)``: the set points, controller and slip phase of :attr:`robustness`.
         """
-        from labkit.rig import FULL  # here: labkit.rig.params imports importlib.resources; for a sweep only
-
         no_clip = dataclasses.replace(FULL, saturation=False)
         return self._sweep((self.other.arm_mm, self.arm_mm), switches=(FULL, no_clip))
 

@@ -1,8 +1,8 @@
 """The virtual rig's parameters: :class:`RigParams`, their TOML file and the shipped default.
 
 The shipped parameters are package data (``labkit.shipped``, the repository's
-``data/rig_params.toml``), found with importlib.resources, so they work in an
-installed package as in a clone. :func:`params_text` gives a parameter file's text,
+``data/rig_params.toml``), found where :data:`labkit.config.SHIPPED_DIR` finds the shipped lab, so they
+work in an installed package as in a clone. :func:`params_text` gives a parameter file's text,
 :func:`save_params` writes it, :func:`load_params` reads and checks it. :class:`Switches` says which of the model's
 non-idealities a simulation includes (:data:`FULL`: all, :data:`IDEAL`: none).
 """
@@ -13,10 +13,10 @@ import math
 import tomllib
 import warnings
 from dataclasses import dataclass, fields, replace
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from labkit.config import SHIPPED_DIR
 from labkit.errors import LabkitError
 from labkit.io import atomic_write
 from labkit.units import RAD_PER_COUNT, VOLTS_PER_PWM
@@ -24,7 +24,7 @@ from labkit.units import RAD_PER_COUNT, VOLTS_PER_PWM
 #: The arm lengths the parameters were calibrated on, mm (outside: RigWarning).
 ARM_RANGE_MM = (225.0, 445.0)
 #: The shipped rig parameters (package data ``labkit.shipped``).
-DEFAULT_PARAMS_PATH = Path(str(resources.files("labkit.shipped") / "rig_params.toml"))
+DEFAULT_PARAMS_PATH = SHIPPED_DIR / "rig_params.toml"
 
 #: Amplifier supply, V (±128 PWM units).
 _SUPPLY_VOLTS = 128 * VOLTS_PER_PWM
