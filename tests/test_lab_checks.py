@@ -27,29 +27,17 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data"
 
 
-def lab_file(tmp_path: Path, design: str, part_a: str, part_b: str, name: str = "lab.toml") -> Path:
-    path = tmp_path / name
-    text = f"[design]\n{design}\n\n[part_a]\n{part_a}\n\n[part_b]\n{part_b}\n"
-    path.write_text(text.replace("{d}", str(DATA)), encoding="utf-8")
-    return path
+T_TAU = {"sample_time": 0.008, "tau": 0.041, "gear_ratio": 38.4}
+PART_A_445 = {"run_file": DATA / "A_VIRTUAL.M", "step_file": DATA / "ROT445.M", "arm_mm": 445}
+PART_B_335 = {"run_file": DATA / "B_VIRTUAL.M", "step_file": DATA / "ROT335.M", "arm_mm": 335}
+STEP_445 = {"step_file": DATA / "ROT445.M"}
 
 
-T_TAU = "sample_time = 0.008\ntau = 0.041\ngear_ratio = 38.4"
-PART_A_445 = 'run_file = "{d}/A_VIRTUAL.M"\nstep_file = "{d}/ROT445.M"\narm_mm = 445'
-PART_B_335 = 'run_file = "{d}/B_VIRTUAL.M"\nstep_file = "{d}/ROT335.M"\narm_mm = 335'
-
-
-def rot335_plant() -> tuple[float, float]:
-    """A and B as a student reads them off the 335 mm arm's step test (its graphical fit, rounded)."""
+def rot335_design() -> dict[str, object]:
+    """[design] with A and B as a student reads them off the 335 mm arm's step test (its graphical fit, rounded):
+    the design of conftest's ``given_335`` lab (Part A on the 445 mm arm with its step test, Part B on 335 mm)."""
     f = fit_step(read_step_test(DATA / "ROT335.M"), method="graphical")
-    return round(f.A_counts_per_s_per_V), round(f.B_s, 4)
-
-
-@pytest.fixture
-def given_335(tmp_path) -> Path:
-    """A and B read off ROT335.M; Part A on the 445 mm arm (with its step test), Part B on 335 mm."""
-    A, B = rot335_plant()
-    return lab_file(tmp_path, f"A = {A}\nB = {B}\n{T_TAU}", PART_A_445, PART_B_335)
+    return {"A": round(f.A_counts_per_s_per_V), "B": round(f.B_s, 4), **T_TAU}
 
 
 # --- every plant has an arm
@@ -75,36 +63,35 @@ def test_a_given_plant_belongs_to_the_arm_whose_step_test_it_matches(given_335):
 
 @pytest.mark.parametrize("step", ["ROT225.M", "ROT335.M", "ROT445.M"])
 @pytest.mark.parametrize("method", ["graphical", "lsq"])
-def test_either_reading_of_an_arms_step_test_matches_that_arm_and_no_other(tmp_path, step, method):
+def test_either_reading_of_an_arms_step_test_matches_that_arm_and_no_other(lab_toml, step, method):
     """The match rule against the shipped step tests: any reading of one arm's test matches that arm only."""
     f = fit_step(read_step_test(DATA / step), method=method)
-    parts = ('run_file = "A.M"\nstep_file = "{d}/ROT445.M"\narm_mm = 445',
-             'run_file = "B.M"\nstep_file = "{d}/ROT335.M"\narm_mm = 335')
-    design = f'A = {f.A_counts_per_s_per_V}\nB = {f.B_s}\nstep_file = "{{d}}/ROT225.M"\narm_mm = 1\n{T_TAU}'
-    lab = Lab.load(lab_file(tmp_path, design.replace("arm_mm = 1\n", ""), *parts))
+    lab = Lab.load(lab_toml(
+        design={"A": f.A_counts_per_s_per_V, "B": f.B_s, "step_file": DATA / "ROT225.M", **T_TAU},
+        part_a={**PART_A_445, "run_file": "A.M"}, part_b={**PART_B_335, "run_file": "B.M"}))
     matches = [m.path.name for m in lab.plant_match.step_tests if m.matches]
     assert matches == [step]
     assert lab.design_arm.arm_mm == float(step[3:6])
 
 
-def test_arm_mm_in_the_lab_file_comes_first(tmp_path):
-    lab = Lab.load(lab_file(tmp_path, f'step_file = "{{d}}/ROT445.M"\narm_mm = 335\n{T_TAU}', PART_A_445, PART_B_335))
+def test_arm_mm_in_the_lab_file_comes_first(lab_toml):
+    lab = Lab.load(lab_toml(design={**STEP_445, "arm_mm": 335, **T_TAU}, part_a=PART_A_445, part_b=PART_B_335))
     assert (lab.design_arm.arm_mm, lab.design_arm.source) == (335.0, "arm_mm")
     failed = {c.name: c.message for c in lab.checks if not c.ok}
     assert "ROT445.M" in failed["design step test"] and "445 mm" in failed["design step test"]
     assert "335 mm" in failed["design arm"] and "445 mm" in failed["design arm"]
 
 
-def test_without_anything_else_the_design_is_for_part_as_arm(tmp_path):
+def test_without_anything_else_the_design_is_for_part_as_arm(lab_toml):
     """The report's lab: A and B given, no step test of Part A's arm; they match no step test the lab names."""
-    lab = Lab.load(lab_file(tmp_path, f"A = 11667\nB = 0.143\n{T_TAU}", "arm_mm = 445", PART_B_335))
+    lab = Lab.load(lab_toml(design={"A": 11667, "B": 0.143, **T_TAU}, part_a={"arm_mm": 445}, part_b=PART_B_335))
     assert (lab.design_arm.arm_mm, lab.design_arm.source) == (445.0, "part_a")
     assert lab.plant_match.matched is None
     assert all(c.ok for c in lab.checks)  # nothing of Part A's arm to hold them against
 
 
-def test_a_given_plant_that_matches_no_test_of_part_as_arm_is_named(tmp_path):
-    lab = Lab.load(lab_file(tmp_path, f"A = 11667\nB = 0.2\n{T_TAU}", PART_A_445, PART_B_335))
+def test_a_given_plant_that_matches_no_test_of_part_as_arm_is_named(lab_toml):
+    lab = Lab.load(lab_toml(design={"A": 11667, "B": 0.2, **T_TAU}, part_a=PART_A_445, part_b=PART_B_335))
     (check,) = [c for c in lab.checks if c.name == "plant match"]
     assert not check.ok and "match none" in check.message and "ROT445.M" in check.message
 
@@ -121,10 +108,9 @@ def test_each_part_runs_on_its_own_arms_plant(given_335):
     assert b.on_design_arm and b.plant.B_s == pytest.approx(lab.B, rel=1e-3)  # two readings of one arm
 
 
-def test_a_part_on_another_arm_without_its_step_test_is_simulated_on_the_design_plant_and_warned(given_335):
-    text = given_335.read_text().replace(f'step_file = "{DATA}/ROT445.M"\n', "")
-    given_335.write_text(text)
-    lab = Lab.load(given_335)
+def test_a_part_on_another_arm_without_its_step_test_is_simulated_on_the_design_plant_and_warned(lab_toml):
+    """The given_335 lab without Part A's step test."""
+    lab = Lab.load(lab_toml(design=rot335_design(), part_a={**PART_A_445, "step_file": None}, part_b=PART_B_335))
     assert lab.part_a.plant is lab.part_a.design_plant
     (check,) = [c for c in lab.checks if c.name == "design arm"]
     assert not check.ok and "[part_a] step_file" in check.message
@@ -155,13 +141,12 @@ def test_lab_warn_is_a_labkit_warning(given_335):
 # --- a run against its Part
 
 
-def test_a_run_that_disagrees_with_its_part_is_named(tmp_path, capsys):
+def test_a_run_that_disagrees_with_its_part_is_named(tmp_path, lab_toml, capsys):
     """The shipped 335 mm run named as Part A's 445 mm one, at another sample time, on another profile."""
     half = read_profile(DATA / "INPUT.TXT").data["setpoint_counts"].to_numpy() / 2
     write_profile(tmp_path / "HALF.TXT", half)
-    lab_path = lab_file(tmp_path, f'step_file = "{{d}}/ROT445.M"\nsetpoint_file = "HALF.TXT"\n'
-                                  f'sample_time = 0.005\ntau = 0.041\ngear_ratio = 38.4',
-                        'run_file = "{d}/B_VIRTUAL.M"\narm_mm = 445', PART_B_335)
+    lab_path = lab_toml(design={**STEP_445, "setpoint_file": "HALF.TXT", **T_TAU, "sample_time": 0.005},
+                        part_a={"run_file": DATA / "B_VIRTUAL.M", "arm_mm": 445}, part_b=PART_B_335)
     rc = Lab.load(lab_path).part_a.run_check
     assert rc.recorded and not rc.ok
     assert (rc.sample_time_s, rc.sample_time_ok) == (pytest.approx(0.008), False)
@@ -175,12 +160,12 @@ def test_a_run_that_disagrees_with_its_part_is_named(tmp_path, capsys):
     assert "HALF.TXT" in part_a[1] and "335 mm" in part_a[2] and "445" in part_a[2]
 
 
-def test_a_measured_run_cannot_tell_its_arm(tmp_path):
+def test_a_measured_run_cannot_tell_its_arm(tmp_path, lab_toml):
     """A run file that is not one of the virtual rig's: its arm is not checked (not a failure)."""
     text = (DATA / "A_VIRTUAL.M").read_text(encoding="ascii")
     (tmp_path / "A_MINE.M").write_text(text + "% logged on the rig\n", encoding="ascii")  # the same rows, another file
-    lab = Lab.load(lab_file(tmp_path, f'step_file = "{{d}}/ROT445.M"\n{T_TAU}', 'run_file = "A_MINE.M"\narm_mm = 335',
-                            PART_B_335))
+    lab = Lab.load(lab_toml(design={**STEP_445, **T_TAU}, part_a={"run_file": "A_MINE.M", "arm_mm": 335},
+                            part_b=PART_B_335))
     assert np.array_equal(lab.part_a.run.data.to_numpy(), read_run(DATA / "A_VIRTUAL.M").data.to_numpy())
     rc = lab.part_a.run_check
     assert rc.made_on_arm_mm is None and rc.arm_ok is None and rc.ok
@@ -190,10 +175,10 @@ def test_a_measured_run_cannot_tell_its_arm(tmp_path):
 
 
 @pytest.fixture
-def before(tmp_path) -> Lab:
-    return Lab.load(lab_file(tmp_path, f'step_file = "{{d}}/ROT445.M"\nsample_time = 0.005\ntau = 0.035\ngear_ratio = 38.4',
-                             'run_file = "A_MINE.M"\narm_mm = 445',
-                             'run_file = "B_MINE.M"\nstep_file = "{d}/ROT335.M"\narm_mm = 335'))
+def before(lab_toml) -> Lab:
+    return Lab.load(lab_toml(design={**STEP_445, "sample_time": 0.005, "tau": 0.035, "gear_ratio": 38.4},
+                             part_a={"run_file": "A_MINE.M", "arm_mm": 445},
+                             part_b={**PART_B_335, "run_file": "B_MINE.M"}))
 
 
 def test_a_run_not_recorded_yet_is_named_by_file_and_key(before):
@@ -215,9 +200,9 @@ def test_a_run_not_recorded_yet_is_named_by_file_and_key(before):
     assert len(warned) == 2 and all("no such file" in m for m in warned), warned
 
 
-def test_a_run_left_out_of_the_lab_file_is_not_recorded_and_not_warned(tmp_path):
-    lab = Lab.load(lab_file(tmp_path, f'step_file = "{{d}}/ROT445.M"\n{T_TAU}', "arm_mm = 445",
-                            'step_file = "{d}/ROT335.M"\narm_mm = 335'))
+def test_a_run_left_out_of_the_lab_file_is_not_recorded_and_not_warned(lab_toml):
+    lab = Lab.load(lab_toml(design={**STEP_445, **T_TAU}, part_a={"arm_mm": 445},
+                            part_b={**PART_B_335, "run_file": None}))
     for part in (lab.part_a, lab.part_b):
         assert part.config.run_file is None and part.state == "not recorded" and not part.file_missing
         assert part.run_check.ok and part.verdict is None and part.measured_on == "prediction"
@@ -227,11 +212,11 @@ def test_a_run_left_out_of_the_lab_file_is_not_recorded_and_not_warned(tmp_path)
     assert [f.role for f in lab_files(lab)] == ["design step test", "Part B step test"]
 
 
-def test_a_mistyped_run_file_is_one_warning_naming_the_file_of_a_close_name(tmp_path, capsys):
+def test_a_mistyped_run_file_is_one_warning_naming_the_file_of_a_close_name(tmp_path, lab_toml, capsys):
     import shutil
 
     shutil.copy(DATA / "A_VIRTUAL.M", tmp_path / "A_MORRIS.M")
-    path = lab_file(tmp_path, f'step_file = "{{d}}/ROT445.M"\n{T_TAU}', 'run_file = "A_MORIS.M"\narm_mm = 445', PART_B_335)
+    path = lab_toml(design={**STEP_445, **T_TAU}, part_a={"run_file": "A_MORIS.M", "arm_mm": 445}, part_b=PART_B_335)
     lab = Lab.load(path)
     assert lab.part_a.state == "file missing" and lab.part_a.run_check.close_name == "A_MORRIS.M"
     assert main(["design", "--config", str(path)]) == 0
@@ -278,13 +263,13 @@ def test_the_predicted_run_is_made_with_the_design(before):
 
 
 @pytest.mark.realdata
-def test_a_course_run_on_a_part_of_another_arm_is_one_warning_naming_both_arms(tmp_path, real_data_dir):
+def test_a_course_run_on_a_part_of_another_arm_is_one_warning_naming_both_arms(tmp_path, lab_toml, real_data_dir):
     """A_MORRIS.M is the 445 mm arm's run (rig-facts), told by its content whatever it is called."""
     import shutil
 
     shutil.copy(real_data_dir / "A_MORRIS.M", tmp_path / "B_MINE.M")
-    lab = Lab.load(lab_file(tmp_path, f'step_file = "{{d}}/ROT445.M"\n{T_TAU}', PART_A_445,
-                            'run_file = "B_MINE.M"\nstep_file = "{d}/ROT335.M"\narm_mm = 335'))
+    lab = Lab.load(lab_toml(design={**STEP_445, **T_TAU}, part_a=PART_A_445,
+                            part_b={**PART_B_335, "run_file": "B_MINE.M"}))
     rc = lab.part_b.run_check
     assert (rc.known_as, rc.known_kind, rc.made_on_arm_mm, rc.arm_ok) == ("A_MORRIS.M", "measured", 445.0, False)
     (check,) = [c for c in lab.checks if not c.ok]
