@@ -22,6 +22,7 @@ import re
 import shutil
 import subprocess
 import sys
+import tomllib
 import warnings
 from pathlib import Path
 
@@ -42,6 +43,7 @@ _spec.loader.exec_module(build)
 
 def lab_file(folder: Path, old: str = "", new: str = "") -> Path:
     """The shipped lab with ``old`` replaced by ``new``, written in ``folder``, its files named absolutely."""
+    # Raw text on purpose: a student's edit of the shipped file's text, mistakes (an unknown key) included.
     assert old in SHIPPED, f"{old!r} is not in the shipped lab.toml: the test would change nothing"
     text = SHIPPED.replace(old, new)
     for name in ("ROT445.M", "ROT335.M", "A_VIRTUAL.M", "B_VIRTUAL.M", "INPUT.TXT", "ROT999.M"):
@@ -49,6 +51,13 @@ def lab_file(folder: Path, old: str = "", new: str = "") -> Path:
     path = folder / "lab.toml"
     path.write_text(text, encoding="utf-8")
     return path
+
+
+def shipped_sections() -> dict[str, dict[str, object]]:
+    """The shipped lab's sections (data/lab.toml), the files they name made absolute."""
+    doc = tomllib.loads(SHIPPED)
+    return {section: {key: DATA / value if key.endswith("_file") else value for key, value in keys.items()}
+            for section, keys in doc.items()}
 
 
 #: (mistake, the change to the shipped lab, what the one line must name besides the lab file).
@@ -99,17 +108,17 @@ def test_the_preflight_names_the_lab_file_and_the_key_in_one_line(mistake, chang
     assert err == "" and out.strip() == lines[0].removeprefix("labkit: error: ").rstrip("."), out
 
 
-def test_a_lab_whose_runs_are_not_recorded_yet_passes_the_preflight(tmp_path, capsys):
+def test_a_lab_whose_runs_are_not_recorded_yet_passes_the_preflight(tmp_path, lab_toml, capsys):
     """A run before its session leaves run_file out: not a word. A run_file that names no file: one warning line each."""
-    lab = lab_file(tmp_path, '"A_VIRTUAL.M"', '"A_NOT_YET.M"')
-    text = lab.read_text(encoding="utf-8").replace(str(DATA / "B_VIRTUAL.M"), str(tmp_path / "B.M"))
-    lab.write_text(text, encoding="utf-8")
+    s = shipped_sections()
+    lab = lab_toml(design=s["design"], part_a={**s["part_a"], "run_file": "A_NOT_YET.M"},
+                   part_b={**s["part_b"], "run_file": tmp_path / "B.M"})
     assert preflight.main(["--config", str(lab), "--book", str(ROOT)]) == 0
     out, err = capsys.readouterr()
     assert out == "" and len(err.splitlines()) == 2, err
     for line, name in zip(err.splitlines(), ("[part_a] run_file A_NOT_YET.M", "[part_b] run_file B.M")):
         assert line.startswith("labkit: warning: ") and name in line and "no such file" in line, line
-    lab.write_text("\n".join(line for line in text.splitlines() if not line.startswith("run_file")), encoding="utf-8")
+    lab_toml(design=s["design"], part_a={**s["part_a"], "run_file": None}, part_b={**s["part_b"], "run_file": None})
     assert preflight.main(["--config", str(lab), "--book", str(ROOT)]) == 0
     assert capsys.readouterr() == ("", "")
 
