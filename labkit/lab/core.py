@@ -21,18 +21,14 @@ from labkit.config import SHIPPED_PROFILE, DesignConfig, LabConfig, change_desig
 from labkit.design import InnerDesign, OuterLoop, design_chain
 from labkit.errors import LabkitError, LabkitWarning
 from labkit.fit import FIT_METHODS, StepFit, fit_step
-from labkit.identify import compare_laws
 from labkit.io import LabFile, read_profile, read_step_test
 from labkit.lab.arms import DesignArm, PlantMatch, find_design_arm, match_plant
 from labkit.lab.checks import Check, lab_checks
 from labkit.lab.files import Setpoints, read_only
 from labkit.lab.part import Part
 from labkit.law import RigController
-from labkit.locus import root_locus
 from labkit.plant import VelocityPlant
 from labkit.rig import is_virtual
-from labkit.saturation import drive_demand
-from labkit.sim import simulate_linear
 
 __all__ = ["Lab", "RigInputs"]
 
@@ -292,6 +288,7 @@ class Lab:
 
         None unless both runs are recorded and each determines a law.
         """
+        from labkit.identify import compare_laws  # here: not on the CLI design path (start-up)
         a, b = self.part_a.identification, self.part_b.identification
         return None if a is None or b is None else compare_laws(a, b)
 
@@ -316,6 +313,7 @@ class Lab:
     @cached_property
     def locus(self):
         """The root locus of the position loop (:class:`labkit.locus.RootLocus`)."""
+        from labkit.locus import root_locus  # here: not on the CLI design path (start-up)
         return root_locus(self.outer)
 
     @cached_property
@@ -392,11 +390,13 @@ class Lab:
     @cached_property
     def linear(self):
         """The linear simulation of the design (its controller on its plant, at its T) for :attr:`setpoints`."""
+        from labkit.sim import simulate_linear  # here: not on the CLI design path (start-up)
         return simulate_linear(self.inner, self.controller.two_K, self.gear_ratio, self.setpoints.counts, T_s=self.T_s)
 
     @cached_property
     def demand(self):
         """The drive :attr:`linear` asks for, against the rig's limit (:class:`labkit.saturation.Demand`)."""
+        from labkit.saturation import drive_demand  # here: not on the CLI design path (start-up)
         return drive_demand(self.linear, self.controller)
 
 

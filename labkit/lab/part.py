@@ -14,21 +14,17 @@ from typing import TYPE_CHECKING, Any
 
 from labkit.config import PartConfig
 from labkit.fit import StepFit, fit_step
-from labkit.identify import Identification, NotIdentifiable, identify_run
 from labkit.io import LabFile, read_run, read_step_test
 from labkit.lab.checks import RunCheck, run_check
 from labkit.lab.files import read_only
 from labkit.lab.prediction import Prediction, clipped_fraction, peak_volts, physics_step_s, predict, rms_counts
 from labkit.law import RigController
-from labkit.metrics import limit_time_s, segment_metrics
 from labkit.plant import VelocityPlant, velocity_plant
-from labkit.ran_design import RanDesign, design_differences, ran_design
 from labkit.rig import FULL, is_virtual
-from labkit.sim import LinearSim, loop_poles, simulate_linear
-from labkit.verdict import judge_law
 
 if TYPE_CHECKING:  # the facade imports this module: its class is named here for annotations only
     from labkit.lab.core import Lab
+    from labkit.sim import LinearSim
 
 __all__ = ["MEASURED_ON", "PART_STATES", "Part", "StepSignals"]
 
@@ -163,12 +159,14 @@ class Part:
         None before the run is recorded, and for a run that determines no law (the verdict's
         :attr:`labkit.verdict.Verdict.not_identified` says why).
         """
+        from labkit.identify import Identification  # here: not on the CLI design path (start-up)
         found = self._identified
         return found if isinstance(found, Identification) else None
 
     @cached_property
     def _identified(self):
         """The identification of the run, or the NotIdentifiable error that says why there is none (None: no run)."""
+        from labkit.identify import NotIdentifiable, identify_run  # here: not on the CLI design path (start-up)
         if not self.recorded:
             return None
         try:
@@ -179,6 +177,7 @@ class Part:
     @cached_property
     def verdict(self):
         """Was the run made with this design? (:class:`labkit.verdict.Verdict`, its reasons as codes); None before the run."""
+        from labkit.verdict import judge_law  # here: not on the CLI design path (start-up)
         if not self.recorded:
             return None
         return judge_law(self._identified, self.lab.controller, sample_time_s=self.lab.T_s,
@@ -201,6 +200,7 @@ class Part:
     def ran_design(self):
         """The design the rig ran (:class:`labkit.ran_design.RanDesign`), or why the run's law is none
         (:class:`labkit.ran_design.NotADesign`); None before the run is recorded."""
+        from labkit.ran_design import ran_design  # here: not on the CLI design path (start-up)
         return ran_design(self.identification) if self.recorded else None
 
     @property
@@ -209,6 +209,7 @@ class Part:
 
         Empty before the run is recorded and when the run's law is the design of no plant.
         """
+        from labkit.ran_design import RanDesign, design_differences  # here: not on the CLI design path (start-up)
         ran = self.ran_design
         return design_differences(ran, self.lab.design_numbers) if isinstance(ran, RanDesign) else ()
 
@@ -273,6 +274,7 @@ class Part:
 
     def _linear_on(self, plant: VelocityPlant) -> LinearSim:
         """The linear simulation of :attr:`setpoints` with :attr:`controller` on ``plant``, at :attr:`T_s`."""
+        from labkit.sim import simulate_linear  # here: not on the CLI design path (start-up)
         c = self.controller
         return simulate_linear(c, c.two_K, self.lab.gear_ratio, self.setpoints, T_s=self.T_s, plant=plant)
 
@@ -311,12 +313,14 @@ class Part:
     @cached_property
     def poles(self):
         """The linear position loop of :attr:`controller` on :attr:`plant` (:class:`labkit.sim.LoopPoles`)."""
+        from labkit.sim import loop_poles  # here: not on the CLI design path (start-up)
         c = self.controller
         return loop_poles(c, c.two_K, self.lab.gear_ratio, self.plant)
 
     @cached_property
     def design_plant_poles(self):
         """The same loop on :attr:`design_plant` (what the design expected)."""
+        from labkit.sim import loop_poles  # here: not on the CLI design path (start-up)
         if self.plant is self.design_plant:
             return self.poles
         c = self.controller
@@ -325,6 +329,7 @@ class Part:
     @cached_property
     def steps(self) -> StepSignals:
         """The step measures of the run (the predicted run before it) and of the simulations beside it (:class:`StepSignals`)."""
+        from labkit.metrics import segment_metrics  # here: not on the CLI design path (start-up)
         d = self.run_frame
         t, sp = d["time_s"].to_numpy(), d["setpoint_counts"].to_numpy()
         return StepSignals(experiment=segment_metrics(t, sp, d["output_counts"].to_numpy()),
@@ -335,6 +340,7 @@ class Part:
     @cached_property
     def limit_s(self) -> tuple[float, ...]:
         """Time the run's drive (the predicted run's before it) sits at the ±126 limit in each set-point step, s (pairs with :attr:`steps`)."""
+        from labkit.metrics import limit_time_s  # here: not on the CLI design path (start-up)
         d = self.run_frame
         return limit_time_s(d["time_s"], d["setpoint_counts"], d["pwm"])
 

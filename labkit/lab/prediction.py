@@ -15,15 +15,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from labkit.identify import identify_run
-from labkit.metrics import limit_time_s, segment_metrics
 from labkit.plant import VelocityPlant
-from labkit.sim import LinearSim, simulate_linear
 from labkit.units import PWM_LIMIT
-from labkit.verdict import evidence, judge_law
 
 if TYPE_CHECKING:  # the Part imports this module: its class is named here for annotations only
     from labkit.lab.part import Part
+    from labkit.sim import LinearSim
 
 __all__ = ["PredictedSteps", "Prediction", "physics_step_s", "predict"]
 
@@ -93,16 +90,19 @@ class Prediction:
     @cached_property
     def evidence(self):
         """The verdict's test on the predicted run (:func:`labkit.verdict.evidence`): what it sees in a run made with the design."""
+        from labkit.verdict import evidence  # here: not on the CLI design path (start-up)
         return evidence(self.run_frame, self.controller)
 
     @cached_property
     def identification(self):
         """The law identified from the predicted run (:class:`labkit.identify.Identification`): what a run made with the design gives."""
+        from labkit.identify import identify_run  # here: not on the CLI design path (start-up)
         return identify_run(self.run_frame)
 
     @cached_property
     def verdict(self):
         """The verdict on the predicted run against the design (:class:`labkit.verdict.Verdict`): the test on a run made with it."""
+        from labkit.verdict import judge_law  # here: not on the CLI design path (start-up)
         return judge_law(self.identification, self.controller, sample_time_s=self.T_s, run_T_s=self.T_s)
 
     @cached_property
@@ -164,6 +164,8 @@ def predict(part: Part) -> Prediction:
     -------
     Prediction
     """
+    from labkit.metrics import limit_time_s, segment_metrics  # here: not on the CLI design path (start-up)
+    from labkit.sim import simulate_linear  # here: not on the CLI design path (start-up)
     from labkit.rig import load_params, simulate_run  # here: the virtual rig compiles with numba
 
     lab = part.lab
