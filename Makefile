@@ -71,15 +71,15 @@ lab: $(STAMP)
 
 # The fast suite: every test but those marked `book` (executing notebooks, opening the built book
 # in a browser, installing the package, compiling the rig into an empty cache); no book build, and
-# without nbmake's plugin (whose import alone takes a second). About 30 s on two cores (worksteal:
+# without nbmake's plugin (whose import alone takes a second). 30 to 40 s on two cores (worksteal:
 # the few slow tests, which start processes, do not end up queued behind each other on one worker).
 check: $(STAMP)
 	@$(COMPILE)
 	$(PYTEST) -n 2 --dist worksteal -p no:nbmake -m "not book" tests
 
 # The whole suite: unit, property, real-data and nbmake tests, the checks of the built pages in
-# Chromium and of every chapter in JupyterLab, for the shipped lab and another student's. The book is
-# built first (when anything it is built from changed) so that the page checks read this very tree;
+# Chromium and of the chapters in JupyterLab (every chapter for the shipped lab; for another student's,
+# those whose shown cells depend on the lab's case). The book is built first (when anything it is built from changed) so that the page checks read this very tree;
 # tests that share a build or a JupyterLab run stay on one worker (--dist loadgroup), the longest
 # groups first (tests/conftest.py: FIRST_GROUPS; --no-loadscope-reorder keeps that order rather than
 # ordering the groups by their count of tests).
