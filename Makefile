@@ -29,15 +29,15 @@ $(STAMP): pyproject.toml
 	@touch $(STAMP)
 
 # The lab the book is built from ($LABKIT_CONFIG, else the shipped one) and the chapters, checked
-# before anything is built (python -m labkit.preflight): a mistake stops make with one line naming
+# before anything is built (python -m labkit.tools.preflight): a mistake stops make with one line naming
 # the lab file and the key or file (or the chapter and the value), and status 2, in a few seconds.
 # It runs as the recipe is expanded ($(shell)) and stops with $(error), so that its line is the last
 # of the output: a failed recipe line would be followed by make's own "*** [Makefile:NN: book] Error 2".
 # Its warnings (one line each, on stderr) are shown and do not stop the build.
 # ($(call) hands the line over as it is: no $ or # in it is read by make.)
-check_lab = $(call stop_on_mistake,$(shell $(PY) -m labkit.preflight --make))
+check_lab = $(call stop_on_mistake,$(shell $(PY) -m labkit.tools.preflight --make))
 stop_on_mistake = $(if $(filter-out 0,$(.SHELLSTATUS)),$\
-	$(error $(or $1,python -m labkit.preflight failed with status $(.SHELLSTATUS) (see above))))
+	$(error $(or $1,python -m labkit.tools.preflight failed with status $(.SHELLSTATUS) (see above))))
 
 # Build the HTML when anything it is built from changed (the lab file and the files it names, the
 # chapters, _config.yml, _toc.yml, book/_ext, labkit: content hashes, recorded in
@@ -60,8 +60,8 @@ book: $(STAMP)
 PAPER ?= a4
 handin_args = --html _build/html $(if $(filter 1 yes true,$(DRAFT)),--draft)
 pdf: $(STAMP)
-	@$(call stop_on_mistake,$(shell $(PY) -m labkit.handin --check $(handin_args)))
-	@$(PY) -m labkit.handin $(handin_args) --out _build/pdf/report.pdf --paper $(PAPER) \
+	@$(call stop_on_mistake,$(shell $(PY) -m labkit.tools.handin --check $(handin_args)))
+	@$(PY) -m labkit.tools.handin $(handin_args) --out _build/pdf/report.pdf --paper $(PAPER) \
 		$(if $(filter 1 yes true,$(APPENDIX)),--appendix)
 
 # JupyterLab in the project environment (with jupyterlab-myst, so the chapters' MyST shows as

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import pytest
 
-from labkit import preflight
+from labkit.tools import preflight
 
 ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = os.environ.get("LABKIT_CHROMIUM", "/usr/bin/chromium")
@@ -60,7 +60,7 @@ def need(ok: bool, why: str) -> None:
 
 
 def toc_pages() -> list[str]:
-    """The book's pages in reading order (docnames, e.g. ``book/03_ragazzini``: :func:`labkit.preflight.toc_pages`)."""
+    """The book's pages in reading order (docnames, e.g. ``book/03_ragazzini``: :func:`labkit.tools.preflight.toc_pages`)."""
     return preflight.toc_pages(ROOT)
 
 

@@ -4,7 +4,7 @@
   not a step test, a missing step file) exits with status 2 in at most 5 lines, the last naming the
   lab file and the key or file, and leaves ``_build/html`` byte for byte as it was;
 - a chapter saved with a ``Lab.load(...)`` that changes the lab stops ``make book``, naming the
-  chapter and the value (``labkit.preflight`` finds it in the chapter's code, never running it);
+  chapter and the value (``labkit.tools.preflight`` finds it in the chapter's code, never running it);
 - a chapter that still fails in the build is named at the end of the build's output with its
   error's own message, in one line, and the last good book stays (``book/_ext/build.py``).
 
@@ -29,7 +29,7 @@ from pathlib import Path
 import pytest
 
 from browser import ROOT, need, notebook
-from labkit import preflight
+from labkit.tools import preflight
 from labkit.errors import LabkitWarning
 
 DATA = ROOT / "data"

@@ -20,8 +20,9 @@ import pytest
 from labkit import Lab, display
 from labkit.config import SHIPPED_PROFILE, StudentConfig, lab_text, load_lab
 from labkit.errors import LabkitError
-from labkit.handin import (BUILD_RECORD, DRAFT_MARK, REPORT_PAGE, _css_string, _once, _page_style, build_record,
-                           main, make_handin, missing_student, out_of_date, report_files, to_print)
+from labkit.lab import report_files
+from labkit.tools.handin import (BUILD_RECORD, DRAFT_MARK, REPORT_PAGE, _css_string, _once, _page_style, build_record,
+                                 main, make_handin, missing_student, out_of_date, to_print)
 
 ROOT = Path(__file__).resolve().parents[1]
 

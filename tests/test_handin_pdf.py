@@ -15,7 +15,7 @@ Three hand-ins are printed, each once:
   written words, and says which runs are to come;
 - a held-out style report, built alone for a lab that gives A and B (no step test for its design)
   and whose runs were made with another controller than its lab file's, printed with a plain
-  ``python -m labkit.handin`` (no ``LABKIT_CONFIG``: the book's own lab is printed).
+  ``python -m labkit.tools.handin`` (no ``LABKIT_CONFIG``: the book's own lab is printed).
 
 Each of the last two, and the shipped one, is read as the lecturer reads it: the original
 report's numbering (numbered equations referred to by number, numbered captioned tables, Part
@@ -118,7 +118,7 @@ def text_width_pt(pdf: Path) -> float:
     """The text width of the PDF's first page, points: the page less the print job's side margins."""
     from pypdf import PdfReader
 
-    from labkit.handin import MARGIN
+    from labkit.tools.handin import MARGIN
 
     mm = 72.0 / 25.4
     side = sum(float(MARGIN[k].removesuffix("mm")) for k in ("left", "right"))
@@ -160,7 +160,7 @@ def step_rows(part) -> tuple[list[str], int]:
 @pytest.fixture(scope="module")
 def shipped(tmp_path_factory):
     """The configured lab's hand-in, with the appendix (one print)."""
-    from labkit.handin import make_handin
+    from labkit.tools.handin import make_handin
 
     need((HTML / "book" / "12_report.html").is_file(), "the book is not built; run `make book` first")
     chromium_present()
@@ -244,7 +244,7 @@ def test_the_report_fits_14_a4_pages_and_the_chapters_follow_as_the_appendix(shi
 
 @pytest.mark.xdist_group("handin")
 def test_a_draft_is_marked_as_such_on_every_page(shipped):
-    from labkit.handin import DRAFT_MARK
+    from labkit.tools.handin import DRAFT_MARK
 
     assert shipped.draft
     for page in range(1, shipped.pages + 1):
@@ -338,7 +338,7 @@ def written_report(target: Path, written: dict[str, str]) -> None:
 
 @dataclass(frozen=True)
 class Alone:
-    """A report built alone for a lab and printed with ``python -m labkit.handin`` without ``LABKIT_CONFIG``."""
+    """A report built alone for a lab and printed with ``python -m labkit.tools.handin`` without ``LABKIT_CONFIG``."""
 
     lab: Path
     build_log: str
@@ -368,7 +368,7 @@ def build_alone(tmp: Path, lab_text: str, written: dict[str, str], *args: str) -
     assert build.returncode == 0, build.stdout[-3000:] + build.stderr[-2000:]
     pdf = tmp / "out" / "report.pdf"
     plain = {k: v for k, v in os.environ.items() if k != "LABKIT_CONFIG"}  # a plain `make pdf`
-    run = subprocess.run([sys.executable, "-m", "labkit.handin", "--html", str(project / "_build" / "html"),
+    run = subprocess.run([sys.executable, "-m", "labkit.tools.handin", "--html", str(project / "_build" / "html"),
                           "--out", str(pdf), *args], cwd=tmp, env=plain, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stdout + run.stderr
     return Alone(lab=lab, build_log=build.stdout, run=run, pdf=pdf, html=project / "_build" / "html")
@@ -424,7 +424,7 @@ def test_the_students_pdf_has_their_name_their_words_and_the_runs_to_come(studen
 
 @pytest.mark.xdist_group("handin-student")
 def test_a_book_built_from_another_lab_than_labkit_config_names_is_refused(student, monkeypatch, capsys, tmp_path):
-    from labkit.handin import main
+    from labkit.tools.handin import main
 
     monkeypatch.setenv("LABKIT_CONFIG", str(ROOT / "data" / "lab.toml"))  # the shipped lab, not the student's
     assert main(["--html", str(student.html), "--out", str(tmp_path / "x.pdf")]) == 2
@@ -435,7 +435,7 @@ def test_a_book_built_from_another_lab_than_labkit_config_names_is_refused(stude
 
 @pytest.mark.xdist_group("handin-held-out")
 def test_a_book_out_of_date_against_its_lab_is_refused_with_one_line(held_out, monkeypatch, capsys, tmp_path):
-    from labkit.handin import main
+    from labkit.tools.handin import main
 
     monkeypatch.delenv("LABKIT_CONFIG", raising=False)
     before = held_out.lab.read_text(encoding="utf-8")
@@ -523,7 +523,7 @@ def test_each_parts_table_has_a_row_per_set_point_step_and_signal(request, name)
 
 @pytest.mark.parametrize("name", REPORTS)
 def test_every_file_is_listed_with_its_size_and_digest_prefix(request, name):
-    from labkit.handin import report_files
+    from labkit.lab import report_files
     from labkit.lab import Lab
 
     pdf, lab_file, pages = printed(request, name)

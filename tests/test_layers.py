@@ -47,7 +47,7 @@ LAYERS = (
     # figures: drawn from the chain's results, their numbers written as the display writes them
     Layer("plots", "plots plots.*", uses="bottom domain display"),
     # the tools around the book: the command line, the hand-in, the build's checks, the class check
-    Layer("tooling", "cli handin preflight classcheck rig.__main__",
+    Layer("tooling", "cli tools tools.* classcheck rig.__main__",
           uses="bottom domain lab on-the-lab display plots"),
 )
 BY_NAME = {layer.name.replace(" ", "-"): layer for layer in LAYERS}

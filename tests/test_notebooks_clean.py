@@ -27,14 +27,14 @@ from pathlib import Path
 
 import pytest
 
-from labkit.preflight import toc_pages
+from labkit.tools.preflight import toc_pages
 
 ROOT = Path(__file__).resolve().parents[1]
 BOOK = ROOT / "book"
 
 
 def toc_files() -> list[str]:
-    """Chapter paths named in _toc.yml (:func:`labkit.preflight.toc_pages`)."""
+    """Chapter paths named in _toc.yml (:func:`labkit.tools.preflight.toc_pages`)."""
     return toc_pages(ROOT)
 
 

@@ -31,7 +31,7 @@ Usage (from the project folder)::
 
   The book is out of date against its lab when ``lab_file`` is not the lab asked for, a file of
   ``inputs`` now hashes otherwise or is gone, or a file the lab names is there and not in ``inputs``
-  (a run recorded since). ``make pdf`` reads it for that (``labkit.handin``).
+  (a run recorded since). ``make pdf`` reads it for that (``labkit.tools.handin``).
 - **In parallel, in warm kernels.** The chapters execute "inline": each notebook runs in its own
   kernel while Sphinx reads it, so that the ``{eval}`` roles of its Markdown cells can show the
   kernel's values. Sphinx can read several documents at once (one process per job), but
@@ -59,7 +59,6 @@ Usage (from the project folder)::
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import functools
 import hashlib
 import io
@@ -113,31 +112,20 @@ def sha256(path: Path) -> str | None:
 def lab_inputs(lab_file: Path) -> dict[str, str]:
     """The lab file and every file its lab reads, by absolute path: each one's SHA-256.
 
-    The files are those the lab file names (each ``*_file`` key of its sections: step tests, runs,
-    set-point profile; one that is not there, a run not recorded yet, is left out), the shipped
-    set-point profile when it names none, and the virtual rig's parameters, whose simulations the
-    chapters show: the files the hand-in lists (:func:`labkit.handin.report_files`), so that
-    ``make pdf`` finds each of them recorded. A lab file that cannot be read gives itself alone
-    (the build then says why).
+    The files are :func:`labkit.lab.input_files`, the list the hand-in's table of files is made
+    from (one that is not there, a run not recorded yet, is left out), so that ``make pdf`` finds
+    each of them recorded. A lab file that cannot be read gives itself alone (the build then says why).
     """
-    from labkit.config import SHIPPED_PROFILE, load_lab
+    from labkit.config import load_lab
     from labkit.errors import LabkitError
-    from labkit.rig.params import DEFAULT_PARAMS_PATH
+    from labkit.lab.files import input_files
 
     lab_file = lab_file.resolve()
     paths = [lab_file]
     try:
-        config = load_lab(lab_file)
+        paths += [path.resolve() for _, path in input_files(load_lab(lab_file))]
     except LabkitError:
-        config = None
-    if config is not None:
-        for section in (config.design, config.part_a, config.part_b):
-            for field in dataclasses.fields(section) if section is not None else ():
-                if field.name.endswith("_file") and isinstance(getattr(section, field.name), Path):
-                    paths.append(getattr(section, field.name).resolve())
-        if config.design.setpoint_file is None:
-            paths.append(SHIPPED_PROFILE.resolve())
-        paths.append(Path(DEFAULT_PARAMS_PATH).resolve())
+        pass
     digests = {str(path): sha256(path) for path in dict.fromkeys(paths)}
     return {path: digest for path, digest in digests.items() if digest is not None}
 
@@ -161,7 +149,7 @@ def book_sources(source: Path) -> dict[str, str]:
     """
     from importlib.util import find_spec
 
-    from labkit.preflight import toc_chapters
+    from labkit.tools.preflight import toc_chapters
 
     source = source.resolve()
     files: list[Path] = [source / "_config.yml", source / "_toc.yml"]
@@ -240,7 +228,7 @@ def rereads(out: Path, old: dict | None, new: dict, source: Path) -> set[str] | 
     """
     if old is None:
         return None
-    from labkit.preflight import toc_chapters
+    from labkit.tools.preflight import toc_chapters
 
     chapters = {c.as_posix(): c.with_suffix("").as_posix() for c in toc_chapters(source)}
     a, b = old.get("sources") or {}, new["sources"]
@@ -629,7 +617,7 @@ def build(argv: list[str], jobs: int, say=print, warm: bool = True) -> int:
         Jupyter Book's exit status (0: the book was replaced).
     """
     from labkit.config import config_path
-    from labkit.preflight import toc_chapters
+    from labkit.tools.preflight import toc_chapters
 
     source, output, rest = _options(argv)
     out = output / "_build"

@@ -46,11 +46,11 @@ def student_lines(student: Any) -> Markdown:
 
 
 def report_files_table(files: Sequence[Any], header: Sequence[str]) -> Table:
-    """The files a report is computed from (:func:`labkit.handin.report_files`): role, file, size, digest.
+    """The files a report is computed from (:func:`labkit.lab.report_files`): role, file, size, digest.
 
     Parameters
     ----------
-    files : sequence of labkit.handin.ReportFile
+    files : sequence of labkit.lab.ReportFile
     header : sequence of str
         The four column titles: role, file, size in bytes, the digest's first hex digits.
 

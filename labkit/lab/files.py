@@ -7,20 +7,24 @@ lab names and what each holds, :func:`file_origins` which are the virtual rig's,
 
 from __future__ import annotations
 
+import hashlib
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from labkit.config import DESIGN_KEYS, load_lab
+from labkit.config import DESIGN_KEYS, SHIPPED_PROFILE, LabConfig, load_lab
 from labkit.io import read_profile
 from labkit.rig import is_virtual
+from labkit.rig.params import DEFAULT_PARAMS_PATH
 
 if TYPE_CHECKING:  # the facade imports this module: its class is named here for annotations only
     from labkit.lab.core import Lab
 
-__all__ = ["FileOrigins", "NamedFile", "Setpoints", "changed_in_code", "file_origins", "lab_files"]
+__all__ = ["DIGEST_PREFIX", "FileOrigins", "NamedFile", "ReportFile", "Setpoints", "changed_in_code", "file_origins",
+           "file_sha256", "input_files", "lab_files", "report_files"]
 
 
 def read_only(a: np.ndarray) -> np.ndarray:
@@ -193,3 +197,106 @@ def changed_in_code(lab: Lab) -> dict[str, Any]:
     on_file = load_lab(lab.config.path).design
     used = lab.config.design
     return {k.key: getattr(used, k.field) for k in DESIGN_KEYS if getattr(used, k.field) != getattr(on_file, k.field)}
+
+
+# --- the files a report is made from
+
+#: How many hex digits of a file's SHA-256 the report prints.
+DIGEST_PREFIX = 12
+
+
+def input_files(config: LabConfig) -> tuple[tuple[str, Path], ...]:
+    """Every file a lab's pages are computed from, by role, whether it exists or not: the one list of them
+    (the hand-in's table of files, :func:`report_files`, and the build's record of its inputs use it).
+
+    Parameters
+    ----------
+    config : labkit.config.LabConfig
+
+    Returns
+    -------
+    tuple of (str, Path)
+        The lab file (when the lab has one), then the files it names in its order (the design's step
+        test and set-point profile, each Part's run and step test; the roles of :func:`lab_files`),
+        the shipped set-point profile when it names none, and the virtual rig's parameters, whose
+        simulations the pages show.
+    """
+    out = [] if config.path is None else [("lab file", Path(config.path))]
+    d = config.design
+    out += [(role, path) for role, path in (("design step test", d.step_file), ("set-point profile", d.setpoint_file))
+            if path is not None]
+    for part, name in ((config.part_a, "A"), (config.part_b, "B")):
+        if part is not None:
+            out += [(f"Part {name} {what}", path) for what, path in (("run", part.run_file), ("step test", part.step_file))
+                    if path is not None]
+    if d.setpoint_file is None:
+        out.append(("set-point profile", SHIPPED_PROFILE))
+    out.append(("virtual rig parameters", DEFAULT_PARAMS_PATH))
+    return tuple(out)
+
+
+def file_sha256(path: str | os.PathLike) -> str:
+    """The SHA-256 digest of a file's bytes, as 64 hex digits.
+
+    Parameters
+    ----------
+    path : path-like
+
+    Returns
+    -------
+    str
+    """
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+@dataclass(frozen=True)
+class ReportFile:
+    """A file a report is computed from.
+
+    Attributes
+    ----------
+    role : str
+        What the report uses it for: ``"lab file"``, a role of :func:`labkit.lab.lab_files`
+        (``"design step test"``, ``"Part A run"`` ...), ``"set-point profile"`` (the shipped one when
+        the lab file names none) or ``"virtual rig parameters"``.
+    path : Path
+        The file (absolute).
+    size_bytes : int
+    sha256 : str
+        Its SHA-256 digest, 64 hex digits.
+    """
+
+    role: str
+    path: Path
+    size_bytes: int
+    sha256: str
+
+    @property
+    def digest_prefix(self) -> str:
+        """The first :data:`DIGEST_PREFIX` hex digits of the digest, as the report prints them."""
+        return self.sha256[:DIGEST_PREFIX]
+
+
+def _report_file(role: str, path: Path) -> ReportFile:
+    path = Path(path).resolve()
+    return ReportFile(role=role, path=path, size_bytes=path.stat().st_size, sha256=file_sha256(path))
+
+
+def report_files(lab: Any) -> tuple[ReportFile, ...]:
+    """Every file a lab's report is computed from, that exists, with its size and digest.
+
+    Parameters
+    ----------
+    lab : labkit.lab.Lab
+
+    Returns
+    -------
+    tuple of ReportFile
+        :func:`input_files` that exist (a run not recorded yet is no input). A lab given by its
+        values alone has only the shipped set-point profile and the virtual rig's parameters.
+    """
+    return tuple(_report_file(role, path) for role, path in input_files(lab.config) if path.is_file())

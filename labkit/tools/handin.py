@@ -2,7 +2,7 @@
 
 ::
 
-    python -m labkit.handin [--html _build/html] [--out _build/pdf/report.pdf]
+    python -m labkit.tools.handin [--html _build/html] [--out _build/pdf/report.pdf]
                             [--paper a4|letter] [--appendix] [--draft] [--check]
 
 ``make pdf`` runs it after ``make book``. It prints the built report page (``book/12_report``)
@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import hashlib
 import html as html_module
 import io
 import json
@@ -50,10 +49,10 @@ from typing import Any
 
 from labkit.config import DEFAULT_LAB, LabConfig, StudentConfig, config_path, load_lab
 from labkit.errors import LabkitError
+from labkit.lab.files import DIGEST_PREFIX, ReportFile, file_sha256, report_files
 
-__all__ = ["BUILD_RECORD", "BuildRecord", "Handin", "REPORT_PAGE", "ReportFile", "STUDENT_KEYS", "ToPrint", "build_record",
-           "file_sha256", "main", "make_handin", "missing_student", "out_of_date", "report_files",
-           "to_print"]
+__all__ = ["BUILD_RECORD", "BuildRecord", "Handin", "REPORT_PAGE", "STUDENT_KEYS", "ToPrint", "build_record", "main",
+           "make_handin", "missing_student", "out_of_date", "to_print"]
 
 #: The report's page in the built book (``handin_report`` in _config.yml).
 REPORT_PAGE = "book/12_report"
@@ -61,8 +60,6 @@ REPORT_PAGE = "book/12_report"
 BUILD_RECORD = "_labkit_build.json"
 #: The ``[student]`` keys a report handed in must have (a draft may go without).
 STUDENT_KEYS = ("name", "student_number")
-#: How many hex digits of a file's SHA-256 the report prints.
-DIGEST_PREFIX = 12
 #: What a draft says at the top of each of its pages.
 DRAFT_MARK = "Draft: not for hand-in"
 #: How long a page of the book may take to load and print, ms (the whole book loads in seconds when idle).
@@ -178,87 +175,6 @@ class Handin:
     unwritten: tuple[str, ...]
     runs_to_come: tuple[str, ...]
     blocked: tuple[str, ...]
-
-
-# --------------------------------------------------------------------------- the files a report is made from
-
-
-def file_sha256(path: str | os.PathLike) -> str:
-    """The SHA-256 digest of a file's bytes, as 64 hex digits.
-
-    Parameters
-    ----------
-    path : path-like
-
-    Returns
-    -------
-    str
-    """
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
-@dataclass(frozen=True)
-class ReportFile:
-    """A file a report is computed from.
-
-    Attributes
-    ----------
-    role : str
-        What the report uses it for: ``"lab file"``, a role of :func:`labkit.lab.lab_files`
-        (``"design step test"``, ``"Part A run"`` ...), ``"set-point profile"`` (the shipped one when
-        the lab file names none) or ``"virtual rig parameters"``.
-    path : Path
-        The file (absolute).
-    size_bytes : int
-    sha256 : str
-        Its SHA-256 digest, 64 hex digits.
-    """
-
-    role: str
-    path: Path
-    size_bytes: int
-    sha256: str
-
-    @property
-    def digest_prefix(self) -> str:
-        """The first :data:`DIGEST_PREFIX` hex digits of the digest, as the report prints them."""
-        return self.sha256[:DIGEST_PREFIX]
-
-
-def _report_file(role: str, path: Path) -> ReportFile:
-    path = Path(path).resolve()
-    return ReportFile(role=role, path=path, size_bytes=path.stat().st_size, sha256=file_sha256(path))
-
-
-def report_files(lab: Any) -> tuple[ReportFile, ...]:
-    """Every file a lab's report is computed from, that exists, with its size and digest.
-
-    Parameters
-    ----------
-    lab : labkit.lab.Lab
-
-    Returns
-    -------
-    tuple of ReportFile
-        The lab file, then the data files it names that exist (:func:`labkit.lab.lab_files`, in
-        its order; a run not recorded yet is no input), the shipped set-point profile when the
-        lab file names none, and the virtual rig's parameters, whose simulations the report
-        shows. A lab given by its values alone has only the last two.
-    """
-    from labkit.config import SHIPPED_PROFILE
-    from labkit.lab import lab_files
-    from labkit.rig import DEFAULT_PARAMS_PATH
-
-    out = [] if lab.config.path is None else [_report_file("lab file", lab.config.path)]
-    out += [_report_file(f.role, f.path) for f in lab_files(lab) if f.exists]
-    if lab.config.design.setpoint_file is None:
-        out.append(_report_file("set-point profile", SHIPPED_PROFILE))
-    out.append(_report_file("virtual rig parameters", Path(DEFAULT_PARAMS_PATH)))
-    return tuple(out)
 
 
 def missing_student(student: StudentConfig) -> tuple[str, ...]:
@@ -672,7 +588,7 @@ def make_handin(html: str | os.PathLike = "_build/html", out: str | os.PathLike 
     headings = _headings(pieces[0][1])
     title = headings[0][1] if headings else "Lab report"
     writer.add_metadata({"/Title": f"{title} ({DRAFT_MARK})" if draft else title, "/Author": student.name or "",
-                         "/Creator": "labkit.handin (Chromium, pypdf)"})
+                         "/Creator": "labkit.tools.handin (Chromium, pypdf)"})
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.NamedTemporaryFile(dir=out.parent, prefix=f".{out.name}.", suffix=".part", delete=False) as tmp:
@@ -693,7 +609,7 @@ def make_handin(html: str | os.PathLike = "_build/html", out: str | os.PathLike 
 
 def main(argv: list[str] | None = None) -> int:
     """The command line: print the hand-in, say which lab and where it is; one line and status 2 on a mistake."""
-    parser = argparse.ArgumentParser(prog="python -m labkit.handin", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m labkit.tools.handin", description=__doc__.split("\n\n")[0])
     parser.add_argument("--html", default="_build/html", help="the built book (default: _build/html)")
     parser.add_argument("--out", default="_build/pdf/report.pdf", help="the PDF to write")
     parser.add_argument("--paper", default="a4", help="a4 (default) or letter")

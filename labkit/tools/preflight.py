@@ -1,4 +1,4 @@
-"""Check a lab, and the book's chapters, before the book is built: ``python -m labkit.preflight``.
+"""Check a lab, and the book's chapters, before the book is built: ``python -m labkit.tools.preflight``.
 
 ``make book`` runs this first, so that a mistake in the lab file stops the build within a few
 seconds with one line, instead of as a failure of every chapter. Two checks:
@@ -249,7 +249,7 @@ def _warning_line(w: warnings.WarningMessage) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the checks; return the exit status (0, or 2 for a mistake)."""
-    ap = argparse.ArgumentParser(prog="python -m labkit.preflight", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m labkit.tools.preflight", description=__doc__.splitlines()[0])
     ap.add_argument("--config", metavar="FILE", help="the lab file (default: $LABKIT_CONFIG, else the shipped lab)")
     ap.add_argument("--book", metavar="DIR", default=".",
                     help="the book's folder, with _toc.yml (default: the current folder; no _toc.yml there:"
