@@ -68,14 +68,12 @@ def rivals(lab: Any) -> Mapping[str, Any]:
     -------
     mapping of str to labkit.design.Design
     """
-    from labkit.design import design_chain
-    from labkit.lab import rival_designs
-    from labkit.rig import REPORT_DESIGN
+    from labkit.lab.whatifs import report_rival, rival_designs
 
     found = dict(rival_designs(lab))
-    A, B = REPORT_DESIGN["A"], REPORT_DESIGN["B"]
-    if "report" not in found and (lab.A, lab.B) != (A, B):
-        found["report"] = design_chain(A=A, B=B, T=lab.T_s, tau=lab.tau_s, gear_ratio=lab.gear_ratio)
+    report = report_rival(lab)
+    if "report" not in found and report is not None:
+        found["report"] = report
     return MappingProxyType(found)
 
 

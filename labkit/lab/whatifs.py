@@ -20,7 +20,7 @@ if TYPE_CHECKING:  # the facade's classes, named here for annotations only
     from labkit.lab.core import Lab
     from labkit.lab.part import Part
 
-__all__ = ["design_on", "plant_choices", "rival_designs"]
+__all__ = ["design_on", "plant_choices", "report_rival", "rival_designs"]
 
 
 def _design_with(lab: Lab, A: float, B: float, fit: StepFit | None = None):
@@ -106,6 +106,24 @@ def rival_designs(lab: Lab) -> Mapping[str, Any]:
         step = read_step_test(matched.path)
         for m in FIT_METHODS:
             rivals[m] = _design_on_fit(lab, fit_step(step, method=m))
-    if not rivals and (lab.A, lab.B) != (INPUTS["A"], INPUTS["B"]):
-        rivals["report"] = _design_with(lab, INPUTS["A"], INPUTS["B"])
+    report = report_rival(lab)
+    if not rivals and report is not None:
+        rivals["report"] = report
     return MappingProxyType(rivals)
+
+
+def report_rival(lab: Lab):
+    """The report's plant (:data:`labkit.printed.INPUTS`) at this lab's sample time, τ and gear ratio; None when
+    that is this lab's plant (the rival would be the design itself).
+
+    Parameters
+    ----------
+    lab : Lab
+
+    Returns
+    -------
+    labkit.design.Design or None
+    """
+    if (lab.A, lab.B) == (INPUTS["A"], INPUTS["B"]):
+        return None
+    return _design_with(lab, INPUTS["A"], INPUTS["B"])
