@@ -263,7 +263,8 @@ def _lab(args: argparse.Namespace, step_file: str | None, step_option: str):
     from labkit.config import PlantKeys, check_plant_source
     from labkit.lab import Lab
 
-    options = PlantKeys(A="--A", B="--B", step_file=step_option, fit="--fit", assign=" ",
+    option = {k.key: k.option for k in design_option_keys()}
+    options = PlantKeys(A=option["A"], B=option["B"], step_file=step_option, fit=option["fit"], assign=" ",
                         missing=f"no plant: give {step_option} or --config FILE")
     check_plant_source("", A=args.A, B=args.B, step_file=step_file, fit=args.fit, keys=options,
                        required=args.config is None, step_file_beside_plant=False)

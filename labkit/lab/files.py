@@ -116,23 +116,27 @@ def lab_files(lab: Lab) -> tuple[NamedFile, ...]:
     LabkitError
         A named file that exists but is not a valid step test or run.
     """
-    out = []
-    d = lab.config.design
-    if d.step_file is not None:
-        out.append(_named("design step test", "[design] step_file", d.step_file, lambda: lab.step))
-    if d.setpoint_file is not None:
-        out.append(_named("set-point profile", "[design] setpoint_file", d.setpoint_file,
-                          lambda: read_profile(d.setpoint_file)))
-    for part in (lab.config.part_a, lab.config.part_b):
-        if part is None:
-            continue
-        p = getattr(lab, part.section)
-        if part.run_file is not None:  # a lab file may name no run yet
-            out.append(_named(f"Part {p.name} run", f"[{part.section}] run_file", part.run_file, lambda p=p: p.run))
-        if part.step_file is not None:
-            out.append(_named(f"Part {p.name} step test", f"[{part.section}] step_file", part.step_file,
-                              lambda p=p: p.step))
-    return tuple(out)
+    def read(section: str, key: str):
+        if section == "design":
+            return lab.step if key == "step_file" else read_profile(lab.config.design.setpoint_file)
+        part = getattr(lab, section)
+        return part.run if key == "run_file" else part.step
+
+    return tuple(_named(role, f"[{section}] {key}", path, lambda s=section, k=key: read(s, k))
+                 for role, section, key, path in _named_in(lab.config))
+
+
+def _named_in(config: LabConfig) -> tuple[tuple[str, str, str, Path], ...]:
+    """(role, section, key, path) of each data file the lab file names, in its order: the design's step test
+    and set-point profile, then each Part's run and step test (a lab file may name no run yet)."""
+    d = config.design
+    out = [(role, "design", key, path) for role, key, path in (("design step test", "step_file", d.step_file),
+                                                              ("set-point profile", "setpoint_file", d.setpoint_file))]
+    for part, name in ((config.part_a, "A"), (config.part_b, "B")):
+        if part is not None:
+            out += [(f"Part {name} {what}", part.section, key, path)
+                    for what, key, path in (("run", "run_file", part.run_file), ("step test", "step_file", part.step_file))]
+    return tuple(entry for entry in out if entry[3] is not None)
 
 
 @dataclass(frozen=True)
@@ -222,14 +226,8 @@ def input_files(config: LabConfig) -> tuple[tuple[str, Path], ...]:
         simulations the pages show.
     """
     out = [] if config.path is None else [("lab file", Path(config.path))]
-    d = config.design
-    out += [(role, path) for role, path in (("design step test", d.step_file), ("set-point profile", d.setpoint_file))
-            if path is not None]
-    for part, name in ((config.part_a, "A"), (config.part_b, "B")):
-        if part is not None:
-            out += [(f"Part {name} {what}", path) for what, path in (("run", part.run_file), ("step test", part.step_file))
-                    if path is not None]
-    if d.setpoint_file is None:
+    out += [(role, path) for role, _, _, path in _named_in(config)]
+    if config.design.setpoint_file is None:
         out.append(("set-point profile", SHIPPED_PROFILE))
     out.append(("virtual rig parameters", DEFAULT_PARAMS_PATH))
     return tuple(out)
