@@ -628,23 +628,19 @@ def design_chain(
 
     Parameters
     ----------
-    A : float
-        Speed gain, counts/s per volt.
-    B : float
-        Time constant, s.
-    T : float
-        Sample time, s.
+    A, B, T : float
+        The plant and the sample time, as for :func:`labkit.plant.velocity_plant`.
     tau : float
-        Desired inner-loop time constant, s.
+        The ``tau_s`` of :func:`ragazzini`.
     gear_ratio : float
-        Motor turns per output turn.
+        As for :func:`outer_loop`.
     fit : StepFit, optional
-        The fit A and B came from, kept for reporting.
+        The fit A and B came from, kept in the result for reporting; the chain does not read it.
 
     Returns
     -------
     Design
-        Plant, inner and outer designs.
+        The three stages' results (``plant``, ``inner``, ``outer``) and ``fit``.
 
     Raises
     ------

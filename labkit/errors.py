@@ -43,11 +43,18 @@ def finite(name: str, value: object) -> float:
     name : str
         What the value is (an option, a parameter), for the message.
     value : object
-        The value to check.
+        The value to check: a number, or anything :class:`float` accepts (a string of digits).
 
     Returns
     -------
     float
+        ``value`` converted, neither infinite nor NaN.
+
+    Raises
+    ------
+    LabkitError
+        ``name={value!r}: expected a number`` if ``float`` refuses it, ``... expected a finite
+        number`` if it is infinite or NaN.
     """
     try:
         x = float(value)
@@ -63,14 +70,19 @@ def positive(name: str, value: object) -> float:
 
     Parameters
     ----------
-    name : str
-        What the value is (an option, a parameter), for the message.
-    value : object
-        The value to check.
+    name, value
+        As for :func:`finite`.
 
     Returns
     -------
     float
+        ``value`` converted, greater than zero.
+
+    Raises
+    ------
+    LabkitError
+        ``name={value!r}: expected a positive number`` for every value that is not one: not a
+        number, infinite, NaN, zero or negative.
     """
     try:
         x = finite(name, value)

@@ -504,12 +504,19 @@ def read_step_test(path: str | os.PathLike) -> LabFile:
     Parameters
     ----------
     path : str or path-like
-        The file (.M, .TXT or .CSV).
+        The step test the plant is fitted to: the rig's ``ROTnnn.M`` (time in ms) or a .CSV
+        with the header :data:`STEP_COLUMNS` (time in s).
 
     Returns
     -------
     LabFile
-        ``kind == "step"``, columns :data:`STEP_COLUMNS`.
+        ``kind == "step"``, columns :data:`STEP_COLUMNS`, ``sample_time_s`` read from its time column.
+
+    Raises
+    ------
+    LabkitError
+        The file is not a step test (another column count or header), or its time column is not
+        evenly spaced.
     """
     return read_lab_file(path, "step")
 
@@ -520,12 +527,20 @@ def read_run(path: str | os.PathLike) -> LabFile:
     Parameters
     ----------
     path : str or path-like
-        The file (.M, .TXT or .CSV).
+        A Part A or Part B run as the rig saved it (``A_xxx.M``, ``B_xxx.M``; time in ms), or a
+        .CSV with the header :data:`RUN_COLUMNS` (time in s).
 
     Returns
     -------
     LabFile
-        ``kind == "run"``, columns :data:`RUN_COLUMNS`.
+        ``kind == "run"``: the loop's set-point, motor and output positions, error, speed and
+        drive, columns :data:`RUN_COLUMNS`.
+
+    Raises
+    ------
+    LabkitError
+        The file is not a run (another column count or header), or its time column is not
+        evenly spaced.
     """
     return read_lab_file(path, "run")
 
@@ -536,12 +551,19 @@ def read_profile(path: str | os.PathLike) -> LabFile:
     Parameters
     ----------
     path : str or path-like
-        The file (.TXT, .M or .CSV).
+        The profile the rig plays as its set-point, one value a line (``INPUT.TXT``), as a one-column
+        matrix (.M) or a .CSV headed ``setpoint_counts``; it holds no time column.
 
     Returns
     -------
     LabFile
-        ``kind == "profile"``, column ``setpoint_counts``, ``sample_time_s`` None.
+        ``kind == "profile"``, column ``setpoint_counts``; ``sample_time_s`` is None (the rig
+        plays one value a sample).
+
+    Raises
+    ------
+    LabkitError
+        The file has more than one column, or a value that is not a number.
     """
     return read_lab_file(path, "profile")
 

@@ -246,10 +246,12 @@ def overshoot_counts(m: StepMetrics) -> float:
     Parameters
     ----------
     m : StepMetrics
+        One step of a run or simulation, as :func:`segment_metrics` measured it.
 
     Returns
     -------
     float
+        Output counts past the set point, ≥ 0; 0 for a step that does not overshoot.
     """
     return m.overshoot_pct / 100.0 * abs(m.setpoint_to_counts - m.setpoint_from_counts)
 
@@ -260,10 +262,13 @@ def seen_overshoot_pct(m: StepMetrics) -> float:
     Parameters
     ----------
     m : StepMetrics
+        As for :func:`overshoot_counts`.
 
     Returns
     -------
     float
+        ``m.overshoot_pct`` where :func:`overshoot_counts` reaches the resolution, else 0.0: a
+        simulation's fraction of a count past the set point reads as no overshoot.
     """
     return 0.0 if overshoot_counts(m) < OVERSHOOT_RESOLUTION_COUNTS else m.overshoot_pct
 

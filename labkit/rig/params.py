@@ -252,14 +252,24 @@ _PARAM_COMMENTS = {
 def read_params_file(path: str | Path | None = None) -> tuple[Path, dict]:
     """A rig parameter file's path and its TOML, read as text (LabkitError naming the file if it cannot be).
 
+    Used by :func:`load_params` (the ``[rig]`` table) and by :mod:`labkit.rig.fidelity` (its
+    ``[fidelity]`` table).
+
     Parameters
     ----------
     path : str or Path, optional
-        Default: the shipped parameters (:data:`DEFAULT_PARAMS_PATH`).
+        A TOML file of rig parameters; None for the shipped one (:data:`DEFAULT_PARAMS_PATH`).
 
     Returns
     -------
     (Path, dict)
+        The file read (``path`` or the default, as a Path) and its whole TOML document, every table
+        in it, unchecked.
+
+    Raises
+    ------
+    LabkitError
+        The file is missing, unreadable, not UTF-8 or not valid TOML.
     """
     p = Path(path) if path is not None else DEFAULT_PARAMS_PATH
     try:
@@ -276,16 +286,18 @@ def load_params(path: str | Path | None = None) -> RigParams:
     Parameters
     ----------
     path : str or Path, optional
-        Default: the shipped parameters (:data:`DEFAULT_PARAMS_PATH`).
+        As for :func:`read_params_file`.
 
     Returns
     -------
     RigParams
+        Every field of the ``[rig]`` table, as a float.
 
     Raises
     ------
     LabkitError
-        Missing or unreadable file, unknown or missing keys, impossible values.
+        What :func:`read_params_file` raises; no ``[rig]`` table, a key of it that is not a field
+        of RigParams or a field it lacks, a value that is not a number or is impossible.
     """
     p, doc = read_params_file(path)
     table = doc.get("rig")
