@@ -268,30 +268,6 @@ class Verdict:
         """One number's comparison by its name (``"a2"``, ``"c0"``, ``"c1"``, ``"two_K"``); None without a law."""
         return next((d for d in self.differences if d.name == name), None)
 
-    def _rel(self, name: str, what: str) -> float:
-        d = self.difference(name)
-        return math.nan if d is None else getattr(d, what)
-
-    @property
-    def gain_error(self) -> float:
-        """c0 as identified over the design's, minus 1, fraction (NaN without a law)."""
-        return self._rel("c0", "rel_diff")
-
-    @property
-    def two_K_error(self) -> float:
-        """2K as identified over the design's, minus 1, fraction (NaN without a law)."""
-        return self._rel("two_K", "rel_diff")
-
-    @property
-    def gain_error_stderr(self) -> float:
-        """The standard error of :attr:`gain_error`, fraction (NaN without a law)."""
-        return self._rel("c0", "rel_stderr")
-
-    @property
-    def two_K_error_stderr(self) -> float:
-        """The standard error of :attr:`two_K_error`, fraction (NaN without a law)."""
-        return self._rel("two_K", "rel_stderr")
-
     @property
     def n_used(self) -> int:
         """Samples the identification used (0 without a law)."""

@@ -84,7 +84,6 @@ def test_virtual_runs_were_not_made_with_the_books_design(virtual_runs, report_d
     assert not v.made_with_design and v.tells
     assert v.off == ("c0", "c1")
     assert v.difference("c0").rel_diff == pytest.approx(report_design.c0 / book_design.c0 - 1, abs=0.006)
-    assert v.gain_error == v.difference("c0").rel_diff  # the old name, now the identified difference
 
 
 @pytest.mark.parametrize(("gain", "two_K", "off"), [(-0.03, 0, ("c0", "c1")), (0.03, 0, ("c0", "c1")),
@@ -160,7 +159,7 @@ def test_a_run_at_rest_cannot_tell(report_design, n, cause) -> None:
     assert not v.made_with_design and not v.tells
     assert v.identification is None and v.differences == () and v.shape is None
     assert v.reasons[1:] == (NotIdentified(cause=cause),) and v.not_identified == cause
-    assert math.isnan(v.gain_error) and v.n_used == 0
+    assert v.difference("c0") is None and v.n_used == 0
 
 
 def drive(controller: RigController, error, speed) -> np.ndarray:
