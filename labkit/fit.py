@@ -84,7 +84,7 @@ from labkit.errors import LabkitError, finite, positive
 from labkit.io import is_frame, table_columns
 from labkit.keys import FIT_METHODS  # the fitting methods, declared with the lab file's keys
 from labkit.metrics import first_crossing
-from labkit.units import REPORT_DRIVE_VOLTS, STEP_DRIVE_PWM, VOLTS_PER_PWM
+from labkit.units import REPORT_DRIVE_VOLTS, STEP_DRIVE_PWM, VOLTS_PER_PWM, relative_difference
 
 __all__ = [
     "FIT_METHODS",
@@ -617,7 +617,8 @@ def fit_difference(A: float, B: float, reference: StepFit) -> FitDifference:
                           "set A and B against the least-squares fit")
     dA, dB = A - reference.A_counts_per_s_per_V, B - reference.B_s
     return FitDifference(A_counts_per_s_per_V=A, B_s=B, reference=reference, dA_counts_per_s_per_V=dA, dB_s=dB,
-                         A_rel=dA / reference.A_counts_per_s_per_V, B_rel=dB / reference.B_s,
+                         A_rel=relative_difference(A, reference.A_counts_per_s_per_V),
+                         B_rel=relative_difference(B, reference.B_s),
                          A_in_stderr=abs(dA) / reference.A_stderr, B_in_stderr=abs(dB) / reference.B_stderr)
 
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from labkit.errors import LabkitError
 from labkit.law import RigController, run_arrays, verify_run
-from labkit.units import PWM_LIMIT, PWM_PER_VOLT, RAD_PER_COUNT
+from labkit.units import PWM_LIMIT, PWM_PER_VOLT, RAD_PER_COUNT, relative_difference
 
 __all__ = ["COEFFICIENTS", "CoefficientDifference", "Identification", "LawComparison", "NotIdentifiable",
            "TOLERANCE", "compare_laws", "identify_run", "is_off", "law_difference"]
@@ -362,8 +362,8 @@ class CoefficientDifference:
 
     @property
     def rel_diff(self) -> float:
-        """(identified − design)/|design|, a fraction (0.01 = 1 % larger)."""
-        return (self.identified - self.design) / abs(self.design)
+        """(identified − design)/|design|, a fraction (:func:`labkit.units.relative_difference`)."""
+        return relative_difference(self.identified, self.design)
 
     @property
     def rel_stderr(self) -> float:
@@ -436,9 +436,9 @@ class LawComparison:
         return tuple(n for n, d in zip(self.names, self.differ) if d)
 
     def rel_diff(self, name: str) -> float:
-        """(second − first)/|first| for one number, a fraction."""
+        """(second − first)/|first| for one number, a fraction (:func:`labkit.units.relative_difference`)."""
         i = self.names.index(name)
-        return (self.second[i] - self.first[i]) / abs(self.first[i])
+        return relative_difference(self.second[i], self.first[i])
 
 
 def compare_laws(first: Identification, second: Identification) -> LawComparison:

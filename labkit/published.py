@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any
 from labkit.config import lab_text
 from labkit.errors import LabkitError
 from labkit.printed import INPUTS, PRINTED, Printed
-from labkit.units import RAD_PER_COUNT, REPORT_DRIVE_VOLTS, RIG_GAIN_FACTOR, STEP_DRIVE_VOLTS
+from labkit.units import RAD_PER_COUNT, REPORT_DRIVE_VOLTS, RIG_GAIN_FACTOR, STEP_DRIVE_VOLTS, relative_difference
 
 if TYPE_CHECKING:  # pragma: no cover
     from labkit.design import Design
@@ -158,8 +158,8 @@ class Finding:
 
     @property
     def relative_difference(self) -> float:
-        """(printed − chain)/|chain|, fraction."""
-        return (self.printed.value - self.chain) / abs(self.chain)
+        """(printed − chain)/|chain|, fraction (:func:`labkit.units.relative_difference`)."""
+        return relative_difference(self.printed.value, self.chain)
 
 
 @dataclass(frozen=True)

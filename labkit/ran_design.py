@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 
 from labkit.errors import LabkitError, positive
-from labkit.units import RAD_PER_COUNT, RIG_GAIN_FACTOR
+from labkit.units import RAD_PER_COUNT, RIG_GAIN_FACTOR, relative_difference
 
 if TYPE_CHECKING:  # pragma: no cover
     from labkit.identify import Identification
@@ -257,8 +257,8 @@ class DesignDifference:
 
     @property
     def rel_diff(self) -> float:
-        """(ran − lab)/|lab|, a fraction."""
-        return (self.ran - self.lab) / abs(self.lab)
+        """(ran − lab)/|lab|, a fraction (:func:`labkit.units.relative_difference`)."""
+        return relative_difference(self.ran, self.lab)
 
 
 def design_differences(ran: RanDesign, lab_values: Mapping[str, float]) -> tuple[DesignDifference, ...]:

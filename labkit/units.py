@@ -10,6 +10,12 @@ Typing into the rig
     beside the decimals it rounds to, because it is a fact of the rig's input as the
     scales above are of its signals: every layer above may use it, none has to be imported
     for it.
+
+Relative differences
+    :func:`relative_difference` is the one formula by which a number is set against a reference
+    across the package, (value − reference)/|reference|: a run's identified law against the
+    design, the design a run ran against the lab's, the printed report against the chain, a lab's
+    A and B against a fit. It is here for the same reason: every layer uses it, the display too.
 """
 
 import math
@@ -84,3 +90,22 @@ def typed(x: float, kind: str) -> float:
     float
     """
     return typed_with(x, TYPED_DECIMALS[kind])
+
+
+def relative_difference(value: float, reference: float) -> float:
+    """How much ``value`` differs from ``reference``, as a fraction of the reference's size.
+
+    Parameters
+    ----------
+    value : float
+        The number set against the reference (identified, ran, printed, given).
+    reference : float
+        What it is measured against (the design's, the lab's, the chain's, a fit's); not zero.
+
+    Returns
+    -------
+    float
+        (value − reference)/|reference|: 0.01 is 1 % larger, also for a negative reference
+        (−0.99 against −1 is +0.01).
+    """
+    return (value - reference) / abs(reference)

@@ -294,6 +294,13 @@ class Verdict:
         return math.nan if self.identification is None else self.identification.rejected_nearer_zero_pwm
 
 
+def _design_T(controller: Any, sample_time_s: Any) -> float:
+    """The design's sample time, s, once the design's two arguments to a verdict are checked."""
+    if not isinstance(controller, RigController):
+        raise LabkitError(f"controller: expected a RigController, got {type(controller).__name__}")
+    return positive("sample_time_s", sample_time_s)
+
+
 def judge_law(identification: Identification | Exception | None, controller: RigController, *,
               sample_time_s: float, run_T_s: float) -> Verdict:
     """The verdict on a run from its identified law (:func:`judge_run` identifies it first).
@@ -301,27 +308,25 @@ def judge_law(identification: Identification | Exception | None, controller: Rig
     Parameters
     ----------
     identification : Identification, or the NotIdentifiable error (or None) of a run without one
-    controller : RigController
-        The design's controller.
-    sample_time_s : float
-        The design's sample time, s.
+    controller, sample_time_s
+        As for :func:`judge_run`.
     run_T_s : float
-        The run's sample time, s.
+        The run's sample time, s, set against ``sample_time_s``.
 
     Returns
     -------
     Verdict
+        Without a law (``identification`` not an Identification): ``tells`` False, no
+        differences, the cause in ``reasons``.
 
     Raises
     ------
     LabkitError
-        Not a controller, or an impossible sample time.
+        Not a controller, or a sample time of the design or the run that is not positive.
     """
     from labkit.identify import Identification, law_difference
 
-    if not isinstance(controller, RigController):
-        raise LabkitError(f"controller: expected a RigController, got {type(controller).__name__}")
-    design_T = positive("sample_time_s", sample_time_s)
+    design_T = _design_T(controller, sample_time_s)
     run_T = positive("run_T_s", run_T_s)
     T_check = SampleTimeCheck(run_T_s=run_T, design_T_s=design_T)
     reasons: list[Any] = [T_check]
@@ -369,9 +374,7 @@ def judge_run(run: Any, controller: RigController, *, sample_time_s: float) -> V
     """
     from labkit.identify import NotIdentifiable, identify_run
 
-    if not isinstance(controller, RigController):
-        raise LabkitError(f"controller: expected a RigController, got {type(controller).__name__}")
-    positive("sample_time_s", sample_time_s)
+    _design_T(controller, sample_time_s)  # before the identification: a wrong argument fails at once
     _, run_T, *_ = run_arrays(run)
     try:
         ident: Any = identify_run(run)

@@ -10,6 +10,7 @@ from typing import Any
 from labkit.display.numbers import Format, Number, number
 from labkit.display.tables import Note, Table, table
 from labkit.keys import DESIGN_KEYS
+from labkit.units import relative_difference
 
 __all__ = [
     "printed_format",
@@ -139,7 +140,7 @@ def lab_audit_table(audit: Any, comparison: Any) -> Table | None:
     repeats = ("zp_eq18", "z1_eq19")  # the same numbers printed again: nothing more to compare
     for p in [*audit.inputs, *(f.printed for f in audit.findings if f.key not in repeats)]:
         ours = comparison.numbers[p.key]
-        change = 0.0 if p.agrees(ours) else (ours - p.value) / abs(p.value)
+        change = 0.0 if p.agrees(ours) else relative_difference(ours, p.value)
         rows.append([audit_label(p.key), Number(p.value, printed_format(p)), _lab_cell(p.key, ours, p),
                      number(change, "change", scale=100.0)])
     return table(["quantity", "printed", "this lab", "change (%)"], rows)

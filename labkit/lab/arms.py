@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 from labkit.course import MATCH_TOLERANCE_A, MATCH_TOLERANCE_B, step_test_arm_mm
 from labkit.fit import FIT_METHODS, fit_step
 from labkit.io import read_step_test
+from labkit.units import relative_difference
 
 if TYPE_CHECKING:  # the facade imports this module: its class is named here for annotations only
     from labkit.lab.core import Lab
@@ -142,8 +143,8 @@ def match_plant(lab: Lab) -> PlantMatch:
     for path, keys, arm in _named_step_tests(lab):
         step = read_step_test(path)
         readings = [fit_step(step, method=m) for m in FIT_METHODS]
-        best = min(readings, key=lambda f: abs(lab.B / f.B_s - 1.0))
-        dA, dB = lab.A / best.A_counts_per_s_per_V - 1.0, lab.B / best.B_s - 1.0
+        best = min(readings, key=lambda f: abs(relative_difference(lab.B, f.B_s)))
+        dA, dB = relative_difference(lab.A, best.A_counts_per_s_per_V), relative_difference(lab.B, best.B_s)
         found.append(StepTestMatch(path=path, keys=keys, arm_mm=arm, method=best.method,
                                    A_counts_per_s_per_V=best.A_counts_per_s_per_V, B_s=best.B_s,
                                    A_rel_diff=dA, B_rel_diff=dB,
