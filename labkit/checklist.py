@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from labkit.course import RUN_NAME, STEP_TEST_NAME, step_test_name
+from labkit.keys import key_text
 from labkit.units import RIG_GAIN_FACTOR, TYPED_DECIMALS, typed
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -253,7 +254,7 @@ def _run_item(part: Part) -> RunItem:
     path = part.config.run_file
     named = RUN_NAME.match(path.name) if path is not None else None
     recorded = part.recorded
-    return RunItem(part=part.name, key=f"[{part.config.section}] run_file", path=path, state=part.state,
+    return RunItem(part=part.name, key=key_text(part.config.section, "run_file"), path=path, state=part.state,
                    arm_mm=part.arm_mm, course_name=bool(named and named.group(1).upper() == part.name),
                    recorded=recorded, run_ok=part.run_check.ok if recorded else None,
                    made_with_design=part.made_with_design)
@@ -264,13 +265,13 @@ def _step_items(lab: Lab) -> tuple[StepTestItem, ...]:
     d = lab.config.design
     if d.step_file is not None:
         arm = lab.design_arm_mm
-        items.append(StepTestItem("design", "[design] step_file", arm, step_test_name(arm), d.step_file,
+        items.append(StepTestItem("design", key_text("design", "step_file"), arm, step_test_name(arm), d.step_file,
                                   d.step_file.is_file()))
     for part in (lab.part_a, lab.part_b):
         own = part.config.step_file
         if own is None and part.on_design_arm:
             continue  # the design's own step test is this arm's
-        items.append(StepTestItem(part.config.section, f"[{part.config.section}] step_file", part.arm_mm,
+        items.append(StepTestItem(part.config.section, key_text(part.config.section, "step_file"), part.arm_mm,
                                   step_test_name(part.arm_mm), own, own is not None and own.is_file()))
     return tuple(items)
 

@@ -69,6 +69,7 @@ from pathlib import Path
 from typing import Any
 
 from labkit.errors import LabkitError
+from labkit.keys import DESIGN_KEYS, PART_KEYS, key_text
 
 __all__ = ["COLUMNS", "CSV_NAME", "HTML_NAME", "LAB_VERDICTS", "MAX_FILE_BYTES", "SAME_RUN_COUNTS", "SAME_RUN_PWM",
            "ClassCheck", "HandIn", "Outcome", "RunTrace", "check_class", "check_lab", "csv_text", "find_hand_ins",
@@ -140,10 +141,8 @@ def _inside(path: Path, folder: Path) -> bool:
 
 def _file_keys() -> tuple[tuple[str, str], ...]:
     """The lab file's keys that name files: [design]'s file keys, and [part_a]/[part_b]'s."""
-    from labkit.config import DESIGN_KEYS
-
     design = tuple(("design", k.key) for k in DESIGN_KEYS if k.kind == "file")
-    return design + tuple((s, k) for s in PARTS for k in ("run_file", "step_file"))
+    return design + tuple((s, k.key) for s in PARTS for k in PART_KEYS if k.kind == "file")
 
 
 def named_files(lab_file: Path) -> tuple[tuple[str, Path], ...]:
@@ -180,7 +179,7 @@ def named_files(lab_file: Path) -> tuple[tuple[str, Path], ...]:
         raw = table.get(key) if isinstance(table, dict) else None
         if not isinstance(raw, str) or not raw.strip():
             continue
-        where = f"{LAB_FILE}: [{section}] {key} = {raw!r}"
+        where = f"{LAB_FILE}: {key_text(section, key)} = {raw!r}"
         given = Path(raw)
         if given.is_absolute():
             raise LabkitError(f"{where}: an absolute path (name a file in the folder of {LAB_FILE})")
@@ -193,7 +192,7 @@ def named_files(lab_file: Path) -> tuple[tuple[str, Path], ...]:
             raise LabkitError(f"{where}: not a regular file")
         if path.is_file() and path.stat().st_size > MAX_FILE_BYTES:
             raise LabkitError(f"{where}: larger than {MAX_FILE_BYTES // 1_000_000} MB (expected a lab data file)")
-        found.append((f"[{section}] {key}", path))
+        found.append((key_text(section, key), path))
     return tuple(found)
 
 

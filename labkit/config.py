@@ -47,9 +47,10 @@ import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from types import MappingProxyType
 
 from labkit.errors import LabkitError, positive
-from labkit.keys import DESIGN_KEYS, FIT_METHODS, PART_KEYS, SECTIONS, STUDENT_KEYS, LabKey
+from labkit.keys import DESIGN_KEYS, FIT_METHODS, PART_KEYS, SECTIONS, STUDENT_KEYS, LabKey, key_text
 
 __all__ = ["DESIGN_KEYS", "DEFAULT_LAB", "SHIPPED_LAB_TOML", "SHIPPED_PROFILE", "DesignConfig", "LabConfig", "PartConfig", "StudentConfig", "change_design", "config_path", "design_key", "lab_text", "load_lab"]
 
@@ -210,7 +211,7 @@ class PartConfig:
             raise LabkitError(f"{self.lab_path}: [{self.section}] names no run_file; record the run and name it there")
         if not self.run_file.is_file():
             raise LabkitError(
-                f"{self.lab_path}: [{self.section}] run_file: no such file ({self.run_file});"
+                f"{self.lab_path}: {key_text(self.section, 'run_file')}: no such file ({self.run_file});"
                 " record the run, or point the key at it"
             )
         return self.run_file
@@ -274,7 +275,7 @@ def config_path(path: str | os.PathLike | None = None) -> Path:
 
 
 def _value(file: Path, section: str, key: str, raw: object, kind: type) -> object:
-    where = f"{file}: [{section}] {key}"
+    where = f"{file}: {key_text(section, key)}"
     if kind is str:
         if not isinstance(raw, str) or not raw.strip():
             raise LabkitError(f"{where}: expected a non-empty string, got {raw!r}")
@@ -292,7 +293,7 @@ def _path(file: Path, name: str) -> Path:
 def _file(file: Path, section: str, key: str, name: str) -> Path:
     path = _path(file, name)
     if not path.is_file():
-        raise LabkitError(f"{file}: [{section}] {key} = {name!r}: no such file ({path})")
+        raise LabkitError(f"{file}: {key_text(section, key)} = {name!r}: no such file ({path})")
     return path
 
 
@@ -344,9 +345,16 @@ def _design_value(k: LabKey, raw: object, where: str, folder: Path, eq: str = " 
     return path
 
 
+#: The lab file's [design] key that holds each field of :class:`DesignConfig` (as :mod:`labkit.keys` declares it).
+_KEY_OF_FIELD = MappingProxyType({k.field: k.key for k in DESIGN_KEYS})
+
+
 @dataclass(frozen=True)
 class PlantKeys:
     """How a source of design values names the plant's, in the messages of :func:`check_plant_source`.
+
+    The defaults are the lab file's: the [design] keys that hold the plant's fields of
+    :class:`DesignConfig`, as :mod:`labkit.keys` declares them.
 
     Attributes
     ----------
@@ -359,12 +367,12 @@ class PlantKeys:
         The words for a plant that is not given (``"missing key 'step_file'"``).
     """
 
-    A: str = "A"
-    B: str = "B"
-    step_file: str = "step_file"
-    fit: str = "fit"
+    A: str = _KEY_OF_FIELD["A_counts_per_s_per_V"]
+    B: str = _KEY_OF_FIELD["B_s"]
+    step_file: str = _KEY_OF_FIELD["step_file"]
+    fit: str = _KEY_OF_FIELD["fit"]
     assign: str = " = "
-    missing: str = "missing key 'step_file'"
+    missing: str = f"missing key {_KEY_OF_FIELD['step_file']!r}"
 
 
 def check_plant_source(where: str, *, A: object, B: object, step_file: object, fit: str | None,
@@ -419,7 +427,7 @@ def _checked_design(d: DesignConfig, where: str, fit_given: bool) -> DesignConfi
 
 
 def _design(file: Path, d: dict[str, object]) -> DesignConfig:
-    values = {k.field: _design_value(k, d[k.key], f"{file}: [design] {k.key}", file.parent)
+    values = {k.field: _design_value(k, d[k.key], f"{file}: {key_text('design', k.key)}", file.parent)
               for k in DESIGN_KEYS if k.key in d}
     return _checked_design(DesignConfig(**{"step_file": None, **values}), f"{file}: [design] ", "fit" in d)
 
@@ -525,7 +533,7 @@ def lab_text(*, comment: str = "", **sections: Mapping[str, object] | None) -> s
         lines.append(f"[{section}]")
         for k in declared:
             if values.get(k.key) is not None:
-                text = _toml_value(f"lab_text: [{section}] {k.key}", values[k.key])
+                text = _toml_value(f"lab_text: {key_text(section, k.key)}", values[k.key])
                 unit = f"  # {k.unit}" if k.unit and isinstance(values[k.key], (int, float)) else ""
                 lines.append(f"{k.key} = {text}{unit}")
     return "\n".join(lines) + "\n"

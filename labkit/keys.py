@@ -10,7 +10,9 @@ here:
 - the command line (:mod:`labkit.cli`) makes its design options (``--sample-time`` ...) from
   the keys that have one, with their metavar and help;
 - :mod:`labkit.display` writes a key's value in its format kind, names it by its label, and
-  writes a value changed in code back as its option.
+  writes a value changed in code back as its option;
+- the checklist, the lab's checks and their messages name a key as ``"[part_a] run_file"``
+  by :func:`key_text`, which refuses a key that is not declared here.
 
 This module is at the bottom of the package: it imports nothing of labkit, so that the
 display, which must not import the lab file's reader, and the command line, which starts
@@ -22,7 +24,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from types import MappingProxyType
 
-__all__ = ["DESIGN_KEYS", "FIT_METHODS", "LabKey", "PART_KEYS", "SECTIONS", "STUDENT_KEYS", "design_option_keys"]
+__all__ = ["DESIGN_KEYS", "FIT_METHODS", "LabKey", "PART_KEYS", "SECTIONS", "STUDENT_KEYS", "declared", "design_option_keys",
+           "key_text"]
 
 #: The fitting methods of a step test: the report's reading of the plot, and least squares.
 FIT_METHODS = ("graphical", "lsq")
@@ -117,3 +120,53 @@ SECTIONS = MappingProxyType({"design": DESIGN_KEYS, "part_a": PART_KEYS, "part_b
 def design_option_keys() -> tuple[LabKey, ...]:
     """The [design] keys the command line takes as options, in their order."""
     return tuple(k for k in DESIGN_KEYS if k.option)
+
+
+def declared(section: str, key: str) -> LabKey:
+    """The declaration of the key ``key`` of the lab file's section ``section``.
+
+    Parameters
+    ----------
+    section : str
+        ``"design"``, ``"part_a"``, ``"part_b"`` or ``"student"`` (:data:`SECTIONS`).
+    key : str
+        The key's name in the lab file (not an alias).
+
+    Returns
+    -------
+    LabKey
+
+    Raises
+    ------
+    ValueError
+        A section or key that is not declared: a slip in the code that names it (a lab file's
+        own unknown keys are refused by :mod:`labkit.config`, with a LabkitError).
+    """
+    keys = SECTIONS.get(section)
+    if keys is None:
+        raise ValueError(f"no section [{section}] is declared; expected one of {', '.join(SECTIONS)}")
+    found = next((k for k in keys if k.key == key), None)
+    if found is None:
+        raise ValueError(f"[{section}] declares no key {key!r}; expected one of {', '.join(k.key for k in keys)}")
+    return found
+
+
+def key_text(section: str, key: str) -> str:
+    """``"[section] key"``: how the checklist, the lab's checks and their messages name a declared key.
+
+    Parameters
+    ----------
+    section, key : str
+        As for :func:`declared`.
+
+    Returns
+    -------
+    str
+        ``"[part_a] run_file"`` for ``("part_a", "run_file")``.
+
+    Raises
+    ------
+    ValueError
+        As :func:`declared`.
+    """
+    return f"[{section}] {declared(section, key).key}"

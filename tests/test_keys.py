@@ -58,3 +58,20 @@ def test_the_required_keys_are_the_documented_ones_and_refused_by_name_when_miss
     (tmp_path / "lab.toml").write_text(text, encoding="utf-8")
     with pytest.raises(LabkitError, match=r"\[design\] missing key 'tau'"):
         config.load_lab(tmp_path / "lab.toml")
+
+
+def test_a_declared_key_is_named_with_its_section_and_an_undeclared_one_is_refused():
+    assert keys.key_text("part_a", "run_file") == "[part_a] run_file"
+    assert [keys.key_text(s, k.key) for s, ks in keys.SECTIONS.items() for k in ks][:1] == ["[design] step_file"]
+    with pytest.raises(ValueError, match=r"\[design\] declares no key 'run_file'"):
+        keys.key_text("design", "run_file")
+    with pytest.raises(ValueError, match="no section"):
+        keys.key_text("part_c", "run_file")
+
+
+def test_the_plant_source_is_named_by_the_declared_design_keys():
+    names = config.PlantKeys()
+    by_field = {k.field: k.key for k in keys.DESIGN_KEYS}
+    assert (names.A, names.B, names.step_file, names.fit) == (
+        by_field["A_counts_per_s_per_V"], by_field["B_s"], by_field["step_file"], by_field["fit"])
+    assert repr(names.step_file) in names.missing

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 from labkit.course import MATCH_TOLERANCE_A, MATCH_TOLERANCE_B, step_test_arm_mm
 from labkit.fit import FIT_METHODS, fit_step
 from labkit.io import read_step_test
+from labkit.keys import key_text
 from labkit.units import relative_difference
 
 if TYPE_CHECKING:  # the facade imports this module: its class is named here for annotations only
@@ -106,12 +107,12 @@ def _named_step_tests(lab: Lab) -> list[tuple[Path, tuple[str, ...], float | Non
     d = lab.config.design
     if d.step_file is not None:
         arm = d.arm_mm if d.arm_mm is not None else step_test_arm_mm(d.step_file.name)
-        found[d.step_file] = [["[design] step_file"], arm]
+        found[d.step_file] = [[key_text("design", "step_file")], arm]
     for part in (lab.config.part_a, lab.config.part_b):
         if part is None or part.step_file is None:
             continue
         entry = found.setdefault(part.step_file, [[], part.arm_mm])
-        entry[0].append(f"[{part.section}] step_file")
+        entry[0].append(key_text(part.section, "step_file"))
         if entry[1] is None:
             entry[1] = part.arm_mm
     return [(path, tuple(keys), arm) for path, (keys, arm) in found.items()]

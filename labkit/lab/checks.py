@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from labkit.course import MATCH_TOLERANCE_A, MATCH_TOLERANCE_B, step_test_arm_mm
+from labkit.keys import key_text
 from labkit.rig import shipped_file, shipped_run_arm_mm
 
 if TYPE_CHECKING:  # the facade and the Part import this module: their classes are named here for annotations only
@@ -221,7 +222,7 @@ def _plant_checks(lab: Lab, where: str) -> Iterator[Check]:
     if d_step is not None and match.matched is not None and match.matched.path != d_step:
         named = step_test_arm_mm(d_step.name)
         yield Check(name="design step test", ok=False,
-                    message=f"{where}[design] step_file {d_step.name} is not the step test that A and B match"
+                    message=f"{where}{key_text('design', 'step_file')} {d_step.name} is not the step test that A and B match"
                             f" ({match.matched.path.name}, {_mm(match.matched.arm_mm)})"
                             + (f"; its name says the {named:g} mm arm" if named is not None else ""))
 
@@ -233,7 +234,7 @@ def _step_name_checks(lab: Lab, where: str) -> Iterator[Check]:
         named = step_test_arm_mm(d.step_file.name)
         if named is not None and not math.isclose(named, d.arm_mm):
             yield Check(name="design step test", ok=False,
-                        message=f"{where}[design] arm_mm = {d.arm_mm:g}, but its step_file {d.step_file.name}"
+                        message=f"{where}{key_text('design', 'arm_mm')} = {d.arm_mm:g}, but its step_file {d.step_file.name}"
                                 f" is named for the {named:g} mm arm")
     for part in (lab.config.part_a, lab.config.part_b):
         if part is None or part.step_file is None:
@@ -241,23 +242,23 @@ def _step_name_checks(lab: Lab, where: str) -> Iterator[Check]:
         named = step_test_arm_mm(part.step_file.name)
         if named is not None and not math.isclose(named, part.arm_mm):
             yield Check(name=f"{part.section} step test", ok=False,
-                        message=f"{where}[{part.section}] step_file {part.step_file.name} is named for the"
-                                f" {named:g} mm arm, but [{part.section}] arm_mm = {part.arm_mm:g}")
+                        message=f"{where}{key_text(part.section, 'step_file')} {part.step_file.name} is named for the"
+                                f" {named:g} mm arm, but {key_text(part.section, 'arm_mm')} = {part.arm_mm:g}")
 
 
 def _design_arm_check(lab: Lab, where: str) -> Check:
     """The design's arm against Part A's."""
     arm, a = lab.design_arm, lab.part_a
     told_by = arm.step_file.name if arm.step_file else ""
-    how = {"arm_mm": "[design] arm_mm", "step_file": f"its step test {told_by}", "match": f"A and B match {told_by}",
+    how = {"arm_mm": key_text("design", "arm_mm"), "step_file": f"its step test {told_by}", "match": f"A and B match {told_by}",
            "part_a": "Part A's arm", "none": ""}[arm.source]
     if a.on_design_arm:
         return Check(name="design arm", ok=True,
                      message=f"{where}the design is made for Part A's arm, {arm.arm_mm:g} mm ({how})")
     message = (f"{where}the design is made for the {arm.arm_mm:g} mm arm ({how}), but Part A's run is on the"
-               f" {a.arm_mm:g} mm arm ([part_a] arm_mm)")
+               f" {a.arm_mm:g} mm arm ({key_text('part_a', 'arm_mm')})")
     message += (f"; Part A is simulated on its own arm's plant, from {a.config.step_file.name}" if a.own_step
-                else "; the lab names no step test of Part A's arm ([part_a] step_file), so Part A is"
+                else f"; the lab names no step test of Part A's arm ({key_text('part_a', 'step_file')}), so Part A is"
                      " simulated on the design plant, of the other arm")
     return Check(name="design arm", ok=False, message=message)
 
@@ -268,11 +269,11 @@ def _run_checks(lab: Lab, part: Part, where: str) -> Iterator[Check]:
     name = f"{cfg.section} run"
     if rc.file_missing:
         hint = f"; did you mean {rc.close_name}?" if rc.close_name else ""
-        yield Check(name=name, ok=False, message=f"{where}[{cfg.section}] run_file {cfg.run_file.name}: no such"
+        yield Check(name=name, ok=False, message=f"{where}{key_text(cfg.section, 'run_file')} {cfg.run_file.name}: no such"
                                                  f" file in {cfg.run_file.parent}{hint}")
     if not rc.recorded:
         return
-    run = f"{where}[{cfg.section}] run_file {cfg.run_file.name}"
+    run = f"{where}{key_text(cfg.section, 'run_file')} {cfg.run_file.name}"
     if not rc.sample_time_ok:
         yield Check(name=name, ok=False, message=f"{run} was logged at a sample time of {1000 * rc.sample_time_s:g}"
                                                  f" ms, the design's is {1000 * lab.T_s:g} ms")
@@ -280,8 +281,8 @@ def _run_checks(lab: Lab, part: Part, where: str) -> Iterator[Check]:
         how = (f"from {rc.setpoint_difference_s:g} s on" if rc.setpoint_difference_s is not None
                else f"{rc.n_samples} samples against {rc.n_profile}")
         yield Check(name=name, ok=False, message=f"{run} does not follow the lab's set-point profile"
-                                                 f" {lab.setpoints.path.name} ({how}; [design] setpoint_file)")
+                                                 f" {lab.setpoints.path.name} ({how}; {key_text('design', 'setpoint_file')})")
     if rc.arm_ok is False:
         whose = "the virtual rig's" if rc.known_kind == "virtual" else "the course's measured"
         yield Check(name=name, ok=False, message=f"{run} is {whose} run {rc.known_as} on the {rc.made_on_arm_mm:g}"
-                                                 f" mm arm, but [{cfg.section}] arm_mm = {part.arm_mm:g}")
+                                                 f" mm arm, but {key_text(cfg.section, 'arm_mm')} = {part.arm_mm:g}")

@@ -17,6 +17,7 @@ import numpy as np
 
 from labkit.config import DESIGN_KEYS, SHIPPED_PROFILE, LabConfig, load_lab
 from labkit.io import read_profile
+from labkit.keys import key_text
 from labkit.rig import is_virtual
 from labkit.rig.params import DEFAULT_PARAMS_PATH
 
@@ -122,7 +123,7 @@ def lab_files(lab: Lab) -> tuple[NamedFile, ...]:
         part = getattr(lab, section)
         return part.run if key == "run_file" else part.step
 
-    return tuple(_named(role, f"[{section}] {key}", path, lambda s=section, k=key: read(s, k))
+    return tuple(_named(role, key_text(section, key), path, lambda s=section, k=key: read(s, k))
                  for role, section, key, path in _named_in(lab.config))
 
 

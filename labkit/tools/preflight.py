@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import argparse
 import ast
-import dataclasses
 import json
 import re
 import sys
@@ -36,6 +35,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from labkit.errors import LabkitError, LabkitWarning
+from labkit.keys import SECTIONS, key_text
 
 EXIT_MISTAKE = 2
 
@@ -218,10 +218,10 @@ def _in_lab_file(lab, message: str) -> str:
         config = getattr(lab.config, section, None)
         if config is None:
             continue
-        for field in dataclasses.fields(config):
-            value = getattr(config, field.name)
-            if field.name.endswith("_file") and isinstance(value, Path) and str(value) in message:
-                return f"{lab_file}: [{section}] {field.name}: {message}"
+        for k in SECTIONS[section]:
+            value = getattr(config, k.field)
+            if k.kind == "file" and isinstance(value, Path) and str(value) in message:
+                return f"{lab_file}: {key_text(section, k.key)}: {message}"
     return f"{lab_file}: {message}"
 
 
