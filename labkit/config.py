@@ -77,8 +77,8 @@ arm_mm = 335
 
 #: The folder of the shipped files, the package data ``labkit.shipped`` (``data/`` in the project), found by
 #: the import system (importlib.resources would import zipfile and tempfile for it, a tenth of the command
-#: line's start-up).
-SHIPPED_DIR = Path(importlib.util.find_spec("labkit.shipped").submodule_search_locations[0])
+#: line's start-up); resolved, as the lab file's paths are, so that the book names both alike.
+SHIPPED_DIR = Path(importlib.util.find_spec("labkit.shipped").submodule_search_locations[0]).resolve()
 #: The shipped lab file (virtual-rig data, package data ``labkit.shipped``), used when nothing else is named.
 DEFAULT_LAB = SHIPPED_DIR / "lab.toml"
 #: The shipped set-point profile (the course's INPUT.TXT levels), the default ``[design] setpoint_file``.

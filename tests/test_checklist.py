@@ -101,7 +101,7 @@ def test_a_lab_before_its_session_lists_its_runs_and_step_test_to_record(before)
     # Part A's arm is not the design's and the lab names no step test of it: the course's ROT445.M, to record
     assert [(s.use, s.key, s.course_file, s.named) for s in c.step_tests_to_record] == [
         ("part_a", "[part_a] step_file", "ROT445.M", False)]
-    rows = display.record_table(c).rows
+    rows = display.record_table(c, before.project_folder).rows
     assert [r[-1] for r in rows] == ["recorded", "to record", "recorded", "not found", "to record"]
     assert rows[1][0] == "ROT445.M" and rows[3][1] == "`[part_a] run_file`"
     assert c.profile.duration_s == pytest.approx(2000 * 0.005)

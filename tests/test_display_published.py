@@ -17,7 +17,7 @@ from labkit import Lab, display, published
 from labkit.display.files import LINE_CHARACTERS
 from labkit.display.published import audit_label, CAUSE_WORDS, printed_format
 from labkit.errors import LabkitError
-from labkit.lab import changed_in_code, file_origins, lab_files
+from labkit.lab import changed_in_code, file_origins, lab_files, project_folder
 from labkit.verdict import TOLERANCE
 
 SHIPPED = Path(str(resources.files("labkit.shipped")))
@@ -34,15 +34,27 @@ def _sections(design: dict, part_a_arm: int = 445, run_a: Path = SHIPPED / "A_VI
 
 
 # ---------------------------------------------------------------- the lab's files (chapter 0) and the rig's scales
-def test_paths_are_shown_from_the_project_folder(tmp_path, monkeypatch):
-    project = tmp_path / "project"
+def test_the_project_folder_is_the_nearest_with_a_toc_and_paths_are_shown_from_it(tmp_path, monkeypatch):
+    project = (tmp_path / "project").resolve()
     (project / "book").mkdir(parents=True)
     (project / "_toc.yml").write_text("root: x\n", encoding="utf-8")
     monkeypatch.chdir(project / "book")  # a chapter runs in book/
-    assert display.path(project / "data" / "lab.toml") == "data/lab.toml"
-    assert display.path(tmp_path / "elsewhere.toml") == str((tmp_path / "elsewhere.toml").resolve())
+    assert project_folder() == project == Lab.load().project_folder
+    assert project_folder(project) == project
+    assert display.path(project / "data" / "lab.toml", project) == "data/lab.toml"
+    elsewhere = tmp_path.resolve() / "elsewhere.toml"
+    assert display.path(elsewhere, project) == str(elsewhere)
     monkeypatch.chdir(tmp_path)  # no project folder above: absolute
-    assert display.path(project / "data" / "lab.toml") == str((project / "data" / "lab.toml").resolve())
+    assert project_folder() is None is Lab.load().project_folder
+    assert display.path(project / "data" / "lab.toml", None) == str(project / "data" / "lab.toml")
+
+
+def test_the_display_names_a_path_without_looking_at_the_disk(tmp_path, monkeypatch):
+    """No file, no working folder: the same text wherever it is asked for."""
+    root = Path("/nowhere/project")
+    shown = display.path(root / "data" / "lab.toml", root)
+    monkeypatch.chdir(tmp_path)
+    assert shown == display.path(root / "data" / "lab.toml", root) == "data/lab.toml"
 
 
 def test_the_rigs_scales_come_from_labkit_units():
@@ -56,7 +68,7 @@ def test_the_rigs_scales_come_from_labkit_units():
 
 def test_the_files_table_has_a_row_per_file_the_lab_names():
     lab = Lab.load()
-    t = display.files_table(lab_files(lab))
+    t = display.files_table(lab_files(lab), lab.project_folder)
     assert [r[0] for r in t.rows] == [f.role for f in lab_files(lab)] == [
         "design step test", "Part A run", "Part B run", "Part B step test"]
     assert t.rows[0][1:] == ("data/ROT445.M", "step test", "720", "2", "yes")  # Δt = 2 ms, 720 rows (rig-facts)
@@ -73,7 +85,7 @@ def test_file_origins_tell_the_virtual_the_other_and_the_missing_files(tmp_path,
     o = file_origins(lab)
     assert o == type(o)(virtual=("Part B run", "Part B step test"), other=("design step test",),
                         missing=("Part A run",))
-    row = next(r for r in display.files_table(lab_files(lab)).rows if r[0] == "Part A run")
+    row = next(r for r in display.files_table(lab_files(lab), lab.project_folder).rows if r[0] == "Part A run")
     assert row[2:] == ("to record", "–", "–", "–")
 
 
@@ -182,7 +194,7 @@ def test_lab_file_shows_the_file_and_changed_values_name_what_code_changed():
 
 def _commands(lab):
     """The commands a lab's chapter 9 shows."""
-    return display.commands(lab.config, changed_in_code(lab), lab.plant_given)
+    return display.commands(lab.config, changed_in_code(lab), lab.plant_given, lab.project_folder)
 
 
 def _command_lines(block) -> list[str]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from labkit.display.files import path
@@ -73,12 +74,15 @@ def record_state(item: Any) -> str:
     return "recorded" if item.exists else "to record"
 
 
-def record_table(checklist: Any) -> Table:
+def record_table(checklist: Any, root: Path | None) -> Table:
     """The files a lab session records: the step tests, then Part A's and Part B's runs.
 
     Parameters
     ----------
     checklist : labkit.checklist.Checklist
+    root : Path or None
+        The project folder the files are named from (:attr:`labkit.lab.Lab.project_folder`), as
+        for :func:`labkit.display.path`.
 
     Returns
     -------
@@ -89,9 +93,9 @@ def record_table(checklist: Any) -> Table:
     """
     rows = []
     for s in checklist.step_tests:
-        shown = path(s.path) if s.path is not None else s.course_file
+        shown = path(s.path, root) if s.path is not None else s.course_file
         rows.append((shown, f"`{s.key}`", None if s.arm_mm is None else number(s.arm_mm, "arm"), record_state(s)))
     for r in checklist.runs:
-        shown = path(r.path) if r.path is not None else "–"
+        shown = path(r.path, root) if r.path is not None else "–"
         rows.append((shown, f"`{r.key}`", number(r.arm_mm, "arm"), record_state(r)))
     return table(("file", "key", "arm (mm)", "state"), rows)

@@ -27,29 +27,24 @@ __all__ = [
 ]
 
 
-def _project_folder() -> Path | None:
-    """The book's project folder: the nearest folder at or above the working one that holds _toc.yml."""
-    here = Path.cwd().resolve()
-    return next((f for f in (here, *here.parents) if (f / "_toc.yml").is_file()), None)
-
-
-def path(p: Any) -> Text:
-    """A file as the book names it: relative to the project folder when it is inside it, else absolute.
-
-    The project folder is the nearest folder at or above the working folder that holds
-    ``_toc.yml`` (a chapter runs in ``book/``, so that is the book's own folder).
+def path(p: Any, root: Path | None) -> Text:
+    """A file as the book names it: relative to the project folder when it is inside it, else as it is.
 
     Parameters
     ----------
     p : path-like
+        The file, absolute and resolved as the lab gives its files (``lab.config.path``,
+        ``part.config.run_file``).
+    root : Path or None
+        The project folder, resolved (:attr:`labkit.lab.Lab.project_folder`); None outside a
+        book: every file is named by its absolute path.
 
     Returns
     -------
     Text
-        ``data/lab.toml``, or ``/tmp/lab.toml`` for a file elsewhere.
+        ``data/lab.toml``, or ``/tmp/lab.toml`` for a file outside ``root``.
     """
-    full = Path(p).expanduser().resolve()
-    root = _project_folder()
+    full = Path(p)
     if root is not None and full.is_relative_to(root):
         return Text(full.relative_to(root).as_posix())
     return Text(str(full))
@@ -112,13 +107,15 @@ def scales() -> Scales:
 _KIND_NAMES = {"step": "step test", "run": "closed-loop run"}
 
 
-def files_table(files: Sequence[Any]) -> Table:
+def files_table(files: Sequence[Any], root: Path | None) -> Table:
     """The data files a lab names: role, file, kind, rows, sample time, virtual?
 
     Parameters
     ----------
     files : sequence of labkit.lab.NamedFile
         The lab's files (:func:`labkit.lab.lab_files`).
+    root : Path or None
+        The project folder the files are named from, as for :func:`path`.
 
     Returns
     -------
@@ -130,10 +127,10 @@ def files_table(files: Sequence[Any]) -> Table:
     rows = []
     for f in files:
         if not f.exists:
-            rows.append((f.role, path(f.path), "to record", None, None, None))
+            rows.append((f.role, path(f.path, root), "to record", None, None, None))
             continue
         T = None if f.sample_time_s is None else number(f.sample_time_s, "T")
-        rows.append((f.role, path(f.path), _KIND_NAMES.get(f.kind, f.kind), f.rows, T, "yes" if f.virtual else "no"))
+        rows.append((f.role, path(f.path, root), _KIND_NAMES.get(f.kind, f.kind), f.rows, T, "yes" if f.virtual else "no"))
     return table(("role", "file", "kind", "rows", "sampling (ms)", "virtual?"), rows)
 
 
@@ -191,10 +188,10 @@ def lab_file(lab_path: Path | None) -> Block:
 LINE_CHARACTERS = 68
 
 
-def commands(config: Any, changes: Mapping[str, Any], plant_given: bool) -> Block:
+def commands(config: Any, changes: Mapping[str, Any], plant_given: bool, root: Path | None) -> Block:
     """The command lines that give this lab's design and check its runs, with its own paths.
 
-    Paths are written as :func:`path` writes them (from the project folder, where the
+    Paths are written as :func:`path` writes them (from the project folder ``root``, where the
     commands are run, when they are inside it). Values changed in code become options,
     which override the lab file's (each key's option: :data:`labkit.keys.DESIGN_KEYS`). A line longer than :data:`LINE_CHARACTERS` is continued
     with a backslash, one option a line.
@@ -209,6 +206,8 @@ def commands(config: Any, changes: Mapping[str, Any], plant_given: bool) -> Bloc
     plant_given : bool
         The lab gives its plant as A and B (``lab.plant_given``): a step test changed in
         code is then not fitted, and not named on the command line.
+    root : Path or None
+        The project folder (:attr:`labkit.lab.Lab.project_folder`), as for :func:`path`.
 
     Returns
     -------
@@ -218,18 +217,18 @@ def commands(config: Any, changes: Mapping[str, Any], plant_given: bool) -> Bloc
     """
     if config.path is None:
         raise LabkitError("a lab given by its values alone (Lab.from_values) has no lab file for --config")
-    options = [("--config", str(path(config.path)))]
+    options = [("--config", str(path(config.path, root)))]
     for key, value in changes.items():
         k = _DESIGN_KEYS.get(key)
         if k is not None and k.option:
             options.append((k.option, format(value, ".10g") if isinstance(value, float) else str(value)))
     step = changes.get("step_file") if not plant_given else None
-    step_words = [str(path(step))] if step else []
+    step_words = [str(path(step, root))] if step else []
     lines = [(["labkit", "design", *step_words], options)]
     for part in (config.part_a, config.part_b):
         if part.run_file is None:  # no run named yet: nothing to verify
             continue
-        lines.append((["labkit", "verify-run", str(path(part.run_file))],
+        lines.append((["labkit", "verify-run", str(path(part.run_file, root))],
                       ([("--step-file", step_words[0])] if step else []) + options))
 
     def command(words: list[str], pairs: list[tuple[str, str]]) -> str:

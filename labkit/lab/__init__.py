@@ -44,7 +44,7 @@ from labkit.lab.arms import DesignArm, PlantMatch, StepTestMatch
 from labkit.lab.checks import Check, RunCheck
 from labkit.lab.core import Lab, RigInputs
 from labkit.lab.files import (DIGEST_PREFIX, FileOrigins, NamedFile, ReportFile, Setpoints, changed_in_code,
-                              file_origins, file_sha256, input_files, lab_files, report_files)
+                              file_origins, file_sha256, input_files, lab_files, project_folder, report_files)
 from labkit.lab.part import MEASURED_ON, PART_STATES, Part, StepSignals
 from labkit.lab.prediction import PredictedSteps, Prediction
 from labkit.lab.whatifs import design_on, plant_choices, rival_designs
@@ -52,4 +52,5 @@ from labkit.lab.whatifs import design_on, plant_choices, rival_designs
 __all__ = ["DIGEST_PREFIX", "MATCH_TOLERANCE_A", "MATCH_TOLERANCE_B", "MEASURED_ON", "PART_STATES", "Check", "DesignArm",
            "FileOrigins", "Lab", "NamedFile", "Part", "PlantMatch", "PredictedSteps", "Prediction", "ReportFile",
            "RigInputs", "RunCheck", "Setpoints", "StepSignals", "StepTestMatch", "changed_in_code", "design_on",
-           "file_origins", "file_sha256", "input_files", "lab_files", "plant_choices", "report_files", "rival_designs"]
+           "file_origins", "file_sha256", "input_files", "lab_files", "plant_choices", "project_folder", "report_files",
+           "rival_designs"]

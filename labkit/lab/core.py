@@ -14,6 +14,7 @@ import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
+from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
@@ -24,7 +25,7 @@ from labkit.fit import FIT_METHODS, StepFit, fit_step
 from labkit.io import LabFile, read_profile, read_step_test
 from labkit.lab.arms import DesignArm, PlantMatch, find_design_arm, match_plant
 from labkit.lab.checks import Check, lab_checks
-from labkit.lab.files import Setpoints, read_only
+from labkit.lab.files import Setpoints, project_folder, read_only
 from labkit.lab.part import Part
 from labkit.law import RigController
 from labkit.plant import VelocityPlant
@@ -327,6 +328,15 @@ class Lab:
         profile = read_profile(given if given is not None else SHIPPED_PROFILE)
         return Setpoints(counts=read_only(profile.column("setpoint_counts")),
                          path=given if given is not None else SHIPPED_PROFILE, shipped=given is None)
+
+    @property
+    def project_folder(self) -> Path | None:
+        """The folder the book names the lab's files from (:func:`labkit.lab.files.project_folder`), None outside a book.
+
+        Looked for from the working folder each time it is asked for, as the display is given it
+        (``display.path(lab.config.path, lab.project_folder)``).
+        """
+        return project_folder()
 
     # --- which arm the design plant belongs to, and the lab's inputs checked against each other
 

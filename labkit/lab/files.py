@@ -3,6 +3,8 @@
 :class:`Setpoints` is :attr:`labkit.lab.Lab.setpoints`; :func:`lab_files` lists the data files a
 lab names and what each holds, :func:`file_origins` which are the virtual rig's, and
 :func:`changed_in_code` the design values a lab changes from its lab file's.
+:func:`project_folder` (:attr:`labkit.lab.Lab.project_folder`) is the folder the book names files
+from, which the display is given (it does not look at the disk itself).
 """
 
 from __future__ import annotations
@@ -25,7 +27,31 @@ if TYPE_CHECKING:  # the facade imports this module: its class is named here for
     from labkit.lab.core import Lab
 
 __all__ = ["DIGEST_PREFIX", "FileOrigins", "NamedFile", "ReportFile", "Setpoints", "changed_in_code", "file_origins",
-           "file_sha256", "input_files", "lab_files", "report_files"]
+           "file_sha256", "input_files", "lab_files", "project_folder", "report_files"]
+
+#: The file that marks the book's project folder (the book's table of contents).
+TOC_FILE = "_toc.yml"
+
+
+def project_folder(start: str | os.PathLike | None = None) -> Path | None:
+    """The book's project folder: the nearest folder at or above ``start`` that holds ``_toc.yml``.
+
+    A chapter runs in ``book/``, the command line and ``make`` in the project's own folder: from
+    either, this is the folder the book and its commands name files from.
+
+    Parameters
+    ----------
+    start : path-like, optional
+        Where to look from; None for the working folder.
+
+    Returns
+    -------
+    Path or None
+        The folder, resolved; None when no folder at or above ``start`` holds ``_toc.yml``
+        (the book then names files by their absolute paths).
+    """
+    here = Path.cwd().resolve() if start is None else Path(start).resolve()
+    return next((f for f in (here, *here.parents) if (f / TOC_FILE).is_file()), None)
 
 
 def read_only(a: np.ndarray) -> np.ndarray:
