@@ -125,6 +125,9 @@ class RootLocus:
         non-negative imaginary part; −1 when a real pole leaves first).
     T_s : float
         The sample time, s.
+    closed_loop_tau_s : float
+        The closed position loop's time constant at ``K_break``, s
+        (:attr:`labkit.design.OuterLoop.closed_loop_tau_s`).
     """
 
     k: float
@@ -140,6 +143,7 @@ class RootLocus:
     K_limit: float
     z_limit: complex
     T_s: float
+    closed_loop_tau_s: float
 
     @property
     def real_axis(self) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -248,4 +252,5 @@ def root_locus(outer: OuterLoop) -> RootLocus:
         z_limit, K_limit = complex(-1.0, 0.0), K_minus_one
     return RootLocus(k=k, poles=(1.0, zp), zero=-z1, radius=r, z_break=outer.z_break, K_break=outer.K_break,
                      z_reentry=z_reentry, K_reentry=K_reentry, K_pair_limit=K_pair, K_real_limit=K_minus_one,
-                     K_limit=K_limit, z_limit=z_limit, T_s=outer.inner.plant.T_s)
+                     K_limit=K_limit, z_limit=z_limit, T_s=outer.inner.plant.T_s,
+                     closed_loop_tau_s=outer.closed_loop_tau_s)

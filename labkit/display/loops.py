@@ -6,7 +6,6 @@ Formatting only: the chapters word what they show, from the facts of :mod:`labki
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
@@ -98,12 +97,11 @@ def locus_values(locus: Any, tau_s: float) -> LocusValues:
     -------
     LocusValues
     """
-    tau_c = -locus.T_s / math.log(locus.z_break)
     return LocusValues(R=number(locus.radius, "z"), zr=number(locus.z_reentry, "z"),
                        K_reentry=number(locus.K_reentry, "gain"), K_pair=number(locus.K_pair_limit, "gain"),
                        K_real=number(locus.K_real_limit, "gain"), K_limit=number(locus.K_limit, "gain"),
                        margin=number(locus.K_limit / locus.K_break, "ratio"), z_limit=complex_text(locus.z_limit),
-                       slower=number(tau_c / tau_s, "ratio"))
+                       slower=number(locus.closed_loop_tau_s / tau_s, "ratio"))
 
 
 @dataclass(frozen=True)
