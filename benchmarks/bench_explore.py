@@ -46,8 +46,9 @@ async ([index, step]) => {
 
 def compute() -> dict[str, float]:
     """The frames' compute and the static explorer's rendering, s."""
-    from labkit import display, explore, plots
+    from labkit import explore, plots
     from labkit.lab import Lab
+    from labkit.tools.explorer import explorer
 
     lab = Lab.load()
     ex = explore.exploration(lab)
@@ -55,7 +56,7 @@ def compute() -> dict[str, float]:
     t0 = time.perf_counter()
     frames = ex.frames()
     t1 = time.perf_counter()
-    display.explorer(ex, plots.explorer_figure(ex), frames, live=False)
+    explorer(ex, plots.explorer_figure(ex), frames, live=False)
     t2 = time.perf_counter()
     g = ex.grid
     return {"frames": len(frames), "grid": f"{len(g.tau_s)}x{len(g.T_s)}x{len(g.fits)}", "frames_s": t1 - t0,

@@ -27,6 +27,7 @@ from labkit.display.explorer import explorer_readouts, slider_labels
 from labkit.errors import LabkitError, LabkitWarning
 from labkit.explore import Choice
 from labkit.lab import Lab
+from labkit.tools.explorer import explorer
 from labkit.units import PWM_PER_VOLT, RAD_PER_COUNT
 
 
@@ -188,7 +189,7 @@ def _payload(html: str) -> dict:
 def test_the_static_explorer_holds_every_frame_and_starts_at_the_labs_own(small, small_frames):
     from labkit import plots
 
-    out = display.explorer(small, plots.explorer_figure(small), small_frames, live=False)
+    out = explorer(small, plots.explorer_figure(small), small_frames, live=False)
     html = out.html
     assert html.startswith('<div class="labkit-explorer">')
     data = _payload(html)
@@ -206,7 +207,7 @@ def test_the_static_explorer_holds_every_frame_and_starts_at_the_labs_own(small,
     # nothing to fetch: the only URL is the SVG namespace (a name, not a request)
     assert set(re.findall(r"https?://[^\s\"'<>]+", html)) == {"http://www.w3.org/2000/svg"}
     assert out.widget is None and "text/html" in out._repr_mimebundle_()
-    again = display.explorer(small, plots.explorer_figure(small), small_frames, live=False)
+    again = explorer(small, plots.explorer_figure(small), small_frames, live=False)
     assert again.html == html, "the same frames give another page"
 
 
@@ -227,7 +228,7 @@ def test_the_output_carries_the_live_view_and_the_page(lab, small, small_frames)
     from labkit import plots
 
     pytest.importorskip("ipywidgets")
-    out = display.explorer(small, plots.explorer_figure(small), small_frames)
+    out = explorer(small, plots.explorer_figure(small), small_frames)
     bundle = out._repr_mimebundle_()
     assert {"text/plain", "text/html", "application/vnd.jupyter.widget-view+json"} <= set(bundle)
     assert bundle["text/plain"].endswith("K = 111.40 1/s")

@@ -46,7 +46,8 @@ LAYERS = (
     Layer("display", "display display.*", uses="bottom"),
     # figures: drawn from the chain's results, their numbers written as the display writes them
     Layer("plots", "plots plots.*", uses="bottom domain display"),
-    # the tools around the book: the command line, the hand-in, the build's checks, the class check
+    # the tools around the book: the command line, the hand-in, the build's checks, chapter 10's explorer page
+    # (tools.explorer), the class check
     Layer("tooling", "cli tools tools.* classcheck rig.__main__",
           uses="bottom domain lab on-the-lab display plots"),
 )

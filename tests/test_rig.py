@@ -572,8 +572,11 @@ def test_pyproject_installs_every_subpackage_and_the_shipped_files():
     shipped = {p.name for p in DATA.iterdir() if p.is_file() and p.name != "__init__.py"}
     assert shipped == {name for name in shipped if any(Path(name).match(pat) for pat in patterns["labkit.shipped"])}
     assert set(SHIPPED) <= shipped
-    display = {p.name for p in (package / "display").iterdir() if p.suffix in (".js", ".css")}
-    assert display == set(patterns["labkit.display"])
+    # the other package data: the explorer's script and stylesheet (labkit.tools.explorer)
+    assets = {p.relative_to(package).as_posix() for p in package.rglob("*") if p.suffix in (".js", ".css")}
+    declared = {f"{name.removeprefix('labkit.').replace('.', '/')}/{pattern}"
+                for name, pats in patterns.items() if name != "labkit.shipped" for pattern in pats}
+    assert assets == declared == {"tools/explorer.js", "tools/explorer.css"}
 
 
 @pytest.mark.book  # pip and three fresh interpreters (one compiling the rig's kernel): make test runs it
@@ -601,11 +604,14 @@ def test_installed_package_reads_its_shipped_parameters(tmp_path):
     assert Path(module).is_relative_to(site) and Path(params_path) == site / "labkit" / "shipped" / "rig_params.toml"
     assert ok == "True" and figures == "True"  # the calibration's figures are package data too
     # the book's subpackages are installed too (each must be named in pyproject.toml's packages)
-    code = "import labkit.display.runs as d, labkit.plots.runs as p; print(d.__file__); print(p.__file__)"
+    code = ("import labkit.display.runs as d, labkit.plots.runs as p, labkit.tools.explorer as e;"
+            " print(d.__file__); print(p.__file__); print(e.__file__)")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path,
                           env={**os.environ, **env, "MPLBACKEND": "Agg", "MPLCONFIGDIR": str(tmp_path / "mpl")})
     assert proc.returncode == 0, proc.stderr
     assert all(Path(f).is_relative_to(site) for f in proc.stdout.splitlines())
+    # the explorer's script and stylesheet are installed beside its module
+    assert {p.name for p in (site / "labkit" / "tools").iterdir()} >= {"explorer.js", "explorer.css"}
     proc = _run_cli("replay", str(DATA / "A_VIRTUAL.M"), "--arm", "445", "--json", cwd=tmp_path, env=env)
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["rms_counts"] < 10

@@ -29,7 +29,8 @@ pass them through here. The package's modules:
 - :mod:`~labkit.display.virtual`: the table of the virtual rig's gap shares (chapter 6);
 - :mod:`~labkit.display.stages`: the markers that show a Markdown cell only in its case (``only``);
 - :mod:`~labkit.display.published`: the published report's audit (chapters 7-9);
-- :mod:`~labkit.display.explorer`: the explorer of τ and T, live and on the page (chapter 10);
+- :mod:`~labkit.display.explorer`: the explorer's slider labels, numbers and readouts (chapter 10; its page is
+  :mod:`labkit.tools.explorer`);
 - :mod:`~labkit.display.handin`: the hand-in report's title page and its table of files.
 
 What the chapters, the command line and the rest of labkit use is a name of this package, so a
@@ -59,7 +60,7 @@ lazy_package(__name__, {
                      "law_table", "pole_table", "pole_text", "run_check_table"), "runs"),
     **dict.fromkeys(("gap_table", "SHARE"), "virtual"),
     **dict.fromkeys(("only",), "stages"),
-    **dict.fromkeys(("explorer", "explorer_values"), "explorer"),
+    **dict.fromkeys(("explorer_values",), "explorer"),
     **dict.fromkeys(("audit_table", "audit_values", "inputs_table", "lab_audit_table", "report_plant_note",
                      "routes_table"), "published"),
     **dict.fromkeys(("coefficient_names", "design_numbers", "REPORT_DPI", "report_files_table", "student_lines"), "handin"),
@@ -84,7 +85,6 @@ __all__ = [
     "design_values",
     "Equation",
     "equations",
-    "explorer",
     "explorer_values",
     "figure",
     "files_table",

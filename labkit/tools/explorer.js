@@ -1,4 +1,4 @@
-// The static explorer (labkit.display.explorer): swap the frame that the sliders point at.
+// The static explorer (labkit.tools.explorer): swap the frame that the sliders point at.
 // Every frame's figure layer and readouts are in the gzipped JSON beside this script, unpacked once
 // when the page loads; nothing is fetched. Until then (and without JavaScript) the page shows the
 // lab's own choice, as it was built.
