@@ -139,6 +139,20 @@ def test_no_module_of_labkit_imports_the_books_tooling():
             assert "_ext" not in " ".join(names), module
 
 
+
+def test_only_the_books_tooling_imports_the_widgets_and_the_browser():
+    """The live explorer (ipywidgets) and the hand-in's printing (playwright) are the tooling's (labkit.tools)."""
+    for module, f in MODULES.items():
+        found = set()
+        for node in ast.walk(ast.parse(f.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                found |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+                found.add(node.module.split(".")[0])
+        if found & {"ipywidgets", "playwright"}:
+            assert layer_of(module).name == "tooling" and module.startswith("labkit.tools."), module
+
+
 # ---------------------------------------------------------------- labkit.display's exports
 def _display_names_used(source: str) -> set[str]:
     """The names of labkit.display a source uses: ``display.X`` (after ``from labkit import display [as d]`` or
