@@ -46,7 +46,8 @@ LAYERS = (
     Layer("display", "display display.*", uses="bottom"),
     # figures: drawn from the chain's results, their numbers written as the display writes them
     Layer("plots", "plots plots.*", uses="bottom domain display"),
-    # the tools around the book: the command line, the hand-in, the build's checks, the class check
+    # the tools around the book: the command line, the hand-in, the build's checks, chapter 10's explorer page
+    # (tools.explorer), the class check
     Layer("tooling", "cli tools tools.* classcheck rig.__main__",
           uses="bottom domain lab on-the-lab display plots"),
 )
@@ -136,6 +137,20 @@ def test_no_module_of_labkit_imports_the_books_tooling():
                      [node.module or ""] if isinstance(node, ast.ImportFrom) and not node.level else [])
             assert not {n.split(".")[0] for n in names} & tooling, module
             assert "_ext" not in " ".join(names), module
+
+
+
+def test_only_the_books_tooling_imports_the_widgets_and_the_browser():
+    """The live explorer (ipywidgets) and the hand-in's printing (playwright) are the tooling's (labkit.tools)."""
+    for module, f in MODULES.items():
+        found = set()
+        for node in ast.walk(ast.parse(f.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                found |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+                found.add(node.module.split(".")[0])
+        if found & {"ipywidgets", "playwright"}:
+            assert layer_of(module).name == "tooling" and module.startswith("labkit.tools."), module
 
 
 # ---------------------------------------------------------------- labkit.display's exports
