@@ -214,8 +214,9 @@ def jupyterlab(notebooks: list[Path], workdir: Path, env: dict[str, str] | None 
         proc.terminate()
         try:
             proc.wait(timeout=20)
-        except subprocess.TimeoutExpired:
+        except subprocess.TimeoutExpired:  # a loaded machine: the server has not stopped yet
             proc.kill()
+            proc.wait()  # reaped, or its Popen warns (an error here) that it is still running
         log.close()
 
 

@@ -396,9 +396,11 @@ def test_the_build_lists_the_sections_still_to_write(student):
 @pytest.mark.xdist_group("handin-student")
 def test_make_pdf_says_which_lab_it_prints_where_it_wrote_the_pdf_and_which_runs_are_to_come(student):
     from labkit.display import path
+    from labkit.lab.files import project_folder
 
     said = student.run.stdout.splitlines()
-    assert said[0] == f"handin: printing the report of the book built from {path(student.lab)} ...", said
+    shown = path(student.lab, project_folder(student.lab.parent.parent))  # as named from make pdf's folder
+    assert said[0] == f"handin: printing the report of the book built from {shown} ...", said
     assert said[1].startswith(f"handin: wrote {student.pdf} (") and student.pdf.is_file()
     assert "handin: runs still to come: Part A (A_MINE.M); Part B (B_MINE.M)" in said
     assert re.search(r"Page size:\s+612 x 792 pts \(letter\)", poppler("pdfinfo", str(student.pdf)))

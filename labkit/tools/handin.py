@@ -621,12 +621,13 @@ def main(argv: list[str] | None = None) -> int:
                              "final full stop (for make's $(error))")
     args = parser.parse_args(argv)
     from labkit.display import path as shown
+    from labkit.lab.files import project_folder
 
     try:
         job = to_print(args.html, draft=args.draft)
         if args.check:
             return 0
-        print(f"handin: printing the report of the book built from {shown(job.lab_file)}"
+        print(f"handin: printing the report of the book built from {shown(job.lab_file, project_folder())}"
               f"{' as a draft' if args.draft else ''} ...")
         h = make_handin(args.html, args.out, paper=args.paper, appendix=args.appendix, lab_path=job.lab_file,
                         draft=args.draft)
