@@ -17,8 +17,8 @@ from labkit.errors import LabkitError
 from labkit.law import RigController, run_arrays, verify_run
 from labkit.units import PWM_LIMIT, PWM_PER_VOLT, RAD_PER_COUNT, relative_difference
 
-__all__ = ["COEFFICIENTS", "CoefficientDifference", "Identification", "LawComparison", "NotIdentifiable",
-           "TOLERANCE", "compare_laws", "identify_run", "is_off", "law_difference"]
+__all__ = ["COEFFICIENTS", "CoefficientDifference", "Difference", "Identification", "LawComparison",
+           "NotIdentifiable", "TOLERANCE", "compare_laws", "identify_run", "is_off", "law_difference"]
 
 #: Largest one-step residual the rounding alone can cause, in PWM units:
 #: |δ(k)| + a1|δ(k−1)| + a2|δ(k−2)| ≤ 0.5·(1 + a1 + a2) = 1 with |δ| ≤ 0.5.
@@ -332,8 +332,49 @@ def is_off(difference: float, stderr: float, reference: float, tolerance: float)
     return abs(difference) > OFF_STDERRS * stderr and abs(difference) > tolerance * abs(reference)
 
 
+class Difference:
+    """A number against its reference, known to a standard error: the arithmetic of a comparison, once.
+
+    The verdict's comparisons are all of this kind: a run's identified law against the design
+    (:class:`CoefficientDifference`), the design the rig ran against the lab file's
+    (:class:`labkit.ran_design.DesignDifference`). Each is a frozen dataclass that keeps the two
+    numbers under its own names (those of its reason, of the command line's JSON and of the
+    chapters: the design's and the identified, the lab file's and the ran), says which is the
+    :attr:`reference` and which the :attr:`value`, and has a ``stderr`` field, the value's
+    standard error in their unit; the fractions and the distance in standard errors are here.
+    """
+
+    stderr: float
+
+    @property
+    def reference(self) -> float:
+        """The number set against, in its unit."""
+        raise NotImplementedError  # pragma: no cover
+
+    @property
+    def value(self) -> float:
+        """The number found, same unit."""
+        raise NotImplementedError  # pragma: no cover
+
+    @property
+    def rel_diff(self) -> float:
+        """(value − reference)/|reference|, a fraction (:func:`labkit.units.relative_difference`)."""
+        return relative_difference(self.value, self.reference)
+
+    @property
+    def rel_stderr(self) -> float:
+        """The standard error over |reference|, a fraction."""
+        return self.stderr / abs(self.reference)
+
+    @property
+    def stderrs(self) -> float:
+        """(value − reference)/stderr: how many standard errors apart (inf for a zero standard error)."""
+        diff = self.value - self.reference
+        return math.copysign(math.inf, diff) if self.stderr == 0.0 else diff / self.stderr
+
+
 @dataclass(frozen=True)
-class CoefficientDifference:
+class CoefficientDifference(Difference):
     """One number of the law identified from a run, against the design's (a reason of the verdict: ``code``).
 
     Attributes
@@ -341,9 +382,10 @@ class CoefficientDifference:
     name : str
         ``"a2"``, ``"c0"``, ``"c1"`` or ``"two_K"`` (:data:`COEFFICIENTS`).
     design : float
-        The design's value (a2 dimensionless, c0 and c1 in V per rad/s, 2K in 1/s).
+        The design's value (a2 dimensionless, c0 and c1 in V per rad/s, 2K in 1/s): the
+        :attr:`~Difference.reference`.
     identified : float
-        The value identified from the run, same unit.
+        The value identified from the run, same unit: the :attr:`~Difference.value`.
     stderr : float
         Its standard error (:attr:`Identification.stderr`), same unit.
     off : bool
@@ -361,20 +403,14 @@ class CoefficientDifference:
     off: bool
 
     @property
-    def rel_diff(self) -> float:
-        """(identified − design)/|design|, a fraction (:func:`labkit.units.relative_difference`)."""
-        return relative_difference(self.identified, self.design)
+    def reference(self) -> float:
+        """The design's value."""
+        return self.design
 
     @property
-    def rel_stderr(self) -> float:
-        """The standard error over |design|, a fraction."""
-        return self.stderr / abs(self.design)
-
-    @property
-    def stderrs(self) -> float:
-        """(identified − design)/stderr: how many standard errors apart (inf for a zero standard error)."""
-        diff = self.identified - self.design
-        return math.copysign(math.inf, diff) if self.stderr == 0.0 else diff / self.stderr
+    def value(self) -> float:
+        """The identified value."""
+        return self.identified
 
 
 def law_difference(identified: Identification, design: RigController) -> tuple[CoefficientDifference, ...]:

@@ -33,10 +33,10 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 
 from labkit.errors import LabkitError, positive
-from labkit.units import RAD_PER_COUNT, RIG_GAIN_FACTOR, relative_difference
+from labkit.identify import TOLERANCE, Difference, Identification, is_off
+from labkit.units import RAD_PER_COUNT, RIG_GAIN_FACTOR
 
 if TYPE_CHECKING:  # pragma: no cover
-    from labkit.identify import Identification
     from labkit.law import RigController
 
 __all__ = ["DESIGN_NUMBERS", "NOT_A_DESIGN", "DesignDifference", "NotADesign", "RanDesign", "design_differences",
@@ -229,7 +229,7 @@ def ran_design(identification: Identification | None) -> RanDesign | NotADesign:
 
 
 @dataclass(frozen=True)
-class DesignDifference:
+class DesignDifference(Difference):
     """One number of the design the rig ran, against the lab file's design.
 
     Attributes
@@ -237,9 +237,10 @@ class DesignDifference:
     key : str
         One of :data:`DESIGN_NUMBERS`.
     lab : float
-        The lab file's design's value (A in counts/s per volt, B, τ and T in s, K in 1/s).
+        The lab file's design's value (A in counts/s per volt, B, τ and T in s, K in 1/s): the
+        :attr:`~labkit.identify.Difference.reference`.
     ran : float
-        The ran design's, same unit.
+        The ran design's, same unit: the :attr:`~labkit.identify.Difference.value`.
     stderr : float
         Its standard error, same unit (0 for T).
     differs : bool
@@ -256,9 +257,14 @@ class DesignDifference:
     differs: bool
 
     @property
-    def rel_diff(self) -> float:
-        """(ran − lab)/|lab|, a fraction (:func:`labkit.units.relative_difference`)."""
-        return relative_difference(self.ran, self.lab)
+    def reference(self) -> float:
+        """The lab file's value."""
+        return self.lab
+
+    @property
+    def value(self) -> float:
+        """The ran design's value."""
+        return self.ran
 
 
 def design_differences(ran: RanDesign, lab_values: Mapping[str, float]) -> tuple[DesignDifference, ...]:
@@ -275,8 +281,6 @@ def design_differences(ran: RanDesign, lab_values: Mapping[str, float]) -> tuple
     tuple of DesignDifference
         In the order of :data:`DESIGN_NUMBERS`.
     """
-    from labkit.identify import TOLERANCE, is_off
-
     out = []
     for key in DESIGN_NUMBERS:
         lab, value, se = float(lab_values[key]), ran.value(key), float(ran.stderr[key])

@@ -194,7 +194,7 @@ def design_table(differences: Sequence[Any], header: Sequence[str]) -> Table:
         exact = not d.stderr > 0.0
         change = number(100 * d.rel_diff, "change")
         rows.append((_DESIGN_NUMBERS[d.key].label, number(d.lab, kind), with_error(d.ran, d.stderr, kind, unit=False),
-                     change.bare if exact else f"{change.bare} ± {number(100 * d.stderr / d.lab, 'percent').bare}",
+                     change.bare if exact else f"{change.bare} ± {number(100 * d.rel_stderr, 'percent').bare}",
                      "yes" if d.differs else "no"))
     return table(header, rows)
 
