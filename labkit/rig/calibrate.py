@@ -32,13 +32,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 from scipy.optimize import least_squares
 
 from labkit.course import step_test_name
 from labkit.errors import LabkitError
 from labkit.identify import identify_run
-from labkit.io import read_run, read_step_test
+from labkit.io import LabFile, read_run, read_step_test
 from labkit.rig.params import FULL, RigParams
 from labkit.rig.replay import estimate_slip_phase
 from labkit.rig.simulate import RUN_T_S, STEP_ROWS, STEP_T_S, simulate_runs_batch, simulate_step_tests_batch
@@ -109,34 +108,23 @@ class RunData:
         File name.
     arm_mm : float
         Arm length, mm.
+    run : LabFile
+        The run as :func:`labkit.io.read_run` read it (what :func:`labkit.rig.estimate_slip_phase` scans).
     setpoint, output, pwm, motor, speed : ndarray
-        Logged set point, output counts, PWM, motor counts and motor speed.
+        Its logged set point, output counts, PWM, motor counts and motor speed, as the fit compares them.
     controller : tuple
         (a1, a2, c0, c1, two_K) identified from the run itself.
     """
 
     name: str
     arm_mm: float
+    run: LabFile
     setpoint: np.ndarray
     output: np.ndarray
     pwm: np.ndarray
     motor: np.ndarray
     speed: np.ndarray
     controller: tuple
-
-    def frame(self) -> pd.DataFrame:
-        """The run as a DataFrame (for :func:`labkit.rig.estimate_slip_phase`)."""
-        return pd.DataFrame(
-            {
-                "time_s": np.arange(self.setpoint.size) * RUN_T_S,
-                "setpoint_counts": self.setpoint,
-                "motor_counts": self.motor,
-                "output_counts": self.output,
-                "error_counts": self.setpoint - self.output,
-                "motor_speed_counts_per_s": self.speed,
-                "pwm": self.pwm,
-            }
-        )
 
 
 @dataclass(frozen=True)
@@ -200,7 +188,7 @@ def load_measurements(data_dir: str | Path, runs: tuple[str, ...] = ("A",)) -> M
         df = run.data
         out.append(
             RunData(
-                name, arm, df["setpoint_counts"].to_numpy(float), df["output_counts"].to_numpy(float),
+                name, arm, run, df["setpoint_counts"].to_numpy(float), df["output_counts"].to_numpy(float),
                 df["pwm"].to_numpy(float), df["motor_counts"].to_numpy(float),
                 df["motor_speed_counts_per_s"].to_numpy(float),
                 (ident.a1, ident.a2, ident.c0, ident.c1, ident.two_K),
@@ -280,7 +268,7 @@ def residuals_batch(X: np.ndarray, meas: Measurements, base: RigParams, phases: 
 def _scan_phases(params: RigParams, meas: Measurements) -> tuple[float, ...]:
     """The slip phase of each run for these parameters (batched scans)."""
     return tuple(
-        estimate_slip_phase(params, r.arm_mm, r.frame(), r.controller, n_phases=64, dt_s=RUN_DT_S) for r in meas.runs
+        estimate_slip_phase(params, r.arm_mm, r.run, r.controller, n_phases=64, dt_s=RUN_DT_S) for r in meas.runs
     )
 
 
