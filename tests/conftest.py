@@ -104,6 +104,24 @@ def lab_toml(tmp_path):
     return write
 
 
+@pytest.fixture
+def shipped_sections():
+    """``shipped_sections(**changes) -> dict``: the shipped lab's sections (data/lab.toml as read), the files they
+    name made absolute, with the keys of each section in ``changes`` changed (a value None leaves the key out):
+    ``lab_toml(**shipped_sections(part_a={"run_file": "A_MINE.M"}))`` is the shipped lab with another run."""
+    import tomllib
+
+    data = ROOT / "data"
+    doc = tomllib.loads((data / "lab.toml").read_text(encoding="utf-8"))
+    shipped = {section: {key: data / value if key.endswith("_file") else value for key, value in keys.items()}
+               for section, keys in doc.items()}
+
+    def sections(**changes: dict) -> dict[str, dict[str, object]]:
+        return {**shipped, **{name: {**shipped.get(name, {}), **keys} for name, keys in changes.items()}}
+
+    return sections
+
+
 @pytest.fixture(scope="session")
 def given_335(tmp_path_factory) -> Path:
     """A lab giving A and B as read off ROT335.M (graphical), with the shipped runs: Part A on the 445 mm arm

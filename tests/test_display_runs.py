@@ -7,7 +7,6 @@ cell: the steps paired by time, a step comparison's groups, a pole's role, a sha
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,7 +17,6 @@ from labkit.metrics import StepMetrics
 from labkit.rig import Switches
 from labkit.sim import LoopPoles
 
-DATA = Path(__file__).resolve().parents[1] / "data"
 NAMES = Switches.names()
 WORDS = {"slower": "slower", "faster": "faster", "tied": "tied"}
 
@@ -57,13 +55,11 @@ def test_a_span_is_written_once_when_both_ends_show_the_same(values, text):
     assert display.span(values) == text
 
 
-def test_the_run_check_table_gives_units_and_dashes_until_the_run_is_recorded(shipped, tmp_path):
+def test_the_run_check_table_gives_units_and_dashes_until_the_run_is_recorded(shipped, lab_toml, shipped_sections):
     t = display.run_check_table(shipped.part_a, ("", "lab", "file", "agree"))
     assert t.rows == (("sample time", "8 ms", "8 ms", "yes"), ("set points", "INPUT.TXT", "same", "yes"),
                       ("arm", "445 mm", "445 mm", "yes"))
-    lab = tmp_path / "lab.toml"
-    lab.write_text(shipped.config.path.read_text(encoding="utf-8").replace('"A_VIRTUAL.M"', '"A_MINE.M"')
-                   .replace('"ROT', f'"{DATA}/ROT').replace('"B_VIRTUAL', f'"{DATA}/B_VIRTUAL'), encoding="utf-8")
+    lab = lab_toml(**shipped_sections(part_a={"run_file": "A_MINE.M"}))  # a run not recorded yet
     t = display.run_check_table(Lab.load(lab).part_a)
     assert [r[2:] for r in t.rows] == [("–", "–")] * 3 and t.rows[0][1] == "8 ms"
 

@@ -47,17 +47,15 @@ def test_a_value_changed_in_code_is_written_in_its_keys_format():
             assert display.changed_values({k.key: 0.005}) == f"{k.key} = {display.number(0.005, k.format)}"
 
 
-def test_the_required_keys_are_the_documented_ones_and_refused_by_name_when_missing(tmp_path):
+def test_the_required_keys_are_the_documented_ones_and_refused_by_name_when_missing(lab_toml, shipped_sections):
     from labkit.errors import LabkitError
 
     # labkit.config's docstring: T, tau and the gear ratio; each Part's arm; Part B's step test (Part A's is the design's)
     required = {s: {k.key for k in keys.SECTIONS[s] if s in k.required_in} for s in ("design", "part_a", "part_b")}
     assert required == {"design": {"sample_time", "tau", "gear_ratio"}, "part_a": {"arm_mm"},
                         "part_b": {"step_file", "arm_mm"}}
-    text = config.SHIPPED_LAB_TOML.replace("tau = 0.041           # s\n", "")
-    (tmp_path / "lab.toml").write_text(text, encoding="utf-8")
     with pytest.raises(LabkitError, match=r"\[design\] missing key 'tau'"):
-        config.load_lab(tmp_path / "lab.toml")
+        config.load_lab(lab_toml(**shipped_sections(design={"tau": None})))
 
 
 def test_a_declared_key_is_named_with_its_section_and_an_undeclared_one_is_refused():

@@ -64,12 +64,10 @@ def test_a_bad_name_or_value_in_code_is_one_error_naming_it(call, match):
         call()
 
 
-def test_the_file_and_code_share_one_check(tmp_path):
+def test_the_file_and_code_share_one_check(lab_toml, shipped_sections):
     """The same impossible value is refused by the file and by code, for the same reason."""
-    text = SHIPPED.read_text(encoding="utf-8").replace("tau = 0.041", "tau = -1")
-    (tmp_path / "lab.toml").write_text(text.replace('"ROT445.M"', f'"{DATA}/ROT445.M"'), encoding="utf-8")
     with pytest.raises(LabkitError, match=r"\[design\] tau=-1: expected a positive number") as in_file:
-        load_lab(tmp_path / "lab.toml")
+        load_lab(lab_toml(**shipped_sections(design={"tau": -1})))
     with pytest.raises(LabkitError, match=r"tau=-1: expected a positive number") as in_code:
         Lab.load(SHIPPED, tau=-1)
     assert str(in_file.value).split("tau=-1")[1] == str(in_code.value).split("tau=-1")[1]

@@ -31,17 +31,12 @@ def test_the_simulations_distance_is_the_linear_simulations_not_the_rigs_linear_
     assert part.gap_shares.full_rms_counts < part.simulation_rms_counts
 
 
-def test_the_share_of_samples_at_the_clip_counts_the_logged_drive(tmp_path):
+def test_the_share_of_samples_at_the_clip_counts_the_logged_drive(tmp_path, lab_toml, shipped_sections):
     run = read_run(DATA / "A_VIRTUAL.M").data.copy()
     pwm = np.zeros(len(run), dtype=int)
     pwm[[3, 10, 11, 500]] = [PWM_LIMIT, -PWM_LIMIT, PWM_LIMIT, -PWM_LIMIT]
     pwm[[20, 21]] = [PWM_LIMIT - 1, 1 - PWM_LIMIT]  # one unit short of the clip: not at it
     run["pwm"] = pwm
     write_run(tmp_path / "A_CLIP.M", run)
-    toml = (DATA / "lab.toml").read_text(encoding="utf-8")
-    toml = toml.replace('"A_VIRTUAL.M"', f'"{tmp_path / "A_CLIP.M"}"')
-    for name in ("ROT445.M", "ROT335.M", "B_VIRTUAL.M"):
-        toml = toml.replace(f'"{name}"', f'"{DATA / name}"')
-    (tmp_path / "lab.toml").write_text(toml, encoding="utf-8")
-    part = Lab.load(tmp_path / "lab.toml").part_a
+    part = Lab.load(lab_toml(**shipped_sections(part_a={"run_file": tmp_path / "A_CLIP.M"}))).part_a
     assert part.saturated_fraction == pytest.approx(4 / len(run))
