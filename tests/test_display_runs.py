@@ -7,7 +7,6 @@ cell: the steps paired by time, a step comparison's groups, a pole's role, a sha
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 
