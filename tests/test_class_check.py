@@ -52,7 +52,7 @@ def student_lab(folder: Path, *, controller_a=None, controller_b=None, seed: int
         sim = simulate_run(params, arm, sp, ctl, T_s=run_T or T, seed=seed + k, warn=False)
         write_run(folder / f"{part}_RUN.M", sim.frame())
         runs[part] = f"{part}_RUN.M"
-    # lab_text, not the lab_toml fixture: a class's labs are in folders of their own
+    # lab_text, not the lab_toml fixture: made_class, a session fixture, makes its class with this helper
     text = lab_text(student={"name": name or folder.name.title(), "student_number": number or str(seed)},
                     design={"step_file": "ROT445.M", "sample_time": T, "tau": tau, "gear_ratio": 38.4},
                     part_a={"run_file": run_a_named or runs["A"], "arm_mm": 445},
@@ -350,12 +350,12 @@ def slow_check(original, slow: str, crash: str):
     return check
 
 
-def test_a_slow_lab_is_a_timeout_row_a_crash_an_error_row_and_the_batch_goes_on(tmp_path, monkeypatch, capsys) -> None:
+def test_a_slow_lab_is_a_timeout_row_a_crash_an_error_row_and_the_batch_goes_on(tmp_path, lab_toml, monkeypatch,
+                                                                                  capsys) -> None:
     lab = design_of()
     student_lab(tmp_path / "a_slow", controller_a=lab.controller, controller_b=lab.controller, seed=1)
     student_lab(tmp_path / "b_quick", seed=2)
-    (tmp_path / "c_broken").mkdir()
-    (tmp_path / "c_broken" / "lab.toml").write_text(lab_text(design={}))  # malformed: no key
+    lab_toml(path=tmp_path / "c_broken" / "lab.toml", design={})  # broken: a [design] without a key
     student_lab(tmp_path / "d_crash", seed=4)
     monkeypatch.setattr(classcheck, "check_lab", slow_check(classcheck.check_lab, "a_slow", "d_crash"))
     started = time.perf_counter()
@@ -374,6 +374,7 @@ def test_identical_labs_are_computed_once_and_the_outputs_repeat(tmp_path, monke
     student_lab(tmp_path / "one", seed=5, name="Same")
     shutil.copytree(tmp_path / "one", tmp_path / "two")
     shutil.copytree(tmp_path / "one", tmp_path / "three")
+    # text on purpose: the same lab in other bytes (one more blank line) is another hand-in
     (tmp_path / "three" / "lab.toml").write_text((tmp_path / "three" / "lab.toml").read_text() + "\n")
     computed, original = tmp_path / "computed.txt", classcheck.check_lab
 
@@ -394,13 +395,12 @@ def test_identical_labs_are_computed_once_and_the_outputs_repeat(tmp_path, monke
     assert [r["verdict"] for r in again.rows] == ["not recorded"] * 3
 
 
-def test_nothing_outside_a_lab_folder_is_read(tmp_path) -> None:
+def test_nothing_outside_a_lab_folder_is_read(tmp_path, lab_toml) -> None:
     folder = tmp_path / "x"
-    folder.mkdir()
     for raw, words in (("/etc/hostname", "an absolute path"), ("../x/../../y.M", "a path outside"),
                        ("sub/../../y.M", "a path outside")):
-        (folder / "lab.toml").write_text(lab_text(part_a={"run_file": raw}))
+        lab_toml(path=folder / "lab.toml", part_a={"run_file": raw})
         with pytest.raises(LabkitError, match=words):
             classcheck.named_files(folder / "lab.toml")
-    (folder / "lab.toml").write_text(lab_text(design={"step_file": "sub/../ROT.M"}))
+    lab_toml(path=folder / "lab.toml", design={"step_file": "sub/../ROT.M"})
     assert classcheck.named_files(folder / "lab.toml") == (("[design] step_file", (folder / "ROT.M").resolve()),)
