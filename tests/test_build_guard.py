@@ -22,7 +22,6 @@ import re
 import shutil
 import subprocess
 import sys
-import tomllib
 import warnings
 from pathlib import Path
 
@@ -31,42 +30,33 @@ import pytest
 from browser import ROOT, need, notebook
 from labkit.tools import preflight
 from labkit.errors import LabkitWarning
+from labkit.keys import DESIGN_KEYS
 
 DATA = ROOT / "data"
 HTML = ROOT / "_build" / "html"
-SHIPPED = (DATA / "lab.toml").read_text(encoding="utf-8")
 
 _spec = importlib.util.spec_from_file_location("book_build", ROOT / "book" / "_ext" / "build.py")
 build = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(build)
 
 
-def lab_file(folder: Path, old: str = "", new: str = "") -> Path:
-    """The shipped lab with ``old`` replaced by ``new``, written in ``folder``, its files named absolutely."""
-    # Raw text on purpose: a student's edit of the shipped file's text, mistakes (an unknown key) included.
-    assert old in SHIPPED, f"{old!r} is not in the shipped lab.toml: the test would change nothing"
-    text = SHIPPED.replace(old, new)
-    for name in ("ROT445.M", "ROT335.M", "A_VIRTUAL.M", "B_VIRTUAL.M", "INPUT.TXT", "ROT999.M"):
-        text = text.replace(f'"{name}"', f'"{DATA / name}"')
-    path = folder / "lab.toml"
-    path.write_text(text, encoding="utf-8")
-    return path
-
-
-def shipped_sections() -> dict[str, dict[str, object]]:
-    """The shipped lab's sections (data/lab.toml), the files they name made absolute."""
-    doc = tomllib.loads(SHIPPED)
-    return {section: {key: DATA / value if key.endswith("_file") else value for key, value in keys.items()}
-            for section, keys in doc.items()}
-
-
-#: (mistake, the change to the shipped lab, what the one line must name besides the lab file).
+#: (mistake, the change to the shipped lab's [design] keys, what the one line must name besides the lab file).
 BAD_LABS = [
-    ("unknown key", ("tau = 0.041", "taux = 0.030"), ("taux",)),
-    ("negative tau", ("tau = 0.041", "tau = -0.041"), ("tau",)),
-    ("not a step test", ('step_file = "ROT445.M"', 'step_file = "INPUT.TXT"'), ("step_file", "INPUT.TXT")),
-    ("missing step file", ('step_file = "ROT445.M"', 'step_file = "ROT999.M"'), ("step_file", "ROT999.M")),
+    ("unknown key", {"tau": None, "taux": 0.030}, ("taux",)),
+    ("negative tau", {"tau": -0.041}, ("tau",)),
+    ("not a step test", {"step_file": DATA / "INPUT.TXT"}, ("step_file", "INPUT.TXT")),
+    ("missing step file", {"step_file": DATA / "ROT999.M"}, ("step_file", "ROT999.M")),
 ]
+
+
+def bad_lab(lab_toml, shipped_sections, design: dict[str, object]) -> Path:
+    """The shipped lab (its files named absolutely) with the [design] keys in ``design`` changed, written by lab_toml."""
+    declared = {k.key for k in DESIGN_KEYS}
+    path = lab_toml(**shipped_sections(design={k: v for k, v in design.items() if k in declared}))
+    typed = "".join(f"{k} = {v!r}\n" for k, v in design.items() if k not in declared)
+    if typed:  # text on purpose: a key no section declares, as a student types it (lab_text refuses to write it)
+        path.write_text(path.read_text(encoding="utf-8").replace("[design]\n", "[design]\n" + typed, 1), encoding="utf-8")
+    return path
 
 
 def tree_hash(folder: Path) -> str:
@@ -91,9 +81,9 @@ def make(target: str, cwd: Path, **env: str) -> subprocess.CompletedProcess:
 
 
 @pytest.mark.parametrize(("mistake", "change", "names"), BAD_LABS, ids=[b[0] for b in BAD_LABS])
-def test_the_preflight_names_the_lab_file_and_the_key_in_one_line(mistake, change, names, tmp_path, capsys,
-                                                                  monkeypatch):
-    lab = lab_file(tmp_path, *change)
+def test_the_preflight_names_the_lab_file_and_the_key_in_one_line(mistake, change, names, lab_toml, shipped_sections,
+                                                                  capsys, monkeypatch):
+    lab = bad_lab(lab_toml, shipped_sections, change)
     monkeypatch.setenv("LABKIT_CONFIG", str(lab))
     assert preflight.main(["--book", str(ROOT)]) == 2
     out, err = capsys.readouterr()
@@ -108,17 +98,15 @@ def test_the_preflight_names_the_lab_file_and_the_key_in_one_line(mistake, chang
     assert err == "" and out.strip() == lines[0].removeprefix("labkit: error: ").rstrip("."), out
 
 
-def test_a_lab_whose_runs_are_not_recorded_yet_passes_the_preflight(tmp_path, lab_toml, capsys):
+def test_a_lab_whose_runs_are_not_recorded_yet_passes_the_preflight(tmp_path, lab_toml, shipped_sections, capsys):
     """A run before its session leaves run_file out: not a word. A run_file that names no file: one warning line each."""
-    s = shipped_sections()
-    lab = lab_toml(design=s["design"], part_a={**s["part_a"], "run_file": "A_NOT_YET.M"},
-                   part_b={**s["part_b"], "run_file": tmp_path / "B.M"})
+    lab = lab_toml(**shipped_sections(part_a={"run_file": "A_NOT_YET.M"}, part_b={"run_file": tmp_path / "B.M"}))
     assert preflight.main(["--config", str(lab), "--book", str(ROOT)]) == 0
     out, err = capsys.readouterr()
     assert out == "" and len(err.splitlines()) == 2, err
     for line, name in zip(err.splitlines(), ("[part_a] run_file A_NOT_YET.M", "[part_b] run_file B.M")):
         assert line.startswith("labkit: warning: ") and name in line and "no such file" in line, line
-    lab_toml(design=s["design"], part_a={**s["part_a"], "run_file": None}, part_b={**s["part_b"], "run_file": None})
+    lab_toml(**shipped_sections(part_a={"run_file": None}, part_b={"run_file": None}))
     assert preflight.main(["--config", str(lab), "--book", str(ROOT)]) == 0
     assert capsys.readouterr() == ("", "")
 
@@ -139,9 +127,10 @@ def test_the_labs_warnings_are_printed_one_line_each_and_do_not_stop_the_build(m
 
 @pytest.mark.book
 @pytest.mark.parametrize(("mistake", "change", "names"), BAD_LABS, ids=[b[0] for b in BAD_LABS])
-def test_make_book_with_a_bad_lab_stops_in_one_line_and_keeps_the_book(mistake, change, names, tmp_path):
+def test_make_book_with_a_bad_lab_stops_in_one_line_and_keeps_the_book(mistake, change, names, lab_toml,
+                                                                       shipped_sections):
     need((HTML / "index.html").is_file(), f"the book is not built ({HTML}/index.html missing); run `make book` first")
-    lab = lab_file(tmp_path, *change)
+    lab = bad_lab(lab_toml, shipped_sections, change)
     before = tree_hash(HTML)
     run = make("book", ROOT, LABKIT_CONFIG=str(lab))
     lines = run.stdout.splitlines()
