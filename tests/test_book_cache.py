@@ -28,7 +28,6 @@ import pytest
 from browser import ROOT, notebook
 
 DATA = ROOT / "data"
-SHIPPED = (DATA / "lab.toml").read_text(encoding="utf-8")
 
 _spec = importlib.util.spec_from_file_location("book_build", ROOT / "book" / "_ext" / "build.py")
 build = importlib.util.module_from_spec(_spec)
@@ -38,15 +37,20 @@ _spec.loader.exec_module(build)
 jupyter_book_cli = pytest.mark.filterwarnings("ignore:'BaseCommand' is deprecated:DeprecationWarning")
 
 
-def lab_copy(folder: Path, old: str = "", new: str = "") -> Path:
-    """The shipped lab and its data files, copied into ``folder`` (``old`` replaced by ``new`` in the lab file)."""
-    assert old in SHIPPED, f"{old!r} is not in the shipped lab.toml: the test would change nothing"
+def lab_copy(folder: Path) -> Path:
+    """The shipped lab file and its data files, copied into ``folder``: a student's lab folder. Returns the lab file."""
     folder.mkdir(parents=True, exist_ok=True)
-    for name in ("ROT445.M", "ROT335.M", "A_VIRTUAL.M", "B_VIRTUAL.M"):
+    for name in ("lab.toml", "ROT445.M", "ROT335.M", "A_VIRTUAL.M", "B_VIRTUAL.M"):
         shutil.copy2(DATA / name, folder / name)
-    path = folder / "lab.toml"
-    path.write_text(SHIPPED.replace(old, new), encoding="utf-8")
-    return path
+    return folder / "lab.toml"
+
+
+def edit_tau(lab: Path) -> None:
+    """τ changed in the lab file as a student changes it: the shipped file's text edited, its comments kept
+    (text on purpose: the edit of the file is what the test makes, not a lab of other values)."""
+    text = lab.read_text(encoding="utf-8")
+    assert "tau = 0.041" in text, "tau = 0.041 is not in the lab file: the test would change nothing"
+    lab.write_text(text.replace("tau = 0.041", "tau = 0.030"), encoding="utf-8")
 
 
 # ----------------------------------------------------------------------------- the decisions
@@ -126,7 +130,7 @@ def test_a_change_of_the_lab_builds_every_chapter(book, what, monkeypatch, tmp_p
     folder, lab, fake = book
     assert run() == 0
     if what == "the lab file":
-        lab.write_text(lab.read_text(encoding="utf-8").replace("tau = 0.041", "tau = 0.030"), encoding="utf-8")
+        edit_tau(lab)
     elif what == "a step test it names":
         shutil.copy2(DATA / "ROT335.M", lab.parent / "ROT445.M")
     elif what == "a run it names":
@@ -251,7 +255,7 @@ def test_after_tau_or_a_named_file_changes_the_page_shows_the_new_K(tmp_path):
     assert again.returncode == 0 and "up to date" in again.stdout, again.stdout[-3000:]
     # τ changes in the lab file
     before = expected_K(lab)
-    lab.write_text(lab.read_text(encoding="utf-8").replace("tau = 0.041", "tau = 0.030"), encoding="utf-8")
+    edit_tau(lab)
     run = build_book(folder, LABKIT_CONFIG=str(lab))
     assert run.returncode == 0, run.stdout[-3000:]
     shows_only(folder, expected_K(lab), before)
