@@ -31,6 +31,7 @@ Skips with a reason when the book is not built, or Chromium or poppler-utils are
 
 from __future__ import annotations
 
+import datetime
 import html
 import json
 import os
@@ -45,6 +46,7 @@ import pytest
 import yaml
 
 from browser import CHROMIUM, ROOT, need
+from labkit.config import lab_text
 
 pytestmark = pytest.mark.book
 
@@ -267,53 +269,20 @@ def test_the_pages_are_numbered_and_the_contents_give_the_page_each_section_star
 
 #: A lab on the shipped step tests, fitted by least squares, whose runs are not recorded yet, with a
 #: [student] table (no group).
-STUDENT_LAB = """\
-[design]
-step_file = "{data}/ROT445.M"
-sample_time = 0.008
-tau = 0.041
-gear_ratio = 38.4
-fit = "lsq"
-
-[part_a]
-run_file = "A_MINE.M"
-arm_mm = 445
-
-[part_b]
-run_file = "B_MINE.M"
-step_file = "{data}/ROT225.M"
-arm_mm = 225
-
-[student]
-name = "Ada Lovelace"
-student_number = "z1234567"
-bench = "7"
-date = 2026-05-14
-"""
+DATA = ROOT / "data"
+STUDENT_LAB = {"design": {"step_file": DATA / "ROT445.M", "sample_time": 0.008, "tau": 0.041, "gear_ratio": 38.4,
+                          "fit": "lsq"},
+               "part_a": {"run_file": "A_MINE.M", "arm_mm": 445},
+               "part_b": {"run_file": "B_MINE.M", "step_file": DATA / "ROT225.M", "arm_mm": 225},
+               "student": {"name": "Ada Lovelace", "student_number": "z1234567", "bench": "7",
+                           "date": datetime.date(2026, 5, 14)}}
 
 #: A held-out style lab: A and B given (no step test for the design), another T and tau, and runs made
 #: with another controller than this lab file's (the shipped virtual runs, each on its own arm).
-HELD_OUT_LAB = """\
-[design]
-A = 11686
-B = 0.1039
-sample_time = 0.008
-tau = 0.048
-gear_ratio = 38.4
-
-[part_a]
-run_file = "{data}/B_VIRTUAL.M"
-arm_mm = 335
-
-[part_b]
-run_file = "{data}/A_VIRTUAL.M"
-step_file = "{data}/ROT445.M"
-arm_mm = 445
-
-[student]
-name = "Katherine Johnson"
-student_number = "z2222222"
-"""
+HELD_OUT_LAB = {"design": {"A": 11686, "B": 0.1039, "sample_time": 0.008, "tau": 0.048, "gear_ratio": 38.4},
+                "part_a": {"run_file": DATA / "B_VIRTUAL.M", "arm_mm": 335},
+                "part_b": {"run_file": DATA / "A_VIRTUAL.M", "step_file": DATA / "ROT445.M", "arm_mm": 445},
+                "student": {"name": "Katherine Johnson", "student_number": "z2222222"}}
 
 #: Two sections the student has written (the box replaced by their text).
 WRITTEN = {
@@ -347,12 +316,13 @@ class Alone:
     html: Path
 
 
-def build_alone(tmp: Path, lab_text: str, written: dict[str, str], *args: str) -> Alone:
-    """Build the report alone (its lab in LABKIT_CONFIG) and print it as `make pdf` does after `make book`."""
+def build_alone(tmp: Path, sections: dict[str, dict], written: dict[str, str], *args: str) -> Alone:
+    """Build the report alone (its lab, of ``sections``, in LABKIT_CONFIG) and print it as `make pdf` does after
+    `make book`."""
     chromium_present()
     lab = tmp / "lab" / "lab.toml"
     lab.parent.mkdir()
-    lab.write_text(lab_text.format(data=(ROOT / "data").as_posix()), encoding="utf-8")
+    lab.write_text(lab_text(**sections), encoding="utf-8")  # lab_text: the fixtures that build are the module's
     project = tmp / "project"
     shutil.copytree(ROOT / "book" / "_ext", project / "book" / "_ext", ignore=shutil.ignore_patterns("__pycache__"))
     written_report(project / "book" / "12_report.ipynb", written)

@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 
 from browser import PART_CHAPTER_WORDS, ROOT, chromium, need, open_page, page_words, toc_pages
+from labkit.config import lab_text
 from test_jupyterlab import CASE_CHAPTERS, DESIGN_NUMBERS, check_chapters
 
 pytestmark = [pytest.mark.book, pytest.mark.xdist_group("student")]
@@ -24,23 +25,11 @@ pytestmark = [pytest.mark.book, pytest.mark.xdist_group("student")]
 #: The design on the 335 mm arm with a faster sample and loop, fitted by least squares; Part A on
 #: that arm, Part B on the 445 mm arm. The shipped runs were made at 8 ms with the report's
 #: controller, so neither is "made with this design".
-STUDENT_LAB = """\
-[design]
-step_file = "{data}/ROT335.M"
-sample_time = 0.005
-tau = 0.030
-gear_ratio = 38.4
-fit = "lsq"
-
-[part_a]
-run_file = "{data}/B_VIRTUAL.M"
-arm_mm = 335
-
-[part_b]
-run_file = "{data}/A_VIRTUAL.M"
-step_file = "{data}/ROT445.M"
-arm_mm = 445
-"""
+DATA = ROOT / "data"
+STUDENT_LAB = {"design": {"step_file": DATA / "ROT335.M", "sample_time": 0.005, "tau": 0.030, "gear_ratio": 38.4,
+                          "fit": "lsq"},
+               "part_a": {"run_file": DATA / "B_VIRTUAL.M", "arm_mm": 335},
+               "part_b": {"run_file": DATA / "A_VIRTUAL.M", "step_file": DATA / "ROT445.M", "arm_mm": 445}}
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +39,7 @@ def student(tmp_path_factory) -> tuple[Path, Path]:
          "the book is not built; run `make book` first")
     tmp = tmp_path_factory.mktemp("student")
     lab = tmp / "lab.toml"
-    lab.write_text(STUDENT_LAB.format(data=ROOT / "data"), encoding="utf-8")
+    lab.write_text(lab_text(**STUDENT_LAB), encoding="utf-8")  # lab_text: lab_toml is a test's fixture, not a module's
     out = tmp / "book"
     build = subprocess.run(
         [sys.executable, str(ROOT / "book" / "_ext" / "build.py"), "--jobs", "2", str(ROOT), "--path-output", str(out),
