@@ -71,11 +71,12 @@ lab: $(STAMP)
 
 # The fast suite: every test but those marked `book` (executing notebooks, opening the built book
 # in a browser, installing the package, compiling the rig into an empty cache); no book build, and
-# without nbmake's plugin (whose import alone takes a second). 30 to 40 s on two cores (worksteal:
+# without nbmake's plugin (whose import alone takes a second); the property tests draw a quarter of
+# their examples (tests/draws.py: make test draws them all). 30 to 40 s on two cores (worksteal:
 # the few slow tests, which start processes, do not end up queued behind each other on one worker).
 check: $(STAMP)
 	@$(COMPILE)
-	$(PYTEST) -n 2 --dist worksteal -p no:nbmake -m "not book" tests
+	LABKIT_QUICK_PROPERTIES=1 $(PYTEST) -n 2 --dist worksteal -p no:nbmake -m "not book" tests
 
 # The whole suite: unit, property, real-data and nbmake tests, the checks of the built pages in
 # Chromium and of the chapters in JupyterLab (every chapter for the shipped lab; for another student's,

@@ -17,6 +17,15 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 ROOT = Path(__file__).resolve().parents[1]
+
+# The fast suite draws fewer examples of the property tests that name no number (tests/draws.py).
+from draws import QUICK, drawn  # noqa: E402
+from hypothesis import settings  # noqa: E402
+
+if QUICK:
+    settings.register_profile("quick", max_examples=drawn(settings.default.max_examples))
+    settings.load_profile("quick")
+
 DEFAULT_REAL_DATA = ROOT.parent / "shared" / "rig-data"
 
 # The report's published numbers (figures only), used as independent test references.

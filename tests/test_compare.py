@@ -7,8 +7,10 @@ under it is, and a step either signal has no time for is left out of the counts.
 from __future__ import annotations
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
+
+from draws import settings
 
 from labkit.compare import GROUPS, compare_steps, paired_steps
 from labkit.errors import LabkitError

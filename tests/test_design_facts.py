@@ -16,8 +16,10 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, given
 from hypothesis import strategies as st
+
+from draws import settings
 
 from labkit.config import DEFAULT_LAB
 from labkit.design import cancellation, design_chain, double_pole_time, outer_loop, ragazzini

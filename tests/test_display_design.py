@@ -13,8 +13,10 @@ from decimal import Decimal
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
+
+from draws import settings
 
 from labkit import display
 from labkit.display.equations import tf_latex

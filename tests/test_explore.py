@@ -19,8 +19,10 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
+
+from draws import settings
 
 from labkit import display, explore
 from labkit.display.explorer import explorer_readouts, slider_labels

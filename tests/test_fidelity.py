@@ -14,8 +14,10 @@ from pathlib import Path
 from types import MappingProxyType
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
+
+from draws import settings
 
 from labkit import rig
 from labkit.cli import main

@@ -6,8 +6,10 @@ import shutil
 from pathlib import Path
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
+
+from draws import settings
 
 from labkit.config import DEFAULT_LAB
 from labkit.design import design_chain

@@ -8,8 +8,10 @@ import tomllib
 from pathlib import Path
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
+
+from draws import settings
 
 from labkit.config import lab_text, load_lab
 from labkit.errors import LabkitError

@@ -6,8 +6,10 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
+
+from draws import settings
 
 from labkit.design import closed_loop_poles, design_chain, gain_at, outer_loop, ragazzini
 from labkit.errors import LabkitError

@@ -173,8 +173,10 @@ def test_a_controller_given_by_its_coefficients_simulates_like_its_design():
 
 
 # --- chapter 7: the loop's poles with a controller on another plant
-from hypothesis import given, settings  # noqa: E402
+from hypothesis import given  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
+
+from draws import settings  # noqa: E402
 
 from labkit.sim import LoopPoles, loop_poles  # noqa: E402
 

@@ -15,8 +15,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import example, given, settings
+from hypothesis import example, given
 from hypothesis import strategies as st
+
+from draws import settings
 
 from labkit import rig
 from labkit.design import design_chain
