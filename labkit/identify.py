@@ -2,12 +2,26 @@
 
 Only the rounded, clipped PWM is logged, so the estimate works with the rounding
 bound of the law (:mod:`labkit.law`) and checks itself by replaying the run.
+
+The constrained fit in (a2, c0, c1, 2K) is labkit's own small Levenberg–Marquardt in numpy
+(:func:`_levenberg_marquardt`, with Newton's steps near the minimum), not scipy's
+``least_squares``: importing ``scipy.optimize`` takes about three times as long as Python's
+start-up with numpy, and was most of the time ``labkit identify`` and ``labkit verify-run`` took
+to answer, for a fit of four numbers with an analytic Jacobian that starts from the
+unconstrained linear solution and is well conditioned. tests/test_identify.py compares it with
+scipy's ``least_squares(method="lm", x_scale="jac")``, as identify_run called it before, as the
+oracle: on runs of random synthetic laws, of the virtual rig, the shipped runs and, with
+``LABKIT_REAL_DATA``, the course's A_MORRIS.M and B_MORRIS.M, scipy's fit started from ours
+finds no lower point (the identifications agree within 1e-9 in every estimate and standard
+error), and scipy's fit from the same starts keeps the same samples and agrees within what its
+own stopping rule leaves (about 1e-7; with its default tolerances, which identify_run used,
+up to 1.1e-5 in 2K on data/B_VIRTUAL.M).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -148,6 +162,89 @@ def _hac_cov(J: np.ndarray, r: np.ndarray, k: np.ndarray, n_total: int, lags: in
     return bread @ meat @ bread
 
 
+def _levenberg_marquardt(fun: Callable[[np.ndarray], np.ndarray], x0: np.ndarray,
+                         jac: Callable[[np.ndarray], np.ndarray],
+                         curvature: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+                         max_steps: int = 200) -> np.ndarray:
+    """The least-squares minimum of ``fun`` near ``x0``: Newton's steps with Levenberg–Marquardt's damping.
+
+    Each step solves (H + λ·D²)·δ = −Jᵀr, where J is the Jacobian at x, r the residuals, D the
+    Jacobian's column norms (scipy's ``x_scale="jac"``; a column of zeros counts as 1) and H the
+    Hessian of ½‖r‖²: JᵀJ plus ``curvature(x, r)`` = Σ rᵢ·∇²rᵢ when given, else JᵀJ alone
+    (Gauss–Newton). The curvature matters: for the law's bilinear model Gauss–Newton converges
+    only linearly, by a factor 0.6 a step on some virtual runs, and stopped by a test on the
+    sum of squares it ends about 1e-8 short of the minimum, as scipy's MINPACK does; Newton's
+    steps converge quadratically, to the last digits. For p parameters the step is a p × p
+    system (Cholesky's factor, in the scaled parameters). The damping λ starts at zero, grows
+    tenfold after a step that raises the sum of squares (or when the system is not positive
+    definite) and shrinks tenfold after one that does not. Near the minimum the sum changes by
+    less than its rounding, so a step that leaves it the same within 1e-13 of itself counts as
+    not raising it. The fit stops when a step moves the scaled parameters by less than 1e-14
+    of their size, or by less than 1e-12 and not less than half the step before (the
+    rounding's floor), when no damping keeps the sum of squares, or after ``max_steps``.
+
+    Parameters
+    ----------
+    fun : callable
+        The residuals at a parameter vector.
+    x0 : numpy.ndarray
+        The start.
+    jac : callable
+        The residuals' Jacobian at a parameter vector (rows the residuals).
+    curvature : callable, optional
+        ``curvature(x, r)``: Σ rᵢ·∇²rᵢ, the p × p second-order part of the Hessian.
+    max_steps : int
+        Most steps taken.
+
+    Returns
+    -------
+    numpy.ndarray
+        The parameters where the fit stopped.
+    """
+    x = np.asarray(x0, dtype=float).copy()
+    r = fun(x)
+    cost = float(r @ r)
+    lam, last, newton = 0.0, math.inf, False
+    for _ in range(max_steps):
+        J = jac(x)
+        scale = np.linalg.norm(J, axis=0)
+        scale[scale == 0.0] = 1.0
+        H = J.T @ J + curvature(x, r) if newton else J.T @ J
+        H = H / np.outer(scale, scale)
+        grad = (J.T @ r) / scale
+        size = float(np.linalg.norm(scale * x)) + 1e-300
+        while True:
+            try:
+                L = np.linalg.cholesky(H + lam * np.eye(x.size))
+            except np.linalg.LinAlgError:  # not positive definite: damp more
+                lam = 1e-3 if lam == 0.0 else 10.0 * lam
+                if lam > 1e10:
+                    return x
+                continue
+            u = -np.linalg.solve(L.T, np.linalg.solve(L, grad))
+            trial = x + u / scale
+            r_trial = fun(trial)
+            cost_trial = float(r_trial @ r_trial)
+            moved = float(np.linalg.norm(u)) / size
+            if cost_trial <= cost * (1.0 + 1e-13):  # (NaN is not)
+                x, r, cost = trial, r_trial, min(cost, cost_trial)
+                lam = lam / 10.0 if lam > 1e-10 else 0.0
+                if moved <= 1e-14 or (moved <= 1e-12 and moved > 0.5 * last):
+                    return x
+                last = moved
+                newton = curvature is not None and moved <= 1e-3
+                break
+            if moved <= 1e-14 or lam > 1e10:
+                return x  # no step keeps the sum of squares: its minimum, to rounding
+            lam = 1e-3 if lam == 0.0 else 10.0 * lam
+    return x
+
+
+#: The fit :func:`identify_run` uses, ``_fit(fun, x0, jac, curvature) -> x``: the tests put scipy's ``least_squares``
+#: here to compare the whole identification with it.
+_fit = _levenberg_marquardt
+
+
 def identify_run(run: Any, max_iter: int = 20) -> Identification:
     """Estimate a1, a2, c0, c1 and 2K from a logged run alone.
 
@@ -160,8 +257,8 @@ def identify_run(run: Any, max_iter: int = 20) -> Identification:
     g = (2π/8192)·128/24, where r(k) comes from rounding three outputs and so
     stays within ±1 unit. In the products c0·2K, c1·2K, c0, c1 a linear
     regression has four coefficients for three unknowns; the estimate is the
-    constrained least-squares fit in (a2, c0, c1, 2K) directly (scipy
-    ``least_squares``, started from the unconstrained linear fit), so no ratio of
+    constrained least-squares fit in (a2, c0, c1, 2K) directly (:func:`_levenberg_marquardt`,
+    started from the unconstrained linear fit), so no ratio of
     estimates is formed. The regressor p(k−2) − p(k−1) carries the rounding
     errors that are also in r(k), so it enters through two-stage least squares
     with instruments p(k−3) − p(k−4) and the logged signals. Samples whose residual exceeds the ±1 bound (the rig's
@@ -186,8 +283,6 @@ def identify_run(run: Any, max_iter: int = 20) -> Identification:
         Too few unsaturated samples, or a run that does not excite the law
         (e.g. the rig at rest throughout).
     """
-    from scipy.optimize import least_squares  # here: importing labkit.identify costs no scipy
-
     name, T, err, spd, p = run_arrays(run)
     n = p.size
     k_all = np.arange(4, n)
@@ -230,6 +325,13 @@ def identify_run(run: Any, max_iter: int = 20) -> Identification:
             g * (c0_ * X[:, 1] + c1_ * X[:, 3]),
         ])
 
+    def curvature(r: np.ndarray, X: np.ndarray) -> np.ndarray:
+        """Σ r·∇²(model): the model is bilinear, c0 and c1 each times 2K."""
+        S = np.zeros((4, 4))
+        S[1, 3] = S[3, 1] = g * (r @ X[:, 1])
+        S[2, 3] = S[3, 2] = g * (r @ X[:, 3])
+        return S
+
     try:
         keep = np.ones(k_all.size, dtype=bool)
         refits = max(1, int(max_iter))
@@ -243,10 +345,7 @@ def identify_run(run: Any, max_iter: int = 20) -> Identification:
             Xh = X_all[keep].copy()
             Xh[:, 0] = Z_all[keep] @ coef
             y = y_all[keep]
-            sol = least_squares(
-                lambda th: model(th, Xh) - y, theta, jac=lambda th: jac(th, Xh), method="lm", x_scale="jac"
-            )
-            theta = sol.x
+            theta = _fit(lambda th: model(th, Xh) - y, theta, lambda th: jac(th, Xh), lambda th, r: curvature(r, Xh))
             new_keep = np.abs(y_all - model(theta, X_all)) <= _ROUNDING_BOUND_PWM
             if np.array_equal(new_keep, keep) or refit == refits - 1:
                 break  # the statistics below use the samples of this last fit

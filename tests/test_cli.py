@@ -588,11 +588,11 @@ def test_a_terminal_without_the_books_characters_gets_them_spelled_out(monkeypat
 
 
 def test_the_formats_need_neither_ipython_nor_matplotlib() -> None:
-    """labkit.display (and the command line that uses it) imports without IPython and matplotlib; design and
-    verify-run import neither python-control, numba, matplotlib nor pandas (the closed forms, the graphical
-    reading and the law's replay need none of them). One fresh interpreter, which refuses IPython and
-    matplotlib, runs both commands and lists the heavy libraries they imported (identify's smoke test is
-    test_piped_into_head_nothing_is_said; it imports scipy.optimize, for its least squares)."""
+    """labkit.display (and the command line that uses it) imports without IPython and matplotlib; design,
+    verify-run and identify import neither python-control, numba, matplotlib, pandas nor scipy (the closed forms,
+    the graphical reading, the law's replay and its identification, whose fit is labkit.identify's own, need none
+    of them: importing them would be most of the command's time). One fresh interpreter, which refuses IPython
+    and matplotlib, runs the commands as the README shows them and lists the heavy libraries they imported."""
     script = (
         "import contextlib, io, sys, importlib.abc\n"
         "class Block(importlib.abc.MetaPathFinder):\n"
@@ -602,21 +602,24 @@ def test_the_formats_need_neither_ipython_nor_matplotlib() -> None:
         "sys.meta_path.insert(0, Block())\n"
         "import labkit.cli, labkit.display as d\n"
         "print(d.number(3.72747e-5, 'k'), d.number(111.3989, 'K'), d.number(0.0878061, 'a2'))\n"
-        "heavy = ('control', 'numba', 'matplotlib', 'pandas', 'scipy.signal', 'IPython')\n"
+        "heavy = ('control', 'numba', 'matplotlib', 'pandas', 'scipy', 'IPython')\n"
         "for argv in sys.argv[1:]:\n"
         "    with contextlib.redirect_stdout(io.StringIO()):\n"
         "        status = labkit.cli.main(argv.split('|'))\n"
         "    print(status, argv.split('|')[0], *sorted(m for m in heavy if m in sys.modules))\n"
     )
     commands = [["design", "--config", str(DATA / "lab.toml")],
-                ["verify-run", str(DATA / "A_VIRTUAL.M"), "--config", str(DATA / "lab.toml")]]
+                ["verify-run", str(DATA / "A_VIRTUAL.M"), "--config", str(DATA / "lab.toml")],
+                ["verify-run", str(DATA / "A_VIRTUAL.M"), *REPORT_PLANT, *REPORT_DESIGN, "--json"],
+                ["identify", str(DATA / "A_VIRTUAL.M"), "--json"],
+                ["identify", str(DATA / "B_VIRTUAL.M")]]
     proc = subprocess.run([sys.executable, "-c", script, *("|".join(c) for c in commands)], capture_output=True,
                           timeout=120, env={**os.environ, "PYTHONIOENCODING": "utf-8"})
     assert proc.returncode == 0, proc.stderr
     formats, *imported = proc.stdout.decode("utf-8").splitlines()
     # the book's formats: k as a power of ten, K to 5 figures, a2 to the rig's 5 decimals (the report's)
     assert formats == "3.727 × 10⁻⁵ s 111.40 1/s 0.08781"
-    assert imported == ["0 design", "0 verify-run"], imported
+    assert imported == ["0 design", "0 verify-run", "0 verify-run", "0 identify", "0 identify"], imported
 
 
 @pytest.mark.parametrize("command", [["design"], ["verify-run"], ["identify"], ["rig", "make-data"], ["rig", "replay"],

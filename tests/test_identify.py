@@ -6,6 +6,8 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from labkit import rig
 from labkit.errors import LabkitError
@@ -122,3 +124,128 @@ def test_the_books_design_has_its_c0_and_c1_off_and_its_2K_right(virtual_run):
     off = {d.name: d.off for d in law_difference(ident, book)}
     assert off == {"a2": False, "c0": True, "c1": True, "two_K": False}
     assert not any(d.off for d in law_difference(ident, rig.report_controller()))
+
+
+# ----------------------------------------------------------------------------- the fit against scipy's least_squares
+# identify_run fits (a2, c0, c1, 2K) with its own Levenberg–Marquardt (labkit.identify._levenberg_marquardt), not
+# scipy's least_squares, whose import would be most of the command line's time. scipy's is the oracle here: at every
+# fit identify_run makes, scipy's least_squares started from our minimum finds none lower (it moves the estimates by
+# less than 1e-10 of themselves), so the identification it gives agrees with ours within 1e-9 in every estimate and
+# standard error; and scipy's fit from identify_run's own starts (the unconstrained linear fit, then each refit's
+# previous minimum) keeps the same samples and agrees within what its termination leaves (MINPACK stops up to about
+# 2e-7 short in the estimates on virtual runs with tolerances of 1e-15, up to 1.1e-5 in 2K on data/B_VIRTUAL.M with
+# its defaults of 1e-8, which identify_run used).
+
+
+def _scipy_fit(fun, x0, jac, curvature=None):
+    """scipy's least_squares as identify_run called it (MINPACK's Levenberg–Marquardt, the Jacobian's scale), tight."""
+    from scipy.optimize import least_squares
+
+    return least_squares(fun, x0, jac=jac, method="lm", x_scale="jac", ftol=1e-15, xtol=1e-15, gtol=1e-15).x
+
+
+def _scipy_from_ours(fun, x0, jac, curvature):
+    """Our fit, then scipy's started from it: scipy's minimum near ours, which must be ours."""
+    from labkit.identify import _levenberg_marquardt
+
+    ours = _levenberg_marquardt(fun, x0, jac, curvature)
+    theirs = _scipy_fit(fun, ours, jac)
+    np.testing.assert_allclose(theirs, ours, rtol=1e-10, err_msg="scipy's least_squares moves from our minimum")
+    return theirs
+
+
+def _identified_with(fit, run):
+    """identify_run(run) with ``fit`` as its fit (``_fit``): the Identification, or the NotIdentifiable's cause."""
+    from labkit import identify
+
+    saved, identify._fit = identify._fit, fit
+    try:
+        return identify_run(run)
+    except identify.NotIdentifiable as exc:
+        return exc.cause
+    finally:
+        identify._fit = saved
+
+
+def assert_fit_agrees_with_scipy(run) -> None:
+    from labkit.identify import _levenberg_marquardt
+
+    ours = _identified_with(_levenberg_marquardt, run)
+    polished = _identified_with(_scipy_from_ours, run)
+    independent = _identified_with(_scipy_fit, run)
+    if isinstance(ours, str):
+        assert ours == polished == independent
+        return
+    for theirs, rtol_estimates, rtol_stderr in ((polished, 1e-9, 1e-9), (independent, 1e-6, 1e-5)):
+        assert not isinstance(theirs, str), theirs
+        assert (ours.n_used, ours.n_rejected, ours.n_rejected_reversing, ours.match_within_1_pwm) == \
+            (theirs.n_used, theirs.n_rejected, theirs.n_rejected_reversing, theirs.match_within_1_pwm)
+        np.testing.assert_allclose(ours.values, theirs.values, rtol=rtol_estimates)
+        np.testing.assert_allclose([ours.stderr[k] for k in ours.stderr], [theirs.stderr[k] for k in ours.stderr],
+                                   rtol=rtol_stderr)
+
+
+def _law_run(controller: RigController, seed: int, n: int = 600):
+    """A run made by the rig's law (labkit.law.law_sample) on noisy signals: speed following the drive a little."""
+    import pandas as pd
+
+    from labkit.law import law_sample
+    from labkit.units import PWM_PER_VOLT, RAD_PER_COUNT
+
+    rng = np.random.default_rng(seed)
+    c = controller
+    S = 40.0 / (RAD_PER_COUNT * PWM_PER_VOLT * c.c0)  # a speed change that moves the PWM by about 40 units
+    err = np.round(rng.normal(0.0, S / (3.0 * c.two_K), n))
+    noise = rng.normal(0.0, S, n)
+    pwm, spd = np.zeros(n), np.zeros(n)
+    m1 = m2 = e1 = 0.0
+    for k in range(n):
+        spd[k] = 125.0 * np.round((0.05 * pwm[k - 1] * S / 40.0 * (k > 0) + noise[k]) / 125.0)
+        pwm[k], m, e = law_sample(err[k], spd[k], m1, m2, e1, c.a1, c.a2, c.c0, c.c1, c.two_K, True, True)
+        m2, m1, e1 = m1, m, e
+    return pd.DataFrame({"time_s": 0.008 * np.arange(n), "error_counts": err, "motor_speed_counts_per_s": spd,
+                         "pwm": pwm})
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.floats(0.02, 0.2), st.floats(0.1, 1.0), st.floats(0.85, 0.98), st.floats(50.0, 500.0),
+       st.integers(0, 2**32 - 1))
+def test_the_fit_is_scipys_on_runs_of_any_law(a2, c0, zero, two_K, seed):
+    assert_fit_agrees_with_scipy(_law_run(RigController(1.0 - a2, a2, c0, -zero * c0, two_K), seed))
+
+
+@settings(max_examples=8, deadline=None)
+@given(st.floats(0.9, 1.1), st.floats(0.8, 1.2), st.sampled_from([225, 335, 445]), st.integers(0, 2**16))
+def test_the_fit_is_scipys_on_virtual_runs(gain, gain_2K, arm_mm, seed):
+    c = rig.report_controller()
+    made_with = RigController(a1=c.a1, a2=c.a2, c0=gain * c.c0, c1=gain * c.c1, two_K=gain_2K * c.two_K)
+    run = rig.simulate_run(rig.load_params(), arm_mm, rig.course_profile(), rig.round_controller(made_with),
+                           seed=seed, warn=False).frame()
+    assert_fit_agrees_with_scipy(run)
+
+
+@pytest.mark.parametrize("name", ["A_VIRTUAL.M", "B_VIRTUAL.M"])
+def test_the_fit_is_scipys_on_the_shipped_runs(name):
+    from pathlib import Path
+
+    from labkit.io import read_run
+
+    assert_fit_agrees_with_scipy(read_run(Path(__file__).resolve().parents[1] / "data" / name))
+
+
+@pytest.mark.realdata
+@pytest.mark.parametrize("name", ["A_MORRIS.M", "B_MORRIS.M"])
+def test_the_fit_is_scipys_on_the_courses_runs(real_data_dir, name):
+    from labkit.io import read_run
+
+    assert_fit_agrees_with_scipy(read_run(real_data_dir / name))
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_the_fit_fails_as_scipys_does_on_noise(seed):
+    """Runs of noise (tests above): where scipy's fit identifies no law, neither does ours, for the same cause."""
+    from labkit.identify import _levenberg_marquardt
+
+    ours, theirs = _identified_with(_levenberg_marquardt, _two_error_spikes(seed)), \
+        _identified_with(_scipy_fit, _two_error_spikes(seed))
+    assert isinstance(ours, str) == isinstance(theirs, str) and (not isinstance(ours, str) or ours == theirs)
