@@ -42,8 +42,10 @@ One law
     simulation loop, and :func:`replay_law` and :func:`verify_run` run it in a loop over
     a logged run: compiled when the process has numba already (the rig, the book),
     plain Python otherwise (a command-line check, which would spend longer importing
-    numba than replaying a run); the two give the same floats (IEEE arithmetic in the
-    same order: numba compiles without fast-math). The elementwise helpers
+    numba than replaying a run: :func:`plain`, the same source on Python floats, with
+    math's functions and the builtins for numpy's, several times quicker than numpy's
+    functions called on one float at a time); they give the same floats (IEEE arithmetic
+    in the same order: numba compiles without fast-math). The elementwise helpers
     (:func:`velocity_error_rad_s`, :func:`round_half_away`, :func:`pwm_from_volts`) run
     the same pieces on numpy arrays.
 
@@ -196,9 +198,9 @@ def law_sample(err, speed, m1, m2, e1, a1, a2, c0, c1, two_K, quantise, saturate
 
 def _replay_loop(err, speed, logged, a1, a2, c0, c1, two_K, mode):
     """The law over a logged run; mode 0 reconstructed, 1 logged, 2 free feedback."""
-    out = np.empty(err.size)
+    out = np.empty(len(err))  # (len: plain() passes lists)
     m1 = m2 = e1 = 0.0
-    for k in range(err.size):
+    for k in range(len(err)):
         pwm, m, e = law_sample(err[k], speed[k], m1, m2, e1, a1, a2, c0, c1, two_K, True, True)
         out[k] = pwm
         if mode == 0:  # keep the law's volts, moved into the logged PWM's rounding cell
@@ -224,10 +226,45 @@ def compiled() -> types.SimpleNamespace:
 
     space = dict(globals())
     for name, options in _COMPILED:
-        f = globals()[name]
-        g = types.FunctionType(f.__code__, space, f.__name__, f.__defaults__, f.__closure__)
-        g.__qualname__, g.__module__, g.__doc__ = f.__qualname__, f.__module__, f.__doc__
-        space[name] = cached_njit(g, **options)
+        space[name] = cached_njit(_rebound(name, space), **options)
+    return _pieces(space)
+
+
+#: The numpy functions the law's pieces call, as :func:`plain` gives them: math's and the builtins, which on a Python
+#: float give the very floats numpy's give (min and max keep a NaN first argument, as np.minimum and np.maximum do;
+#: math.floor refuses inf and NaN, which :func:`_replay` leaves to the loop with numpy's functions).
+_FLOAT_MATH = types.SimpleNamespace(abs=abs, copysign=math.copysign, floor=math.floor, minimum=min, maximum=max,
+                                    empty=np.empty)
+
+
+@functools.cache
+def plain() -> types.SimpleNamespace:
+    """The law's pieces for Python floats (lists, not arrays, for ``replay_loop``'s signals), without numba.
+
+    Each is this module's function, its ``np`` the math of :data:`_FLOAT_MATH`: numpy's functions called on one float
+    at a time, and numpy's floats, made a plain replay four to eight times slower (30 ms for a run of 2000 samples).
+
+    Returns
+    -------
+    types.SimpleNamespace
+        By the names of :func:`compiled`.
+    """
+    space = {**globals(), "np": _FLOAT_MATH}
+    for name, _ in _COMPILED:
+        space[name] = _rebound(name, space)
+    return _pieces(space)
+
+
+def _rebound(name: str, space: dict[str, Any]) -> Any:
+    """This module's function ``name`` with the globals ``space`` (where its callees are the pieces put there)."""
+    f = globals()[name]
+    g = types.FunctionType(f.__code__, space, f.__name__, f.__defaults__, f.__closure__)
+    g.__qualname__, g.__module__, g.__doc__ = f.__qualname__, f.__module__, f.__doc__
+    return g
+
+
+def _pieces(space: dict[str, Any]) -> types.SimpleNamespace:
+    """The pieces of :data:`_COMPILED` in ``space``, by their names without the underscore."""
     return types.SimpleNamespace(**{name.lstrip("_"): space[name] for name, _ in _COMPILED})
 
 
@@ -355,8 +392,14 @@ def _replay(controller: Any, run: Any, feedback: str) -> tuple[float, np.ndarray
         raise LabkitError(f"feedback={feedback!r}: expected one of {', '.join(_FEEDBACKS)}")
     _, T, err, spd, logged = run_arrays(run)
     c = controller
-    loop = compiled().replay_loop if "numba" in sys.modules else _replay_loop  # the same floats (module docstring)
-    pwm = loop(err, spd, logged, c.a1, c.a2, c.c0, c.c1, c.two_K, _FEEDBACKS.index(feedback))
+    args = (c.a1, c.a2, c.c0, c.c1, c.two_K, _FEEDBACKS.index(feedback))
+    if "numba" in sys.modules:  # the same floats either way (module docstring)
+        pwm = compiled().replay_loop(err, spd, logged, *args)
+    else:
+        try:
+            pwm = plain().replay_loop(err.tolist(), spd.tolist(), logged.tolist(), *args)
+        except (ValueError, OverflowError):  # math.floor of inf or NaN (an absurd controller): numpy's floor
+            pwm = _replay_loop(err, spd, logged, *args)
     return T, pwm, logged
 
 

@@ -280,8 +280,9 @@ def test_step_file_is_not_a_run(tmp_path):
 @settings(max_examples=30, deadline=None)
 @given(st.floats(0.5, 1.2), st.floats(0.01, 2.0), st.floats(-1.0, 1.0), st.floats(20.0, 400.0), st.integers(0, 2**16))
 def test_the_plain_and_the_compiled_law_give_the_same_floats(a1, c0, c1_over_c0, two_K, seed) -> None:
-    """verify_run loops in plain Python unless numba is loaded: both loops give the very same PWM."""
-    from labkit.law import _FEEDBACKS, _replay_loop, compiled, run_arrays
+    """verify_run loops in plain Python unless numba is loaded (on Python floats, with math's functions for numpy's:
+    labkit.law.plain): the loops give the very same PWM, and the same as the source run with numpy's functions."""
+    from labkit.law import _FEEDBACKS, _replay_loop, compiled, plain, run_arrays
 
     ctrl = RigController(a1=a1, a2=1.0 - a1, c0=c0, c1=c1_over_c0 * c0, two_K=two_K)
     rng = np.random.default_rng(seed)
@@ -290,12 +291,16 @@ def test_the_plain_and_the_compiled_law_give_the_same_floats(a1, c0, c1_over_c0,
     pwm = np.clip(np.round(rng.normal(0.0, 60.0, 400)), -126, 126)
     _, _, e, s, p = run_arrays(_frame(err, spd, pwm))
     for mode, feedback in enumerate(_FEEDBACKS):
-        plain = _replay_loop(e, s, p, ctrl.a1, ctrl.a2, ctrl.c0, ctrl.c1, ctrl.two_K, mode)
+        numpy = _replay_loop(e, s, p, ctrl.a1, ctrl.a2, ctrl.c0, ctrl.c1, ctrl.two_K, mode)
+        floats = plain().replay_loop(e.tolist(), s.tolist(), p.tolist(), ctrl.a1, ctrl.a2, ctrl.c0, ctrl.c1,
+                                     ctrl.two_K, mode)
         fast = compiled().replay_loop(e, s, p, ctrl.a1, ctrl.a2, ctrl.c0, ctrl.c1, ctrl.two_K, mode)
-        assert np.array_equal(plain, fast), feedback
+        assert np.array_equal(numpy, fast) and np.array_equal(floats, fast), feedback
+        assert np.array_equal(np.signbit(floats), np.signbit(fast)), feedback  # -0.0 where the compiled loop has it
     for k in range(0, 400, 37):  # one sample at a time too, its state as the rig keeps it
         args = (float(err[k]), float(spd[k]), 0.3 * k - 50.0, 20.0 - 0.1 * k, 0.01 * k, *(ctrl.a1, ctrl.a2, ctrl.c0,
                 ctrl.c1, ctrl.two_K))
         for quantise, saturate in ((True, True), (False, True), (True, False)):
             assert tuple(map(float, law_sample(*args, quantise, saturate))) == tuple(
-                map(float, compiled().law_sample(*args, quantise, saturate)))
+                map(float, compiled().law_sample(*args, quantise, saturate))) == tuple(
+                map(float, plain().law_sample(*args, quantise, saturate)))
