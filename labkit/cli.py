@@ -505,7 +505,7 @@ def _ran_design_json(ran) -> dict[str, object]:
 def _ran_design_text(ran, differs: tuple[str, ...] | None = None) -> str:
     """The design the rig ran, in one line (and, given the lab's, where it differs)."""
     from labkit.display import number
-    from labkit.display.runs import with_error
+    from labkit.display.numbers import with_error  # here: not labkit.display.runs, which imports the equations and tables
     from labkit.ran_design import RanDesign
 
     if not isinstance(ran, RanDesign):

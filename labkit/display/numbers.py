@@ -35,6 +35,7 @@ __all__ = [
     "change",
     "same",
     "Text",
+    "with_error",
     "Markdown",
     "and_list",
 ]
@@ -456,3 +457,36 @@ def and_list(items: Sequence[str]) -> str:
     items = list(items)
     return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
+
+def with_error(x: float, stderr: float, kind: str, error: bool = True, unit: bool = True) -> Text:
+    """A value known to a standard error, written to the decimal of the error's first figure: ``0.1097 ± 0.0004 s``.
+
+    Parameters
+    ----------
+    x, stderr : float
+        In the unit the format ``kind`` scales from (s for ``"tau"``, written in ms).
+    kind : str
+        The quantity's format (:data:`labkit.display.FORMATS`), for its unit and scale; an exact
+        value (a zero or non-finite error) is written in it as it is.
+    error : bool
+        Write the ``± error`` (False: the value alone, to the same decimal).
+    unit : bool
+        Write the format's unit after it.
+
+    Returns
+    -------
+    Text
+    """
+    f = FORMATS[kind]
+    se = abs(stderr) * f.scale
+    if not (se > 0.0 and math.isfinite(se)):
+        n = number(x, kind)
+        return Text(str(n) if unit else n.bare)
+    place = -math.floor(math.log10(float(f"{se:.0e}")))   # the decimal of the error's first figure
+    plain = Format(sig=None, decimals=max(0, place), small=0.0, large=math.inf)
+
+    def written(v: float) -> str:                        # rounded to that decimal (tens, hundreds too)
+        return format_text(round(v * f.scale, place), plain, unit=False)
+
+    text = written(x) + (f" ± {written(abs(stderr))}" if error else "")
+    return Text(f"{text} {f.unit}" if unit and f.unit else text)

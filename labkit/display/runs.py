@@ -15,7 +15,7 @@ from typing import Any
 import math
 
 from labkit.display.equations import Equation, tf_latex
-from labkit.display.numbers import FORMATS, POLE, Format, Text, and_list, format_text, number, twice
+from labkit.display.numbers import FORMATS, POLE, Format, Text, and_list, format_text, number, twice, with_error
 from labkit.display.steps import step_label, time_cell
 from labkit.display.tables import Table, table
 from labkit.keys import DESIGN_KEYS, LabKey
@@ -137,40 +137,6 @@ def law_table(differences: Sequence[Any], header: Sequence[str]) -> Table:
 #: symbol, format and label) and the position gain K, which is no key of the lab file.
 _DESIGN_NUMBERS = MappingProxyType({**{k.key: k for k in DESIGN_KEYS if k.symbol},
                                     "K": LabKey("K", "K", "number", "1/s", format="K", label="$K$ (1/s)", symbol="K")})
-
-
-def with_error(x: float, stderr: float, kind: str, error: bool = True, unit: bool = True) -> Text:
-    """A value known to a standard error, written to the decimal of the error's first figure: ``0.1097 ± 0.0004 s``.
-
-    Parameters
-    ----------
-    x, stderr : float
-        In the unit the format ``kind`` scales from (s for ``"tau"``, written in ms).
-    kind : str
-        The quantity's format (:data:`labkit.display.FORMATS`), for its unit and scale; an exact
-        value (a zero or non-finite error) is written in it as it is.
-    error : bool
-        Write the ``± error`` (False: the value alone, to the same decimal).
-    unit : bool
-        Write the format's unit after it.
-
-    Returns
-    -------
-    Text
-    """
-    f = FORMATS[kind]
-    se = abs(stderr) * f.scale
-    if not (se > 0.0 and math.isfinite(se)):
-        n = number(x, kind)
-        return Text(str(n) if unit else n.bare)
-    place = -math.floor(math.log10(float(f"{se:.0e}")))   # the decimal of the error's first figure
-    plain = Format(sig=None, decimals=max(0, place), small=0.0, large=math.inf)
-
-    def written(v: float) -> str:                        # rounded to that decimal (tens, hundreds too)
-        return format_text(round(v * f.scale, place), plain, unit=False)
-
-    text = written(x) + (f" ± {written(abs(stderr))}" if error else "")
-    return Text(f"{text} {f.unit}" if unit and f.unit else text)
 
 
 def design_table(differences: Sequence[Any], header: Sequence[str]) -> Table:
