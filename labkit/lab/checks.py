@@ -9,7 +9,6 @@ keys and arms.
 
 from __future__ import annotations
 
-import difflib
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -120,6 +119,8 @@ def _close_name(path: Path) -> str | None:
     folder = path.parent
     if not folder.is_dir():
         return None
+    import difflib  # here: only a missing file asks for a close name
+
     names = sorted(p.name for p in folder.iterdir() if p.is_file())
     close = difflib.get_close_matches(path.name, names, n=1, cutoff=0.75)
     if not close:  # the same name in another case (a_morris.m)

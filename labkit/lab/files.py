@@ -7,7 +7,6 @@ lab names and what each holds, :func:`file_origins` which are the virtual rig's,
 
 from __future__ import annotations
 
-import hashlib
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -244,6 +243,8 @@ def file_sha256(path: str | os.PathLike) -> str:
     -------
     str
     """
+    import hashlib  # here: the command line's design and verify-run hash no file (OpenSSL's start-up)
+
     digest = hashlib.sha256()
     with open(path, "rb") as f:
         for block in iter(lambda: f.read(1 << 20), b""):
