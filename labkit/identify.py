@@ -165,7 +165,7 @@ def _hac_cov(J: np.ndarray, r: np.ndarray, k: np.ndarray, n_total: int, lags: in
 def _levenberg_marquardt(fun: Callable[[np.ndarray], np.ndarray], x0: np.ndarray,
                          jac: Callable[[np.ndarray], np.ndarray],
                          curvature: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
-                         max_steps: int = 200) -> np.ndarray:
+                         max_steps: int = 50) -> np.ndarray:
     """The least-squares minimum of ``fun`` near ``x0``: Newton's steps with Levenberg–Marquardt's damping.
 
     Each step solves (H + λ·D²)·δ = −Jᵀr, where J is the Jacobian at x, r the residuals, D the
