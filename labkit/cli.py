@@ -709,6 +709,24 @@ _COMMANDS = {"design": _cmd_design, "verify-run": _cmd_verify, "identify": _cmd_
              "class-check": _cmd_class_check}
 
 
+#: The commands whose numbers are a few small matrices: numpy's BLAS runs them on one thread (:func:`_one_blas_thread`).
+_SMALL_COMMANDS = ("design", "verify-run", "identify")
+
+
+def _one_blas_thread() -> None:
+    """Have OpenBLAS, when numpy is first imported, start no threads of its own, unless the user said how many.
+
+    The design, the replay and the identification of a run are products and least squares of a few thousand rows
+    by at most eight columns, which OpenBLAS spreads over its threads: on the project's 2-core machine, with the
+    other core busy, a least-squares solve of 2000 × 7 took 8 ms on two threads and 0.15 ms on one, and Python's
+    start-up with numpy 0.24 s against 0.17 s, most of ``labkit identify``'s time beyond it. The results are the
+    same to the last digit (the --json outputs of the shipped and the course's runs, byte for byte). Once numpy is
+    imported (``main`` called in process, as the tests do) nothing changes.
+    """
+    if "numpy" not in sys.modules:
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+
 def _one_line_warning(message, category, filename, lineno, file=None, line=None):
     print(f"labkit: warning: {message}", file=sys.stderr)
 
@@ -801,6 +819,8 @@ def main(argv: list[str] | None = None) -> int:
             return int(exc.code or 0)
         if args.command is None:
             raise LabkitError(f"no command; the commands are {', '.join(_COMMANDS)} (see labkit COMMAND --help)")
+        if args.command in _SMALL_COMMANDS:
+            _one_blas_thread()
         with warnings.catch_warnings():
             warnings.simplefilter("default")
             warnings.showwarning = _one_line_warning

@@ -622,6 +622,23 @@ def test_the_formats_need_neither_ipython_nor_matplotlib() -> None:
     assert imported == ["0 design", "0 verify-run", "0 verify-run", "0 identify", "0 identify"], imported
 
 
+def test_the_small_commands_start_numpy_without_blas_threads() -> None:
+    """design, verify-run and identify have OpenBLAS start on one thread (labkit.cli._one_blas_thread), unless the
+    user set OPENBLAS_NUM_THREADS; other commands leave it as it is."""
+    script = ("import os, sys\nfrom labkit import cli\nstatus = cli.main(sys.argv[1:])\n"
+              "print(status, os.environ.get('OPENBLAS_NUM_THREADS'), 'numpy' in sys.modules)")
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+
+    def run(*argv: str, **extra: str) -> str:
+        proc = subprocess.run([sys.executable, "-c", script, *argv], capture_output=True, text=True, timeout=120,
+                              env={**env, **extra})
+        return proc.stdout.splitlines()[-1]
+
+    assert run("identify", str(DATA / "A_VIRTUAL.M")) == "0 1 True"
+    assert run("identify", str(DATA / "A_VIRTUAL.M"), OPENBLAS_NUM_THREADS="2") == "0 2 True"
+    assert run("rig", "replay", str(DATA / "nonexistent.M"), "--arm", "445").startswith("2 None ")
+
+
 @pytest.mark.parametrize("command", [["design"], ["verify-run"], ["identify"], ["rig", "make-data"], ["rig", "replay"],
                                      ["rig", "calibrate"]])
 def test_each_commands_help_says_what_it_prints_and_its_exit_status(capsys, command) -> None:
