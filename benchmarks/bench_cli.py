@@ -17,6 +17,11 @@ command's wall time over the numpy start-up's beside it. Also ``load_before=`` a
 ``load_after=``, the 1-minute load average around the run (figures measured under load are not
 the project's).
 
+The three commands have numpy's OpenBLAS start on one thread (``labkit.cli._one_blas_thread``)
+unless ``OPENBLAS_NUM_THREADS`` is set, where ``python -c "import numpy"`` starts its threads;
+``numpy_one_thread_wall_s=`` and ``numpy_one_thread_cpu_s=`` are that start-up with
+``OPENBLAS_NUM_THREADS=1``, measured after the others, for what of a command's time that saves.
+
 labkit's modules are compiled first (``python -m compileall labkit``, as ``make check`` and
 ``make venv`` do and as pip does for an installed package): an editable install imports them from
 their source, and where the environment sets ``PYTHONDONTWRITEBYTECODE`` Python would otherwise
@@ -70,6 +75,8 @@ def measure(repeat: int, env: dict[str, str]) -> None:
         _print(name, runs)
         print(f"{name}_ratio={statistics.median(ratios):.2f}")
     _print("numpy", numpy_runs)
+    one = {**env, "OPENBLAS_NUM_THREADS": "1"}
+    _print("numpy_one_thread", [_run(NUMPY, one) for _ in range(repeat)])
 
 
 def _print(name: str, runs: list[tuple[float, float]]) -> None:
