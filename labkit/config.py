@@ -45,7 +45,7 @@ import os
 import math
 import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 
@@ -247,6 +247,9 @@ class LabConfig:
     part_a, part_b : PartConfig
     student : StudentConfig
         The ``[student]`` section (every field None without one).
+    text : str or None
+        The file's text as it was read (None for a lab given by its values alone); not compared: two
+        lab files that differ only in their comments or spacing are one lab.
     """
 
     path: Path
@@ -254,6 +257,7 @@ class LabConfig:
     part_a: PartConfig
     part_b: PartConfig
     student: StudentConfig = StudentConfig()
+    text: str | None = field(default=None, compare=False, repr=False)
 
 
 def config_path(path: str | os.PathLike | None = None) -> Path:
@@ -561,7 +565,8 @@ def load_lab(path: str | os.PathLike | None = None) -> LabConfig:
     if not file.is_file():
         raise LabkitError(f"{file}: no such lab file")
     try:
-        doc = tomllib.loads(file.read_text(encoding="utf-8"))
+        text = file.read_text(encoding="utf-8")
+        doc = tomllib.loads(text)
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise LabkitError(f"{file}: not a valid TOML file ({exc})") from None
     unknown = sorted(set(doc) - set(SECTIONS))
@@ -582,4 +587,5 @@ def load_lab(path: str | os.PathLike | None = None) -> LabConfig:
                 lab_path=file,
             )
         )
-    return LabConfig(path=file, design=design, part_a=parts[0], part_b=parts[1], student=_student(file, doc))
+    return LabConfig(path=file, design=design, part_a=parts[0], part_b=parts[1], student=_student(file, doc),
+                     text=text)

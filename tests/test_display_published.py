@@ -184,12 +184,12 @@ def test_what_a_labs_numbers_beside_the_printed_ones_can_show(lab_toml, design, 
 # ---------------------------------------------------------------- the lab file and its commands (chapter 9)
 def test_lab_file_shows_the_file_and_changed_values_name_what_code_changed():
     lab = Lab.load()
-    shown = display.lab_file(lab.config.path)._repr_markdown_()
+    shown = display.lab_file(lab.config.text)._repr_markdown_()
     assert shown == "```toml\n" + lab.config.path.read_text(encoding="utf-8").rstrip("\n") + "\n```"
     assert display.changed_values(changed_in_code(lab)) == ""
     assert display.changed_values(changed_in_code(Lab.load(tau=0.03, fit="lsq"))) == "tau = 30 ms; fit = lsq"
     with pytest.raises(LabkitError, match="no lab file"):
-        display.lab_file(published.report_lab().config.path)
+        display.lab_file(published.report_lab().config.text)
 
 
 def _commands(lab):

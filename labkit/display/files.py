@@ -161,13 +161,13 @@ def changed_values(changes: Mapping[str, Any]) -> Text:
     return Text("; ".join(written(k, v) for k, v in changes.items()))
 
 
-def lab_file(lab_path: Path | None) -> Block:
+def lab_file(text: str | None) -> Block:
     """The lab file a lab was loaded from, as it reads (a TOML listing).
 
     Parameters
     ----------
-    lab_path : Path or None
-        The lab file (``lab.config.path``; None for a lab given by its values alone).
+    text : str or None
+        The file's text as it was read (``lab.config.text``; None for a lab given by its values alone).
 
     Returns
     -------
@@ -178,9 +178,9 @@ def lab_file(lab_path: Path | None) -> Block:
     LabkitError
         A lab given by its values alone, which has no lab file.
     """
-    if lab_path is None:
+    if text is None:
         raise LabkitError("a lab given by its values alone (Lab.from_values) has no lab file to show")
-    return listing(Path(lab_path).read_text(encoding="utf-8"), "toml")
+    return listing(text, "toml")
 
 
 #: Command lines longer than this are continued on the next line (with a backslash), one option a line:
