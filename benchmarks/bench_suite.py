@@ -9,9 +9,13 @@ Runs, in this order and in one run:
   numba cache); the figures are those of the last run, the first's are printed too;
 - with ``--test``, ``make test`` once (the book build, nbmake and the page checks included).
 
-Each is a whole process tree: its wall time, and its CPU as the operating system accounts the
-processes it waited for (user + system of every process of the tree,
-``resource.getrusage(RUSAGE_CHILDREN)``): pytest's two workers and every process a test starts.
+Each is a whole process tree: its wall time, and its CPU (user + system of every process of the
+tree: pytest's two workers and every process a test starts). Where the cgroup-v1 CPU accounting
+controller is writable (``/sys/fs/cgroup/cpuacct``, as root on this machine), the command runs in a
+cgroup of its own and the CPU is that cgroup's, which counts every process the tree started,
+also those no parent waited for (Chromium's helpers, kernels shut down by signal); elsewhere it is
+what ``resource.getrusage(RUSAGE_CHILDREN)`` accounts, the processes waited for, which misses
+those. Each CPU figure says which (``cgroup`` or ``waited``).
 
 Run from the project folder with the project environment::
 
@@ -38,17 +42,44 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _tree(cmd: list[str], env: dict[str, str] | None = None) -> tuple[float, float, str]:
-    """(wall s, CPU s of the whole process tree, output) of ``cmd`` run from the project folder."""
+#: The cgroup-v1 CPU accounting controller, when this process may make cgroups in it.
+CPUACCT = Path("/sys/fs/cgroup/cpuacct")
+
+
+def _cgroup() -> Path | None:
+    """A new, empty cpuacct cgroup for one command (None where it cannot be made)."""
+    if not os.access(CPUACCT, os.W_OK):
+        return None
+    group = CPUACCT / f"labkit-bench-{os.getpid()}-{time.monotonic_ns()}"
+    try:
+        group.mkdir()
+    except OSError:
+        return None
+    return group
+
+
+def _tree(cmd: list[str], env: dict[str, str] | None = None) -> tuple[float, str, str]:
+    """(wall s, CPU of the whole process tree as ``"12.3 s (cgroup)"``, output) of ``cmd`` run from the project folder."""
+    group = _cgroup()
+    join = None if group is None else (lambda: (group / "tasks").write_text(str(os.getpid())))
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
+    proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, preexec_fn=join)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    waited = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    if group is not None:
+        used = int((group / "cpuacct.usage").read_text()) / 1e9
+        try:
+            group.rmdir()
+        except OSError:  # a process of the tree still runs (it is then counted up to now)
+            pass
+        cpu = f"{used:.1f} (cgroup; the processes waited for: {waited:.1f})"
+    else:
+        cpu = f"{waited:.1f} (waited)"
     if proc.returncode != 0:
         sys.stdout.write(proc.stdout[-3000:] + proc.stderr[-3000:])
         raise SystemExit(f"{' '.join(cmd)} failed with status {proc.returncode}")
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     return wall, cpu, proc.stdout + proc.stderr
 
 
@@ -76,13 +107,13 @@ def main(argv: list[str] | None = None) -> int:
         passed = re.search(r"(\d+) passed", out)
         prefix = "check" if i == args.checks - 1 else "first_check" if i == 0 else f"check_{i + 1}"
         print(f"{prefix}_wall_s={wall:.1f}")
-        print(f"{prefix}_cpu_s={cpu:.1f} ({passed.group(1) if passed else '?'} passed, load {_load()})")
+        print(f"{prefix}_cpu_s={cpu} ({passed.group(1) if passed else '?'} passed, load {_load()})")
 
     if args.test:
         wall, cpu, out = _tree([make, "test"])
         passed = re.search(r"(\d+) passed", out)
         print(f"test_wall_s={wall:.1f}")
-        print(f"test_cpu_s={cpu:.1f} ({passed.group(1) if passed else '?'} passed)")
+        print(f"test_cpu_s={cpu} ({passed.group(1) if passed else '?'} passed, load {_load()})")
     print(f"load_after={_load()}")
     return 0
 
