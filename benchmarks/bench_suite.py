@@ -21,7 +21,8 @@ Run from the project folder with the project environment::
 
     .venv/bin/python benchmarks/bench_suite.py [--checks N] [--test]
 
-Prints ``collect_s=`` (and the count of tests pytest collected), ``check_wall_s=`` and
+Prints ``collect_s=`` (the whole process's wall time, with the count of tests and the time pytest
+itself reports for collecting them), ``check_wall_s=`` and
 ``check_cpu_s=`` (and ``first_check_*``), with ``--test`` ``test_wall_s=`` and
 ``test_cpu_s=``, each with ``load_before=``/``load_after=`` around the run (figures measured under
 load are not the project's). The issue asks for ``make check`` in at most 30 s of wall and 45 s
@@ -99,8 +100,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"load_before={_load()}")
     wall, _, out = _tree([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:nbmake", "-m", "not book",
                           "tests"], env)
-    collected = re.search(r"(\d+)(?:/\d+)? tests? collected", out)
-    print(f"collect_s={wall:.2f} ({collected.group(1) if collected else '?'} tests)")
+    collected = re.search(r"(\d+)(?:/\d+)? tests? collected(?: \(\d+ deselected\))? in ([\d.]+)s", out)
+    count, inside = (collected.group(1), f"{float(collected.group(2)):.2f}") if collected else ("?", "?")
+    print(f"collect_s={wall:.2f} ({count} tests; the whole process, {inside} s of it pytest's own collection)")
 
     for i in range(args.checks):
         wall, cpu, out = _tree([make, "check"])
