@@ -120,9 +120,12 @@ def shipped_sections():
     ``lab_toml(**shipped_sections(part_a={"run_file": "A_MINE.M"}))`` is the shipped lab with another run."""
     import tomllib
 
+    from labkit.keys import declared
+
     data = ROOT / "data"
     doc = tomllib.loads((data / "lab.toml").read_text(encoding="utf-8"))
-    shipped = {section: {key: data / value if key.endswith("_file") else value for key, value in keys.items()}
+    shipped = {section: {key: data / value if declared(section, key).kind == "file" else value
+                         for key, value in keys.items()}
                for section, keys in doc.items()}
 
     def sections(**changes: dict) -> dict[str, dict[str, object]]:

@@ -49,7 +49,7 @@ from typing import Any
 
 from labkit.config import DEFAULT_LAB, LabConfig, StudentConfig, config_path, load_lab
 from labkit.errors import LabkitError
-from labkit.lab.files import DIGEST_PREFIX, ReportFile, file_sha256, report_files
+from labkit.lab.files import DIGEST_PREFIX, ReportFile, file_sha256, project_folder, report_files
 
 __all__ = ["BUILD_RECORD", "BuildRecord", "Handin", "REPORT_PAGE", "STUDENT_KEYS", "ToPrint", "build_record", "main",
            "make_handin", "missing_student", "out_of_date", "to_print"]
@@ -621,7 +621,6 @@ def main(argv: list[str] | None = None) -> int:
                              "final full stop (for make's $(error))")
     args = parser.parse_args(argv)
     from labkit.display import path as shown
-    from labkit.lab.files import project_folder
 
     try:
         job = to_print(args.html, draft=args.draft)
