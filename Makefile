@@ -1,6 +1,6 @@
 # Two commands for a new user: `make book` and `make test` (see README.md); `make check` while working.
 # Every target is .PHONY: `book/` is a folder, and without .PHONY `make book` would do nothing.
-.PHONY: all venv book pdf lab check test data bench clean
+.PHONY: all venv browser book pdf lab check test data bench clean
 
 PYTHON ?= python3
 VENV   := .venv
@@ -27,6 +27,22 @@ $(STAMP): pyproject.toml
 	  || { tail -n 25 $(INSTALL_LOG); echo "The installation failed: the whole log is $(INSTALL_LOG)"; exit 1; }
 	@$(COMPILE)
 	@touch $(STAMP)
+
+# The system programs the page checks and the hand-in need: Debian's Chromium (driven by Playwright
+# through its executable path: no browser download) and poppler-utils (pdftotext, pdffonts, pdfinfo,
+# which read the printed report back). Installed with apt-get when one is missing (as root, else
+# through sudo); where neither can install, make stops with the command to run.
+SYSTEM_PACKAGES := chromium poppler-utils
+APT := $(if $(filter 0,$(shell id -u)),,$(if $(shell command -v sudo),sudo))
+browser:
+	@if ! command -v chromium >/dev/null 2>&1 || ! command -v pdftotext >/dev/null 2>&1; then \
+	  if [ "$$(id -u)" != 0 ] && ! command -v sudo >/dev/null 2>&1; then \
+	    echo "make test needs Chromium and poppler-utils: run apt-get install -y $(SYSTEM_PACKAGES) as root"; exit 2; fi; \
+	  echo "Installing $(SYSTEM_PACKAGES) with apt-get (once; about a minute) ..."; \
+	  log=$$(mktemp); { $(APT) apt-get update -qq && DEBIAN_FRONTEND=noninteractive \
+	    $(APT) apt-get install -y -qq $(SYSTEM_PACKAGES); } >$$log 2>&1 \
+	    || { tail -n 15 $$log; echo "apt-get could not install $(SYSTEM_PACKAGES) (log: $$log)"; exit 2; }; \
+	fi
 
 # The lab the book is built from ($LABKIT_CONFIG, else the shipped one) and the chapters, checked
 # before anything is built (python -m labkit.tools.preflight): a mistake stops make with one line naming
@@ -59,7 +75,7 @@ book: $(STAMP)
 # after the report, in the same file.
 PAPER ?= a4
 handin_args = --html _build/html $(if $(filter 1 yes true,$(DRAFT)),--draft)
-pdf: $(STAMP)
+pdf: browser $(STAMP)
 	@$(call stop_on_mistake,$(shell $(PY) -m labkit.tools.handin --check $(handin_args)))
 	@$(PY) -m labkit.tools.handin $(handin_args) --out _build/pdf/report.pdf --paper $(PAPER) \
 		$(if $(filter 1 yes true,$(APPENDIX)),--appendix)
@@ -84,7 +100,7 @@ check: $(STAMP)
 # tests that share a build or a JupyterLab run stay on one worker (--dist loadgroup), the longest
 # groups first (tests/conftest.py: FIRST_GROUPS; --no-loadscope-reorder keeps that order rather than
 # ordering the groups by their count of tests).
-test: book
+test: browser book
 	@$(COMPILE)
 	$(PYTEST) -n 2 --dist loadgroup --no-loadscope-reorder --nbmake tests book
 
