@@ -57,14 +57,14 @@ stop_on_mistake = $(if $(filter-out 0,$(.SHELLSTATUS)),$\
 
 # Build the HTML when anything it is built from changed (the lab file and the files it names, the
 # chapters, _config.yml, _toc.yml, book/_ext, labkit: content hashes, recorded in
-# _build/html/_labkit_build.json), executing the notebooks JOBS at a time in warm kernels (only the
+# _build/html/_labkit_build.json), executing the notebooks JOBS at a time (default: twice the cores,
+# book/_ext/build.py says why) in warm kernels (only the
 # chapters that changed, when nothing else did); nothing changed, nothing runs. Any warning fails
 # the build. The build goes to _build/next and replaces _build/html only when it succeeded: a
 # failed build keeps the last good book, and its logs go to _build/reports.
-JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 book: $(STAMP)
 	@$(check_lab)
-	@$(PY) book/_ext/build.py --jobs $(JOBS) . --builder html -n -W --keep-going
+	@$(PY) book/_ext/build.py $(if $(JOBS),--jobs $(JOBS)) . --builder html -n -W --keep-going
 
 # The hand-in: the report page of the built book, printed offline by Chromium as one PDF,
 # _build/pdf/report.pdf. It prints the book that `make book` built (from the lab file the build

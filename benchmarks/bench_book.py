@@ -3,7 +3,7 @@
 The floor: the number of chapters times one cold kernel start that imports numpy, scipy.signal,
 python-control, matplotlib.pyplot and pandas, plus 2 s of Sphinx: what executing the chapters
 one after another in fresh kernels costs before any of them computes anything. The build executes
-every chapter inline while Sphinx reads it, two chapters at a time, in kernels forked from a
+every chapter inline while Sphinx reads it, twice the cores of chapters at a time, in kernels forked from a
 parent that imported those packages once (book/_ext/build.py, book/_ext/warm_kernels.py), so it
 can stay well under that floor although each chapter also computes its own results.
 
@@ -47,8 +47,8 @@ from jupyter_client.manager import start_new_kernel
 ROOT = Path(__file__).resolve().parents[1]
 IMPORTS = "import numpy, scipy.signal, control, matplotlib.pyplot, pandas"
 SPHINX_S = 2.0
-BUILD = [sys.executable, str(ROOT / "book" / "_ext" / "build.py"), "--jobs", "2", ".", "--builder", "html",
-         "-n", "-W", "--keep-going"]
+#: The build as ``make book`` runs it (its chapters read twice the cores at a time, build.py's default).
+BUILD = [sys.executable, str(ROOT / "book" / "_ext" / "build.py"), ".", "--builder", "html", "-n", "-W", "--keep-going"]
 #: The chapter whose file the chapter build changes (a byte at the end of its JSON).
 CHAPTER = ROOT / "book" / "03_ragazzini.ipynb"
 

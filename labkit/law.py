@@ -230,6 +230,17 @@ def compiled() -> types.SimpleNamespace:
     return _pieces(space)
 
 
+def load_compiled() -> None:
+    """Load the compiled law into this process now rather than at its first replay.
+
+    Numba's first load of compiled code in a process (from its cache, else compiling) starts LLVM:
+    about 0.2 s. A process that forks workers which replay runs (the book's warm kernels) calls this
+    once, so that each worker starts with the law loaded.
+    """
+    one = np.zeros(1)
+    compiled().replay_loop(one, one, one, 0.0, 0.0, 0.0, 0.0, 1.0, 2)
+
+
 #: The numpy functions the law's pieces call, as :func:`plain` gives them: math's and the builtins, which on a Python
 #: float give the very floats numpy's give (min and max keep a NaN first argument, as np.minimum and np.maximum do;
 #: math.floor refuses inf and NaN, which :func:`_replay` leaves to the loop with numpy's functions).

@@ -15,7 +15,9 @@ from draws import settings
 from labkit.errors import LabkitError
 from labkit.law import (
     RigController,
+    compiled,
     law_sample,
+    load_compiled,
     pwm_from_volts,
     replay_law,
     round_half_away,
@@ -241,6 +243,17 @@ def test_replays_are_bit_identical(synthetic_run):
         a = replay_law(synthetic_run, REPORT_LAW, feedback=feedback)
         b = replay_law(synthetic_run.copy(), REPORT_LAW, feedback=feedback)
         assert a.tobytes() == b.tobytes()
+
+
+def test_the_law_loaded_ahead_is_the_one_a_replay_of_a_run_calls(synthetic_run):
+    """load_compiled (the book's fork server calls it) leaves the compiled law for the arrays a replay
+    passes: replaying a run afterwards compiles or loads nothing more."""
+    load_compiled()
+    loaded = list(compiled().replay_loop.signatures)
+    assert loaded
+    for feedback in ("reconstructed", "logged", "free"):
+        replay_law(synthetic_run, REPORT_LAW, feedback=feedback)
+    assert list(compiled().replay_loop.signatures) == loaded
 
 
 def test_verify_detects_wrong_gain(synthetic_run):

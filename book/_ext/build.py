@@ -5,7 +5,10 @@ Usage (from the project folder)::
 
     python book/_ext/build.py [--jobs N] [--cold-kernels] [jupyter-book build arguments]
 
-``--jobs`` defaults to the number of CPUs. The arguments after it are passed to
+``--jobs`` defaults to twice the number of CPUs: a chapter's reader and its kernel wait on each
+other (a cell's request and its outputs), so two chapters a core keep the cores busy (measured on
+two cores, a clean build of the 13 chapters: 10.9 s two at a time, 9.2 to 9.9 s four at a time).
+The arguments after it are passed to
 ``jupyter-book build`` as they are (``. --builder html -n -W --keep-going`` in the Makefile);
 ``_config.yml`` and ``_toc.yml`` stay the only configuration.
 
@@ -253,7 +256,7 @@ def _seconds(log_text: str, cwd: Path) -> dict[str, float]:
 
 
 def _skip_avoidable_waits() -> None:
-    """Two waits of the build that buy nothing for this book (about 5 s of a 20 s build here).
+    """Three waits of the build that buy nothing for this book (2.6 s before the first chapter, then 0.6 s a chapter).
 
     - jsonschema, which Jupyter Book imports to check ``_config.yml`` and ``_toc.yml``, compiles
       38 grammars at import (2.6 s, before any chapter runs) when the optional package
@@ -262,11 +265,48 @@ def _skip_avoidable_waits() -> None:
     - Each chapter's kernel is shut down gracefully by default: nbclient asks it to stop and
       polls until it has (about 0.4 s a chapter, inside the parallel readers). The chapters keep
       nothing in their kernels, so the kernel is stopped at once.
+    - Once a new kernel has answered, jupyter_client's ``wait_for_ready`` empties the kernel's
+      IOPub channel until nothing has come for 0.2 s: 0.2 s of every chapter spent waiting.
+      nbclient reads only the IOPub messages that answer its own requests (their parent's id), so
+      the messages that came before are left unread instead (:func:`_wait_for_ready`).
     """
     sys.modules.setdefault("rfc3987_syntax", None)  # `import rfc3987_syntax` now raises ImportError
+    from jupyter_client.asynchronous.client import AsyncKernelClient
     from nbclient import NotebookClient
 
     NotebookClient.shutdown_kernel.default_value = "immediate"
+    AsyncKernelClient.wait_for_ready = _wait_for_ready
+
+
+async def _wait_for_ready(self, timeout: float | None = None) -> None:
+    """jupyter_client 8's ``KernelClient.wait_for_ready`` without its last 0.2 s wait.
+
+    As there: ask for the kernel's info until it answers on the shell channel and an IOPub message
+    has come (IOPub is connected); a kernel that died, or no answer within ``timeout`` seconds,
+    raises RuntimeError. What else IOPub holds is left there, not waited for.
+    """
+    from queue import Empty
+
+    deadline = time.monotonic() + (float("inf") if timeout is None else timeout)
+    while True:
+        self.kernel_info()
+        try:
+            msg = await self.shell_channel.get_msg(timeout=1)
+        except Empty:
+            pass
+        else:
+            if msg["msg_type"] == "kernel_info_reply":
+                try:
+                    await self.iopub_channel.get_msg(timeout=0.2)
+                except Empty:
+                    pass
+                else:
+                    self._handle_kernel_info_reply(msg)
+                    return
+        if not await self._async_is_alive():
+            raise RuntimeError("Kernel died before replying to kernel_info")
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"Kernel didn't respond in {timeout:.0f} seconds")
 
 
 def error_line(report: str) -> str:
@@ -720,7 +760,7 @@ def build(argv: list[str], jobs: int, say=print, warm: bool = True) -> int:
 
 def main(argv: list[str]) -> int:
     """Run ``jupyter-book build`` with ``jobs`` parallel readers; return its exit status."""
-    jobs = os.cpu_count() or 1
+    jobs = 2 * (os.cpu_count() or 1)
     warm = True
     while argv[:1] in (["--jobs"], ["--cold-kernels"]):
         if argv[0] == "--cold-kernels":

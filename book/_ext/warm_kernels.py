@@ -3,7 +3,8 @@
 A chapter executes in a kernel of its own (``execute_notebooks: inline``), and a cold kernel spends
 about 3 s starting Python and ipykernel and importing numpy, scipy, python-control, matplotlib,
 pandas and labkit before its first cell computes anything: 13 chapters, 40 s. Here one process, the
-*fork server*, imports all of it once, and each kernel is a fork of it: the kernel starts with the
+*fork server*, imports all of it once (and loads labkit's compiled control law, :data:`WARM_UP`),
+and each kernel is a fork of it: the kernel starts with the
 modules in memory and runs ipykernel exactly as ``python -m ipykernel_launcher -f FILE`` does.
 
 How a kernel gets there (``with WarmKernels(): ...`` around the build, :func:`use`):
@@ -45,6 +46,7 @@ seeds) and the pages of a warm build with those of a cold one.
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import importlib
 import json
@@ -75,6 +77,10 @@ PRELOAD = ("numpy", "scipy", "scipy.signal", "scipy.optimize", "scipy.stats", "c
            "jupyter_core.paths", "ipykernel.connect", "ipykernel.control", "ipykernel.heartbeat",
            "ipykernel.iostream", "ipykernel.ipkernel", "ipykernel.parentpoller", "ipykernel.shellchannel",
            "ipykernel.zmqshell")
+#: Called once after the imports, so that what they load is in every kernel already: numba's compiled
+#: code for the control law (the first load of compiled code in a process starts LLVM, 0.2 s in each
+#: chapter that replays a run or runs the virtual rig; the rig's own kernel then loads in milliseconds).
+WARM_UP = ("labkit.law:load_compiled",)
 #: Modules a kernel must import itself: ipykernel's application reads the kernel's own JPY_PARENT_PID
 #: when it is imported; matplotlib's inline backend and ipywidgets bind to the running IPython.
 KERNEL_IMPORTS = ("ipykernel.kernelapp", "matplotlib_inline.backend_inline", "ipywidgets")
@@ -120,8 +126,8 @@ class _Server:
         os.set_blocking(self.wake_w, False)
 
     def preload(self) -> None:
-        """Import the stack once; any warning, a thread left running, or a module that must bind to
-        a running shell makes the server refuse to fork."""
+        """Import the stack once (and call :data:`WARM_UP`); any warning, a thread left running, or a
+        module that must bind to a running shell makes the server refuse to fork."""
         os.environ.setdefault("MPLBACKEND", INLINE_BACKEND)
         t0 = time.perf_counter()
         caught: list[str] = []
@@ -137,6 +143,9 @@ class _Server:
             for info in pkgutil.walk_packages(labkit.__path__, "labkit."):
                 if info.name.rsplit(".", 1)[-1] != "__main__":
                     importlib.import_module(info.name)
+            for target in WARM_UP:
+                module, _, name = target.partition(":")
+                getattr(importlib.import_module(module), name)()
         finally:
             warnings.showwarning = show
         early = [m for m in KERNEL_IMPORTS if m in sys.modules]
@@ -313,10 +322,25 @@ def _receive(conn: socket.socket) -> tuple[bytes, list[int]]:
 
 
 def serve(path: str) -> None:
-    """The fork server's main: listen at ``path``, import, fork kernels until terminated."""
+    """The fork server's main: listen at ``path``, import, fork kernels until terminated.
+
+    Terminated, it kills its kernels and ends at once (``os._exit``): tearing down the 2,000
+    modules it imported would take a third of a second at the end of every build, for nothing.
+    """
     server = _Server(path)
-    server.preload()
-    server.serve()
+    code = 1
+    try:
+        server.preload()
+        server.serve()
+    except SystemExit as exc:  # SIGTERM, after serve's own cleanup
+        code = exc.code if isinstance(exc.code, int) else 0
+    except BaseException:  # noqa: BLE001 - said in the build's log; the launches then start cold kernels
+        traceback.print_exc()
+    finally:
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        os._exit(code)
 
 
 # ----------------------------------------------------------------------------- the launching side
@@ -430,6 +454,18 @@ def _provisioner_class():
             self.pid = self.pgid = kernel.pid
             self.cwd = cwd or Path.cwd()
             return self.connection_info
+
+        async def kill(self, restart: bool = False) -> None:
+            """Kill the kernel and wait (at most 1 s) for the server to report its end.
+
+            jupyter_client then finds it dead at its first look, instead of sleeping 0.1 s
+            between looks (once per chapter)."""
+            await super().kill(restart)
+            if self.warm and isinstance(self.process, ForkedKernel):
+                for _ in range(200):
+                    if self.process.poll() is not None:
+                        return
+                    await asyncio.sleep(0.005)
 
     return WarmProvisioner
 
