@@ -1,8 +1,9 @@
 """Warm kernels for the book's build: each chapter's kernel forked from a parent that imported the stack once.
 
 A chapter executes in a kernel of its own (``execute_notebooks: inline``), and a cold kernel spends
-about 3 s starting Python and ipykernel and importing numpy, scipy, python-control, matplotlib,
-pandas and labkit before its first cell computes anything: 13 chapters, 40 s. Here one process, the
+1.3 s on this project's machine (3 s on a slower one) starting Python and ipykernel and importing
+numpy, scipy, python-control, matplotlib, pandas and labkit before its first cell computes
+anything: for 13 chapters, 17 s (``benchmarks/bench_book.py``'s floor). Here one process, the
 *fork server*, imports all of it once (and loads labkit's compiled control law, :data:`WARM_UP`),
 and each kernel is a fork of it: the kernel starts with the
 modules in memory and runs ipykernel exactly as ``python -m ipykernel_launcher -f FILE`` does.
