@@ -88,7 +88,7 @@ lab: $(STAMP)
 # The fast suite: every test but those marked `book` (executing notebooks, opening the built book
 # in a browser, installing the package, compiling the rig into an empty cache); no book build, and
 # without nbmake's plugin (whose import alone takes a second); the property tests draw a quarter of
-# their examples (tests/draws.py: make test draws them all). 22 to 30 s on two cores (worksteal:
+# their examples (tests/draws.py: make test draws them all). About 12 s on two cores (worksteal:
 # the few slow tests, which start processes, do not end up queued behind each other on one worker).
 check: $(STAMP)
 	@$(COMPILE)
