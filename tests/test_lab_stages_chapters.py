@@ -1,13 +1,16 @@
 """The chapters for labs at other stages and of other shapes, executed as nbmake and the book do.
 
-Two labs of a student's own, made from the shipped files:
+Three labs of a student's own, made from the shipped files:
 
 - *before the session*: the runs are named but not recorded yet. Chapters 6 and 7 must run
   clean, name each missing run and its arm, give the five numbers to type into the rig, and
   show the design's prediction (a figure and the step measures of the linear simulation and
   the virtual rig);
 - *a plant read off another arm*: A and B as read off the 335 mm arm's step test, with Part A
-  run on the 445 mm arm. Chapters 1 and 6 must say which arm the design plant belongs to.
+  run on the 445 mm arm. Chapters 1 and 6 must say which arm the design plant belongs to;
+- *another controller*: a design at other T and τ whose Part B run was made with the shipped design
+  (at its 8 ms) and whose Part A run is not recorded. Chapter 7 must say that its plants are
+  discretised at the run's T, which run is missing, and which controller each comparison runs.
 
 Each chapter is executed with nbclient (as nbmake runs it) under ``LABKIT_CONFIG``, and its
 Markdown is read with every ``{eval}`` replaced by the value the kernel holds, as the book and
@@ -159,3 +162,39 @@ def test_a_plant_read_off_another_arm_is_said_to_belong_to_it(given_335, monkeyp
     assert design, f"{chapter}: no sentence gives the design's arm, 335 mm"
     assert any("445 mm" in s and "Part A" in s for s in sentences), f"{chapter}: Part A's other arm is not named"
     assert not any("design plant" in s and "445 mm" in s and "335" not in s for s in sentences)
+
+
+@pytest.fixture(scope="module")
+def other_controller(tmp_path_factory) -> Path:
+    """A design at T = 10 ms and τ = 60 ms whose Part B run is the shipped one (logged at 8 ms, with the
+    shipped design's law), and whose Part A run is not recorded yet."""
+    from labkit.config import lab_text
+
+    path = tmp_path_factory.mktemp("other") / "lab.toml"
+    path.write_text(lab_text(
+        design={"step_file": DATA / "ROT445.M", "sample_time": 0.010, "tau": 0.060, "gear_ratio": 38.4},
+        part_a={"run_file": "A_MINE.M", "arm_mm": 445},
+        part_b={"run_file": DATA / "B_VIRTUAL.M", "step_file": DATA / "ROT335.M", "arm_mm": 335}),
+        encoding="utf-8")
+    return path
+
+
+def test_a_part_b_run_of_another_law_and_rate_is_simulated_at_its_own_and_said_so(other_controller, monkeypatch):
+    """Chapter 7 discretises Part B's plants at the run's T and says that it is not the design's; the arm
+    comparison says which run is missing, and that its predictions run the design while the loops after
+    them run the law identified from the run."""
+    from labkit import display
+    from labkit.lab import Lab
+
+    lab = Lab.load(other_controller)
+    b = lab.part_b
+    assert b.recorded and not lab.part_a.recorded and b.controller != lab.controller
+    run_T, design_T = (str(display.number(t, "T")) for t in (b.T_s, lab.T_s))
+    assert run_T != design_T
+    text, _ = execute("07_part_b", other_controller, monkeypatch)
+    sentences = _sentences(text)
+    assert any("B_VIRTUAL.M was logged at " + run_T in s and design_T in s and "discretised" in s for s in sentences)
+    assert any(s.startswith("Part A's run is not recorded, so the table sets the virtual rig's predictions")
+               for s in sentences)
+    assert not re.search(r"[Uu]ntil both runs", text)
+    assert re.search(r"predictions above run this design's controller[^.]*identified from B_VIRTUAL\.M", " ".join(text.split()))
