@@ -15,9 +15,11 @@ How it works
        standard errors from the design's *and* differs from it by more than the
        tolerance, 1.5 % (:func:`labkit.identify.is_off`, :class:`labkit.identify.CoefficientDifference`).
        Where three standard errors exceed the tolerance (a2 on most runs, 2K on many), a run
-       made with the design is found off in that number by chance once in about 370 runs:
+       made with the design is found off in that number by chance once in about 230 to 370 runs:
        the identification is not biased by the rounding (its two-stage fit), it is the
-       three standard errors' own rate.
+       three standard errors' own rate, 1 in 370 for normal estimates, and the estimates' tails
+       are somewhat heavier (2K of one synthetic law beyond three standard errors in 87 of 20,000
+       runs, beyond four in 3; tests/test_verdict.py).
     4. *Decide.* Made with the design when the sample time is the design's, the run moves
        enough to tell (c0 and c1 known to a third of the tolerance, a2 and 2K to a third of
        10 %: :class:`TooLittleMotion` otherwise), and no number is off. A number off tells on

@@ -230,14 +230,20 @@ controllers = st.builds(
 # found by hypothesis: a2 = 0.029 from a run made with itself comes out 3.06 standard errors (4.3 %) low, "off"
 @example(controller=RigController(a1=0.970703125, a2=0.029296875, c0=0.7923515487747048, c1=-0.7420903376899564, two_K=65.75),
          seed=6223, size=0.0625, sign=-1.0)
+# found by hypothesis: 2K = 50 from a run made with itself comes out 4.77 standard errors (0.43 %) low
+@example(controller=RigController(a1=0.8515625, a2=0.1484375, c0=0.5, c1=-0.4482421875, two_K=50.0),
+         seed=303711, size=0.0625, sign=-1.0)
 def test_any_law_is_told_from_itself_scaled(controller, seed, size, sign) -> None:
     run = synthetic_run(controller, seed)
     same = judge_run(run, controller, sample_time_s=T)
-    # The law itself comes out within its standard errors: never 4.5 of them away (once in 150 000 by chance).
+    # The law itself comes out within its standard errors: never 5 of them away. Not 4.5: the estimates' tails are
+    # about twice the normal's beyond 3 standard errors (2K of the law of the second example over 20 000 seeds:
+    # 87 beyond 3, 3 beyond 4, at most 4.35; the normal's 54 and 1.3), and hypothesis found that law 4.77 away
+    # with seed 303711 (no sample rejected: the statistics, not the fit, which scipy's least_squares repeats).
     # "Off" it can be, by chance, as any run made with its design: beyond 3 standard errors once in 370 for a
     # number whose 3 standard errors exceed the 1.5 % tolerance, as a2's do in most examples (so that
     # `same.off == ()` failed about one CI run in 20, 25 examples each, with estimates that are not biased).
-    assert all(abs(d.stderrs) < 4.5 for d in same.differences), same.differences
+    assert all(abs(d.stderrs) < 5.0 for d in same.differences), same.differences
     v = judge_run(run, scaled(controller, gain=sign * size), sample_time_s=T)
     assert not v.made_with_design
     assert {"c0", "c1"} & set(v.off) and set(v.off) - {"c0", "c1"} <= set(same.off)
