@@ -283,6 +283,19 @@ _NOTEBOOK_JS = """
 """
 
 
+#: What Run All still waits for, read from the cells' models (cheap: no layout), polled until nothing runs or
+#: waits (or a cell failed); then :data:`_NOTEBOOK_JS` reads the page until it has settled.
+_BUSY_JS = """
+() => {
+  const notebook = window.jupyterapp.shell.currentWidget.content;
+  const models = notebook.widgets.filter(w => w.model.type === 'code').map(w => w.model);
+  const failed = models.some(m => Array.from({length: m.outputs.length}, (_, i) => m.outputs.get(i))
+    .some(o => o.type === 'error'));
+  return !failed && (models.some(m => m.executionState === 'running') || models.some(m => m.executionCount === null));
+}
+"""
+
+
 #: No animation or transition on the JupyterLab page: its spinners and the editor's blinking cursor repaint
 #: the page many times a second for as long as it is open (in headless Chromium a fifth of a core, idle),
 #: and nothing the checks read depends on them.
@@ -371,6 +384,10 @@ def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 
             if i + 1 < len(notebooks):
                 starting = _start_session(url, f"book/{notebooks[i + 1]}")
             page.evaluate("() => window.jupyterapp.commands.execute('notebook:run-all-cells')")
+            while page.evaluate(_BUSY_JS):  # the cells run: nothing on the page is final yet
+                if time.monotonic() > deadline:
+                    raise AssertionError(f"{name}: Run All did not finish in {timeout_s:.0f} s")
+                page.wait_for_timeout(200)
             last, alike = None, 0
             while True:
                 if time.monotonic() > deadline:
