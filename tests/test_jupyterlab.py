@@ -47,9 +47,10 @@ def _cases(name: str) -> bool:
 CASE_CHAPTERS = [name for name in CHAPTERS if _cases(name)]
 BUILT = ROOT / "_build" / "html"
 
-#: What a renderer leaves when it does not know a role or directive.
+#: What a renderer leaves when it does not know a role or directive, or reads a role's target as its text
+#: (jupyterlab-myst shows ``{doc}`chapter 5<newline><05_block_diagram>``` as "chapter 5 <05_block_diagram>").
 RAW = re.compile(r"\{(?:eval|numref|doc|eq|ref|math|figure|glue[:a-z]*|exercise|solution|admonition)\}"
-                 r"|```\{|:::\{|Unknown (?:Directive|Role)|<IPython\.core\.display")
+                 r"|```\{|:::\{|Unknown (?:Directive|Role)|<IPython\.core\.display|<\d\d_\w+>")
 
 #: The design numbers every page must show as its notebook shows them.
 DESIGN_NUMBERS = ("A", "B", "zp", "b0", "c0", "c1", "a1", "a2", "K", "zb", "k")
