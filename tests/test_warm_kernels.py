@@ -7,6 +7,7 @@
 - A launch the server is not like (another environment) gets a cold kernel, which works.
 - An import that warns makes the server refuse to fork: every chapter then starts cold.
 - The pages of the book built with warm kernels are those a build with cold kernels gives.
+- The server ends with the process that started it, also one killed without a word.
 """
 
 from __future__ import annotations
@@ -149,3 +150,36 @@ def test_the_pages_of_a_warm_build_are_those_of_a_cold_build(tmp_path):
         assert page_text(html / name, whole=True) == page_text(cold / name, whole=True), name
     # the figures too: myst-nb names each output image by its bytes' hash
     assert sorted(p.name for p in (html / "_images").iterdir()) == sorted(p.name for p in (cold / "_images").iterdir())
+
+
+def test_the_server_ends_when_the_process_that_started_it_is_killed():
+    """A starter killed (SIGKILL: no __exit__, no atexit) leaves no fork server behind: it sees its parent gone."""
+    import signal
+    import time
+
+    code = textwrap.dedent(f"""\
+        import sys, time
+        sys.path.insert(0, {str(EXT)!r})
+        import warm_kernels
+        w = warm_kernels.WarmKernels()
+        w.__enter__()
+        print(w.process.pid, flush=True)
+        time.sleep(600)
+        """)
+    starter = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    server = int(starter.stdout.readline())
+    os.kill(starter.pid, signal.SIGKILL)
+    starter.wait()
+    starter.stdout.close()
+    deadline = time.monotonic() + 15  # its imports first (a few seconds), then a look each second
+    while time.monotonic() < deadline:
+        try:
+            os.kill(server, 0)
+        except ProcessLookupError:
+            return
+        with open(f"/proc/{server}/stat") as f:  # a zombie has ended: its parent (init) reaps it
+            if f.read().rsplit(")", 1)[1].split()[0] == "Z":
+                return
+        time.sleep(0.2)
+    os.kill(server, signal.SIGKILL)
+    raise AssertionError(f"the fork server {server} outlived its killed starter by 15 s")

@@ -38,7 +38,8 @@ How a kernel gets there (``with WarmKernels(): ...`` around the build, :func:`us
   leaves a thread behind, makes the server refuse: every chapter then starts cold and shows
   that warning as a cold build would.
 - **Nothing outlives the build.** A kernel whose launcher closes its connection (its reader
-  process ended) is killed, and the server kills the kernels still running when it stops.
+  process ended) is killed, and the server kills the kernels still running when it stops, or
+  when the process that started it is gone (within a second).
 
 ``tests/test_warm_kernels.py`` compares a warm kernel with a cold one (its ``sys.path``, arguments,
 environment, working folder, threads, the IPython shell's hooks of the inline backend, random
@@ -125,6 +126,7 @@ class _Server:
         self.env: dict[str, str] = {}
         self.wake_r, self.wake_w = os.pipe()
         os.set_blocking(self.wake_w, False)
+        self.parent = os.getppid()  # the process that started the server: when it is gone, so is the server
 
     def preload(self) -> None:
         """Import the stack once (and call :data:`WARM_UP`); any warning, a thread left running, or a
@@ -170,6 +172,8 @@ class _Server:
             while True:
                 conns = [c for c in self.kernels.values() if c is not None]
                 ready, _, _ = select.select([self.listener, self.wake_r, *conns], [], [], 1.0)
+                if os.getppid() != self.parent:  # its starter died without stopping it (killed, say)
+                    return
                 if self.wake_r in ready:
                     os.read(self.wake_r, 4096)
                 self._reap()
