@@ -8,10 +8,7 @@ needs Chromium, or a built book, skips with a reason when it is missing, unless 
 :func:`jupyterlab` starts the project's own JupyterLab (the one in this environment, with
 jupyterlab-myst) on a copy of the chapters in a temporary folder, with its settings,
 workspaces and runtime files there too, so that a check never writes into the repository
-or into the user's Jupyter configuration. Its kernels are the book build's warm kernels
-(book/_ext/warm_kernels.py: forked from a parent that imported the chapters' packages once;
-tests/test_warm_kernels.py shows them the kernels a cold start gives), which saves a second and
-more of CPU a chapter; a launch the fork server is not like gets a cold kernel, as ``make lab``'s.
+or into the user's Jupyter configuration.
 """
 
 from __future__ import annotations
@@ -158,19 +155,6 @@ _SETTINGS = {
 }
 
 
-#: JupyterLab's main with the book's warm kernels (book/_ext/warm_kernels.py): each notebook's kernel forked
-#: from a parent that imported the chapters' packages once, as the book's build starts them (a kernel the fork
-#: server is not like starts cold, as JupyterLab's own would).
-_WARM_JUPYTERLAB = (
-    "import importlib.util as u, sys; "
-    f"s = u.spec_from_file_location('warm_kernels', {str(ROOT / 'book' / '_ext' / 'warm_kernels.py')!r}); "
-    "m = u.module_from_spec(s); sys.modules[s.name] = m; s.loader.exec_module(m); "
-    "from jupyterlab.labapp import main; sys.argv[0] = 'jupyter-lab'; "
-    "import atexit; w = m.WarmKernels(); w.__enter__(); atexit.register(w.__exit__, None, None, None); "
-    "sys.exit(main())"
-)
-
-
 @contextlib.contextmanager
 def jupyterlab(notebooks: list[Path], workdir: Path, env: dict[str, str] | None = None) -> Iterator[str]:
     """Serve copies of ``notebooks`` with the project's JupyterLab; yield its base URL.
@@ -204,11 +188,10 @@ def jupyterlab(notebooks: list[Path], workdir: Path, env: dict[str, str] | None 
     })
     environ.update(env or {})
     cmd = [
-        sys.executable, "-c", _WARM_JUPYTERLAB, "--no-browser", f"--port={port}", "--ip=127.0.0.1",
+        sys.executable, "-m", "jupyterlab", "--no-browser", f"--port={port}", "--ip=127.0.0.1",
         "--IdentityProvider.token=", "--ServerApp.password=", "--ServerApp.disable_check_xsrf=True",
         f"--ServerApp.root_dir={workdir}", f"--LabApp.app_settings_dir={settings}",
         "--LabServerApp.app_settings_dir=" + str(settings), "--LabApp.expose_app_in_browser=True",
-        "--KernelProvisionerFactory.default_provisioner_name=labkit-warm-kernel",
     ]
     if os.geteuid() == 0:
         cmd.append("--allow-root")
