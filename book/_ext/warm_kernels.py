@@ -4,7 +4,7 @@ A chapter executes in a kernel of its own (``execute_notebooks: inline``), and a
 1.3 s on this project's machine (3 s on a slower one) starting Python and ipykernel and importing
 numpy, scipy, python-control, matplotlib, pandas and labkit before its first cell computes
 anything: for 13 chapters, 17 s (``benchmarks/bench_book.py``'s floor). Here one process, the
-*fork server*, imports all of it once (and loads labkit's compiled control law, :data:`WARM_UP`),
+*fork server*, imports all of it once (and loads labkit's compiled control law),
 and each kernel is a fork of it: the kernel starts with the
 modules in memory and runs ipykernel exactly as ``python -m ipykernel_launcher -f FILE`` does.
 
@@ -79,10 +79,6 @@ PRELOAD = ("numpy", "scipy", "scipy.signal", "scipy.optimize", "scipy.stats", "c
            "jupyter_core.paths", "ipykernel.connect", "ipykernel.control", "ipykernel.heartbeat",
            "ipykernel.iostream", "ipykernel.ipkernel", "ipykernel.parentpoller", "ipykernel.shellchannel",
            "ipykernel.zmqshell")
-#: Called once after the imports, so that what they load is in every kernel already: numba's compiled
-#: code for the control law (the first load of compiled code in a process starts LLVM, 0.2 s in each
-#: chapter that replays a run or runs the virtual rig; the rig's own kernel then loads in milliseconds).
-WARM_UP = ("labkit.law:load_compiled",)
 #: Modules a kernel must import itself: ipykernel's application reads the kernel's own JPY_PARENT_PID
 #: when it is imported; matplotlib's inline backend and ipywidgets bind to the running IPython.
 KERNEL_IMPORTS = ("ipykernel.kernelapp", "matplotlib_inline.backend_inline", "ipywidgets")
@@ -129,7 +125,7 @@ class _Server:
         self.parent = os.getppid()  # the process that started the server: when it is gone, so is the server
 
     def preload(self) -> None:
-        """Import the stack once (and call :data:`WARM_UP`); any warning, a thread left running, or a
+        """Import the stack once (and load the compiled law); any warning, a thread left running, or a
         module that must bind to a running shell makes the server refuse to fork."""
         os.environ.setdefault("MPLBACKEND", INLINE_BACKEND)
         t0 = time.perf_counter()
@@ -146,9 +142,12 @@ class _Server:
             for info in pkgutil.walk_packages(labkit.__path__, "labkit."):
                 if info.name.rsplit(".", 1)[-1] != "__main__":
                     importlib.import_module(info.name)
-            for target in WARM_UP:
-                module, _, name = target.partition(":")
-                getattr(importlib.import_module(module), name)()
+            # numba's compiled control law, loaded once for every kernel: the first load of compiled code in
+            # a process starts LLVM, 0.2 s in each chapter that replays a run or runs the virtual rig (the
+            # rig's own kernel then loads in milliseconds)
+            from labkit.law import load_compiled
+
+            load_compiled()
         finally:
             warnings.showwarning = show
         early = [m for m in KERNEL_IMPORTS if m in sys.modules]
