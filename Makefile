@@ -33,14 +33,13 @@ $(STAMP): pyproject.toml
 # which read the printed report back). Installed with apt-get when one is missing (as root, else
 # through sudo); where neither can install, make stops with the command to run.
 SYSTEM_PACKAGES := chromium poppler-utils
-APT := $(if $(filter 0,$(shell id -u)),,$(if $(shell command -v sudo),sudo))
 browser:
 	@if ! command -v chromium >/dev/null 2>&1 || ! command -v pdftotext >/dev/null 2>&1; then \
-	  if [ "$$(id -u)" != 0 ] && ! command -v sudo >/dev/null 2>&1; then \
+	  if [ "$$(id -u)" = 0 ]; then sudo=; elif command -v sudo >/dev/null 2>&1; then sudo=sudo; else \
 	    echo "make test needs Chromium and poppler-utils: run apt-get install -y $(SYSTEM_PACKAGES) as root"; exit 2; fi; \
 	  echo "Installing $(SYSTEM_PACKAGES) with apt-get (once; about a minute) ..."; \
-	  log=$$(mktemp); { $(APT) apt-get update -qq && DEBIAN_FRONTEND=noninteractive \
-	    $(APT) apt-get install -y -qq $(SYSTEM_PACKAGES); } >$$log 2>&1 \
+	  log=$$(mktemp); { $$sudo apt-get update -qq && DEBIAN_FRONTEND=noninteractive \
+	    $$sudo apt-get install -y -qq $(SYSTEM_PACKAGES); } >$$log 2>&1 \
 	    || { tail -n 15 $$log; echo "apt-get could not install $(SYSTEM_PACKAGES) (log: $$log)"; exit 2; }; \
 	fi
 
