@@ -40,7 +40,9 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 from test_class_check import design_of, rival, student_lab  # noqa: E402 - the tests' own class maker
 
-CHROMIUM = os.environ.get("LABKIT_CHROMIUM", "/usr/bin/chromium")
+from labkit.tools import handin  # noqa: E402
+
+CHROMIUM = handin.chromium_named()
 
 
 def make_class(root: Path, n_labs: int, n_distinct: int) -> dict[str, dict]:
@@ -108,7 +110,7 @@ def page_rows(html_path: Path, summary: str) -> tuple[int, bool]:
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox", "--disable-gpu"])
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=handin.CHROMIUM_ARGS)
         context = browser.new_context(offline=True)
         page = context.new_page()
         asked = []

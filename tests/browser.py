@@ -29,16 +29,12 @@ from pathlib import Path
 
 import pytest
 
-from labkit.tools import preflight
+from labkit.tools import handin, preflight
+from labkit.tools.handin import CHROMIUM_ARGS
 
 ROOT = Path(__file__).resolve().parents[1]
-CHROMIUM = os.environ.get("LABKIT_CHROMIUM", "/usr/bin/chromium")
+CHROMIUM = handin.chromium_named()
 DEMANDED = bool(os.environ.get("CI") or os.environ.get("LABKIT_BOOK_CHECK"))
-#: Without the background-networking flags Chromium keeps trying to reach the internet.
-CHROMIUM_ARGS = [
-    "--no-sandbox", "--disable-gpu", "--disable-quic", "--disable-background-networking",
-    "--disable-component-update", "--disable-sync", "--no-first-run",
-]
 
 
 def notebook(path: Path, *sources: str) -> Path:

@@ -68,6 +68,8 @@ PAGE_TIMEOUT_MS = 180_000
 PAPERS = {"a4": "A4", "letter": "Letter"}
 #: The page margins (the page number sits in the bottom one).
 MARGIN = {"top": "16mm", "bottom": "18mm", "left": "17mm", "right": "17mm"}
+#: Chromium's flags wherever labkit or its tests open a page: without the background-networking ones Chromium
+#: keeps trying to reach the internet.
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--disable-background-networking",
                  "--disable-component-update", "--disable-sync", "--no-first-run"]
 
@@ -304,9 +306,15 @@ def _runs_to_come(lab: LabConfig) -> tuple[str, ...]:
                  for name, p in parts if p is not None and not p.run_exists)
 
 
+def chromium_named() -> str:
+    """The Chromium Playwright drives (through its executable path: no browser download), to print and in the
+    tests and benchmarks that open pages: ``$LABKIT_CHROMIUM``, else Debian's ``/usr/bin/chromium``."""
+    return os.environ.get("LABKIT_CHROMIUM", "/usr/bin/chromium")
+
+
 def _chromium() -> str:
-    """The Chromium to print with: ``$LABKIT_CHROMIUM``, else Debian's ``/usr/bin/chromium``."""
-    exe = os.environ.get("LABKIT_CHROMIUM", "/usr/bin/chromium")
+    """The Chromium to print with (:func:`chromium_named`), found on the ``PATH`` or as a file."""
+    exe = chromium_named()
     found = shutil.which(exe) or (exe if Path(exe).is_file() else None)
     if found is None:
         raise LabkitError(f"Chromium not found at {exe}; install it (apt-get install chromium) or set LABKIT_CHROMIUM")
