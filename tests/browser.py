@@ -8,7 +8,10 @@ needs Chromium, or a built book, skips with a reason when it is missing, unless 
 :func:`jupyterlab` starts the project's own JupyterLab (the one in this environment, with
 jupyterlab-myst) on a copy of the chapters in a temporary folder, with its settings,
 workspaces and runtime files there too, so that a check never writes into the repository
-or into the user's Jupyter configuration.
+or into the user's Jupyter configuration. Its kernels are the book build's warm kernels
+(book/_ext/warm_kernels.py: forked from a parent that imported the chapters' packages once;
+tests/test_warm_kernels.py shows them the kernels a cold start gives), which saves a second and
+more of CPU a chapter; a launch the fork server is not like gets a cold kernel, as ``make lab``'s.
 """
 
 from __future__ import annotations
@@ -151,6 +154,19 @@ _SETTINGS = {
 }
 
 
+#: JupyterLab's main with the book's warm kernels (book/_ext/warm_kernels.py): each notebook's kernel forked
+#: from a parent that imported the chapters' packages once, as the book's build starts them (a kernel the fork
+#: server is not like starts cold, as JupyterLab's own would).
+_WARM_JUPYTERLAB = (
+    "import importlib.util as u, sys; "
+    f"s = u.spec_from_file_location('warm_kernels', {str(ROOT / 'book' / '_ext' / 'warm_kernels.py')!r}); "
+    "m = u.module_from_spec(s); sys.modules[s.name] = m; s.loader.exec_module(m); "
+    "from jupyterlab.labapp import main; sys.argv[0] = 'jupyter-lab'; "
+    "import atexit; w = m.WarmKernels(); w.__enter__(); atexit.register(w.__exit__, None, None, None); "
+    "sys.exit(main())"
+)
+
+
 @contextlib.contextmanager
 def jupyterlab(notebooks: list[Path], workdir: Path, env: dict[str, str] | None = None) -> Iterator[str]:
     """Serve copies of ``notebooks`` with the project's JupyterLab; yield its base URL.
@@ -184,10 +200,11 @@ def jupyterlab(notebooks: list[Path], workdir: Path, env: dict[str, str] | None 
     })
     environ.update(env or {})
     cmd = [
-        sys.executable, "-m", "jupyterlab", "--no-browser", f"--port={port}", "--ip=127.0.0.1",
+        sys.executable, "-c", _WARM_JUPYTERLAB, "--no-browser", f"--port={port}", "--ip=127.0.0.1",
         "--IdentityProvider.token=", "--ServerApp.password=", "--ServerApp.disable_check_xsrf=True",
         f"--ServerApp.root_dir={workdir}", f"--LabApp.app_settings_dir={settings}",
         "--LabServerApp.app_settings_dir=" + str(settings), "--LabApp.expose_app_in_browser=True",
+        "--KernelProvisionerFactory.default_provisioner_name=labkit-warm-kernel",
     ]
     if os.geteuid() == 0:
         cmd.append("--allow-root")
@@ -238,6 +255,7 @@ _NOTEBOOK_JS = """
     // formulas: jupyterlab-myst typesets Markdown with KaTeX, JupyterLab typesets outputs with MathJax
     formulas: all('.katex').length + all('mjx-container').length,
     images: all('.jp-OutputArea-output img').length,
+    loaded: all('.jp-OutputArea-output img').filter(i => i.complete && i.naturalWidth > 0).length,
     errors: Array.from(nb.querySelectorAll(
       '.jp-OutputArea-output[data-mime-type="application/vnd.jupyter.stderr"], ' +
       '.jp-OutputArea-output[data-mime-type="application/vnd.jupyter.error"], .myst-RenderedExpressionError'
@@ -292,6 +310,10 @@ _BUSY_JS = """
 """
 
 
+#: What must agree in five looks in a row for a notebook to have settled (:func:`run_all`).
+_SETTLED = ("text", "formulas", "images", "loaded", "figures")
+
+
 #: No animation or transition on the JupyterLab page: its spinners and the editor's blinking cursor repaint
 #: the page many times a second for as long as it is open (in headless Chromium a fifth of a core, idle),
 #: and nothing the checks read depends on them.
@@ -344,13 +366,24 @@ def _start_session(url: str, path: str) -> threading.Thread:
     return thread
 
 
-def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 300.0) -> dict[str, dict]:
+#: How long a notebook whose page has more images than it shows, all else settled, is looked at again before
+#: it is reported as it is (jupyterlab-myst draws a figure's Markdown, and Chromium decodes an image, after
+#: the cells have run and the text has stopped changing).
+IMAGES_GRACE_S = 20.0
+
+
+def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 300.0,
+            images: dict[str, int] | None = None) -> dict[str, dict]:
     """Open each ``book/<notebook>`` in JupyterLab, Run All Cells, and report what it then shows.
 
     One JupyterLab page (its app loaded once, exposed to the page as ``window.jupyterapp``)
     opens the notebooks one after another, each with its own kernel, shut down when done; the
     next notebook's kernel is started on the server while one runs.
     The menu's Run ▸ Run All Cells is the command ``notebook:run-all-cells``.
+    A notebook is reported once nothing runs, every inline expression is shown, and five looks in a
+    row (a second) agree on its text, formulas, images and figures; with ``images`` (notebook → the
+    images its page shows), also not before it shows that many loaded images, or
+    :data:`IMAGES_GRACE_S` after it first settled without them.
 
     Returns
     -------
@@ -384,7 +417,7 @@ def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 
                 if time.monotonic() > deadline:
                     raise AssertionError(f"{name}: Run All did not finish in {timeout_s:.0f} s")
                 page.wait_for_timeout(200)
-            last, alike = None, 0
+            last, alike, short_since = None, 0, None
             while True:
                 if time.monotonic() > deadline:
                     raise AssertionError(f"{name}: Run All did not finish in {timeout_s:.0f} s")
@@ -394,12 +427,18 @@ def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 
                 # an expression of the Markdown is still to show
                 if report["running"] or (report["unrun"] and not report["errors"]) or report["pending"]:
                     continue
-                # Markdown renders (and its math is typeset) once the cells above it have run:
-                # done when five looks in a row agree
-                same = last is not None and last["formulas"] == report["formulas"] and last["text"] == report["text"]
+                # Markdown renders (and its math is typeset) once the cells above it have run, an image
+                # shows once decoded: done when five looks in a row agree
+                same = last is not None and all(last[k] == report[k] for k in _SETTLED)
                 last, alike = report, (alike + 1 if same else 0)
-                if alike >= 4:   # a second: the Markdown after the last cell, and the markers' styles, have settled
+                if alike < 4:   # a second: the Markdown after the last cell, and the markers' styles, have settled
+                    continue
+                short = images is not None and not report["errors"] and report["loaded"] < images.get(name, 0)
+                if not short:
                     break
+                short_since = short_since or time.monotonic()
+                if time.monotonic() - short_since > IMAGES_GRACE_S:
+                    break   # reported as it is: the check says which images are missing
             report["seconds"] = time.monotonic() - started
             reports[name] = report
             page.evaluate(_CLOSE_JS)

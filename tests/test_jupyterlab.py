@@ -188,9 +188,11 @@ def run_chapters(built: Path, config: Path | None, workdir: Path, chapters: list
     """Run ``chapters`` in JupyterLab with lab ``config`` (None: the shipped lab); name → (shown, page)."""
     env = {"LABKIT_CONFIG": str(config) if config else ""}
     notebooks = [ROOT / "book" / f"{name}.ipynb" for name in chapters]
+    pages = {name: _page(name, built) for name in chapters}
     with chromium() as browser, jupyterlab(notebooks, workdir, env=env) as url:
-        shown = run_all(browser, url, [f"{name}.ipynb" for name in chapters])
-    return {name: (shown[f"{name}.ipynb"], _page(name, built)) for name in chapters}
+        shown = run_all(browser, url, [f"{name}.ipynb" for name in chapters],
+                        images={f"{name}.ipynb": page["images"] for name, page in pages.items()})
+    return {name: (shown[f"{name}.ipynb"], pages[name]) for name in chapters}
 
 
 def check_chapters(built: Path, config: Path | None, workdir: Path, chapters: list[str] = CHAPTERS,
