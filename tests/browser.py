@@ -27,7 +27,7 @@ import sys
 import threading
 import time
 import urllib.request
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
@@ -366,14 +366,14 @@ def _start_session(url: str, path: str) -> threading.Thread:
     return thread
 
 
-#: How long a notebook whose page has more images than it shows, all else settled, is looked at again before
-#: it is reported as it is (jupyterlab-myst draws a figure's Markdown, and Chromium decodes an image, after
-#: the cells have run and the text has stopped changing).
-IMAGES_GRACE_S = 20.0
+#: How long a notebook that has settled but is not ``ready`` yet is looked at again before it is reported as it
+#: is (jupyterlab-myst may render the Markdown, and Chromium decode an image, well after the cells have run
+#: and the text has stopped changing: on a fresh clone, seconds after).
+READY_GRACE_S = 20.0
 
 
 def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 300.0,
-            images: dict[str, int] | None = None) -> dict[str, dict]:
+            ready: Callable[[str, dict], bool] | None = None) -> dict[str, dict]:
     """Open each ``book/<notebook>`` in JupyterLab, Run All Cells, and report what it then shows.
 
     One JupyterLab page (its app loaded once, exposed to the page as ``window.jupyterapp``)
@@ -381,19 +381,19 @@ def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 
     next notebook's kernel is started on the server while one runs.
     The menu's Run ▸ Run All Cells is the command ``notebook:run-all-cells``.
     A notebook is reported once nothing runs, every inline expression is shown, and five looks in a
-    row (a second) agree on its text, formulas, images and figures; with ``images`` (notebook → the
-    images its page shows), also not before it shows that many loaded images, or
-    :data:`IMAGES_GRACE_S` after it first settled without them.
+    row (a second) agree on its text, formulas, images and figures; with ``ready`` (the notebook's name
+    and that report → whether it shows all it should: its page's checks), also not before it is ready,
+    or :data:`READY_GRACE_S` after it first settled.
 
     Returns
     -------
     dict
         Notebook name → ``text`` (rendered Markdown and outputs, as the reader sees them),
-        ``formulas`` (typeset formulas), ``images`` (output images), ``errors`` (error and
-        stderr outputs, failed ``{eval}``), ``figures`` (each numbered figure: ``id``, ``label``
-        "Figure 2.1:", ``caption`` without its formulas, ``image``: the cell above shows one),
-        ``references`` (resolved cross-references: target, text), ``unresolved`` (those shown
-        with a warning sign), ``code`` (each code cell: ``collapsed``, ``first`` line) and
+        ``formulas`` (typeset formulas), ``images`` (output images), ``loaded`` (those decoded),
+        ``errors`` (error and stderr outputs, failed ``{eval}``), ``figures`` (each numbered figure:
+        ``id``, ``label`` "Figure 2.1:", ``caption`` without its formulas, ``image``: the cell above
+        shows one), ``references`` (resolved cross-references: target, text), ``unresolved`` (those
+        shown with a warning sign), ``code`` (each code cell: ``collapsed``, ``first`` line) and
         ``seconds`` (from opening to the last look).
     """
     reports: dict[str, dict] = {}
@@ -417,7 +417,7 @@ def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 
                 if time.monotonic() > deadline:
                     raise AssertionError(f"{name}: Run All did not finish in {timeout_s:.0f} s")
                 page.wait_for_timeout(200)
-            last, alike, short_since = None, 0, None
+            last, alike, waiting_since = None, 0, None
             while True:
                 if time.monotonic() > deadline:
                     raise AssertionError(f"{name}: Run All did not finish in {timeout_s:.0f} s")
@@ -433,12 +433,11 @@ def run_all(browser: object, url: str, notebooks: list[str], timeout_s: float = 
                 last, alike = report, (alike + 1 if same else 0)
                 if alike < 4:   # a second: the Markdown after the last cell, and the markers' styles, have settled
                     continue
-                short = images is not None and not report["errors"] and report["loaded"] < images.get(name, 0)
-                if not short:
+                if ready is None or ready(name, report):
                     break
-                short_since = short_since or time.monotonic()
-                if time.monotonic() - short_since > IMAGES_GRACE_S:
-                    break   # reported as it is: the check says which images are missing
+                waiting_since = waiting_since or time.monotonic()
+                if time.monotonic() - waiting_since > READY_GRACE_S:
+                    break   # reported as it is: the checks say what it lacks
             report["seconds"] = time.monotonic() - started
             reports[name] = report
             page.evaluate(_CLOSE_JS)

@@ -189,9 +189,15 @@ def run_chapters(built: Path, config: Path | None, workdir: Path, chapters: list
     env = {"LABKIT_CONFIG": str(config) if config else ""}
     notebooks = [ROOT / "book" / f"{name}.ipynb" for name in chapters]
     pages = {name: _page(name, built) for name in chapters}
+    numbers = _numbers(config)
+
+    def ready(notebook: str, shown: dict) -> bool:  # what the checks below ask of it, there
+        name = notebook.removesuffix(".ipynb")
+        return not (_check(name, shown, pages[name], numbers)
+                    + (figure_problems(name, shown, pages[name]) if name not in NOT_YET_CONVERTED else []))
+
     with chromium() as browser, jupyterlab(notebooks, workdir, env=env) as url:
-        shown = run_all(browser, url, [f"{name}.ipynb" for name in chapters],
-                        images={f"{name}.ipynb": page["images"] for name, page in pages.items()})
+        shown = run_all(browser, url, [f"{name}.ipynb" for name in chapters], ready=ready)
     return {name: (shown[f"{name}.ipynb"], pages[name]) for name in chapters}
 
 
