@@ -25,7 +25,9 @@ Prints ``collect_s=`` (the whole process's wall time, with the count of tests an
 itself reports for collecting them), ``check_wall_s=`` and
 ``check_cpu_s=`` (and ``first_check_*``), with ``--test`` ``test_wall_s=`` and
 ``test_cpu_s=``, each with ``load_before=``/``load_after=`` around the run (figures measured under
-load are not the project's). The issue asks for ``make check`` in at most 30 s of wall and 45 s
+load are not the project's) and ``yardstick_before_s=``/``yardstick_after_s=``: how long
+``python -c "import numpy"`` takes then (the median of 10), the machine's speed at the time, which on
+this machine varies by a factor of two and more from hour to hour with an idle load average. The issue asks for ``make check`` in at most 30 s of wall and 45 s
 of CPU, collection in at most 3 s and ``make test`` in at most 4 minutes, on an idle machine.
 """
 
@@ -41,6 +43,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from bench_cli import NUMPY  # noqa: E402 - the CLI benchmark's yardstick
 
 
 #: The cgroup-v1 CPU accounting controller, when this process may make cgroups in it.
@@ -88,6 +93,17 @@ def _load() -> str:
     return f"{os.getloadavg()[0]:.2f}"
 
 
+def _yardstick(runs: int = 10) -> str:
+    """The machine's speed at the time: the median wall time, s, of bench_cli.py's yardstick
+    (``python -c "import numpy"``) over ``runs`` runs."""
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        subprocess.run(NUMPY, check=True)
+        times.append(time.perf_counter() - t0)
+    return f"{sorted(times)[runs // 2]:.3f}"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--checks", type=int, default=2, help="runs of make check; the last one's figures (default 2)")
@@ -98,6 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     # collection, as make check starts pytest (the same environment and options)
     env = {**os.environ, "PYTHONDONTWRITEBYTECODE": ""}
     print(f"load_before={_load()}")
+    print(f"yardstick_before_s={_yardstick()} (python -c 'import numpy', the median of 10)")
     wall, _, out = _tree([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:nbmake", "-m", "not book",
                           "tests"], env)
     collected = re.search(r"(\d+)(?:/\d+)? tests? collected(?: \(\d+ deselected\))? in ([\d.]+)s", out)
@@ -117,6 +134,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"test_wall_s={wall:.1f}")
         print(f"test_cpu_s={cpu} ({passed.group(1) if passed else '?'} passed, load {_load()})")
     print(f"load_after={_load()}")
+    print(f"yardstick_after_s={_yardstick()}")
     return 0
 
 
