@@ -101,14 +101,19 @@ def page_report(page: object, root: str = "main") -> dict:
     return page.evaluate(_REPORT_JS % json.dumps(root))
 
 
-def open_page(browser: object, path: Path) -> dict:
-    """Open a built page, wait for MathJax to typeset it, and report on its main content."""
+def open_pages(browser: object, paths: list[Path]) -> list[dict]:
+    """Open built pages one after another in one tab, wait for MathJax to typeset each, and report on its main
+    content (:func:`page_report`). One tab for all: a new tab for each page costs Chromium twice the CPU
+    (a renderer started and MathJax compiled again each time)."""
     page = browser.new_page(viewport={"width": 1200, "height": 1600})
     try:
-        page.goto(path.as_uri(), wait_until="load")
-        page.evaluate("() => (window.MathJax && MathJax.startup && MathJax.startup.promise) || null")
-        page.wait_for_timeout(200)
-        return page_report(page, "main")
+        reports = []
+        for path in paths:
+            page.goto(path.as_uri(), wait_until="load")
+            page.evaluate("() => (window.MathJax && MathJax.startup && MathJax.startup.promise) || null")
+            page.wait_for_timeout(200)
+            reports.append(page_report(page, "main"))
+        return reports
     finally:
         page.close()
 

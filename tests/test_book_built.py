@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from browser import PART_CHAPTER_WORDS, ROOT, chromium, need, open_page, page_words, toc_pages
+from browser import PART_CHAPTER_WORDS, ROOT, chromium, need, open_pages, page_words, toc_pages
 
 pytestmark = [pytest.mark.book, pytest.mark.xdist_group("pages")]
 
@@ -37,7 +37,7 @@ def built() -> Path:
 def reports(built) -> dict[str, dict]:
     """Every page opened once in Chromium."""
     with chromium() as browser:
-        return {page: open_page(browser, built / f"{page}.html") for page in PAGES}
+        return dict(zip(PAGES, open_pages(browser, [built / f"{page}.html" for page in PAGES])))
 
 
 def page_source(built: Path, page: str) -> str:

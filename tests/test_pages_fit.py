@@ -40,15 +40,15 @@ def test_no_code_block_or_table_runs_off_the_page(view):
     media, width = VIEWS[view]
     found = {}
     with chromium() as browser:
-        for name in PAGES:
-            page = browser.new_page(viewport={"width": width, "height": 1200})
-            try:
-                page.emulate_media(media=media)
+        page = browser.new_page(viewport={"width": width, "height": 1200})  # one tab for all (tests/browser.py: open_pages)
+        try:
+            page.emulate_media(media=media)
+            for name in PAGES:
                 page.goto((html / f"{name}.html").as_uri(), wait_until="load")
                 page.evaluate("() => (window.MathJax && MathJax.startup && MathJax.startup.promise) || null")
                 wide = page.evaluate(_OVERFLOW)
-            finally:
-                page.close()
-            if wide:
-                found[name] = wide
+                if wide:
+                    found[name] = wide
+        finally:
+            page.close()
     assert not found, found

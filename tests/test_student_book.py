@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from browser import PART_CHAPTER_WORDS, ROOT, chromium, need, open_page, page_words, toc_pages
+from browser import PART_CHAPTER_WORDS, ROOT, chromium, need, open_pages, page_words, toc_pages
 from labkit.config import lab_text
 from test_jupyterlab import CASE_CHAPTERS, DESIGN_NUMBERS, check_chapters
 
@@ -59,7 +59,9 @@ def test_the_students_book_shows_the_students_design(student):
     shipped = display.values(Lab.load(ROOT / "data" / "lab.toml"))
     v = display.values(lab)
     with chromium() as browser:
-        texts = {page: open_page(browser, html / f"{page}.html")["text"].replace("\u2212", "-") for page in toc_pages()}
+        pages = toc_pages()
+        texts = {page: report["text"].replace("\u2212", "-")
+                 for page, report in zip(pages, open_pages(browser, [html / f"{page}.html" for page in pages]))}
     everything = " ".join(texts.values())
     for name in ("T", "tau", "zp", "c0", "c1", "a1", "a2", "K", "zb"):
         ours, theirs = (getattr(x, name).bare.replace("\u2212", "-") for x in (v, shipped))  # as the text is read
