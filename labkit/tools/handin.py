@@ -321,21 +321,26 @@ def _chromium() -> str:
     return found
 
 
+async def _load(page, url: str) -> dict:
+    """Load a page of the book into the tab ``page`` and wait until it is ready to print; what it shows."""
+    await page.goto(url, wait_until="load")
+    state = await page.evaluate(_READY_JS)
+    if state["typeset"] < state["math"]:
+        raise LabkitError(f"{url}: MathJax typeset {state['typeset']} of {state['math']} formulas; "
+                          "is the book's offline MathJax in the build?")
+    if state["broken"]:
+        raise LabkitError(f"{url}: images that do not load: {', '.join(state['broken'][:3])}")
+    return state
+
+
 async def _open(context, url: str) -> tuple[object, dict]:
-    """A page of the book, loaded and ready to print: (the Playwright page, what it shows)."""
+    """A page of the book in a new tab, loaded and ready to print: (the Playwright page, what it shows)."""
     page = await context.new_page()
     try:
-        await page.goto(url, wait_until="load")
-        state = await page.evaluate(_READY_JS)
-        if state["typeset"] < state["math"]:
-            raise LabkitError(f"{url}: MathJax typeset {state['typeset']} of {state['math']} formulas; "
-                              "is the book's offline MathJax in the build?")
-        if state["broken"]:
-            raise LabkitError(f"{url}: images that do not load: {', '.join(state['broken'][:3])}")
+        return page, await _load(page, url)
     except BaseException:
         await page.close()
         raise
-    return page, state
 
 
 def _headings(pdf: bytes) -> list[tuple[int, str, int]]:
@@ -429,34 +434,28 @@ async def _print_book(report_url: str, appendix: bool, options: dict, footer: st
 async def _print_appendix(context, urls: list[str], options: dict, footer: str, first: int,
                           draft: bool = False) -> list[tuple[str, bytes]]:
     """The book's pages printed one after another, numbered on from ``first``; the next page loads
-    (and MathJax typesets it) while one prints."""
-    window = asyncio.Semaphore(2)  # pages open at once: the one printing and the next
-
-    async def opened(url: str):
-        await window.acquire()
-        try:
-            return await _open(context, url)
-        except BaseException:
-            window.release()
-            raise
-
-    tasks = [asyncio.create_task(opened(url)) for url in urls]
+    (and MathJax typesets it) while one prints. Two tabs take turns: a new tab for each page would
+    start a renderer and compile MathJax again each time."""
+    tabs = [await context.new_page() for _ in range(min(2, len(urls)))]
     pieces, number = [], first
+    loading = None
     try:
-        for url, task in zip(urls, tasks):
-            page, _ = await task
-            try:
-                await page.add_style_tag(content=_page_style(number, footer, title_page=False, draft=draft))
-                pdf = await page.pdf(**options)
-            finally:
-                await page.close()
-                window.release()
+        if urls:
+            loading = asyncio.create_task(_load(tabs[0], urls[0]))
+        for i, url in enumerate(urls):
+            await loading
+            loading = asyncio.create_task(_load(tabs[(i + 1) % 2], urls[i + 1])) if i + 1 < len(urls) else None
+            tab = tabs[i % 2]
+            await tab.add_style_tag(content=_page_style(number, footer, title_page=False, draft=draft))
+            pdf = await tab.pdf(**options)
             pieces.append((Path(url).stem, pdf))
             number += _pages(pdf)
     finally:
-        for task in tasks:
-            task.cancel()
-        await asyncio.gather(*tasks, return_exceptions=True)
+        if loading is not None:
+            loading.cancel()
+            await asyncio.gather(loading, return_exceptions=True)
+        for tab in tabs:
+            await tab.close()
     return pieces
 
 
