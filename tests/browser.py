@@ -173,7 +173,8 @@ _WARM_JUPYTERLAB = (
 
 
 @contextlib.contextmanager
-def jupyterlab(notebooks: list[Path], workdir: Path, env: dict[str, str] | None = None) -> Iterator[str]:
+def jupyterlab(notebooks: list[Path], workdir: Path, env: dict[str, str] | None = None,
+               warm: bool = True) -> Iterator[str]:
     """Serve copies of ``notebooks`` with the project's JupyterLab; yield its base URL.
 
     Parameters
@@ -185,6 +186,9 @@ def jupyterlab(notebooks: list[Path], workdir: Path, env: dict[str, str] | None 
         A temporary folder for the copies and for every file JupyterLab writes.
     env : dict, optional
         Extra environment of the server and so of its kernels (``LABKIT_CONFIG``).
+    warm : bool
+        Kernels forked from the fork server (:data:`_WARM_JUPYTERLAB`), else started as ``make lab``
+        starts them.
     """
     book = workdir / "book"
     book.mkdir(parents=True, exist_ok=True)
@@ -205,11 +209,12 @@ def jupyterlab(notebooks: list[Path], workdir: Path, env: dict[str, str] | None 
     })
     environ.update(env or {})
     cmd = [
-        sys.executable, "-c", _WARM_JUPYTERLAB, "--no-browser", f"--port={port}", "--ip=127.0.0.1",
+        sys.executable, *(["-c", _WARM_JUPYTERLAB] if warm else ["-m", "jupyterlab"]), "--no-browser", f"--port={port}",
+        "--ip=127.0.0.1",
         "--IdentityProvider.token=", "--ServerApp.password=", "--ServerApp.disable_check_xsrf=True",
         f"--ServerApp.root_dir={workdir}", f"--LabApp.app_settings_dir={settings}",
         "--LabServerApp.app_settings_dir=" + str(settings), "--LabApp.expose_app_in_browser=True",
-        "--KernelProvisionerFactory.default_provisioner_name=labkit-warm-kernel",
+        *(["--KernelProvisionerFactory.default_provisioner_name=labkit-warm-kernel"] if warm else []),
     ]
     if os.geteuid() == 0:
         cmd.append("--allow-root")

@@ -107,7 +107,10 @@ def test_in_jupyterlab_the_error_shows_as_one_line(tmp_path, monkeypatch):
 
     monkeypatch.delenv("LABKIT_CONFIG", raising=False)
     nb = _notebook(tmp_path / "mistake.ipynb", MISTAKE, "print('the next cell runs')")
-    with jupyterlab([nb], tmp_path / "lab") as url, chromium() as browser:
+    # An ordinary kernel, as `make lab` starts it. In a warm one the mistake fails within milliseconds of Run All,
+    # and once in five whole-suite runs (none in ten of this test alone, idle or loaded) the next cell ran: ipykernel aborts only the requests it
+    # has when a cell fails (its stop_on_error_timeout is 0), and the next cell's may not have reached it yet.
+    with jupyterlab([nb], tmp_path / "lab", warm=False) as url, chromium() as browser:
         report = run_all(browser, url, ["mistake.ipynb"], timeout_s=180)["mistake.ipynb"]
     assert [e.strip() for e in report["errors"]] == [MESSAGE]
     assert "the next cell runs" not in report["text"]
