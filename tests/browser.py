@@ -33,7 +33,6 @@ from pathlib import Path
 import pytest
 
 from labkit.tools import handin, preflight
-from labkit.tools.handin import CHROMIUM_ARGS
 
 ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = handin.chromium_named()
@@ -73,7 +72,7 @@ def chromium() -> Iterator[object]:
     except ImportError:  # pragma: no cover - playwright is a test dependency
         need(False, "playwright is not installed (pip install -e '.[test]')")
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=str(shutil.which(CHROMIUM) or CHROMIUM), args=CHROMIUM_ARGS)
+        browser = p.chromium.launch(executable_path=str(shutil.which(CHROMIUM) or CHROMIUM), args=handin.CHROMIUM_ARGS)
         try:
             yield browser
         finally:
@@ -101,6 +100,12 @@ def page_report(page: object, root: str = "main") -> dict:
     return page.evaluate(_REPORT_JS % json.dumps(root))
 
 
+def goto_typeset(page: object, path: Path) -> None:
+    """Load a built page into the tab ``page`` and wait until MathJax has typeset it."""
+    page.goto(path.as_uri(), wait_until="load")
+    page.evaluate("() => (window.MathJax && MathJax.startup && MathJax.startup.promise) || null")
+
+
 def open_pages(browser: object, paths: list[Path]) -> list[dict]:
     """Open built pages one after another in one tab, wait for MathJax to typeset each, and report on its main
     content (:func:`page_report`). One tab for all: a new tab for each page costs Chromium twice the CPU
@@ -109,8 +114,7 @@ def open_pages(browser: object, paths: list[Path]) -> list[dict]:
     try:
         reports = []
         for path in paths:
-            page.goto(path.as_uri(), wait_until="load")
-            page.evaluate("() => (window.MathJax && MathJax.startup && MathJax.startup.promise) || null")
+            goto_typeset(page, path)
             page.wait_for_timeout(200)
             reports.append(page_report(page, "main"))
         return reports

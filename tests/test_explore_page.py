@@ -17,7 +17,7 @@ import warnings
 
 import pytest
 
-from browser import ROOT, chromium, need
+from browser import ROOT, chromium, goto_typeset, need
 
 pytestmark = [pytest.mark.book, pytest.mark.xdist_group("pages")]
 
@@ -57,8 +57,7 @@ def session():
     with chromium() as browser:
         page = browser.new_page(viewport={"width": 1200, "height": 1600})
         page.route("**/*", route)
-        page.goto(PAGE.as_uri(), wait_until="load")
-        page.evaluate("() => (window.MathJax && MathJax.startup && MathJax.startup.promise) || null")
+        goto_typeset(page, PAGE)
         page.wait_for_selector(".labkit-explorer[data-ready]")
         yield page, refused
 

@@ -184,6 +184,13 @@ def figure_problems(name: str, shown: dict, page: dict) -> list[str]:
     return [f"{name}: {p}" for p in problems]
 
 
+def chapter_problems(name: str, shown: dict, page: dict, numbers: dict[str, str]) -> list[str]:
+    """How a chapter in JupyterLab differs from its page (:func:`_check`), its figures, references and hidden
+    code too (:func:`figure_problems`) but for a chapter not yet converted."""
+    converted = name not in NOT_YET_CONVERTED
+    return _check(name, shown, page, numbers) + (figure_problems(name, shown, page) if converted else [])
+
+
 def run_chapters(built: Path, config: Path | None, workdir: Path, chapters: list[str] = CHAPTERS) -> dict[str, tuple[dict, dict]]:
     """Run ``chapters`` in JupyterLab with lab ``config`` (None: the shipped lab); name → (shown, page)."""
     env = {"LABKIT_CONFIG": str(config) if config else ""}
@@ -191,10 +198,9 @@ def run_chapters(built: Path, config: Path | None, workdir: Path, chapters: list
     pages = {name: _page(name, built) for name in chapters}
     numbers = _numbers(config)
 
-    def ready(notebook: str, shown: dict) -> bool:  # what the checks below ask of it, there
+    def ready(notebook: str, shown: dict) -> bool:  # what check_chapters asks of it, there
         name = notebook.removesuffix(".ipynb")
-        return not (_check(name, shown, pages[name], numbers)
-                    + (figure_problems(name, shown, pages[name]) if name not in NOT_YET_CONVERTED else []))
+        return not chapter_problems(name, shown, pages[name], numbers)
 
     with chromium() as browser, jupyterlab(notebooks, workdir, env=env) as url:
         shown = run_all(browser, url, [f"{name}.ipynb" for name in chapters], ready=ready)
@@ -220,9 +226,7 @@ def check_chapters(built: Path, config: Path | None, workdir: Path, chapters: li
     seen = set()
     for name in chapters:
         shown, page = runs[name]
-        problems += _check(name, shown, page, numbers)
-        if name not in NOT_YET_CONVERTED:
-            problems += figure_problems(name, shown, page)
+        problems += chapter_problems(name, shown, page, numbers)
         seen |= {k for k, n in numbers.items() if n in page["text"]}
     return problems, seen
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import pytest
 
-from browser import ROOT, chromium, need
+from browser import ROOT, chromium, goto_typeset, need
 
 pytestmark = [pytest.mark.book]
 
@@ -44,8 +44,7 @@ def test_no_code_block_or_table_runs_off_the_page(view):
         try:
             page.emulate_media(media=media)
             for name in PAGES:
-                page.goto((html / f"{name}.html").as_uri(), wait_until="load")
-                page.evaluate("() => (window.MathJax && MathJax.startup && MathJax.startup.promise) || null")
+                goto_typeset(page, html / f"{name}.html")
                 wide = page.evaluate(_OVERFLOW)
                 if wide:
                     found[name] = wide
