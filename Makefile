@@ -115,6 +115,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_explore.py
 	$(PY) benchmarks/bench_cli.py
 	$(PY) benchmarks/bench_suite.py
+	$(PY) benchmarks/bench_jupyterlab.py
 	$(PY) benchmarks/bench_class_check.py
 
 clean:

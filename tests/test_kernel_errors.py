@@ -108,8 +108,9 @@ def test_in_jupyterlab_the_error_shows_as_one_line(tmp_path, monkeypatch):
     monkeypatch.delenv("LABKIT_CONFIG", raising=False)
     nb = _notebook(tmp_path / "mistake.ipynb", MISTAKE, "print('the next cell runs')")
     # An ordinary kernel, as `make lab` starts it. In a warm one the mistake fails within milliseconds of Run All,
-    # and once in five whole-suite runs (none in ten of this test alone, idle or loaded) the next cell ran: ipykernel aborts only the requests it
-    # has when a cell fails (its stop_on_error_timeout is 0), and the next cell's may not have reached it yet.
+    # and once in five whole-suite runs (none in ten of this test alone, idle or loaded) the next cell ran: ipykernel
+    # aborts only the requests it has when a cell fails, and the next cell's may not have reached it yet. (ipykernel 7
+    # always runs its shell channel thread, and then does not read stop_on_error_timeout, which would widen that window.)
     with jupyterlab([nb], tmp_path / "lab", warm=False) as url, chromium() as browser:
         report = run_all(browser, url, ["mistake.ipynb"], timeout_s=180)["mistake.ipynb"]
     assert [e.strip() for e in report["errors"]] == [MESSAGE]
