@@ -114,9 +114,13 @@ class _Server:
     """The fork server's state: its listening socket, the kernels it forked and their connections."""
 
     def __init__(self, path: str) -> None:
+        self.path = path
         self.listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-        self.listener.bind(path)
+        # bound under another name and renamed once it listens: the launching side waits for the path
+        # to appear, and a connect between bind and listen would be refused (a cold kernel for nothing)
+        self.listener.bind(path + ".bound")
         self.listener.listen(64)  # launches wait in the backlog while the imports run
+        os.rename(path + ".bound", path)
         self.kernels: dict[int, socket.socket | None] = {}  # pid -> the connection of its launch (None: closed)
         self.refusal: str | None = None
         self.env: dict[str, str] = {}
@@ -188,7 +192,7 @@ class _Server:
             for pid in list(self.kernels):
                 _kill(pid)
             with contextlib.suppress(OSError):
-                os.unlink(self.listener.getsockname())
+                os.unlink(self.path)
 
     def _reap(self) -> None:
         while self.kernels:
@@ -520,7 +524,7 @@ class WarmKernels:
                                         stdout=self.log, stderr=self.log, cwd=self.folder, env=dict(os.environ))
         deadline = time.monotonic() + 30
         while not os.path.exists(path) and self.process.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.01)  # it binds its socket first, then imports (launches wait meanwhile)
+            time.sleep(0.01)  # it listens first, then imports (launches wait meanwhile)
         global _socket_path
         _socket_path = path
         use(True)
