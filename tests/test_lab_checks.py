@@ -274,3 +274,25 @@ def test_a_course_run_on_a_part_of_another_arm_is_one_warning_naming_both_arms(t
     assert (rc.known_as, rc.known_kind, rc.made_on_arm_mm, rc.arm_ok) == ("A_MORRIS.M", "measured", 445.0, False)
     (check,) = [c for c in lab.checks if not c.ok]
     assert "A_MORRIS.M" in check.message and "445 mm" in check.message and "arm_mm = 335" in check.message
+
+
+@pytest.mark.realdata
+def test_the_replay_beside_a_run_is_what_the_calibration_saw_of_it(tmp_path, lab_toml, real_data_dir):
+    """The rig's calibration is fitted to the course's Part A run and holds Part B's out (``labkit rig calibrate``'s
+    default); a shipped virtual run is the model's own output; the same bytes under another name are the same run,
+    and a run the calibration never saw (here A_MORRIS.M with one line more) is a prediction's."""
+    import shutil
+
+    shutil.copy(real_data_dir / "B_MORRIS.M", tmp_path / "MINE_B.M")
+    seen = Lab.load(lab_toml(design={**STEP_445, **T_TAU}, part_a={**PART_A_445, "run_file": real_data_dir / "A_MORRIS.M"},
+                             part_b={**PART_B_335, "run_file": tmp_path / "MINE_B.M"}))
+    assert (seen.part_a.replay_kind, seen.part_b.replay_kind) == ("fitted", "held_out")
+    (tmp_path / "A_MINE.M").write_bytes((real_data_dir / "A_MORRIS.M").read_bytes() + b"\n")
+    other = Lab.load(lab_toml(tmp_path / "other" / "lab.toml", design={**STEP_445, **T_TAU},
+                              part_a={**PART_A_445, "run_file": tmp_path / "A_MINE.M"},
+                              part_b={**PART_B_335, "run_file": None}))
+    assert other.part_a.recorded and other.part_a.replay_kind == "unseen"
+    assert other.part_b.replay_kind is None  # no run yet: no replay beside it
+    shipped = Lab.load(lab_toml(tmp_path / "shipped" / "lab.toml", design={**STEP_445, **T_TAU}, part_a=PART_A_445,
+                                part_b=PART_B_335))
+    assert (shipped.part_a.replay_kind, shipped.part_b.replay_kind) == ("virtual", "virtual")

@@ -18,6 +18,7 @@ The book's chapters, the command line and the tests all ask this one object::
     lab.part_a.ran_design                     # the design the rig ran, read back from the run (None before it)
     lab.same_controller                       # did Parts A and B run the same controller?
     lab.part_a.linear, lab.part_a.virtual     # the linear simulation and the virtual rig beside the run
+    lab.part_a.replay_kind                    # that replay: the rig's own output, a fit, or a prediction
 
 Values changed in code take the lab file's own names (:data:`labkit.config.DESIGN_KEYS`):
 ``sample_time`` (or ``T``), ``tau``, ``gear_ratio``, ``fit``, ``A``, ``B``, ``step_file``,
@@ -45,12 +46,12 @@ from labkit.lab.checks import Check, RunCheck
 from labkit.lab.core import Lab, RigInputs
 from labkit.lab.files import (DIGEST_PREFIX, FileOrigins, NamedFile, ReportFile, Setpoints, changed_in_code,
                               file_origins, file_sha256, input_files, lab_files, project_folder, report_files)
-from labkit.lab.part import MEASURED_ON, PART_STATES, Part, StepSignals
+from labkit.lab.part import MEASURED_ON, PART_STATES, REPLAY_KINDS, Part, StepSignals
 from labkit.lab.prediction import PredictedSteps, Prediction
 from labkit.lab.whatifs import design_on, plant_choices, rival_designs
 
 __all__ = ["DIGEST_PREFIX", "MATCH_TOLERANCE_A", "MATCH_TOLERANCE_B", "MEASURED_ON", "PART_STATES", "Check", "DesignArm",
-           "FileOrigins", "Lab", "NamedFile", "Part", "PlantMatch", "PredictedSteps", "Prediction", "ReportFile",
-           "RigInputs", "RunCheck", "Setpoints", "StepSignals", "StepTestMatch", "changed_in_code", "design_on",
+           "FileOrigins", "Lab", "NamedFile", "Part", "PlantMatch", "PredictedSteps", "Prediction", "REPLAY_KINDS",
+           "ReportFile", "RigInputs", "RunCheck", "Setpoints", "StepSignals", "StepTestMatch", "changed_in_code", "design_on",
            "file_origins", "file_sha256", "input_files", "lab_files", "plant_choices", "project_folder", "report_files",
            "rival_designs"]

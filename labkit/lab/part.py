@@ -20,19 +20,23 @@ from labkit.lab.files import read_only
 from labkit.lab.prediction import Prediction, clipped_fraction, peak_volts, physics_step_s, predict, rms_counts
 from labkit.law import RigController
 from labkit.plant import VelocityPlant, velocity_plant
-from labkit.rig import FULL, is_virtual
+from labkit.rig import FULL, fidelity, is_virtual
 
 if TYPE_CHECKING:  # the facade imports this module: its class is named here for annotations only
     from labkit.lab.core import Lab
     from labkit.sim import LinearSim
 
-__all__ = ["MEASURED_ON", "PART_STATES", "Part", "StepSignals"]
+__all__ = ["MEASURED_ON", "PART_STATES", "REPLAY_KINDS", "Part", "StepSignals"]
 
 
 #: A Part's state (:attr:`Part.state`): its run made with the design, made with another, not recorded, or named but not there.
 PART_STATES = ("made", "not made", "not recorded", "file missing")
 #: What a Part's measures are measured on (:attr:`Part.measured_on`).
 MEASURED_ON = ("run", "prediction")
+#: What the virtual rig's replay beside a recorded run is (:attr:`Part.replay_kind`): the model beside its own
+#: output (the run is one of its shipped files), a fit (one of the course's measured runs its calibration was
+#: fitted to), a prediction of one its calibration held out, or a prediction of a run it never saw.
+REPLAY_KINDS = ("virtual", "fitted", "held_out", "unseen")
 
 
 @dataclass(frozen=True, eq=False)
@@ -119,6 +123,24 @@ class Part:
     def virtual_run(self) -> bool:
         """True when the run is one of the virtual rig's shipped files (a model's output, not a measurement)."""
         return self.recorded and is_virtual(self.config.run_file)
+
+    @cached_property
+    def replay_kind(self) -> str | None:
+        """One of :data:`REPLAY_KINDS`: what the virtual rig's replay beside the run is (None before the run).
+
+        ``"virtual"``: the run is one of the virtual rig's shipped files, so the replay is the model beside
+        its own output; ``"fitted"`` or ``"held_out"``: the run is one of the course's measured runs
+        (:attr:`RunCheck.known_as`, by its content) that the rig's calibration was fitted to, or held out
+        to check it (:func:`labkit.rig.fidelity`); ``"unseen"``: any other run, which the calibration never saw.
+        """
+        rc = self.run_check
+        if not rc.recorded:
+            return None
+        if rc.known_kind == "virtual":
+            return "virtual"
+        if rc.known_kind == "measured":
+            return "fitted" if fidelity().runs[rc.known_as].fitted else "held_out"
+        return "unseen"
 
     @cached_property
     def step(self) -> LabFile | None:
