@@ -62,7 +62,9 @@ def chapters() -> int:
 def cold_kernel_s() -> float:
     """Seconds to start a kernel and run the imports in it."""
     t0 = time.perf_counter()
-    km, kc = start_new_kernel(kernel_name="python3", cwd=str(ROOT / "book"))
+    # the kernel's own log is not the benchmark's output (ipykernel 7 warns at every start that its TCP
+    # transport is not encrypted); an import that fails is reported from the reply below
+    km, kc = start_new_kernel(kernel_name="python3", cwd=str(ROOT / "book"), stderr=subprocess.DEVNULL)
     try:
         reply = kc.execute_interactive(IMPORTS, timeout=120)
         if reply["content"]["status"] != "ok":
