@@ -45,7 +45,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from bench_cli import NUMPY  # noqa: E402 - the CLI benchmark's yardstick
+from bench_cli import NUMPY, _run  # noqa: E402 - the CLI benchmark's yardstick, timed as it times it
 
 
 #: The cgroup-v1 CPU accounting controller, when this process may make cgroups in it.
@@ -96,12 +96,8 @@ def _load() -> str:
 def _yardstick(runs: int = 10) -> str:
     """The machine's speed at the time: the median wall time, s, of bench_cli.py's yardstick
     (``python -c "import numpy"``) over ``runs`` runs."""
-    times = []
-    for _ in range(runs):
-        t0 = time.perf_counter()
-        subprocess.run(NUMPY, check=True)
-        times.append(time.perf_counter() - t0)
-    return f"{sorted(times)[runs // 2]:.3f}"
+    times = sorted(_run(NUMPY, dict(os.environ))[0] for _ in range(runs))
+    return f"{times[runs // 2]:.3f}"
 
 
 def main(argv: list[str] | None = None) -> int:
